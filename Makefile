@@ -1,0 +1,54 @@
+# One-command set-up and jobs. `make demo` runs the paper scenario end to end (recorded and analysed);
+# `make test` runs every test. Both create or reuse the venv in .venv and build ros2_ws first.
+# Idempotent: with nothing changed, the set-up steps are up to date and the job starts at once.
+
+PYTHON ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+WS := ros2_ws
+VENV_STAMP := $(VENV)/.uvms-installed
+BUILD_STAMP := $(WS)/install/.uvms-built
+WS_SOURCES := $(shell find $(WS)/src -type f -not -name '*.pyc' -not -path '*/__pycache__/*' 2>/dev/null)
+ENV := tools/with_env
+SCENARIO ?= paper
+PYTEST_ARGS ?=
+
+.PHONY: all venv build demo test bench clean help
+all: build
+
+help:
+	@echo "make demo   - run the paper scenario as a node graph, record it to bags/, analyse the bag"
+	@echo "make test   - run all tests (unit, headless closed loop, node-graph integration)"
+	@echo "make bench  - run the model and controller benchmarks, write bench/results.json"
+	@echo "make build  - set up .venv (pinned requirements.txt) and colcon-build ros2_ws"
+	@echo "make clean  - remove .venv and the colcon build/install/log trees"
+	@echo "variables: PYTHON=$(PYTHON) SCENARIO=$(SCENARIO) PYTEST_ARGS='$(PYTEST_ARGS)'"
+
+venv: $(VENV_STAMP)
+$(VENV_STAMP): requirements.txt tools/fix_ros_wheel_cmake.py
+	@$(PYTHON) -c 'import sys; v = sys.version_info[:2]; sys.exit(0 if (3, 10) <= v <= (3, 13) else "ROS 2 Jazzy wheels need CPython 3.10-3.13, $(PYTHON) is %d.%d; set PYTHON=python3.X" % v)'
+	@test -x $(VPY) || { echo "[setup] creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); }
+	@echo "[setup] installing pinned requirements into $(VENV) (first time: about a minute)"
+	@$(VPY) -m pip install --disable-pip-version-check -r requirements.txt > $(VENV)/pip-install.log 2>&1 \
+	    || { tail -n 30 $(VENV)/pip-install.log; echo "[setup] pip install failed, full log: $(VENV)/pip-install.log"; exit 1; }
+	@$(VPY) tools/fix_ros_wheel_cmake.py
+	@touch $@
+
+build: $(BUILD_STAMP)
+$(BUILD_STAMP): $(VENV_STAMP) $(WS_SOURCES)
+	@echo "[setup] colcon build of $(WS) (log in $(WS)/log)"
+	@cd $(WS) && ../$(ENV) --no-workspace colcon build --event-handlers console_cohesion- console_stderr- summary+ \
+	    --cmake-args -DPython3_EXECUTABLE=$(abspath $(VPY)) -DBUILD_TESTING=OFF
+	@touch $@
+
+demo: $(BUILD_STAMP)
+	@tools/ros2run uvms_bringup run_graph --scenario $(SCENARIO) --analyze
+
+test: $(BUILD_STAMP)
+	@$(ENV) python -m pytest $(PYTEST_ARGS)
+
+bench: $(BUILD_STAMP)
+	@$(ENV) python bench/run_all.py
+
+clean:
+	rm -rf $(VENV) $(WS)/build $(WS)/install $(WS)/log

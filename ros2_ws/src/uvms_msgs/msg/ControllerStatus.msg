@@ -1,0 +1,45 @@
+# Per-cycle status of the 100 Hz dynamic CBF torque layer (paper Theorem 1, design.md 3.4-3.6).
+# Published by uvms_cbf_control/dynamic_cbf on /uvms/controller_status, one per control cycle.
+#
+# header.stamp: control time of the cycle (sim time when use_sim_time); header.frame_id: "base_link".
+std_msgs/Header header
+
+# Errors e (paper eq. eq8, order f, y, z, o1, o2, o3) and their bounds -e_lower < e < e_upper,
+# as seen by this cycle (copied from the kinematic layer's latest output). Units as in KinematicStatus.
+float64[6] e
+float64[6] e_lower
+float64[6] e_upper
+
+# Barrier values: b (raw b_i, paper eq. barrier1), b_k (soft-min of scaled b_i), b_d (energy barrier,
+# paper eq. dynamic_barrier, J), b_v (velocity barrier 1/2 (1 - ||xi||^2), paper eq. vel_barrier).
+float64[6] b
+float64 b_k
+float64 b_d
+float64 b_v
+# xi = rho^-1 (zeta - zeta_r), normalized velocity error (dimensionless), n = 10 entries.
+float64[] xi
+
+# QP: OSQP status string (e.g. "solved"), true if tau is the QP's solution (false -> fallback used).
+string qp_status
+bool qp_ok
+# Slack of each CBF row, in row order of constraint_names (non-zero means the guarantee was lost).
+string[] constraint_names
+float64[] slack
+# True for each row of constraint_names that is active (tight) at the solution.
+bool[] active
+# Largest violation of any row by the returned tau (>= 0; 0 when every row holds).
+float64 residual
+int32 iterations
+# OSQP update + solve wall time (s), whole torque step wall time (s), period since last cycle (s).
+float64 solve_time
+float64 compute_time
+float64 period
+
+# Which layers are switched on (ablation switches).
+bool kinematic_cbf_enabled
+bool velocity_cbf_enabled
+bool energy_cbf_enabled
+
+# True if all inputs of this cycle were finite, well-sized and fresh; otherwise message says which.
+bool inputs_ok
+string message
