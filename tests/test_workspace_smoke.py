@@ -40,4 +40,5 @@ def test_every_uvms_msgs_type_round_trips_between_processes(ros_env):
     for topic, fields in expected.items():
         assert got[topic] == fields, topic
     assert {line['type'] for line in lines} == {
-        'ReferenceVelocity', 'GeneralizedForce', 'KinematicStatus', 'ControllerStatus'}
+        'ReferenceVelocity', 'GeneralizedForce', 'KinematicStatus', 'ControllerStatus',
+        'ContactState', 'SimStatus'}

@@ -9,7 +9,8 @@ import time
 
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from uvms_msgs.msg import ControllerStatus, GeneralizedForce, KinematicStatus, ReferenceVelocity
+from uvms_msgs.msg import (ContactState, ControllerStatus, GeneralizedForce, KinematicStatus,
+                           ReferenceVelocity, SimStatus)
 
 DOFS = ['surge', 'sway', 'heave', 'roll_rate', 'pitch_rate', 'yaw_rate',
         'joint_1', 'joint_2', 'joint_3', 'joint_4']
@@ -28,6 +29,7 @@ def reference_samples():
     gf.header.stamp.sec, gf.header.frame_id = 99, 'base_link'
     gf.dof_names = DOFS
     gf.tau = [float(i) ** 1.5 for i in range(10)]
+    gf.source_stamp.sec, gf.source_stamp.nanosec = 98, 990000000
 
     ks = KinematicStatus()
     ks.header.stamp.nanosec, ks.header.frame_id = 777, 'world'
@@ -57,7 +59,19 @@ def reference_samples():
     cs.solve_time, cs.compute_time, cs.period = 4e-5, 3e-4, 0.01
     cs.kinematic_cbf_enabled, cs.velocity_cbf_enabled, cs.energy_cbf_enabled = True, False, True
     cs.inputs_ok, cs.message = False, 'stale wrench'
-    return {'/roundtrip/reference_velocity': rv, '/roundtrip/generalized_force': gf,
+    cst = ContactState()
+    cst.header.stamp.sec, cst.header.frame_id = 5, 'world'
+    cst.f, cst.chi, cst.in_contact = 0.45, 0.0387, True
+    cst.wrench_world = [0.45, 0.01, -0.02, 0.001, -0.002, 0.003]
+    cst.tool_position_world = [0.0387, 0.25, -0.5]
+
+    ss = SimStatus()
+    ss.header.stamp.sec, ss.header.frame_id = 6, 'world'
+    ss.real_time_factor, ss.real_time_factor_target = 0.998, 1.0
+    ss.steps, ss.physics_dt, ss.tau_age = 123456, 0.001, 0.25
+    ss.safe_command_active, ss.rejected_tau, ss.message = True, 7, 'tau timeout'
+    return {'/roundtrip/contact_state': cst, '/roundtrip/sim_status': ss,
+            '/roundtrip/reference_velocity': rv, '/roundtrip/generalized_force': gf,
             '/roundtrip/kinematic_status': ks, '/roundtrip/controller_status': cs}
 
 

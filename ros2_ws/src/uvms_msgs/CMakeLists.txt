@@ -4,13 +4,16 @@ project(uvms_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(builtin_interfaces REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ReferenceVelocity.msg"
   "msg/GeneralizedForce.msg"
   "msg/KinematicStatus.msg"
   "msg/ControllerStatus.msg"
-  DEPENDENCIES std_msgs
+  "msg/ContactState.msg"
+  "msg/SimStatus.msg"
+  DEPENDENCIES std_msgs builtin_interfaces
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -11,3 +11,7 @@ string[] dof_names
 
 # tau: [F_B (3) N; M_B (3) N m; arm joint efforts (4) N m].
 float64[] tau
+
+# header.stamp of the newest F/T wrench sample (/uvms/wrench) this tau was computed from; lets the
+# end-to-end latency wrench sample -> tau be measured from a recording.
+builtin_interfaces/Time source_stamp

@@ -1,0 +1,18 @@
+# Simulator health, published by uvms_sim/simulator on /uvms/sim_status (about 10 Hz).
+#
+# header.stamp: sim time; header.frame_id: "world".
+std_msgs/Header header
+
+# Measured real-time factor over the last status period (sim seconds per wall second), and its target.
+float64 real_time_factor
+float64 real_time_factor_target
+# Physics steps done so far and the physics step (s).
+uint64 steps
+float64 physics_dt
+# Age of the last accepted tau (s of sim time); safe_command_active is true while the age exceeds
+# the tau_timeout parameter and the simulator applies its documented safe command instead.
+float64 tau_age
+bool safe_command_active
+# Count of tau messages rejected (NaN/Inf or wrong size) since start.
+uint64 rejected_tau
+string message
