@@ -136,4 +136,6 @@ tool:
   # R_IE = I means "tool pointing along x_I, into the paper's wall".
   tool_length: 0.12            # [ours] m
   sensor_offset: 0.12          # [ours] m, F/T sensor frame {S} at the wrist, this far behind the tip along x_E
-  nominal_q_m: [0.0, 0.0, 0.0, 0.0]   # [ours] rad, filled by the README analysis; posture used by initial.py
+  # [ours] mid-range posture: q1 = q2 keeps the jaw axis parallel to x_B, q3 = pi/2 rolls {E} so that
+  # R_BE = I exactly (tool x forward, y right, z down); tip at (0.493, -0.110, -0.139) m in {B}.
+  nominal_q_m: [0.0, 0.5, 0.5, 1.5707963267948966]   # rad, posture used by initial.py

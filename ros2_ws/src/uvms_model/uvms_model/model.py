@@ -1,0 +1,368 @@
+"""UVMS kinematics and dynamics (paper eq. eq4) on top of Pinocchio (rigid body) + numpy (hydrodynamics).
+
+Conventions (docs/core-api.md): q = [p_I(3), quat_IB xyzw(4), q_m(4)], zeta = [nu_B(6) = (u,v,w,p,q,r);
+qdot_m(4)], tau dual to zeta. {I} z down, gravity +z_I. J(q) maps zeta to [v_e_I; omega_e_I].
+
+Model (all on the left-hand side of paper eq. eq4):
+  M(q)  = M_RB(q) (rigid bodies, links augmented by an isotropic added mass, see README)
+          + diag(M_A) on the vehicle block (Fossen diagonal added mass about the origin of {B}).
+  c     = C_RB(q, zeta) zeta + C_A(nu_r) nu_r                    (Fossen relative-velocity form)
+  d     = D(nu_r) nu_r (linear + quadratic, vehicle)  + link quadratic drag at the link COBs
+  g(q)  = generalized weight (at every COG) + buoyancy (at every COB)
+with zeta_rel = zeta - zeta_c, zeta_c = [R_IB^T v_current_I; 0; 0] (a uniform irrotational current moves
+every point of the system at v_current_I, so zeta_rel gives every body's velocity relative to the water).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .params import ModelParams
+
+NQ = 11
+NV = 10
+
+
+@dataclass
+class DynamicsTerms:
+    """All terms of paper eq. eq4 at one (q, zeta, v_current_I). Arrays are owned by the caller."""
+    M: np.ndarray      # (10,10) generalized inertia, SPD
+    c: np.ndarray      # (10,) C(q,zeta) zeta (rigid body + added-mass Coriolis on nu_r)
+    d: np.ndarray      # (10,) D(q,zeta_rel) zeta_rel
+    g: np.ndarray      # (10,) weight + buoyancy
+    J: np.ndarray      # (6,10) end-effector geometric Jacobian, [v_e_I; omega_e_I]
+    p_e_I: np.ndarray  # (3,) tool tip position in {I}, m
+    R_IE: np.ndarray   # (3,3) tool frame attitude
+
+
+def _rx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _rz(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _ry(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def skew(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _dh_tail(d, a, alpha):
+    """DH part after the joint rotation: Tz(d) Tx(a) Rx(alpha), as (R, p)."""
+    return _rx(alpha), np.array([a, 0.0, d])
+
+
+R_A_VENDOR0 = _ry(-np.pi / 2)   # [ours] vendor base-link frame -> arm base frame {A} (see YAML)
+# tool frame {E} axes expressed in the wrist joint frame (z = wrist axis, jaws along -z):
+# x_E = -z (approach), y_E = +y, z_E = +x  (right-handed)
+R_P3_E = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+
+
+def arm_geometry(params: ModelParams, link_added_mass: bool = True):
+    """Kinematic tree description shared by the Pinocchio engine and the numpy oracle.
+
+    Returns dict with: 'joint_placements' list of 4 (R, p) of joint j's frame (at q_m[j]=0) in its parent
+    frame (parent of joint 0 is {B}); 'vehicle_inertia' (m, c, I) in {B} including the fixed base link;
+    'link_inertia' list of 4 (m, c, I) in joint frames (optionally augmented with link added mass);
+    'tool' (R, p) of {E} in joint-3 frame; 'sensor' (R, p) of {S} in joint-3 frame;
+    'cob' list of 4 COB positions, 'volume', 'mass', 'com' lists (true values, not augmented).
+    """
+    arm = params.arm
+    dh = arm.dh
+    R_BA, p_BA = arm.mount_R_BA, arm.mount_p_B
+    placements = []
+    # joint 0: at {A}, rotated by theta_offset0 about z_A
+    placements.append((R_BA @ _rz(dh[0, 1]), p_BA.copy()))
+    for j in range(1, 4):
+        R_t, p_t = _dh_tail(dh[j - 1, 0], dh[j - 1, 2], dh[j - 1, 3])
+        placements.append((R_t @ _rz(dh[j, 1]), p_t))
+    # tool tip in joint-3 frame: wrist point at Tz(d3), then tool_length further along -z (jaw axis)
+    d3 = dh[3, 0]
+    L = params.tool.tool_length
+    tool = (R_P3_E.copy(), np.array([0.0, 0.0, d3 - L]))
+    sensor = (R_P3_E.copy(), np.array([0.0, 0.0, d3 - L + params.tool.sensor_offset]))
+
+    rho = params.environment.rho
+    v = params.vehicle
+    b0 = arm.bodies[0]
+    # vehicle + fixed base link combined (about {B} origin)
+    R_B0 = R_BA @ R_A_VENDOR0
+    m_v, c_v, I_v = v.mass, v.r_g_B, v.inertia_B
+    m_0, c_0, I_0 = b0.mass, p_BA + R_B0 @ b0.com, R_B0 @ b0.inertia @ R_B0.T
+    m_tot = m_v + m_0
+    c_tot = (m_v * c_v + m_0 * c_0) / m_tot
+    def shift(I, m, c_from, c_to):
+        r = c_from - c_to
+        return I + m * (r @ r * np.eye(3) - np.outer(r, r))
+    I_tot = shift(I_v, m_v, c_v, c_tot) + shift(I_0, m_0, c_0, c_tot)
+    links = []
+    for k in range(1, 5):
+        b = arm.bodies[k]
+        m, c, I = b.mass, b.com.copy(), b.inertia.copy()
+        if link_added_mass and arm.link_added_mass_coeff > 0.0:
+            ma = arm.link_added_mass_coeff * rho * b.volume
+            mt = m + ma
+            ct = (m * c + ma * b.cob) / mt
+            I = shift(I, m, c, ct) + shift(np.zeros((3, 3)), ma, b.cob, ct)
+            m, c = mt, ct
+        links.append((m, c, I))
+    return {
+        'joint_placements': placements,
+        'vehicle_inertia': (m_tot, c_tot, I_tot),
+        'link_inertia': links,
+        'tool': tool,
+        'sensor': sensor,
+        # gravity/buoyancy points: body 0 = vehicle + base link, in {B}
+        'weights': [(m_v, c_v), (m_0, c_0)] ,
+        'buoyancies': [(rho * v.volume, v.r_b_B), (rho * b0.volume, p_BA + R_B0 @ b0.cob)],
+        'link_mass_com': [(arm.bodies[k].mass, arm.bodies[k].com) for k in range(1, 5)],
+        'link_buoy_cob': [(rho * arm.bodies[k].volume, arm.bodies[k].cob) for k in range(1, 5)],
+    }
+
+
+def _build_pin(geo, body_mc, gravity_z):
+    """Pinocchio model of the tree; body_mc = [(m, c, I) vehicle, 4 x (m, c, I) links]."""
+    model = pin.Model()
+    jid = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), 'vehicle')
+    m, c, I = body_mc[0]
+    model.appendBodyToJoint(jid, pin.Inertia(m, np.asarray(c, float), np.asarray(I, float)), pin.SE3.Identity())
+    parent = jid
+    for j in range(4):
+        R, p = geo['joint_placements'][j]
+        jid = model.addJoint(parent, pin.JointModelRZ(), pin.SE3(R, p), f'joint{j}')
+        m, c, I = body_mc[j + 1]
+        model.appendBodyToJoint(jid, pin.Inertia(m, np.asarray(c, float), np.asarray(I, float)), pin.SE3.Identity())
+        parent = jid
+    model.gravity = pin.Motion(np.array([0.0, 0.0, gravity_z]), np.zeros(3))
+    return model
+
+
+class UVMSModel:
+    """UVMS plant model. Construct once (precomputes Pinocchio models); methods are the hot path.
+
+    Flags (for tests / ablations): added_mass (vehicle M_A and link added mass), damping (vehicle and link
+    drag), restoring (weight and buoyancy).
+    """
+
+    def __init__(self, params: ModelParams, added_mass: bool = True, damping: bool = True,
+                 restoring: bool = True):
+        self.params = params
+        self.added_mass = added_mass
+        self.damping = damping
+        self.use_restoring = restoring
+        env = params.environment
+        geo = arm_geometry(params, link_added_mass=added_mass)
+        self.geometry = geo
+        self.nq, self.nv = NQ, NV
+        # inertia model (gravity handled separately): rigid bodies (+ link added mass)
+        self.pmodel = _build_pin(geo, [geo['vehicle_inertia']] + geo['link_inertia'], 0.0)
+        R, p = geo['tool']
+        self.fid_tool = self.pmodel.addFrame(
+            pin.Frame('tool', 4 + 1, 0, pin.SE3(R, p), pin.FrameType.OP_FRAME))
+        R, p = geo['sensor']
+        self.fid_sensor = self.pmodel.addFrame(
+            pin.Frame('ft_sensor', 5, 0, pin.SE3(R, p), pin.FrameType.OP_FRAME))
+        # link COB frames (drag application points), axes of the link frame
+        self.fid_cob = []
+        for k in range(4):
+            cob = params.arm.bodies[k + 1].cob
+            self.fid_cob.append(self.pmodel.addFrame(
+                pin.Frame(f'cob{k + 1}', k + 2, 0, pin.SE3(np.eye(3), cob), pin.FrameType.OP_FRAME)))
+        self.pdata = self.pmodel.createData()
+        # weight model: true masses at COGs, gravity +z (down); buoyancy model: rho V at COBs, gravity -z
+        zero_I = np.zeros((3, 3))
+        wv = geo['weights']
+        m_w = wv[0][0] + wv[1][0]
+        c_w = (wv[0][0] * wv[0][1] + wv[1][0] * wv[1][1]) / m_w
+        self.wmodel = _build_pin(geo, [(m_w, c_w, zero_I)] + [(m, c, zero_I) for m, c in geo['link_mass_com']],
+                                 env.g)
+        bv = geo['buoyancies']
+        m_b = bv[0][0] + bv[1][0]
+        c_b = (bv[0][0] * bv[0][1] + bv[1][0] * bv[1][1]) / m_b
+        self.bmodel = _build_pin(geo, [(m_b, c_b, zero_I)] + [(m, c, zero_I) for m, c in geo['link_buoy_cob']],
+                                 -env.g)
+        self.wdata = self.wmodel.createData()
+        self.bdata = self.bmodel.createData()
+
+        v = params.vehicle
+        self.M_A_diag = v.added_mass.copy() if added_mass else np.zeros(6)
+        self.D_lin = v.linear_damping.copy() if damping else np.zeros(6)
+        self.D_quad = v.quadratic_damping.copy() if damping else np.zeros(6)
+        # link drag: per-axis 0.5 rho Cd A, stacked for the 4 moving links (12,)
+        k = [0.5 * env.rho * params.arm.bodies[i].drag_cd * params.arm.bodies[i].drag_area for i in range(1, 5)]
+        self.link_drag_k = np.concatenate(k) if damping else np.zeros(12)
+        self._Jd = np.zeros((12, NV))
+        self._zeros6 = np.zeros(6)
+        self._zeros10 = np.zeros(NV)
+        self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        self._LOCAL = pin.ReferenceFrame.LOCAL
+
+    # ------------------------------------------------------------------ kinematics
+    @staticmethod
+    def neutral() -> np.ndarray:
+        q = np.zeros(NQ)
+        q[6] = 1.0
+        return q
+
+    def forward_kinematics(self, q):
+        """Tool-tip pose: (p_e_I (3,) m, R_IE (3,3))."""
+        pin.forwardKinematics(self.pmodel, self.pdata, q)
+        oMf = pin.updateFramePlacement(self.pmodel, self.pdata, self.fid_tool)
+        return oMf.translation.copy(), oMf.rotation.copy()
+
+    def sensor_pose(self, q):
+        """F/T sensor frame pose: (p_S_I, R_IS)."""
+        pin.forwardKinematics(self.pmodel, self.pdata, q)
+        oMf = pin.updateFramePlacement(self.pmodel, self.pdata, self.fid_sensor)
+        return oMf.translation.copy(), oMf.rotation.copy()
+
+    def jacobian(self, q):
+        """Geometric Jacobian J (6,10): [v_e_I; omega_e_I] = J zeta (paper eq. eq222)."""
+        return pin.computeFrameJacobian(self.pmodel, self.pdata, q, self.fid_tool, self._LWA)
+
+    def integrate_configuration(self, q, zeta, dt):
+        """q_next = q (+) dt*zeta on SE(3) x R^4 (exponential map of the body twist); quaternion renormalised."""
+        qn = pin.integrate(self.pmodel, q, zeta * dt)
+        qn[3:7] /= np.sqrt(qn[3:7] @ qn[3:7])
+        return qn
+
+    def difference(self, q0, q1):
+        """Tangent vector dq (10,) with q1 = q0 (+) dq."""
+        return pin.difference(self.pmodel, q0, q1)
+
+    # ------------------------------------------------------------------ dynamics
+    def _current_twist(self, q, v_current_I):
+        """zeta_c (10,): generalized velocity that moves every point at v_current_I."""
+        zc = np.zeros(NV)
+        if v_current_I is not None:
+            x, y, z, w = q[3:7]
+            # R_IB from quaternion (x, y, z, w); zc[:3] = R_IB^T v_c
+            R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                          [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                          [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+            zc[:3] = R.T @ np.asarray(v_current_I, float)
+        return zc
+
+    def _added_mass_coriolis(self, nu):
+        """C_A(nu) nu for diagonal added mass (Fossen 2011, eq. 6.43); (6,)."""
+        a = self.M_A_diag
+        Av = a[:3] * nu[:3]
+        Aw = a[3:] * nu[3:]
+        v, w = nu[:3], nu[3:]
+        out = np.empty(6)
+        # -S(Av) w  and  -S(Av) v - S(Aw) w   (C_A nu, with C_A skew)
+        out[0] = w[1] * Av[2] - w[2] * Av[1]
+        out[1] = w[2] * Av[0] - w[0] * Av[2]
+        out[2] = w[0] * Av[1] - w[1] * Av[0]
+        out[3] = v[1] * Av[2] - v[2] * Av[1] + w[1] * Aw[2] - w[2] * Aw[1]
+        out[4] = v[2] * Av[0] - v[0] * Av[2] + w[2] * Aw[0] - w[0] * Aw[2]
+        out[5] = v[0] * Av[1] - v[1] * Av[0] + w[0] * Aw[1] - w[1] * Aw[0]
+        return out
+
+    def added_mass_coriolis_matrix(self, nu):
+        """C_A(nu) (6,6), skew-symmetric (Fossen 2011 eq. 6.43, diagonal M_A)."""
+        a = self.M_A_diag
+        S1 = skew(a[:3] * nu[:3])
+        S2 = skew(a[3:] * nu[3:])
+        C = np.zeros((6, 6))
+        C[:3, 3:] = -S1
+        C[3:, :3] = -S1
+        C[3:, 3:] = -S2
+        return C
+
+    def mass_matrix(self, q):
+        """M(q) (10,10), paper eq. eq4, SPD."""
+        M = pin.crba(self.pmodel, self.pdata, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        M[np.arange(6), np.arange(6)] += self.M_A_diag
+        return M
+
+    def coriolis_matrix(self, q, zeta):
+        """C(q, zeta) (10,10) with c = C zeta at zero current: Pinocchio C_RB (M_dot - 2 C_RB skew) + C_A(nu)."""
+        C = pin.computeCoriolisMatrix(self.pmodel, self.pdata, q, zeta).copy()
+        C[:6, :6] += self.added_mass_coriolis_matrix(zeta[:6])
+        return C
+
+    def bias_rigid(self, q, zeta):
+        """C_RB(q, zeta) zeta (10,) (rigid bodies incl. link added mass, no gravity)."""
+        return pin.nonLinearEffects(self.pmodel, self.pdata, q, zeta).copy()
+
+    def restoring_forces(self, q):
+        """g(q) (10,): generalized weight + buoyancy (left-hand side of paper eq. eq4)."""
+        if not self.use_restoring:
+            return np.zeros(NV)
+        return (pin.computeGeneralizedGravity(self.wmodel, self.wdata, q)
+                + pin.computeGeneralizedGravity(self.bmodel, self.bdata, q))
+
+    def _drag(self, nu_r, zeta_rel):
+        """D(q, zeta_rel) zeta_rel (10,); needs pdata joint Jacobians up to date (computeJointJacobians)."""
+        d = np.zeros(NV)
+        d[:6] = (self.D_lin + self.D_quad * np.abs(nu_r)) * nu_r
+        if self.damping:
+            Jd = self._Jd
+            for k in range(4):
+                Jd[3 * k:3 * k + 3] = pin.getFrameJacobian(self.pmodel, self.pdata, self.fid_cob[k],
+                                                           self._LOCAL)[:3]
+            v_cob = Jd @ zeta_rel                     # link-COB velocities relative to water, link axes
+            d += Jd.T @ (self.link_drag_k * np.abs(v_cob) * v_cob)   # F = -0.5 rho Cd A |v| v  [Kol22]
+        return d
+
+    def terms(self, q, zeta, v_current_I=None) -> DynamicsTerms:
+        """All terms of paper eq. eq4 in one call (controllers at 100 Hz, plant at 1 kHz).
+
+        v_current_I: (3,) m/s uniform current in {I} (a value, not a callable) or None.
+        """
+        model, data = self.pmodel, self.pdata
+        pin.computeAllTerms(model, data, q, zeta)       # M (upper), nle (= C_RB zeta, gravity 0), J, oMi
+        M = np.triu(data.M) + np.triu(data.M, 1).T
+        M[np.arange(6), np.arange(6)] += self.M_A_diag
+        zeta_rel = zeta - self._current_twist(q, v_current_I)
+        nu_r = zeta_rel[:6]
+        c = data.nle.copy()
+        c[:6] += self._added_mass_coriolis(nu_r)       # Fossen relative-velocity form (README, design.md 2)
+        d = self._drag(nu_r, zeta_rel)
+        g = self.restoring_forces(q)
+        J = pin.getFrameJacobian(model, data, self.fid_tool, self._LWA)
+        oMf = pin.updateFramePlacement(model, data, self.fid_tool)
+        return DynamicsTerms(M=M, c=c, d=d, g=g, J=J, p_e_I=oMf.translation.copy(),
+                             R_IE=oMf.rotation.copy())
+
+    def forward_dynamics(self, q, zeta, tau, lambda_I=None, v_current_I=None):
+        """zeta_dot (10,) from M zeta_dot = tau - c - d - g - J^T lambda_I  (paper eq. eq4, delta = 0)."""
+        t = self.terms(q, zeta, v_current_I)
+        rhs = np.asarray(tau, float) - t.c - t.d - t.g
+        if lambda_I is not None:
+            rhs = rhs - t.J.T @ lambda_I
+        return np.linalg.solve(t.M, rhs)
+
+    def kinetic_energy(self, q, zeta):
+        """1/2 zeta^T M zeta, J."""
+        return 0.5 * zeta @ self.mass_matrix(q) @ zeta
+
+    def potential_energy(self, q):
+        """Weight minus buoyancy potential, J (z down: U = -g . sum m p_cog + g . sum rho V p_cob)."""
+        pin.forwardKinematics(self.pmodel, self.pdata, q)
+        U = 0.0
+        gz = self.params.environment.g
+        geo = self.geometry
+        T = self.pdata.oMi[1]
+        for (m, c) in geo['weights']:
+            U -= m * gz * (T.act(np.asarray(c)))[2]
+        for (mb, c) in geo['buoyancies']:
+            U += mb * gz * (T.act(np.asarray(c)))[2]
+        for k in range(4):
+            T = self.pdata.oMi[k + 2]
+            m, c = geo['link_mass_com'][k]
+            U -= m * gz * T.act(c)[2]
+            mb, cb = geo['link_buoy_cob'][k]
+            U += mb * gz * T.act(cb)[2]
+        return U
