@@ -1,0 +1,151 @@
+"""Dynamics properties (design.md section 5). Tolerances stated per test."""
+import numpy as np
+import pytest
+
+from uvms_model_testutil import random_config, random_velocity
+from uvms_model.model import UVMSModel
+from uvms_model.reference import RigidBodyOracle
+
+
+def test_mass_matrix_spd(model):
+    """M(q) symmetric (1e-12 abs) and positive definite (min eigenvalue > 1e-6) on 50 random configs."""
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        q = random_config(rng)
+        M = model.mass_matrix(q)
+        assert np.max(np.abs(M - M.T)) < 1e-12
+        assert np.linalg.eigvalsh(M).min() > 1e-6
+        Mt = model.terms(q, np.zeros(10)).M
+        assert np.allclose(Mt, M, atol=1e-12)
+
+
+def test_coriolis_power(model):
+    """Energy identity of the Coriolis term at zero current (added-mass Coriolis included).
+
+    Note (deviation from the wording of design.md sect. 5): for a multibody system zeta^T C zeta = 0 holds
+    only when M is constant along the motion; in general zeta^T C zeta = 1/2 zeta^T M_dot zeta (equivalent
+    to zeta^T (M_dot/2 - C) zeta = 0, which is what the energy CBF uses). In body-frame coordinates
+    M depends on q_m only, so with qdot_m = 0 the exact statement zeta . c = 0 holds. Checks:
+      (a) qdot_m = 0: |zeta . c| < 1e-10 * (|zeta| |c| + 1);
+      (b) general zeta: zeta . c = 1/2 zeta^T M_dot zeta, M_dot by central FD (h = 1e-6), tol 1e-6;
+      (c) C(q, zeta) zeta == c (1e-10) and zeta^T C_A zeta = 0 for the added-mass part (1e-12).
+    """
+    rng = np.random.default_rng(1)
+    h = 1e-6
+    for _ in range(50):
+        q, z = random_config(rng), random_velocity(rng, 1.0)
+        z0 = z.copy()
+        z0[6:] = 0.0
+        c0 = model.terms(q, z0, None).c
+        assert abs(z0 @ c0) < 1e-10 * (np.linalg.norm(z0) * np.linalg.norm(c0) + 1.0)
+        assert np.linalg.norm(c0) > 1e-3   # non-trivial
+        c = model.terms(q, z, None).c
+        Mdot = (model.mass_matrix(model.integrate_configuration(q, z, h))
+                - model.mass_matrix(model.integrate_configuration(q, z, -h))) / (2 * h)
+        assert abs(z @ c - 0.5 * z @ Mdot @ z) < 1e-6
+        C = model.coriolis_matrix(q, z)
+        assert np.allclose(C @ z, c, atol=1e-10)
+        CA = model.added_mass_coriolis_matrix(z[:6])
+        assert abs(z[:6] @ CA @ z[:6]) < 1e-12 and np.allclose(CA, -CA.T)
+
+
+def test_mdot_minus_2c_skew(model):
+    """M_dot - 2C skew: M_dot by central differences along q(t) = q (+) t zeta, h = 1e-6.
+    Tolerance 1e-6 abs on the symmetric part (FD error ~ h^2 |M'''| plus roundoff 1e-16/h^... ~1e-9)."""
+    rng = np.random.default_rng(2)
+    h = 1e-6
+    for _ in range(20):
+        q, z = random_config(rng), random_velocity(rng, 1.0)
+        Mp = model.mass_matrix(model.integrate_configuration(q, z, h))
+        Mm = model.mass_matrix(model.integrate_configuration(q, z, -h))
+        Mdot = (Mp - Mm) / (2 * h)
+        N = Mdot - 2 * model.coriolis_matrix(q, z)
+        assert np.max(np.abs(N + N.T)) < 1e-6
+        # and M_dot is not trivially zero (the test can fail)
+        assert np.max(np.abs(Mdot)) > 1e-4
+
+
+def test_rigid_body_matches_numpy_oracle(params):
+    """Pinocchio engine vs independent numpy RNEA, added mass off: M and C_RB zeta to 1e-10 abs."""
+    model = UVMSModel(params, added_mass=False)
+    oracle = RigidBodyOracle(params, link_added_mass=False)
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        q, z = random_config(rng), random_velocity(rng, 1.0)
+        assert np.allclose(model.mass_matrix(q), oracle.mass_matrix(q), atol=1e-10, rtol=0)
+        t = model.terms(q, z, None)
+        assert np.allclose(t.c, oracle.bias(q, z), atol=1e-10, rtol=0)
+        p_o, R_o = oracle.tool_pose(q)
+        assert np.allclose(t.p_e_I, p_o, atol=1e-12) and np.allclose(t.R_IE, R_o, atol=1e-12)
+
+
+def test_link_added_mass_matches_oracle(params):
+    """With link added mass on (isotropic, rigid-body-like), M - diag(M_A) and c - c_A equal the oracle
+    built with the augmented link inertias (1e-10 abs)."""
+    model = UVMSModel(params, added_mass=True, damping=False)
+    oracle = RigidBodyOracle(params, link_added_mass=True)
+    rng = np.random.default_rng(4)
+    for _ in range(10):
+        q, z = random_config(rng), random_velocity(rng, 1.0)
+        M = model.mass_matrix(q)
+        M[np.arange(6), np.arange(6)] -= params.vehicle.added_mass
+        assert np.allclose(M, oracle.mass_matrix(q), atol=1e-10)
+        c = model.terms(q, z, None).c
+        c[:6] -= model._added_mass_coriolis(z[:6])
+        assert np.allclose(c, oracle.bias(q, z), atol=1e-10)
+
+
+def test_restoring_is_gradient_of_potential(model):
+    """g(q) = dU/dq along the 10 tangent directions (central FD h=1e-6, tolerance 1e-6 N or N m)."""
+    rng = np.random.default_rng(5)
+    h = 1e-6
+    for _ in range(10):
+        q = random_config(rng)
+        g = model.restoring_forces(q)
+        gfd = np.zeros(10)
+        for k in range(10):
+            e = np.zeros(10)
+            e[k] = 1.0
+            gfd[k] = (model.potential_energy(model.integrate_configuration(q, e, h))
+                      - model.potential_energy(model.integrate_configuration(q, e, -h))) / (2 * h)
+        assert np.allclose(g, gfd, atol=1e-6)
+        assert np.max(np.abs(g)) > 1e-2
+
+
+def test_net_buoyancy_sign(params, model):
+    """Documented choice: whole UVMS very slightly positively buoyant, 0 < B - W < 1 N; vertical g matches."""
+    assert 0.0 < params.net_buoyancy < 1.0
+    q = model.neutral()
+    g = model.restoring_forces(q)
+    assert abs(g[2] - params.net_buoyancy) < 1e-9   # z down: net upward force appears as +g_z on the LHS
+
+
+def test_damping_dissipative_and_current(model):
+    """zeta_rel . d >= 0 (dissipation) and d depends only on zeta - zeta_c: a body drifting with the
+    current feels no drag (|d| < 1e-12)."""
+    rng = np.random.default_rng(6)
+    for _ in range(30):
+        q, z = random_config(rng), random_velocity(rng, 0.5)
+        vc = rng.normal(scale=0.2, size=3)
+        t = model.terms(q, z, vc)
+        zc = model._current_twist(q, vc)
+        assert (z - zc) @ t.d >= 0.0
+        t2 = model.terms(q, zc, vc)
+        assert np.max(np.abs(t2.d)) < 1e-12
+        # vehicle translating with the current in {I}: zc[:3] = R_IB^T vc
+        R = t.R_IE  # unused; keep the check on zc only
+        assert np.isclose(np.linalg.norm(zc[:3]), np.linalg.norm(vc))
+
+
+def test_forward_dynamics_consistent(model):
+    """M zeta_dot + c + d + g + J^T lambda = tau (residual < 1e-9)."""
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        q, z = random_config(rng), random_velocity(rng, 0.5)
+        tau = rng.normal(size=10)
+        lam = rng.normal(size=6)
+        vc = rng.normal(scale=0.1, size=3)
+        zd = model.forward_dynamics(q, z, tau, lam, vc)
+        t = model.terms(q, z, vc)
+        r = t.M @ zd + t.c + t.d + t.g + t.J.T @ lam - tau
+        assert np.max(np.abs(r)) < 1e-9
