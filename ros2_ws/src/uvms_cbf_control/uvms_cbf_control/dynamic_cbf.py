@@ -1,0 +1,323 @@
+"""Dynamic safety layer: torque QP with velocity and energy CBF rows (paper Theorem 1), pure numpy + OSQP.
+
+Dynamics (paper eq. eq4):  M zeta_dot + c + d + g + J^T lambda_I + delta = tau,  h := c + d + g.
+
+tau_des (stabilising tracking law for zeta_r, computed torque on the NOMINAL model, measured lambda):
+  tau_des = M (zeta_r_dot - K_v (zeta - zeta_r)) + h + J^T lambda_I
+
+Velocity CBF (paper eq. vel_barrier, bar_dyn_1level; design.md 3.4 keeps zeta_r_dot):
+  xi = rho^-1 (zeta - zeta_r), b_v = 1/2 (1 - ||xi||^2), w = M^-1 rho^-1 xi
+  b_v_dot = -w^T tau + w^T (h + J^T lambda) + w^T delta + (rho^-1 xi)^T zeta_r_dot
+  row:  -w^T tau >= -a_v b_v - w^T (h + J^T lambda) + delta_bar ||w|| - (rho^-1 xi)^T zeta_r_dot
+
+Energy CBF (paper eq. dynamic_barrier, cont_dyn; design.md 3.5, 3.8, 3.9):
+  b_k = soft-min over SCALED b_i (errors.soft_min_barrier, eta >= 50), b_d = -1/2 zeta^T M zeta + gamma_d b_k
+  b_d_dot = -zeta^T tau + zeta^T d + g^T zeta + lambda^T J zeta + zeta^T delta + gamma_d b_k_dot
+            (zeta^T (1/2 M_dot - C) zeta = 0; d = D zeta from the model, contact and dissipation kept)
+  row:  -zeta^T tau >= -a_d b_d - zeta^T d - g^T zeta - lambda^T J zeta + delta_bar ||zeta|| - gamma_d b_k_dot_worst
+  b_k_dot = grad_e b_k . e_dot(q, zeta, t), same error-rate map as the kinematic layer; the unknown
+  Phi' enters as the worst case over [dPhi_lo, dPhi_hi] (design.md 3.10).
+
+QP (paper Theorem 1, design.md 3.6, 3.11): decision z, tau = G z
+  * actuator limits off: z = tau (10,), G = I
+  * actuator limits on : z = [f_thr (8,), tau_m (4,)], tau = [B f_thr; tau_m], f_min <= f_thr <= f_max,
+    |tau_m| <= joint_effort_max (vehicle wrench limits exactly through the allocation B, no polytope).
+  min ||G z - tau_des||^2 + eps_f ||f_thr||^2 + sum_j (W_lin s_j + W_quad s_j^2)
+  s.t. (a_j^T G z)/|a_j| + s_j >= l_j/|a_j|, s_j >= 0          (j in {velocity, energy})
+  eps_f = 1e-6 regularises the 2-dimensional null space of B (8 thrusters, 6 DOF); the linear slack
+  weight makes the penalty exact (s = 0 whenever the rows are feasible, up to solver accuracy).
+  CBF rows are normalised to unit tau-norm because OSQP's equilibration is computed once at setup.
+  ONE persistent osqp.OSQP object, fixed sparsity (CBF rows dense), only q, Ax, l, u updated,
+  warm started, tolerances 1e-8 + polishing. After each solve every row is re-checked on tau
+  (residual); ok=False and the fallback is used if the status is not solved or residual > tol.
+
+Fallback (never raises in the loop): tau = h + J^T lambda_I (bias + gravity/buoyancy + contact
+compensation on the nominal model, i.e. zero commanded acceleration), clipped to the actuator box
+(joints clipped, vehicle wrench through ThrusterAllocation.allocate if available); if inputs are
+non-finite (model cannot be evaluated): the previous accepted tau, or zero. Both flagged ok=False.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from .errors import error_rate_ff, error_rate_matrix, soft_min_barrier, task_errors, barrier_scales
+
+ROW_NAMES = ("velocity_cbf", "energy_cbf")
+
+
+@dataclass
+class TorqueResult:
+    tau: np.ndarray
+    status: str
+    ok: bool
+    slack: np.ndarray                 # (2,) [velocity, energy], in row units (unnormalised)
+    iterations: int
+    solve_time_s: float               # wall time of update + solve + checks
+    active: list
+    b_v: float
+    b_d: float
+    b_k: float
+    xi: np.ndarray
+    residual: float
+    tau_des: np.ndarray = field(default_factory=lambda: np.zeros(10))
+    thrust: np.ndarray | None = None
+    row_margin: np.ndarray = field(default_factory=lambda: np.zeros(2))  # a^T tau - l (>=0 satisfied)
+    b_k_dot: float = 0.0
+    e: np.ndarray = field(default_factory=lambda: np.zeros(6))
+
+
+class TorqueQP:
+    """Persistent OSQP problem with fixed sparsity: CBF rows dense in z, box rows identity."""
+
+    def __init__(self, G, z_lo, z_hi, reg_diag, slack_lin, slack_quad, eps_abs, eps_rel, max_iter, polishing):
+        self.G = np.asarray(G, float)
+        self.nz = self.G.shape[1]
+        self.nx = self.nz + 2
+        nz = self.nz
+        Pd = np.zeros(self.nx)
+        GtG = self.G.T @ self.G + np.diag(reg_diag)
+        P = np.zeros((self.nx, self.nx))
+        P[:nz, :nz] = GtG
+        P[nz:, nz:] = np.eye(2) * slack_quad
+        P *= 2.0
+        self.P = sp.csc_matrix(np.triu(P))
+        self.q_slack = np.array([slack_lin, slack_lin])
+        self.has_box = z_lo is not None
+        m = 4 + (nz if self.has_box else 0)
+        self.m = m
+        mask = np.zeros((m, self.nx), bool)
+        mask[0, :nz] = True
+        mask[0, nz] = True
+        mask[1, :nz] = True
+        mask[1, nz + 1] = True
+        mask[2, nz] = True
+        mask[3, nz + 1] = True
+        if self.has_box:
+            mask[4:, :nz] = np.eye(nz, dtype=bool)
+        rows, cols = np.nonzero(mask)
+        A = sp.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, self.nx))
+        A.sort_indices()
+        self.A = A
+        # positions in A.data of the dense CBF-row tau coefficients
+        self._pos = np.full((2, nz), -1, int)
+        for c in range(self.nx):
+            for k in range(A.indptr[c], A.indptr[c + 1]):
+                r = A.indices[k]
+                if r < 2 and c < nz:
+                    self._pos[r, c] = k
+        self.Ax = A.data.copy()
+        self.l = np.zeros(m)
+        self.u = np.full(m, np.inf)
+        self.l[2:4] = 0.0
+        if self.has_box:
+            self.l[4:] = z_lo
+            self.u[4:] = z_hi
+        self.settings = dict(verbose=False, eps_abs=eps_abs, eps_rel=eps_rel, max_iter=max_iter,
+                             polishing=polishing, warm_starting=True, eps_prim_inf=1e-9, eps_dual_inf=1e-9,
+                             polish_refine_iter=5)
+        self.solver = None
+        self.n_setups = 0
+
+    def solve(self, tau_des, a_rows, l_rows):
+        """a_rows (2, 10) tau-coefficients (normalised), l_rows (2,) lower bounds (-inf: row off)."""
+        qv = np.empty(self.nx)
+        qv[:self.nz] = -2.0 * (self.G.T @ tau_des)
+        qv[self.nz:] = self.q_slack
+        aG = a_rows @ self.G
+        self.Ax[self._pos[0]] = aG[0]
+        self.Ax[self._pos[1]] = aG[1]
+        self.l[:2] = l_rows
+        if self.solver is None:
+            self.A.data[:] = self.Ax
+            self.solver = osqp.OSQP()
+            self.solver.setup(self.P, qv, self.A, self.l, self.u, **self.settings)
+            self.n_setups += 1
+        else:
+            self.solver.update(q=qv, Ax=self.Ax, l=self.l, u=self.u)
+        return self.solver.solve(raise_error=False)
+
+
+class DynamicCBF:
+    """100 Hz torque layer. step(t, q, zeta, lambda_I, kin) -> TorqueResult; never raises."""
+
+    def __init__(self, scenario, model, plane=None, thrusters=None, velocity_cbf=None, energy_cbf=None,
+                 actuator_limits=None, current=None):
+        self.sc = scenario
+        self.model = model
+        self.plane = plane if plane is not None else scenario.plane
+        dy = scenario.dyn
+        c = scenario.contact
+        self.vel_on = dy["velocity_cbf"]["enabled"] if velocity_cbf is None else bool(velocity_cbf)
+        self.en_on = dy["energy_cbf"]["enabled"] if energy_cbf is None else bool(energy_cbf)
+        act = dy["actuator_limits"] if actuator_limits is None else bool(actuator_limits)
+        if act and thrusters is None:
+            raise ValueError("actuator_limits requires a ThrusterAllocation (uvms_model.thrusters)")
+        self.thr = thrusters
+        self.K_v = np.array(dy["K_v"], float)
+        self.rho = np.array(dy["rho"], float)
+        self.delta_bar = float(dy["delta_bar"])
+        self.a_v = float(dy["velocity_cbf"]["alpha"])
+        self.a_d = float(dy["energy_cbf"]["alpha"])
+        self.gamma_d = float(dy["energy_cbf"]["gamma_d"])
+        self.eta = float(dy["energy_cbf"]["eta"])
+        self.scales = barrier_scales(scenario.M_lo, scenario.M_hi)
+        self.dphi_lo, self.dphi_hi = float(c["dphi_lo"]), float(c["dphi_hi"])
+        self.tau_m_max = float(dy["joint_effort_max"])
+        self.res_tol = float(dy["residual_tol"])
+        self.current = current if (current is not None and dy["controller_knows_current"]) else None
+        o = dy["osqp"]
+        if act:
+            B = np.asarray(thrusters.B, float)
+            G = np.zeros((10, 12))
+            G[:6, :8] = B
+            G[6:, 8:] = np.eye(4)
+            z_lo = np.concatenate([np.asarray(thrusters.f_min, float), -self.tau_m_max * np.ones(4)])
+            z_hi = np.concatenate([np.asarray(thrusters.f_max, float), self.tau_m_max * np.ones(4)])
+            reg = np.concatenate([1e-6 * np.ones(8), np.zeros(4)])
+        else:
+            G, z_lo, z_hi, reg = np.eye(10), None, None, np.zeros(10)
+        self.act = act
+        self.qp = TorqueQP(G, z_lo, z_hi, reg, slack_lin=float(dy["slack_weight_linear"]),
+                           slack_quad=float(dy["slack_weight"]), eps_abs=o["eps_abs"], eps_rel=o["eps_rel"],
+                           max_iter=o["max_iter"], polishing=o["polishing"])
+        self.z_lo, self.z_hi = z_lo, z_hi
+        self.tau_prev = np.zeros(10)
+
+    # ------------------------------------------------------------ row construction (pure, testable)
+    def rows(self, t, q, zeta, lambda_I, kin, terms):
+        """Return dict with tau_des, a (2,10) raw tau-coefficients, l (2,) raw lower bounds and barrier values.
+
+        Row j is satisfied iff a[j] @ tau >= l[j].
+        """
+        sc = self.sc
+        M, cvec, dvec, g, J = terms.M, terms.c, terms.d, terms.g, terms.J
+        h = cvec + dvec + g
+        JtL = J.T @ lambda_I
+        zr, zr_dot = kin.zeta_r, kin.zeta_r_dot
+        tau_des = M @ (zr_dot - self.K_v * (zeta - zr)) + h + JtL
+        # velocity CBF  # paper eq. vel_barrier, bar_dyn_1level (+ zeta_r_dot, design.md 3.4)
+        xi = (zeta - zr) / self.rho
+        b_v = 0.5 * (1.0 - xi @ xi)
+        xr = xi / self.rho
+        w = np.linalg.solve(M, xr)
+        a_v = -w
+        l_v = -self.a_v * b_v - w @ (h + JtL) + self.delta_bar * np.linalg.norm(w) - xr @ zr_dot
+        # energy CBF  # paper eq. dynamic_barrier, cont_dyn (+ contact, dissipation, design.md 3.5)
+        f = float(self.plane.n_s_I @ lambda_I[:3])
+        f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = sc.reference(t)
+        e = task_errors(f, terms.p_e_I, terms.R_IE, f_d, p_d_t, R_d_IE, self.plane)   # paper eq. eq8
+        b_k, grad_e = soft_min_barrier(e, sc.M_lo, sc.M_hi, self.eta, self.scales)   # design.md 3.8
+        x_dot_I = J @ zeta
+        vn = float(self.plane.n_s_I @ x_dot_I[:3])
+        # worst-case Phi' in [dPhi_lo, dPhi_hi] for the force term (design.md 3.10)
+        dphi_w = self.dphi_lo if grad_e[0] * vn > 0.0 else self.dphi_hi
+        E = error_rate_matrix(terms.R_IE, R_d_IE, self.plane, dphi_w)
+        e_dot = E @ x_dot_I + error_rate_ff(terms.R_IE, R_d_IE, f_d_dot, p_d_dot_t, omega_d_I)
+        b_k_dot = float(grad_e @ e_dot)
+        KE = 0.5 * zeta @ M @ zeta
+        b_d = -KE + self.gamma_d * b_k
+        a_d = -zeta
+        l_d = (-self.a_d * b_d - zeta @ dvec - g @ zeta - lambda_I @ x_dot_I
+               + self.delta_bar * np.linalg.norm(zeta) - self.gamma_d * b_k_dot)
+        return dict(tau_des=tau_des, a=np.vstack([a_v, a_d]), l=np.array([l_v, l_d]), xi=xi, b_v=b_v,
+                    b_d=b_d, b_k=b_k, b_k_dot=b_k_dot, e=e, h=h, JtL=JtL)
+
+    def _terms(self, t, q, zeta):
+        vc = self.current(t) if self.current is not None else np.zeros(3)
+        return self.model.terms(q, zeta, vc)
+
+    def _fallback_tau(self, h, JtL):
+        tau = h + JtL
+        tau[6:] = np.clip(tau[6:], -self.tau_m_max, self.tau_m_max)
+        if self.act and self.thr is not None:
+            try:
+                _, wrench_B, _ = self.thr.allocate(tau[:6])
+                tau[:6] = wrench_B
+            except Exception:  # noqa: BLE001 - fallback must not raise
+                pass
+        return tau
+
+    def step(self, t, q, zeta, lambda_I, kin) -> TorqueResult:
+        t0 = time.perf_counter()
+        q = np.asarray(q, float)
+        zeta = np.asarray(zeta, float)
+        lambda_I = np.asarray(lambda_I, float)
+        finite = (np.isfinite(t) and np.all(np.isfinite(q)) and np.all(np.isfinite(zeta))
+                  and np.all(np.isfinite(lambda_I)) and np.all(np.isfinite(kin.zeta_r))
+                  and np.all(np.isfinite(kin.zeta_r_dot)) and q.shape == (11,) and zeta.shape == (10,)
+                  and lambda_I.shape == (6,))
+        nan2 = np.full(2, np.nan)
+        if not finite:
+            return TorqueResult(tau=self.tau_prev.copy(), status="rejected:nonfinite_input", ok=False,
+                                slack=nan2, iterations=0, solve_time_s=time.perf_counter() - t0, active=[],
+                                b_v=np.nan, b_d=np.nan, b_k=np.nan, xi=np.full(10, np.nan), residual=np.inf)
+        try:
+            terms = self._terms(t, q, zeta)
+            R = self.rows(t, q, zeta, lambda_I, kin, terms)
+        except Exception as ex:  # noqa: BLE001 - never raise in the loop
+            return TorqueResult(tau=self.tau_prev.copy(), status=f"fallback:model_error:{type(ex).__name__}",
+                                ok=False, slack=nan2, iterations=0, solve_time_s=time.perf_counter() - t0,
+                                active=[], b_v=np.nan, b_d=np.nan, b_k=np.nan, xi=np.full(10, np.nan),
+                                residual=np.inf)
+        res = self._solve_rows(R)
+        res.solve_time_s = time.perf_counter() - t0
+        return res
+
+    def _solve_rows(self, R):
+        tau_des, a, l = R["tau_des"], R["a"], R["l"]
+        on = np.array([self.vel_on, self.en_on])
+        na = np.maximum(np.linalg.norm(a, axis=1), 1e-9)
+        an = a / na[:, None]
+        ln = np.where(on, l / na, -np.inf)
+        common = dict(b_v=float(R["b_v"]), b_d=float(R["b_d"]), b_k=float(R["b_k"]), xi=R["xi"],
+                      tau_des=tau_des, b_k_dot=R["b_k_dot"], e=R["e"])
+        if not (np.all(np.isfinite(an)) and np.all(np.isfinite(tau_des)) and not np.any(np.isnan(ln))):
+            tau = self._fallback_tau(R["h"], R["JtL"])
+            return TorqueResult(tau=tau, status="fallback:nonfinite_rows", ok=False, slack=np.full(2, np.nan),
+                                iterations=0, solve_time_s=0.0, active=[], residual=np.inf, **common)
+        try:
+            sol = self.qp.solve(tau_des, an, ln)
+            status = str(sol.info.status)
+            it = int(sol.info.iter)
+            x = sol.x
+        except Exception as ex:  # noqa: BLE001
+            status, it, x = f"osqp_exception:{type(ex).__name__}", 0, None
+        if x is None or not np.all(np.isfinite(x)) or status not in ("solved",):
+            tau = self._fallback_tau(R["h"], R["JtL"])
+            return TorqueResult(tau=tau, status=f"fallback:{status}", ok=False, slack=np.full(2, np.nan),
+                                iterations=it, solve_time_s=0.0, active=[], residual=np.inf, **common)
+        nz = self.qp.nz
+        z, s = x[:nz], np.maximum(x[nz:], 0.0)
+        tau = self.qp.G @ z
+        # re-check every row on tau (design.md 3.11)
+        margin_n = an @ tau - ln                       # normalised rows (-inf if off -> +inf margin)
+        viol = [0.0]
+        for j in range(2):
+            if on[j]:
+                viol.append(max(0.0, -(margin_n[j] + s[j])))
+        if self.qp.has_box:
+            viol.append(float(np.max(np.maximum(self.z_lo - z, 0.0))))
+            viol.append(float(np.max(np.maximum(z - self.z_hi, 0.0))))
+        residual = float(max(viol))
+        slack_phys = np.where(on, s * na, 0.0)
+        active = [ROW_NAMES[j] for j in range(2) if on[j] and margin_n[j] + s[j] < 1e-7]
+        if self.qp.has_box:
+            nb = int(np.sum((z - self.z_lo < 1e-7) | (self.z_hi - z < 1e-7)))
+            if nb:
+                active.append(f"actuator_box:{nb}")
+        row_margin = np.where(on, a @ tau - l, np.inf)
+        if residual > self.res_tol:
+            tau_f = self._fallback_tau(R["h"], R["JtL"])
+            return TorqueResult(tau=tau_f, status=f"fallback:residual {residual:.2e}", ok=False,
+                                slack=slack_phys, iterations=it, solve_time_s=0.0, active=active,
+                                residual=residual, row_margin=row_margin, **common)
+        self.tau_prev = tau.copy()
+        thrust = z[:8].copy() if self.act else None
+        st = "solved" if not np.any(slack_phys > 1e-7) else "solved_with_slack"
+        return TorqueResult(tau=tau, status=st, ok=True, slack=slack_phys, iterations=it, solve_time_s=0.0,
+                            active=active, residual=residual, thrust=thrust, row_margin=row_margin, **common)

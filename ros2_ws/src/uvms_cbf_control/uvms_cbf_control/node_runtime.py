@@ -1,0 +1,97 @@
+"""Shell-side helpers every node of the project uses (rclpy; no control math here).
+
+- ``run_node``: ``main()`` body with ``--help``, clean exit on Ctrl-C and SIGTERM (no traceback),
+  and an exit code of 2 with a one-line message when a parameter is invalid.
+- ``declare``: declare a parameter with a typed descriptor (description, range) and read it back.
+- ``Throttle``: at most one log line per key and period, with a count of what was suppressed.
+"""
+import sys
+import time
+
+import rclpy
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+
+
+class ParameterValueError(ValueError):
+    """A node parameter has a value outside its documented range or meaning."""
+
+
+def declare(node, name, default, description, *, low=None, high=None, read_only=True):
+    """Declare ``name`` with a descriptor and return its value, validated against [low, high]."""
+    descriptor = ParameterDescriptor(description=description, read_only=read_only)
+    if isinstance(default, bool):
+        pass
+    elif isinstance(default, int) and (low is not None or high is not None):
+        descriptor.integer_range = [IntegerRange(
+            from_value=int(low if low is not None else -2**31),
+            to_value=int(high if high is not None else 2**31 - 1), step=0)]
+    elif isinstance(default, float) and (low is not None or high is not None):
+        descriptor.floating_point_range = [FloatingPointRange(
+            from_value=float(low if low is not None else -1e300),
+            to_value=float(high if high is not None else 1e300), step=0.0)]
+    try:
+        value = node.declare_parameter(name, default, descriptor).value
+    except Exception as exc:  # rclpy raises several types for out-of-range / wrong-type overrides
+        raise ParameterValueError(f'parameter {name!r}: {exc}') from None
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if (low is not None and value < low) or (high is not None and value > high):
+            raise ParameterValueError(f'parameter {name!r} = {value} outside [{low}, {high}]')
+    return value
+
+
+class Throttle:
+    """Rate-limit repeated log messages: ``if throttle.ready('nan_wrench'): log(...)``."""
+
+    def __init__(self, period_s=2.0):
+        self.period_s = period_s
+        self._last = {}
+        self.suppressed = {}
+
+    def ready(self, key):
+        now = time.monotonic()
+        if now - self._last.get(key, -1e9) >= self.period_s:
+            self._last[key] = now
+            return True
+        self.suppressed[key] = self.suppressed.get(key, 0) + 1
+        return False
+
+
+def wants_help(argv):
+    """True if -h/--help appears before any --ros-args section."""
+    args = list(argv[1:])
+    if '--ros-args' in args:
+        args = args[:args.index('--ros-args')]
+    return '-h' in args or '--help' in args
+
+
+def run_node(node_factory, help_text, args=None):
+    """Create the node, spin it until Ctrl-C / SIGTERM / node.request_stop(), then clean up.
+
+    ``node_factory()`` builds the node (after rclpy.init). A node may define ``close()`` (called
+    before destroy) and ``exit_code`` (returned). Returns the process exit code.
+    """
+    argv = sys.argv if args is None else args
+    if wants_help(argv):
+        print(help_text)
+        return 0
+    rclpy.init(args=argv)
+    node = None
+    code = 0
+    try:
+        node = node_factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ParameterValueError as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            close = getattr(node, 'close', None)
+            if close is not None:
+                close()
+            code = code or getattr(node, 'exit_code', 0)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
