@@ -1,0 +1,84 @@
+"""Fixed-step UVMS plant: paper eq. eq4 with compliant contact and sea current, zero-order-hold tau.
+
+Integrators (see README for the measured cost):
+  'euler_si' (default): semi-implicit (symplectic) Lie-group Euler, ONE dynamics evaluation per step:
+        zeta_{k+1} = zeta_k + dt * FD(q_k, zeta_k, tau, lambda(q_k, zeta_k), v_c(t_k))
+        q_{k+1}    = q_k (+) dt * zeta_{k+1}   (exponential map on SE(3) x R^4)
+  'rk4': classical RK4 on the Lie group (stage configurations by the exponential map, increments combined in
+        the tangent space of q_k), four evaluations per step, for accuracy checks.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .current import no_current
+
+
+class Plant:
+    def __init__(self, model, contact=None, current=None, dt: float = 1e-3, q0=None, zeta0=None,
+                 method: str = 'euler_si', t0: float = 0.0):
+        if dt <= 0.0:
+            raise ValueError('dt must be > 0')
+        if method not in ('euler_si', 'rk4'):
+            raise ValueError(f'method must be euler_si or rk4, got {method!r}')
+        self.model = model
+        self.contact = contact
+        self.current = current if current is not None else no_current
+        self.dt = float(dt)
+        self.method = method
+        self.q = model.neutral() if q0 is None else np.array(q0, dtype=float)
+        self.q[3:7] /= np.linalg.norm(self.q[3:7])
+        self.zeta = np.zeros(10) if zeta0 is None else np.array(zeta0, dtype=float)
+        self.t = float(t0)
+        self.lambda_I = np.zeros(6)
+        self.f = 0.0
+        self.p_e_I = np.zeros(3)
+        self.R_IE = np.eye(3)
+        self._update_contact_state()
+
+    def _accel(self, q, zeta, tau, t):
+        """zeta_dot and the contact wrench at (q, zeta, t) (paper eq. eq4, delta = 0)."""
+        tm = self.model.terms(q, zeta, self.current(t))
+        rhs = tau - tm.c - tm.d - tm.g
+        lam = None
+        if self.contact is not None:
+            v_e_I = tm.J @ zeta
+            lam = self.contact.wrench_I(tm.p_e_I, v_e_I)
+            rhs = rhs - tm.J.T @ lam
+        return np.linalg.solve(tm.M, rhs), lam, tm
+
+    def _update_contact_state(self):
+        p, R = self.model.forward_kinematics(self.q)
+        self.p_e_I, self.R_IE = p, R
+        if self.contact is not None:
+            v = self.model.jacobian(self.q) @ self.zeta
+            self.lambda_I = self.contact.wrench_I(p, v)
+            self.f = float(self.contact.n_s_I @ self.lambda_I[:3])
+
+    def step(self, tau):
+        """Advance one dt with tau (10,) held constant. After the call, q, zeta, t, and lambda_I / f
+        (contact wrench / true normal force) refer to the new state at time t."""
+        tau = np.asarray(tau, dtype=float)
+        dt = self.dt
+        m = self.model
+        if self.method == 'euler_si':
+            a, lam, tm = self._accel(self.q, self.zeta, tau, self.t)
+            self.zeta = self.zeta + dt * a
+            self.q = m.integrate_configuration(self.q, self.zeta, dt)
+        else:
+            q0, z0, t0 = self.q, self.zeta, self.t
+            a1, _, _ = self._accel(q0, z0, tau, t0)
+            k1q, k1z = z0, a1
+            q2 = m.integrate_configuration(q0, 0.5 * dt * k1q, 1.0)
+            z2 = z0 + 0.5 * dt * k1z
+            a2, _, _ = self._accel(q2, z2, tau, t0 + 0.5 * dt)
+            q3 = m.integrate_configuration(q0, 0.5 * dt * z2, 1.0)
+            z3 = z0 + 0.5 * dt * a2
+            a3, _, _ = self._accel(q3, z3, tau, t0 + 0.5 * dt)
+            q4 = m.integrate_configuration(q0, dt * z3, 1.0)
+            z4 = z0 + dt * a3
+            a4, _, _ = self._accel(q4, z4, tau, t0 + dt)
+            self.zeta = z0 + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+            self.q = m.integrate_configuration(q0, (k1q + 2 * z2 + 2 * z3 + z4) / 6.0, dt)
+        self.t += dt
+        self._update_contact_state()
