@@ -1,0 +1,445 @@
+"""analyze BAG: safety / timing report (report.json) and figures of one recorded run.
+
+Definitions (all computed from the recording; no control math beyond these):
+  duration_s        sim-time span (header stamps) of /uvms/contact_true, /uvms/controller_status, /uvms/tau;
+                    duration_wall_s is the bag log-time span.
+  force_min_N/max_N ground-truth normal force f of /uvms/contact_true.
+  contact_lost      true if any /uvms/contact_true sample has in_contact false.
+  max_error_ratio   max over coordinates i and samples of e_i / e_upper_i (e_i >= 0) or -e_i / e_lower_i
+                    (e_i < 0), with -e_lower < e < e_upper the bounds carried by the status messages
+                    (primary source); where a status bound is not > 0 the scenario's bounds.M_lo / M_hi are
+                    used. Taken over /uvms/controller_status and, when recorded, /uvms/kinematic_status.
+                    < 1 means strictly inside.
+  max_xi            max |xi_i| of /uvms/controller_status (normalised velocity error, < 1 inside).
+  min_barrier       smallest raw b_i of the status messages.
+  qp_solves         number of /uvms/controller_status cycles; qp_infeasible: cycles with qp_ok false.
+  slack_max         largest |slack| of any CBF row in any cycle (0 when no slack was used).
+  qp_solve_us_*     percentiles of controller_status.solve_time in microseconds.
+  tau_*             from /uvms/tau header stamps (sim time); *_wall: same from bag log times.
+  e2e_latency_ms_*  tau log time minus log time of the /uvms/wrench message whose header.stamp equals
+                    tau.source_stamp (exact match in ns); unmatched tau messages are counted.
+  safe              contact never lost AND f_min <= f <= f_max (scenario.yaml) AND max_error_ratio < 1
+                    AND max_xi < 1 AND min_barrier >= 0 AND slack_max <= SLACK_TOL AND qp_infeasible == 0.
+                    An unknown quantity (no scenario f_min/f_max, NaN values) makes the run NOT safe;
+                    unsafe_reasons says why.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .bagio import BagError, open_bag, read_scenario
+
+SLACK_TOL = 1e-9
+REQUIRED_TOPICS = ("/uvms/tau", "/uvms/controller_status", "/uvms/contact_true", "/uvms/wrench")
+OPTIONAL_TOPICS = ("/uvms/kinematic_status", "/uvms/zeta_r", "/uvms/odom", "/uvms/joint_states",
+                   "/uvms/sim_status", "/clock")
+ERROR_NAMES = ("f", "y", "z", "o1", "o2", "o3")
+FIGURES = ("fig2_force.png", "fig3_errors.png", "fig4_velocity_errors.png", "barriers.png",
+           "qp_solve_time_hist.png", "tau_period_hist.png")
+
+
+# ------------------------------------------------------------------------------------- scenario
+
+def scenario_get(sc: dict, *keys, default=None):
+    """First present value among dotted keys (schema not final: several spellings accepted)."""
+    for key in keys:
+        cur = sc
+        ok = True
+        for k in key.split("."):
+            if isinstance(cur, dict) and k in cur:
+                cur = cur[k]
+            else:
+                ok = False
+                break
+        if ok and cur is not None:
+            return cur
+    return default
+
+
+def scenario_params(sc: dict) -> dict:
+    """Scenario parameters the analysis uses, each None when absent or malformed."""
+    def num(v):
+        try:
+            return float(v)
+        except (TypeError, ValueError):
+            return None
+
+    def vec(v, n):
+        if v is None:
+            return None
+        try:
+            a = np.asarray(v, dtype=float).ravel()
+        except (TypeError, ValueError):
+            return None
+        if a.size == 1:
+            return np.full(n, float(a[0]))
+        return a if a.size == n else None
+
+    return {
+        "name": scenario_get(sc, "name", "scenario.name", "scenario"),
+        "f_d": num(scenario_get(sc, "force.f_d", "f_d", "force.f_desired")),
+        "f_min": num(scenario_get(sc, "force.f_min", "f_min", "force.f_lo")),
+        "f_max": num(scenario_get(sc, "force.f_max", "f_max", "force.f_hi")),
+        "M_lo": vec(scenario_get(sc, "bounds.M_lo", "bounds.Mlo", "M_lo", "Mlo"), 6),
+        "M_hi": vec(scenario_get(sc, "bounds.M_hi", "bounds.Mhi", "M_hi", "Mhi"), 6),
+        "rho": vec(scenario_get(sc, "dynamic.rho", "rho"), 10),
+    }
+
+
+# ------------------------------------------------------------------------- pure computations
+
+def percentile(x, q):
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    return float(np.percentile(x, q)) if x.size else None
+
+
+def finite_or_none(v):
+    if v is None:
+        return None
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    v = float(v)
+    return v if np.isfinite(v) else None
+
+
+def effective_bounds(e_lower, e_upper, M_lo=None, M_hi=None):
+    """Status bounds, with the scenario's where a status bound is not > 0 (or not finite)."""
+    lo = np.array(e_lower, dtype=float, copy=True)
+    hi = np.array(e_upper, dtype=float, copy=True)
+    if M_lo is not None:
+        bad = ~(np.isfinite(lo) & (lo > 0))
+        lo[bad] = np.broadcast_to(M_lo, lo.shape)[bad]
+    if M_hi is not None:
+        bad = ~(np.isfinite(hi) & (hi > 0))
+        hi[bad] = np.broadcast_to(M_hi, hi.shape)[bad]
+    return lo, hi
+
+
+def error_ratio(e, e_lower, e_upper):
+    """e_i / e_upper_i where e_i >= 0, -e_i / e_lower_i where e_i < 0 (elementwise, same shape as e).
+
+    A bound that is not > 0 gives inf for a non-zero error on its side (0 for e_i == 0).
+    """
+    e = np.asarray(e, dtype=float)
+    bound = np.where(e >= 0, np.asarray(e_upper, float), np.asarray(e_lower, float))
+    mag = np.abs(e)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(bound > 0, mag / np.where(bound > 0, bound, 1.0), np.where(mag > 0, np.inf, 0.0))
+    return np.where(np.isnan(e), np.nan, r)
+
+
+def period_stats(t_ns):
+    """Rate and period statistics of a stamp series (ns): rate_hz, period_ms_p50/p99, max_gap_ms."""
+    t = np.asarray(t_ns, dtype=np.int64)
+    if t.size < 2:
+        return {"rate_hz": None, "period_ms_p50": None, "period_ms_p99": None, "max_gap_ms": None}
+    d_ms = np.diff(t).astype(float) * 1e-6
+    span_s = (t[-1] - t[0]) * 1e-9
+    return {
+        "rate_hz": (t.size - 1) / span_s if span_s > 0 else None,
+        "period_ms_p50": percentile(d_ms, 50),
+        "period_ms_p99": percentile(d_ms, 99),
+        "max_gap_ms": float(np.max(d_ms)),
+    }
+
+
+def e2e_latencies_ms(tau_source_ns, tau_log_ns, wrench_stamp_ns, wrench_log_ns):
+    """(latencies ms of matched tau, number of unmatched tau). Match: wrench.header.stamp == source_stamp.
+
+    With duplicate wrench stamps the earliest log time is used.
+    """
+    first_log = {}
+    for s, lg in zip(np.asarray(wrench_stamp_ns).tolist(), np.asarray(wrench_log_ns).tolist()):
+        if s not in first_log or lg < first_log[s]:
+            first_log[s] = lg
+    lat, unmatched = [], 0
+    for s, lg in zip(np.asarray(tau_source_ns).tolist(), np.asarray(tau_log_ns).tolist()):
+        w = first_log.get(s)
+        if w is None:
+            unmatched += 1
+        else:
+            lat.append((lg - w) * 1e-6)
+    return np.asarray(lat, dtype=float), unmatched
+
+
+def safety_verdict(rep: dict) -> tuple[bool, list]:
+    """(safe, reasons) from report values; unknown (None) values count as not safe."""
+    reasons = []
+
+    def need(key, ok, text):
+        v = rep.get(key)
+        if v is None:
+            reasons.append(f"{key} unknown")
+        elif not ok(v):
+            reasons.append(text.format(v=v))
+
+    need("contact_lost", lambda v: not v, "contact_lost: in_contact false in " + str(rep.get("contact_lost_samples")) + " sample(s)")
+    fmin, fmax = rep.get("f_min_N"), rep.get("f_max_N")
+    if fmin is None or fmax is None:
+        reasons.append("force limits f_min/f_max unknown (scenario.yaml lacks force.f_min/f_max)")
+    else:
+        need("force_min_N", lambda v: v >= fmin, "force_min_N {v:.6g} < f_min " + f"{fmin:g}")
+        need("force_max_N", lambda v: v <= fmax, "force_max_N {v:.6g} > f_max " + f"{fmax:g}")
+    need("max_error_ratio", lambda v: v < 1.0, "max_error_ratio {v:.6g} >= 1 (error left its bound)")
+    need("max_xi", lambda v: v < 1.0, "max_xi {v:.6g} >= 1 (velocity error left rho)")
+    need("min_barrier", lambda v: v >= 0.0, "min_barrier {v:.6g} < 0")
+    need("slack_max", lambda v: v <= SLACK_TOL, "slack_max {v:.3g} > " + f"{SLACK_TOL:g} (CBF row relaxed)")
+    need("qp_infeasible", lambda v: v == 0, "qp_infeasible = {v} cycles with qp_ok false")
+    return (not reasons), reasons
+
+
+def compute_report(a: dict, params: dict, meta: dict) -> dict:
+    """Report dict from extracted arrays `a` (see extract()), scenario params and bag meta. Pure."""
+    rep: dict = {"scenario": params.get("name") or meta.get("bag_name"), "bag": meta.get("bag_path")}
+    c, cs, tau, w = a["contact"], a["cs"], a["tau"], a["wrench"]
+    ks = a.get("ks")
+
+    stamps = [x["stamp_ns"] for x in (c, cs, tau) if len(x["stamp_ns"])]
+    t_first = min(int(s[0]) for s in stamps)
+    t_last = max(int(s[-1]) for s in stamps)
+    rep["duration_s"] = (t_last - t_first) * 1e-9
+    rep["duration_wall_s"] = meta.get("duration_wall_s")
+
+    f = c["f"]
+    rep["force_min_N"] = float(np.min(f))
+    rep["force_max_N"] = float(np.max(f))
+    rep["contact_lost"] = bool(not np.all(c["in_contact"]))
+    rep["contact_lost_samples"] = int(np.count_nonzero(~c["in_contact"]))
+    rep["f_d_N"] = params.get("f_d")
+    rep["f_min_N"] = params.get("f_min")
+    rep["f_max_N"] = params.get("f_max")
+    if ks is not None and len(ks["f_measured"]):
+        rep["force_measured_min_N"] = float(np.nanmin(ks["f_measured"]))
+        rep["force_measured_max_N"] = float(np.nanmax(ks["f_measured"]))
+
+    # errors vs bounds (status messages primary, scenario where the status has no valid bound)
+    ratios, barriers = [], []
+    for src in (cs, ks):
+        if src is None or not len(src["e"]):
+            continue
+        lo, hi = effective_bounds(src["e_lower"], src["e_upper"], params.get("M_lo"), params.get("M_hi"))
+        ratios.append(error_ratio(src["e"], lo, hi))
+        barriers.append(src["b"])
+    r = np.vstack(ratios)
+    rep["max_error_ratio"] = float(np.max(r))
+    per = np.max(r, axis=0)
+    rep["max_error_ratio_per_coord"] = {n: finite_or_none(v) for n, v in zip(ERROR_NAMES, per)}
+    rep["min_barrier"] = float(np.min(np.vstack(barriers)))
+
+    xi = cs["xi"]
+    rep["max_xi"] = float(np.nanmax(np.abs(xi))) if xi.size and np.any(np.isfinite(xi)) else None
+    rep["qp_solves"] = int(len(cs["qp_ok"]))
+    rep["qp_infeasible"] = int(np.count_nonzero(~cs["qp_ok"]))
+    sl = cs["slack"]
+    rep["slack_max"] = float(np.nanmax(np.abs(sl))) if sl.size and np.any(np.isfinite(sl)) else 0.0
+    rep["slack_cycles"] = (int(np.count_nonzero(np.any(np.nan_to_num(np.abs(sl)) > SLACK_TOL, axis=1)))
+                           if sl.ndim == 2 and sl.size else 0)
+    rep["residual_max"] = float(np.nanmax(cs["residual"])) if len(cs["residual"]) else None
+    rep["controller_inputs_bad"] = int(np.count_nonzero(~cs["inputs_ok"]))
+    solve_us = cs["solve_time"] * 1e6
+    rep["qp_solve_us_p50"] = percentile(solve_us, 50)
+    rep["qp_solve_us_p99"] = percentile(solve_us, 99)
+    rep["qp_solve_us_max"] = float(np.max(solve_us)) if solve_us.size else None
+
+    sim = period_stats(tau["stamp_ns"])
+    wall = period_stats(tau["log_ns"])
+    rep["tau_rate_hz"] = sim["rate_hz"]
+    rep["tau_period_ms_p50"] = sim["period_ms_p50"]
+    rep["tau_period_ms_p99"] = sim["period_ms_p99"]
+    rep["tau_max_gap_ms"] = sim["max_gap_ms"]
+    rep["tau_rate_hz_wall"] = wall["rate_hz"]
+    rep["tau_period_ms_p50_wall"] = wall["period_ms_p50"]
+    rep["tau_period_ms_p99_wall"] = wall["period_ms_p99"]
+    rep["tau_max_gap_ms_wall"] = wall["max_gap_ms"]
+
+    lat, unmatched = e2e_latencies_ms(tau["source_ns"], tau["log_ns"], w["stamp_ns"], w["log_ns"])
+    rep["e2e_latency_ms_p50"] = percentile(lat, 50)
+    rep["e2e_latency_ms_p99"] = percentile(lat, 99)
+    rep["e2e_latency_ms_max"] = float(np.max(lat)) if lat.size else None
+    rep["e2e_latency_matched"] = int(lat.size)
+    rep["e2e_latency_unmatched"] = int(unmatched)
+
+    rep["message_counts"] = dict(sorted(meta.get("message_counts", {}).items()))
+    for k in list(rep):
+        if k != "message_counts" and not isinstance(rep[k], (dict, str, type(None))):
+            rep[k] = finite_or_none(rep[k])
+    rep["safe"], rep["unsafe_reasons"] = safety_verdict(rep)
+    rep["slack_tolerance"] = SLACK_TOL
+    rep["warnings"] = list(meta.get("warnings", []))
+    return rep
+
+
+# -------------------------------------------------------------------------------------- I/O
+
+def extract(bag) -> dict:
+    """Read the bag into plain numpy arrays (dict of dicts) used by compute_report and the plots."""
+    data = bag.read(REQUIRED_TOPICS + ("/uvms/kinematic_status",))
+    c, cs = data["/uvms/contact_true"], data["/uvms/controller_status"]
+    tau, w = data["/uvms/tau"], data["/uvms/wrench"]
+    out = {
+        "contact": {"stamp_ns": c.stamp_ns, "log_ns": c.log_ns, "f": c.field("f"),
+                    "in_contact": c.field("in_contact", bool)},
+        "cs": {"stamp_ns": cs.stamp_ns, "log_ns": cs.log_ns, "e": cs.field("e"),
+               "e_lower": cs.field("e_lower"), "e_upper": cs.field("e_upper"), "b": cs.field("b"),
+               "b_k": cs.field("b_k"), "b_d": cs.field("b_d"), "b_v": cs.field("b_v"),
+               "xi": cs.field("xi"), "qp_ok": cs.field("qp_ok", bool), "slack": cs.field("slack"),
+               "residual": cs.field("residual"), "solve_time": cs.field("solve_time"),
+               "inputs_ok": cs.field("inputs_ok", bool)},
+        "tau": {"stamp_ns": tau.stamp_ns, "log_ns": tau.log_ns,
+                "source_ns": np.asarray([m.source_stamp.sec * 1_000_000_000 + m.source_stamp.nanosec
+                                         for m in tau.msgs], dtype=np.int64),
+                "tau": tau.field("tau")},
+        "wrench": {"stamp_ns": w.stamp_ns, "log_ns": w.log_ns,
+                   "force": np.column_stack([w.field("wrench.force.x"), w.field("wrench.force.y"),
+                                             w.field("wrench.force.z")])},
+        "ks": None,
+    }
+    ks = data.get("/uvms/kinematic_status")
+    if ks is not None and len(ks):
+        out["ks"] = {"stamp_ns": ks.stamp_ns, "log_ns": ks.log_ns, "e": ks.field("e"),
+                     "e_lower": ks.field("e_lower"), "e_upper": ks.field("e_upper"), "b": ks.field("b"),
+                     "b_scaled": ks.field("b_scaled"), "b_k": ks.field("b_k"),
+                     "f_measured": ks.field("f_measured"), "f_desired": ks.field("f_desired")}
+    return out
+
+
+def load_run(bag_path):
+    """Open, validate and extract a bag: (arrays, params, report). Raises BagError."""
+    bag_path = Path(bag_path)
+    with open_bag(bag_path, required=REQUIRED_TOPICS) as bag:
+        arrays = extract(bag)
+        sc, warn = read_scenario(bag_path)
+        meta = {"bag_name": bag_path.resolve().name, "bag_path": str(bag_path.resolve()),
+                "duration_wall_s": bag.duration_wall_s, "message_counts": dict(bag.topic_counts),
+                "warnings": [warn] if warn else []}
+    params = scenario_params(sc)
+    report = compute_report(arrays, params, meta)
+    return arrays, params, report
+
+
+def atomic_write(out_dir: Path, writer) -> list:
+    """Call writer(tmp_dir) to create files, then move them into out_dir; nothing is left on error.
+
+    If out_dir does not exist the whole temp dir is renamed to it; otherwise each file is moved with
+    os.replace (atomic per file), after all of them were written successfully.
+    """
+    out_dir = Path(out_dir)
+    parent = out_dir.parent if not out_dir.exists() else out_dir
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".uvms-analysis-", dir=parent))
+    try:
+        writer(tmp)
+        names = sorted(p.name for p in tmp.iterdir())
+        if not out_dir.exists():
+            os.rename(tmp, out_dir)
+        else:
+            for n in names:
+                os.replace(tmp / n, out_dir / n)
+            tmp.rmdir()
+        return [out_dir / n for n in names]
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def write_report_json(path: Path, report: dict) -> None:
+    path.write_text(json.dumps(report, indent=2, sort_keys=False, allow_nan=False) + "\n")
+
+
+SUMMARY_ROWS = (
+    ("duration_s", "s", None), ("force_min_N", "N", "f_min"), ("force_max_N", "N", "f_max"),
+    ("contact_lost", "", "== false"), ("max_error_ratio", "", "< 1"), ("max_xi", "", "< 1"),
+    ("min_barrier", "", ">= 0"), ("slack_max", "", f"<= {SLACK_TOL:g}"), ("qp_solves", "", None),
+    ("qp_infeasible", "", "== 0"), ("qp_solve_us_p50", "us", None), ("qp_solve_us_p99", "us", None),
+    ("tau_rate_hz", "Hz", None), ("tau_period_ms_p99", "ms", None), ("tau_max_gap_ms", "ms", None),
+    ("tau_max_gap_ms_wall", "ms", None), ("e2e_latency_ms_p50", "ms", None), ("e2e_latency_ms_p99", "ms", None),
+)
+
+
+def fmt_value(v) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def summary_text(rep: dict) -> str:
+    lines = [f"scenario: {rep.get('scenario')}   bag: {rep.get('bag')}"]
+    w = max(len(k) for k, _, _ in SUMMARY_ROWS)
+    lines.append(f"{'key':<{w}}  {'value':>14}  {'unit':<4}  criterion")
+    lines.append("-" * (w + 40))
+    for k, unit, crit in SUMMARY_ROWS:
+        if crit == "f_min":
+            crit = f">= f_min = {fmt_value(rep.get('f_min_N'))}"
+        elif crit == "f_max":
+            crit = f"<= f_max = {fmt_value(rep.get('f_max_N'))}"
+        lines.append(f"{k:<{w}}  {fmt_value(rep.get(k)):>14}  {unit:<4}  {crit or ''}")
+    for wmsg in rep.get("warnings", []):
+        lines.append(f"warning: {wmsg}")
+    if rep.get("safe"):
+        lines.append("VERDICT: SAFE")
+    else:
+        lines.append("VERDICT: UNSAFE (" + "; ".join(rep.get("unsafe_reasons", [])) + ")")
+    return "\n".join(lines)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="analyze",
+        description="Analyse one recorded UVMS run (rosbag2 MCAP directory): writes report.json "
+                    "(force range, contact, error/bound ratios, xi, barriers, QP status and timing, tau "
+                    "rate and gaps, end-to-end latency, SAFE verdict) and PNG figures (paper Figs 2-4, "
+                    "barriers, QP solve time and tau period histograms), and prints a summary table.",
+        epilog="examples:\n  analyze bags/20250101-120000_paper\n"
+               "  analyze bags/run --out /tmp/run_report --no-plots\n  analyze bags/run --quiet && echo safe\n"
+               "exit codes: 0 analysed (SAFE or UNSAFE; 3 for UNSAFE with --fail-unsafe), "
+               "1 unreadable bag (BagError), 2 bad usage",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("bag", metavar="BAG", help="rosbag2 directory (metadata.yaml + .mcap + scenario.yaml)")
+    p.add_argument("--out", metavar="DIR", default=None, help="output directory (default: the bag directory)")
+    p.add_argument("--no-plots", action="store_true", help="write report.json only")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    p.add_argument("--fail-unsafe", action="store_true", help="exit with code 3 when the verdict is UNSAFE")
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        arrays, params, report = load_run(args.bag)
+        out_dir = Path(args.out) if args.out else Path(args.bag)
+
+        def writer(tmp: Path):
+            write_report_json(tmp / "report.json", report)
+            if not args.no_plots:
+                from . import plots
+                plots.write_run_figures(tmp, arrays, params, report)
+
+        atomic_write(out_dir, writer)
+    except BagError as exc:
+        print(f"analyze: error: {exc}", file=sys.stderr)
+        return 1
+    if not args.quiet:
+        print(summary_text(report))
+        print(f"wrote {out_dir / 'report.json'}" + ("" if args.no_plots else f" and {len(FIGURES)} figures"))
+    return 3 if (args.fail_unsafe and not report["safe"]) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

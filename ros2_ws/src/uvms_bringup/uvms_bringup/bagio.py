@@ -1,0 +1,327 @@
+"""Reading rosbag2 MCAP recordings of the UVMS graph into numpy arrays (rosbags, no rclpy).
+
+One entry point for every analysis tool:
+
+    bag = open_bag(path, required=("/uvms/tau", ...))   # validates, raises BagError
+    data = bag.read(["/uvms/tau", "/uvms/controller_status"])   # {topic: TopicData}
+    data["/uvms/tau"].stamp_s, .log_s, .msgs
+
+Times: every TopicData holds both the header stamp (``stamp_ns``: the time the publisher put in the
+message, sim time when ``use_sim_time``) and the bag log time (``log_ns``: when the recorder received
+it, wall time). /clock has no header; its ``stamp_ns`` is ``clock.clock``. Messages without either get
+``stamp_ns`` = ``log_ns``.
+
+Message types: standard types come from the rosbags ROS 2 Jazzy store; uvms_msgs types are taken from
+the definitions embedded in the bag (so old bags stay readable after a .msg change) and, for any type the
+bag does not describe, from the uvms_msgs .msg files (ament index share dir, else the source tree).
+
+Errors: everything that makes a bag unusable raises BagError with a message naming the path and what
+is wrong (not a directory, no metadata.yaml, truncated/corrupt MCAP, zero messages, missing topics).
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+
+PLANT_TOPICS = ("/clock", "/uvms/odom", "/uvms/joint_states", "/uvms/wrench", "/uvms/contact_true")
+
+TOPIC_TYPES = {
+    "/clock": "rosgraph_msgs/msg/Clock",
+    "/uvms/joint_states": "sensor_msgs/msg/JointState",
+    "/uvms/odom": "nav_msgs/msg/Odometry",
+    "/uvms/wrench": "geometry_msgs/msg/WrenchStamped",
+    "/uvms/contact_true": "uvms_msgs/msg/ContactState",
+    "/uvms/sim_status": "uvms_msgs/msg/SimStatus",
+    "/uvms/zeta_r": "uvms_msgs/msg/ReferenceVelocity",
+    "/uvms/kinematic_status": "uvms_msgs/msg/KinematicStatus",
+    "/uvms/tau": "uvms_msgs/msg/GeneralizedForce",
+    "/uvms/controller_status": "uvms_msgs/msg/ControllerStatus",
+}
+
+
+class BagError(Exception):
+    """A recording that cannot be analysed; the message names the bag and what is wrong."""
+
+
+# --------------------------------------------------------------------------------------------- types
+
+def uvms_msg_dir() -> Path:
+    """Directory holding uvms_msgs/msg/*.msg: ament index share dir, else the source tree."""
+    candidates = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        candidates.append(Path(get_package_share_directory("uvms_msgs")) / "msg")
+    except Exception:  # package not found / ament_index not importable
+        pass
+    root = os.environ.get("UVMS_REPO_ROOT")
+    if root:
+        candidates.append(Path(root) / "ros2_ws" / "src" / "uvms_msgs" / "msg")
+    # source layout: ros2_ws/src/uvms_bringup/uvms_bringup/bagio.py -> ros2_ws/src/uvms_msgs/msg
+    candidates.append(Path(__file__).resolve().parents[2] / "uvms_msgs" / "msg")
+    for c in candidates:
+        if c.is_dir() and any(c.glob("*.msg")):
+            return c
+    raise BagError("cannot find the uvms_msgs message definitions (*.msg); looked in: "
+                   + ", ".join(str(c) for c in candidates))
+
+
+def uvms_types_from_files(msg_dir: Path | None = None) -> dict:
+    """rosbags Typesdict of every uvms_msgs/msg/*.msg."""
+    from rosbags.typesys import get_types_from_msg
+    msg_dir = msg_dir or uvms_msg_dir()
+    types: dict = {}
+    for f in sorted(Path(msg_dir).glob("*.msg")):
+        types.update(get_types_from_msg(f.read_text(), f"uvms_msgs/msg/{f.stem}"))
+    return {k: v for k, v in types.items() if k.startswith("uvms_msgs/")}
+
+
+def make_typestore(extra: dict | None = None):
+    """ROS 2 Jazzy typestore with the uvms_msgs types registered (extra overrides the .msg files)."""
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    types = {}
+    try:
+        types.update(uvms_types_from_files())
+    except BagError:
+        if not extra:
+            raise
+    types.update(extra or {})
+    ts.register(types)
+    return ts
+
+
+# ---------------------------------------------------------------------------------------- reading
+
+@dataclass
+class TopicData:
+    """Messages of one topic in log-time order, with both time bases."""
+    topic: str
+    msgtype: str
+    log_ns: np.ndarray            # int64, bag log time (recorder receive time, wall clock)
+    stamp_ns: np.ndarray          # int64, header.stamp (or clock.clock for /clock)
+    msgs: list = field(repr=False)
+
+    def __len__(self) -> int:
+        return len(self.msgs)
+
+    @property
+    def log_s(self) -> np.ndarray:
+        return self.log_ns.astype(np.float64) * 1e-9
+
+    @property
+    def stamp_s(self) -> np.ndarray:
+        return self.stamp_ns.astype(np.float64) * 1e-9
+
+    def field(self, path: str, dtype=np.float64) -> np.ndarray:
+        """Stack attribute `path` (dotted, e.g. 'wrench.force.x') of every message into an array.
+
+        Fixed-size arrays give shape (N, k); variable-length arrays of unequal length are padded with NaN.
+        """
+        vals = [_getattr_path(m, path) for m in self.msgs]
+        if not vals:
+            return np.zeros((0,), dtype=dtype)
+        if isinstance(vals[0], (np.ndarray, list, tuple)):
+            rows = [np.asarray(v, dtype=dtype).ravel() for v in vals]
+            width = max((r.size for r in rows), default=0)
+            if all(r.size == width for r in rows):
+                return np.vstack(rows) if width else np.zeros((len(rows), 0), dtype=dtype)
+            out = np.full((len(rows), width), np.nan, dtype=np.float64)
+            for i, r in enumerate(rows):
+                out[i, :r.size] = r
+            return out
+        return np.asarray(vals, dtype=dtype)
+
+    def strings(self, path: str) -> list:
+        return [_getattr_path(m, path) for m in self.msgs]
+
+
+def _getattr_path(obj, path: str):
+    for p in path.split("."):
+        obj = getattr(obj, p)
+    return obj
+
+
+def time_to_ns(t) -> int:
+    """builtin_interfaces/Time -> int nanoseconds."""
+    return int(t.sec) * 1_000_000_000 + int(t.nanosec)
+
+
+def _stamp_of(msg, log_ns: int) -> int:
+    h = getattr(msg, "header", None)
+    if h is not None and hasattr(h, "stamp"):
+        return time_to_ns(h.stamp)
+    c = getattr(msg, "clock", None)
+    if c is not None and hasattr(c, "sec"):
+        return time_to_ns(c)
+    return log_ns
+
+
+class Bag:
+    """An opened, validated rosbag2 directory. Use open_bag()."""
+
+    def __init__(self, path: Path, reader, typestore, topic_counts: dict, topic_types: dict,
+                 start_ns: int, end_ns: int):
+        self.path = path
+        self._reader = reader
+        self.typestore = typestore
+        self.topic_counts = topic_counts      # {topic: message count} (from the bag index)
+        self.topic_types = topic_types        # {topic: msgtype}
+        self.start_ns = start_ns
+        self.end_ns = end_ns
+
+    @property
+    def duration_wall_s(self) -> float:
+        return (self.end_ns - self.start_ns) * 1e-9
+
+    @property
+    def scenario_path(self) -> Path:
+        return self.path / "scenario.yaml"
+
+    def has(self, topic: str) -> bool:
+        return self.topic_counts.get(topic, 0) > 0
+
+    def read(self, topics: Iterable[str]) -> dict:
+        """{topic: TopicData} for each requested topic present in the bag (absent topics are skipped)."""
+        topics = [t for t in topics if t in self.topic_types]
+        conns = [c for c in self._reader.connections if c.topic in topics]
+        buf = {t: ([], [], []) for t in topics}
+        try:
+            for conn, log_ns, raw in self._reader.messages(connections=conns):
+                msg = self.typestore.deserialize_cdr(raw, conn.msgtype)
+                lg, st, ms = buf[conn.topic]
+                lg.append(int(log_ns))
+                st.append(_stamp_of(msg, int(log_ns)))
+                ms.append(msg)
+        except BagError:
+            raise
+        except Exception as exc:  # corrupt chunk, CDR mismatch, truncated data
+            raise BagError(f"{self.path}: cannot read messages ({type(exc).__name__}: {exc}); "
+                           "the recording is corrupt or cut short") from exc
+        out = {}
+        for t, (lg, st, ms) in buf.items():
+            lg_a = np.asarray(lg, dtype=np.int64)
+            order = np.argsort(lg_a, kind="stable")
+            out[t] = TopicData(t, self.topic_types[t], lg_a[order], np.asarray(st, dtype=np.int64)[order],
+                               [ms[i] for i in order])
+        return out
+
+    def iter_raw(self, topics: Sequence[str]):
+        """Yield (topic, msgtype, log_ns, raw_cdr_bytes) in log-time order (for replay)."""
+        conns = [c for c in self._reader.connections if c.topic in topics]
+        try:
+            for conn, log_ns, raw in self._reader.messages(connections=conns):
+                yield conn.topic, conn.msgtype, int(log_ns), bytes(raw)
+        except Exception as exc:
+            raise BagError(f"{self.path}: cannot read messages ({type(exc).__name__}: {exc}); "
+                           "the recording is corrupt or cut short") from exc
+
+    def close(self) -> None:
+        try:
+            self._reader.close()
+        except Exception:
+            pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _check_directory(path: Path) -> None:
+    if not path.exists():
+        raise BagError(f"{path}: no such file or directory")
+    if not path.is_dir():
+        hint = " (pass the bag directory, not the .mcap file inside it)" if path.suffix == ".mcap" else ""
+        raise BagError(f"{path}: not a rosbag2 directory{hint}")
+    meta = path / "metadata.yaml"
+    mcaps = sorted(p.name for p in path.glob("*.mcap"))
+    if not meta.is_file():
+        if mcaps:
+            raise BagError(f"{path}: metadata.yaml is missing (found {', '.join(mcaps)}): the bag was cut short "
+                           "or the recorder did not finish; rosbag2 writes metadata.yaml when recording stops "
+                           "(`ros2 bag reindex` can rebuild it)")
+        raise BagError(f"{path}: not a rosbag2 directory (no metadata.yaml and no .mcap file)")
+
+
+def _bag_msgdef_types(reader) -> dict:
+    """uvms_msgs types from the message definitions embedded in the bag (may be empty)."""
+    from rosbags.typesys import get_types_from_msg
+    types: dict = {}
+    for c in reader.connections:
+        if not c.msgtype.startswith("uvms_msgs/"):
+            continue
+        md = getattr(c, "msgdef", None)
+        data = getattr(md, "data", None) if md is not None else None
+        if not data:
+            continue
+        fmt = str(getattr(md, "format", "MSG"))
+        if "IDL" in fmt.upper():
+            continue
+        try:
+            t = get_types_from_msg(data, c.msgtype)
+        except Exception:
+            continue
+        types.update({k: v for k, v in t.items() if k.startswith("uvms_msgs/")})
+    return types
+
+
+def open_bag(path, required: Sequence[str] = ()) -> Bag:
+    """Open and validate a rosbag2 MCAP directory; raise BagError naming what is wrong.
+
+    required: topics that must be present with at least one message; all missing ones are named.
+    """
+    from rosbags.rosbag2 import Reader
+    path = Path(path)
+    _check_directory(path)
+    reader = Reader(path)
+    try:
+        reader.open()
+    except Exception as exc:
+        msg = str(exc)
+        low = msg.lower()
+        if "magic" in low or "footer" in low or "summary" in low or "truncat" in low or "unexpected end" in low:
+            raise BagError(f"{path}: the MCAP file is truncated or corrupt ({msg}): no valid footer/summary, "
+                           "the recording was cut short") from exc
+        raise BagError(f"{path}: cannot open the bag ({type(exc).__name__}: {msg})") from exc
+    try:
+        counts = {t: int(info.msgcount) for t, info in reader.topics.items()}
+        types = {t: info.msgtype for t, info in reader.topics.items()}
+        total = sum(counts.values())
+        if total == 0 or reader.message_count == 0:
+            raise BagError(f"{path}: the bag holds zero messages (recording cut short or nothing was published)")
+        missing = [t for t in required if counts.get(t, 0) == 0]
+        if missing:
+            present = ", ".join(f"{t} ({n})" for t, n in sorted(counts.items())) or "none"
+            raise BagError(f"{path}: missing required topic(s): {', '.join(missing)}; present: {present}")
+        wrong = [f"{t} is {types[t]}, expected {TOPIC_TYPES[t]}" for t in required
+                 if t in TOPIC_TYPES and types.get(t) != TOPIC_TYPES[t]]
+        if wrong:
+            raise BagError(f"{path}: wrong message type: " + "; ".join(wrong))
+        typestore = make_typestore(_bag_msgdef_types(reader))
+        return Bag(path, reader, typestore, counts, types, int(reader.start_time), int(reader.end_time))
+    except BagError:
+        reader.close()
+        raise
+    except Exception as exc:
+        reader.close()
+        raise BagError(f"{path}: cannot open the bag ({type(exc).__name__}: {exc})") from exc
+
+
+def read_scenario(bag_dir) -> tuple[dict, str | None]:
+    """Load scenario.yaml from the bag dir defensively: (dict, warning or None). Never raises."""
+    p = Path(bag_dir) / "scenario.yaml"
+    if not p.is_file():
+        return {}, f"{p} not found: scenario parameters unknown, bounds taken from the status messages only"
+    try:
+        import yaml
+        d = yaml.safe_load(p.read_text())
+    except Exception as exc:
+        return {}, f"{p}: cannot parse ({exc})"
+    if not isinstance(d, dict):
+        return {}, f"{p}: not a mapping"
+    return d, None
