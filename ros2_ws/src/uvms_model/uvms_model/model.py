@@ -195,6 +195,15 @@ class UVMSModel:
 
         v = params.vehicle
         self.M_A_diag = v.added_mass.copy() if added_mass else np.zeros(6)
+        # Vehicle added mass: diagonal in body-twist coordinates = Pinocchio 'armature' of the free-flyer
+        # DOFs (crba adds it to diag(M), aba inverts the full M): exact, and keeps aba O(n) on the hot path.
+        arm_v = np.zeros(NV)
+        arm_v[:6] = self.M_A_diag
+        self.pmodel.armature = arm_v
+        self.pdata = self.pmodel.createData()
+        self.adata = self.pmodel.createData()     # separate data for aba (does not clobber pdata.J)
+        self._il = np.tril_indices(NV, -1)
+        self._MA_list = self.M_A_diag.tolist()
         self.D_lin = v.linear_damping.copy() if damping else np.zeros(6)
         self.D_quad = v.quadratic_damping.copy() if damping else np.zeros(6)
         # link drag: per-axis 0.5 rho Cd A, stacked for the 4 moving links (12,)
@@ -205,6 +214,18 @@ class UVMSModel:
         self._zeros10 = np.zeros(NV)
         self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._LOCAL = pin.ReferenceFrame.LOCAL
+
+    def fork(self) -> 'UVMSModel':
+        """Shallow copy sharing the (immutable) Pinocchio models but with private data buffers, so that two
+        users (e.g. plant and controller) never clobber each other's cached kinematics."""
+        import copy
+        other = copy.copy(self)
+        other.pdata = self.pmodel.createData()
+        other.adata = self.pmodel.createData()
+        other.wdata = self.wmodel.createData()
+        other.bdata = self.bmodel.createData()
+        other._Jd = np.zeros_like(self._Jd)
+        return other
 
     # ------------------------------------------------------------------ kinematics
     @staticmethod
@@ -232,7 +253,7 @@ class UVMSModel:
     def integrate_configuration(self, q, zeta, dt):
         """q_next = q (+) dt*zeta on SE(3) x R^4 (exponential map of the body twist); quaternion renormalised."""
         qn = pin.integrate(self.pmodel, q, zeta * dt)
-        qn[3:7] /= np.sqrt(qn[3:7] @ qn[3:7])
+        qn[3:7] *= 1.0 / np.sqrt(qn[3:7] @ qn[3:7])
         return qn
 
     def difference(self, q0, q1):
@@ -244,29 +265,25 @@ class UVMSModel:
         """zeta_c (10,): generalized velocity that moves every point at v_current_I."""
         zc = np.zeros(NV)
         if v_current_I is not None:
-            x, y, z, w = q[3:7]
-            # R_IB from quaternion (x, y, z, w); zc[:3] = R_IB^T v_c
-            R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                          [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                          [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-            zc[:3] = R.T @ np.asarray(v_current_I, float)
+            x, y, z, w = q[3:7].tolist()
+            a, b, c = v_current_I[0], v_current_I[1], v_current_I[2]
+            # zc[:3] = R_IB^T v_c, R_IB from the unit quaternion (x, y, z, w)
+            zc[0] = (1 - 2 * (y * y + z * z)) * a + 2 * (x * y + z * w) * b + 2 * (x * z - y * w) * c
+            zc[1] = 2 * (x * y - z * w) * a + (1 - 2 * (x * x + z * z)) * b + 2 * (y * z + x * w) * c
+            zc[2] = 2 * (x * z + y * w) * a + 2 * (y * z - x * w) * b + (1 - 2 * (x * x + y * y)) * c
         return zc
 
     def _added_mass_coriolis(self, nu):
         """C_A(nu) nu for diagonal added mass (Fossen 2011, eq. 6.43); (6,)."""
-        a = self.M_A_diag
-        Av = a[:3] * nu[:3]
-        Aw = a[3:] * nu[3:]
-        v, w = nu[:3], nu[3:]
-        out = np.empty(6)
-        # -S(Av) w  and  -S(Av) v - S(Aw) w   (C_A nu, with C_A skew)
-        out[0] = w[1] * Av[2] - w[2] * Av[1]
-        out[1] = w[2] * Av[0] - w[0] * Av[2]
-        out[2] = w[0] * Av[1] - w[1] * Av[0]
-        out[3] = v[1] * Av[2] - v[2] * Av[1] + w[1] * Aw[2] - w[2] * Aw[1]
-        out[4] = v[2] * Av[0] - v[0] * Av[2] + w[2] * Aw[0] - w[0] * Aw[2]
-        out[5] = v[0] * Av[1] - v[1] * Av[0] + w[0] * Aw[1] - w[1] * Aw[0]
-        return out
+        a0, a1, a2, a3, a4, a5 = self._MA_list
+        u, v, w, p, q, r = nu.tolist()
+        X, Y, Z = a0 * u, a1 * v, a2 * w          # A11 nu_1
+        K, Mm, N = a3 * p, a4 * q, a5 * r         # A22 nu_2
+        # C_A nu = [-S(A11 nu1) nu2 ; -S(A11 nu1) nu1 - S(A22 nu2) nu2] = [nu2 x A11 nu1; nu1 x A11 nu1 + nu2 x A22 nu2]
+        return np.array([q * Z - r * Y, r * X - p * Z, p * Y - q * X,
+                         v * Z - w * Y + q * N - r * Mm,
+                         w * X - u * Z + r * K - p * N,
+                         u * Y - v * X + p * Mm - q * K])
 
     def added_mass_coriolis_matrix(self, nu):
         """C_A(nu) (6,6), skew-symmetric (Fossen 2011 eq. 6.43, diagonal M_A)."""
@@ -281,9 +298,8 @@ class UVMSModel:
 
     def mass_matrix(self, q):
         """M(q) (10,10), paper eq. eq4, SPD."""
-        M = pin.crba(self.pmodel, self.pdata, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        M[np.arange(6), np.arange(6)] += self.M_A_diag
+        M = pin.crba(self.pmodel, self.pdata, q).copy()   # upper triangle, armature (= M_A) included
+        M[self._il] = M.T[self._il]
         return M
 
     def coriolis_matrix(self, q, zeta):
@@ -305,15 +321,15 @@ class UVMSModel:
 
     def _drag(self, nu_r, zeta_rel):
         """D(q, zeta_rel) zeta_rel (10,); needs pdata joint Jacobians up to date (computeJointJacobians)."""
-        d = np.zeros(NV)
-        d[:6] = (self.D_lin + self.D_quad * np.abs(nu_r)) * nu_r
-        if self.damping:
-            Jd = self._Jd
-            for k in range(4):
-                Jd[3 * k:3 * k + 3] = pin.getFrameJacobian(self.pmodel, self.pdata, self.fid_cob[k],
-                                                           self._LOCAL)[:3]
-            v_cob = Jd @ zeta_rel                     # link-COB velocities relative to water, link axes
-            d += Jd.T @ (self.link_drag_k * np.abs(v_cob) * v_cob)   # F = -0.5 rho Cd A |v| v  [Kol22]
+        if not self.damping:
+            return np.zeros(NV)
+        Jd = self._Jd
+        md, dd, LOC = self.pmodel, self.pdata, self._LOCAL
+        for k in range(4):
+            Jd[3 * k:3 * k + 3] = pin.getFrameJacobian(md, dd, self.fid_cob[k], LOC)[:3]
+        v_cob = Jd @ zeta_rel                     # link-COB velocities relative to water, link axes
+        d = Jd.T @ (self.link_drag_k * np.abs(v_cob) * v_cob)   # F = -0.5 rho Cd A |v| v  [Kol22]
+        d[:6] += (self.D_lin + self.D_quad * np.abs(nu_r)) * nu_r   # Fossen linear + quadratic, on nu_r
         return d
 
     def terms(self, q, zeta, v_current_I=None) -> DynamicsTerms:
@@ -323,8 +339,8 @@ class UVMSModel:
         """
         model, data = self.pmodel, self.pdata
         pin.computeAllTerms(model, data, q, zeta)       # M (upper), nle (= C_RB zeta, gravity 0), J, oMi
-        M = np.triu(data.M) + np.triu(data.M, 1).T
-        M[np.arange(6), np.arange(6)] += self.M_A_diag
+        M = data.M.copy()                                # upper triangle, armature (= M_A) included
+        M[self._il] = M.T[self._il]
         zeta_rel = zeta - self._current_twist(q, v_current_I)
         nu_r = zeta_rel[:6]
         c = data.nle.copy()
@@ -338,11 +354,34 @@ class UVMSModel:
 
     def forward_dynamics(self, q, zeta, tau, lambda_I=None, v_current_I=None):
         """zeta_dot (10,) from M zeta_dot = tau - c - d - g - J^T lambda_I  (paper eq. eq4, delta = 0)."""
-        t = self.terms(q, zeta, v_current_I)
-        rhs = np.asarray(tau, float) - t.c - t.d - t.g
+        p_e_I, R_IE, J = self.kinematics(q)
+        tau_eff = np.asarray(tau, float) - self.hydro_restoring(q, zeta, v_current_I)
         if lambda_I is not None:
-            rhs = rhs - t.J.T @ lambda_I
-        return np.linalg.solve(t.M, rhs)
+            tau_eff -= J.T @ lambda_I
+        return self.aba(q, zeta, tau_eff)
+
+    # ---------------------------------------------------------------- fast path (plant)
+    def kinematics(self, q):
+        """One kinematics pass (joint Jacobians + placements stored in pdata): (p_e_I, R_IE, J).
+        Must precede hydro_restoring() at the same q."""
+        md, dd = self.pmodel, self.pdata
+        pin.computeJointJacobians(md, dd, q)
+        oMf = pin.updateFramePlacement(md, dd, self.fid_tool)
+        J = pin.getFrameJacobian(md, dd, self.fid_tool, self._LWA)
+        return oMf.translation.copy(), oMf.rotation.copy(), J
+
+    def hydro_restoring(self, q, zeta, v_current_I):
+        """C_A(nu_r) nu_r + D(q, zeta_rel) zeta_rel + g(q) (10,); uses pdata from kinematics(q)."""
+        zeta_rel = zeta - self._current_twist(q, v_current_I) if v_current_I is not None else zeta
+        nu_r = zeta_rel[:6]
+        h = self._drag(nu_r, zeta_rel)
+        h[:6] += self._added_mass_coriolis(nu_r)
+        h += self.restoring_forces(q)
+        return h
+
+    def aba(self, q, zeta, tau_eff):
+        """zeta_dot = M^-1 (tau_eff - C_RB zeta) by Pinocchio ABA (armature = vehicle added mass)."""
+        return pin.aba(self.pmodel, self.adata, q, zeta, tau_eff)
 
     def kinetic_energy(self, q, zeta):
         """1/2 zeta^T M zeta, J."""

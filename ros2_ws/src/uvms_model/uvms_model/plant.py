@@ -21,7 +21,7 @@ class Plant:
             raise ValueError('dt must be > 0')
         if method not in ('euler_si', 'rk4'):
             raise ValueError(f'method must be euler_si or rk4, got {method!r}')
-        self.model = model
+        self.model = model.fork()   # private Pinocchio data: the cached kinematics below stay valid
         self.contact = contact
         self.current = current if current is not None else no_current
         self.dt = float(dt)
@@ -36,24 +36,29 @@ class Plant:
         self.R_IE = np.eye(3)
         self._update_contact_state()
 
-    def _accel(self, q, zeta, tau, t):
-        """zeta_dot and the contact wrench at (q, zeta, t) (paper eq. eq4, delta = 0)."""
-        tm = self.model.terms(q, zeta, self.current(t))
-        rhs = tau - tm.c - tm.d - tm.g
-        lam = None
-        if self.contact is not None:
-            v_e_I = tm.J @ zeta
-            lam = self.contact.wrench_I(tm.p_e_I, v_e_I)
-            rhs = rhs - tm.J.T @ lam
-        return np.linalg.solve(tm.M, rhs), lam, tm
+    def _accel(self, q, zeta, tau, t, kin=None):
+        """zeta_dot at (q, zeta, t) (paper eq. eq4, delta = 0): ABA on tau - c_A - d - g - J^T lambda.
+
+        kin = (p_e_I, R_IE, J, lambda_I) already evaluated at q, zeta (pdata valid), or None."""
+        m = self.model
+        if kin is None:
+            p, R, J = m.kinematics(q)
+            lam = self.contact.wrench_I(p, J @ zeta) if self.contact is not None else None
+        else:
+            p, R, J, lam = kin
+        tau_eff = tau - m.hydro_restoring(q, zeta, self.current(t))
+        if lam is not None and (lam[0] != 0.0 or lam[1] != 0.0 or lam[2] != 0.0):
+            tau_eff -= J.T @ lam
+        return m.aba(q, zeta, tau_eff), lam
 
     def _update_contact_state(self):
-        p, R = self.model.forward_kinematics(self.q)
+        """Kinematics and contact wrench at the current state; cached for the next step."""
+        p, R, J = self.model.kinematics(self.q)
         self.p_e_I, self.R_IE = p, R
         if self.contact is not None:
-            v = self.model.jacobian(self.q) @ self.zeta
-            self.lambda_I = self.contact.wrench_I(p, v)
+            self.lambda_I = self.contact.wrench_I(p, J @ self.zeta)
             self.f = float(self.contact.n_s_I @ self.lambda_I[:3])
+        self._kin = (p, R, J, self.lambda_I if self.contact is not None else None)
 
     def step(self, tau):
         """Advance one dt with tau (10,) held constant. After the call, q, zeta, t, and lambda_I / f
@@ -62,22 +67,22 @@ class Plant:
         dt = self.dt
         m = self.model
         if self.method == 'euler_si':
-            a, lam, tm = self._accel(self.q, self.zeta, tau, self.t)
+            a, _ = self._accel(self.q, self.zeta, tau, self.t, self._kin)
             self.zeta = self.zeta + dt * a
             self.q = m.integrate_configuration(self.q, self.zeta, dt)
         else:
             q0, z0, t0 = self.q, self.zeta, self.t
-            a1, _, _ = self._accel(q0, z0, tau, t0)
+            a1, _ = self._accel(q0, z0, tau, t0, self._kin)
             k1q, k1z = z0, a1
             q2 = m.integrate_configuration(q0, 0.5 * dt * k1q, 1.0)
             z2 = z0 + 0.5 * dt * k1z
-            a2, _, _ = self._accel(q2, z2, tau, t0 + 0.5 * dt)
+            a2, _ = self._accel(q2, z2, tau, t0 + 0.5 * dt)
             q3 = m.integrate_configuration(q0, 0.5 * dt * z2, 1.0)
             z3 = z0 + 0.5 * dt * a2
-            a3, _, _ = self._accel(q3, z3, tau, t0 + 0.5 * dt)
+            a3, _ = self._accel(q3, z3, tau, t0 + 0.5 * dt)
             q4 = m.integrate_configuration(q0, dt * z3, 1.0)
             z4 = z0 + dt * a3
-            a4, _, _ = self._accel(q4, z4, tau, t0 + dt)
+            a4, _ = self._accel(q4, z4, tau, t0 + dt)
             self.zeta = z0 + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
             self.q = m.integrate_configuration(q0, (k1q + 2 * z2 + 2 * z3 + z4) / 6.0, dt)
         self.t += dt
