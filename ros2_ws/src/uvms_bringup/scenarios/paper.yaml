@@ -56,12 +56,14 @@ kinematic:
   k_manip: 0.0               # off: numerical gradient needs 4 extra Jacobians per step
   k_level: 0.5
   zeta_r_dot_tau: 0.05
-  joint_min: [0.0, 0.0, 0.0, 0.0]
-  joint_max: [6.3, 3.8, 3.5, 6.2]
+  joint_min: [-1.5, -0.5, -0.5, 0.0708]   # [ours] window around the nominal posture (model joint zero != vendor SDK zero)
+  joint_max: [1.5, 1.5, 1.5, 3.0708]
 dynamic:
-  K_v: [5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0]   # [ours] 1/s
+  K_v: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0]   # [ours] 1/s
+  K_i: [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]   # [ours] 1/s^2 (critically damped with K_v)
+  sigma_max: 0.2
   rho: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]    # paper
-  delta_bar: 2.0             # [ours] N / N m norm bound of the unmodelled terms seen by the rows
+  delta_bar: [3.0, 3.0, 3.0, 0.5, 0.5, 0.5, 0.005, 0.005, 0.002, 0.0001]  # [ours] per-DOF |delta_i|: current drag ~2.8 N on the vehicle; link drag moments ~5e-3 N m (shoulder), ~0 (wrist roll, inertia 6e-5 kg m^2)
   velocity_cbf: {enabled: true, alpha: 5.0}
   energy_cbf: {enabled: true, alpha: 5.0, gamma_d: 1.0, eta: 50.0}
   slack_weight: 1.0e+6
@@ -72,7 +74,7 @@ dynamic:
   osqp: {eps_abs: 1.0e-8, eps_rel: 1.0e-8, max_iter: 10000, polishing: true}
   residual_tol: 1.0e-6
 plant:
-  q_guess: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 3.633, 1.646, 1.657, 2.062]  # [ours] R_IE ~ I, mid-range joints
+  q_guess: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.5, 0.5, 1.5707963267948966]  # model nominal posture (R_BE = I)
   nominal_params_file: default
   true_params_file: perturbed
   nominal_overrides: {}

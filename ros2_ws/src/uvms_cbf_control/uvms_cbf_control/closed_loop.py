@@ -56,12 +56,23 @@ class ControllerCore:
         self.last_kin: KinematicOutput | None = None
 
     def lambda_I_from_sensor(self, q, wrench_S):
+        """Full measured wrench at the tool tip in {I}."""
         p_e_I, _ = self.model.forward_kinematics(q)
         if hasattr(self.model, "sensor_pose"):
             p_S_I, R_IS = self.model.sensor_pose(q)
         else:  # sensor at the tool tip, axes of {E}
             p_S_I, R_IS = self.model.forward_kinematics(q)
         return lambda_I_from_sensor(np.asarray(wrench_S, float), R_IS, p_S_I, p_e_I)
+
+    def lambda_I_used(self, q, wrench_S):
+        """lambda_I the controller uses (dynamic.contact_wrench): 'normal' = f_meas n_s (frictionless plane
+        model: measured tangential forces and moments are noise; a 6e-3 N m torque-noise fed forward into
+        J^T lambda accelerates the wrist roll joint (6e-5 kg m^2) by ~100 rad/s^2), or 'full'."""
+        lam = self.lambda_I_from_sensor(q, wrench_S)
+        if self.sc.dyn["contact_wrench"] == "normal":
+            n = self.plane.n_s_I
+            lam = np.concatenate([n * (n @ lam[:3]), np.zeros(3)])
+        return lam
 
     def kinematic_step(self, t, q, zeta, wrench_S) -> KinematicOutput:
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(wrench_S))):
@@ -76,7 +87,7 @@ class ControllerCore:
     def torque_step(self, t, q, zeta, wrench_S, kin: KinematicOutput | None = None) -> TorqueResult:
         kin = kin if kin is not None else self.last_kin
         if np.all(np.isfinite(q)) and np.all(np.isfinite(wrench_S)):
-            lam_I = self.lambda_I_from_sensor(q, wrench_S)
+            lam_I = self.lambda_I_used(q, wrench_S)
         else:
             lam_I = np.full(6, np.nan)
         return self.dyn.step(t, q, zeta, lam_I, kin)
@@ -151,15 +162,20 @@ def build_system(scenario: Scenario, switches=None) -> System:
 
 # ---------------------------------------------------------------- sensor
 class FTSensorNoise:
-    """Gaussian F/T noise, std = noise_rel * |component| + noise_abs (paper: 5 %). Seeded."""
+    """F/T noise through uvms_model.sensor.FTSensor (std = noise_rel * f_d on forces, * lever on torques,
+    i.e. 5 % of the desired force as in the paper), plus an optional absolute std noise_abs. Seeded."""
 
-    def __init__(self, noise_rel, noise_abs, seed):
-        self.rel, self.abs = float(noise_rel), float(noise_abs)
+    def __init__(self, noise_rel, noise_abs, seed, force_scale=1.0):
+        from uvms_model.sensor import FTSensor  # noqa: PLC0415
+        self.sensor = FTSensor(noise_ratio=float(noise_rel), force_scale=float(force_scale))
+        self.abs = float(noise_abs)
         self.rng = np.random.default_rng(seed)
 
     def __call__(self, wrench_S):
-        std = self.rel * np.abs(wrench_S) + self.abs
-        return wrench_S + std * self.rng.standard_normal(wrench_S.shape)
+        w = self.sensor.measure(wrench_S, self.rng)
+        if self.abs > 0:
+            w = w + self.abs * self.rng.standard_normal(6)
+        return w
 
 
 def _true_wrench_S(system: System, q, lambda_I):
@@ -209,7 +225,7 @@ class TimeSeries:
     q0: np.ndarray = field(default_factory=lambda: np.zeros(11))
 
     def summary(self) -> dict:
-        ratio = np.where(self.e_true >= 0, self.e_true / self.e_hi, -self.e_true / self.e_lo)
+        ratio = np.where(self.e_true >= 0, self.e_true / self.e_hi, self.e_true / self.e_lo)  # e_lo = -Mlo
         return dict(f_min=float(self.f_phys.min()), f_max=float(self.f_phys.max()),
                     max_error_ratio=float(np.max(ratio)), min_b_i=float(self.b_i.min()),
                     min_b_k=float(self.b_k.min()), min_b_d=float(np.nanmin(self.b_d)),
@@ -231,7 +247,8 @@ def run_headless(scenario: Scenario, duration=None, switches=None, system: Syste
     n = int(round(T / dt))
     r_c = int(round(1.0 / (sc.rates["controller_hz"] * dt)))
     r_k = int(round(1.0 / (sc.rates["kinematic_hz"] * dt)))
-    sensor = FTSensorNoise(sc.raw["sensor"]["noise_rel"], sc.raw["sensor"]["noise_abs"], sc.raw["seed"])
+    sensor = FTSensorNoise(sc.raw["sensor"]["noise_rel"], sc.raw["sensor"]["noise_abs"], sc.raw["seed"],
+                           force_scale=sc.f_d)
     M_lo, M_hi = sc.M_lo, sc.M_hi
     eta = core.dyn.eta
     rows = {k: [] for k in ("t", "f_true", "f_meas", "e", "e_true", "b_i", "b_k", "b_k_ctrl", "b_d", "b_v", "xi",

@@ -3,18 +3,25 @@
 Dynamics (paper eq. eq4):  M zeta_dot + c + d + g + J^T lambda_I + delta = tau,  h := c + d + g.
 
 tau_des (stabilising tracking law for zeta_r, computed torque on the NOMINAL model, measured lambda):
-  tau_des = M (zeta_r_dot - K_v (zeta - zeta_r)) + h + J^T lambda_I
+  tau_des = M (zeta_r_dot - K_v (zeta - zeta_r) - K_i sigma) + h + J^T lambda_I,
+  sigma = int (zeta - zeta_r) dt (clamped to |sigma_i| <= sigma_max, reset with reset()).
+  [ours] The integral term rejects the unmodelled, slowly varying current drag and the nominal/true
+  parameter mismatch (buoyancy); without it the steady velocity error M^-1 delta / K_v drifts the task.
 
 Velocity CBF (paper eq. vel_barrier, bar_dyn_1level; design.md 3.4 keeps zeta_r_dot):
   xi = rho^-1 (zeta - zeta_r), b_v = 1/2 (1 - ||xi||^2), w = M^-1 rho^-1 xi
   b_v_dot = -w^T tau + w^T (h + J^T lambda) + w^T delta + (rho^-1 xi)^T zeta_r_dot
-  row:  -w^T tau >= -a_v b_v - w^T (h + J^T lambda) + delta_bar ||w|| - (rho^-1 xi)^T zeta_r_dot
+  row:  -w^T tau >= -a_v b_v - w^T (h + J^T lambda) + delta_bar^T |w| - (rho^-1 xi)^T zeta_r_dot
+  Robust term: per-DOF bound |delta_i| <= delta_bar_i, worst case w^T delta >= -delta_bar^T |w| [ours;
+  deviation from paper eq. SetKnew's scalar delta_bar ||w||]: a scalar bound sized for the vehicle
+  (N) applied to the arm joints (inertia ~1e-2 kg m^2, where M^-1 is large) makes the row demand
+  N m-level corrective torques on the arm at ANY velocity error, which at 100 Hz destabilises the arm.
 
 Energy CBF (paper eq. dynamic_barrier, cont_dyn; design.md 3.5, 3.8, 3.9):
   b_k = soft-min over SCALED b_i (errors.soft_min_barrier, eta >= 50), b_d = -1/2 zeta^T M zeta + gamma_d b_k
   b_d_dot = -zeta^T tau + zeta^T d + g^T zeta + lambda^T J zeta + zeta^T delta + gamma_d b_k_dot
             (zeta^T (1/2 M_dot - C) zeta = 0; d = D zeta from the model, contact and dissipation kept)
-  row:  -zeta^T tau >= -a_d b_d - zeta^T d - g^T zeta - lambda^T J zeta + delta_bar ||zeta|| - gamma_d b_k_dot_worst
+  row:  -zeta^T tau >= -a_d b_d - zeta^T d - g^T zeta - lambda^T J zeta + delta_bar^T |zeta| - gamma_d b_k_dot_worst
   b_k_dot = grad_e b_k . e_dot(q, zeta, t), same error-rate map as the kinematic layer; the unknown
   Phi' enters as the worst case over [dPhi_lo, dPhi_hi] (design.md 3.10).
 
@@ -159,8 +166,12 @@ class DynamicCBF:
             raise ValueError("actuator_limits requires a ThrusterAllocation (uvms_model.thrusters)")
         self.thr = thrusters
         self.K_v = np.array(dy["K_v"], float)
+        self.K_i = np.array(dy["K_i"], float)
+        self.sigma_max = float(dy["sigma_max"])
+        self.sigma = np.zeros(10)
+        self._t_last = None
         self.rho = np.array(dy["rho"], float)
-        self.delta_bar = float(dy["delta_bar"])
+        self.delta_bar = np.array(dy["delta_bar"], float)   # per-DOF bounds |delta_i| <= delta_bar_i
         self.a_v = float(dy["velocity_cbf"]["alpha"])
         self.a_d = float(dy["energy_cbf"]["alpha"])
         self.gamma_d = float(dy["energy_cbf"]["gamma_d"])
@@ -188,6 +199,11 @@ class DynamicCBF:
         self.z_lo, self.z_hi = z_lo, z_hi
         self.tau_prev = np.zeros(10)
 
+    def reset(self):
+        self.sigma = np.zeros(10)
+        self._t_last = None
+        self.tau_prev = np.zeros(10)
+
     # ------------------------------------------------------------ row construction (pure, testable)
     def rows(self, t, q, zeta, lambda_I, kin, terms):
         """Return dict with tau_des, a (2,10) raw tau-coefficients, l (2,) raw lower bounds and barrier values.
@@ -199,14 +215,14 @@ class DynamicCBF:
         h = cvec + dvec + g
         JtL = J.T @ lambda_I
         zr, zr_dot = kin.zeta_r, kin.zeta_r_dot
-        tau_des = M @ (zr_dot - self.K_v * (zeta - zr)) + h + JtL
+        tau_des = M @ (zr_dot - self.K_v * (zeta - zr) - self.K_i * self.sigma) + h + JtL
         # velocity CBF  # paper eq. vel_barrier, bar_dyn_1level (+ zeta_r_dot, design.md 3.4)
         xi = (zeta - zr) / self.rho
         b_v = 0.5 * (1.0 - xi @ xi)
         xr = xi / self.rho
         w = np.linalg.solve(M, xr)
         a_v = -w
-        l_v = -self.a_v * b_v - w @ (h + JtL) + self.delta_bar * np.linalg.norm(w) - xr @ zr_dot
+        l_v = -self.a_v * b_v - w @ (h + JtL) + self.delta_bar @ np.abs(w) - xr @ zr_dot
         # energy CBF  # paper eq. dynamic_barrier, cont_dyn (+ contact, dissipation, design.md 3.5)
         f = float(self.plane.n_s_I @ lambda_I[:3])
         f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = sc.reference(t)
@@ -223,7 +239,7 @@ class DynamicCBF:
         b_d = -KE + self.gamma_d * b_k
         a_d = -zeta
         l_d = (-self.a_d * b_d - zeta @ dvec - g @ zeta - lambda_I @ x_dot_I
-               + self.delta_bar * np.linalg.norm(zeta) - self.gamma_d * b_k_dot)
+               + self.delta_bar @ np.abs(zeta) - self.gamma_d * b_k_dot)
         return dict(tau_des=tau_des, a=np.vstack([a_v, a_d]), l=np.array([l_v, l_d]), xi=xi, b_v=b_v,
                     b_d=b_d, b_k=b_k, b_k_dot=b_k_dot, e=e, h=h, JtL=JtL)
 
@@ -256,6 +272,11 @@ class DynamicCBF:
             return TorqueResult(tau=self.tau_prev.copy(), status="rejected:nonfinite_input", ok=False,
                                 slack=nan2, iterations=0, solve_time_s=time.perf_counter() - t0, active=[],
                                 b_v=np.nan, b_d=np.nan, b_k=np.nan, xi=np.full(10, np.nan), residual=np.inf)
+        # integral of the velocity error (rectangle rule over the controller period)
+        if self._t_last is not None and t > self._t_last:
+            self.sigma = np.clip(self.sigma + (t - self._t_last) * (zeta - kin.zeta_r), -self.sigma_max,
+                                 self.sigma_max)
+        self._t_last = t
         try:
             terms = self._terms(t, q, zeta)
             R = self.rows(t, q, zeta, lambda_I, kin, terms)
@@ -271,12 +292,19 @@ class DynamicCBF:
     def _solve_rows(self, R):
         tau_des, a, l = R["tau_des"], R["a"], R["l"]
         on = np.array([self.vel_on, self.en_on])
-        na = np.maximum(np.linalg.norm(a, axis=1), 1e-9)
-        an = a / na[:, None]
-        ln = np.where(on, l / na, -np.inf)
+        na_raw = np.linalg.norm(a, axis=1)
+        tiny = na_raw < 1e-9            # e.g. energy row at zeta = 0 (design.md 3.9): 0 >= l, slack = max(l, 0)
+        na = np.where(tiny, 1.0, na_raw)
+        an = np.where(tiny[:, None], 0.0, a / na[:, None])
+        ln_true = np.where(on, l / na, -np.inf)
+        # A row whose bound lies far below anything tau can reach is dropped from THIS solve (l = -inf):
+        # huge finite bounds wreck OSQP's relative tolerance. It is still checked on the solution below
+        # (if tau violated it the residual check fails -> fallback), so nothing is lost.
+        far = -(1e3 + 10.0 * np.linalg.norm(tau_des))
+        ln = np.where(ln_true < far, -np.inf, ln_true)
         common = dict(b_v=float(R["b_v"]), b_d=float(R["b_d"]), b_k=float(R["b_k"]), xi=R["xi"],
                       tau_des=tau_des, b_k_dot=R["b_k_dot"], e=R["e"])
-        if not (np.all(np.isfinite(an)) and np.all(np.isfinite(tau_des)) and not np.any(np.isnan(ln))):
+        if not (np.all(np.isfinite(an)) and np.all(np.isfinite(tau_des)) and not np.any(np.isnan(ln_true))):
             tau = self._fallback_tau(R["h"], R["JtL"])
             return TorqueResult(tau=tau, status="fallback:nonfinite_rows", ok=False, slack=np.full(2, np.nan),
                                 iterations=0, solve_time_s=0.0, active=[], residual=np.inf, **common)
@@ -295,7 +323,7 @@ class DynamicCBF:
         z, s = x[:nz], np.maximum(x[nz:], 0.0)
         tau = self.qp.G @ z
         # re-check every row on tau (design.md 3.11)
-        margin_n = an @ tau - ln                       # normalised rows (-inf if off -> +inf margin)
+        margin_n = an @ tau - ln_true                  # normalised rows (-inf if off -> +inf margin)
         viol = [0.0]
         for j in range(2):
             if on[j]:

@@ -10,7 +10,7 @@ import time
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 
 class ParameterValueError(ValueError):
@@ -66,10 +66,11 @@ def wants_help(argv):
 
 
 def run_node(node_factory, help_text, args=None):
-    """Create the node, spin it until Ctrl-C / SIGTERM / node.request_stop(), then clean up.
+    """Create the node, spin it until Ctrl-C / SIGTERM / ``node.finished``, then clean up.
 
-    ``node_factory()`` builds the node (after rclpy.init). A node may define ``close()`` (called
-    before destroy) and ``exit_code`` (returned). Returns the process exit code.
+    ``node_factory()`` builds the node (after rclpy.init). A node may define ``finished`` (spinning
+    stops once it is true), ``close()`` (called before destroy) and ``exit_code`` (returned).
+    Returns the process exit code.
     """
     argv = sys.argv if args is None else args
     if wants_help(argv):
@@ -80,7 +81,10 @@ def run_node(node_factory, help_text, args=None):
     code = 0
     try:
         node = node_factory()
-        rclpy.spin(node)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not getattr(node, 'finished', False):
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ParameterValueError as exc:

@@ -84,8 +84,10 @@ SCHEMA = {
     "kinematic.joint_max": (list, ANY, [6.3, 3.8, 3.5, 6.2], "arm joint upper limits, rad (Reach Alpha 5 SDK)"),
     "kinematic.L_cond_max": (float, POS, 1e3, "guard: damped solve with L if cond(L) exceeds this"),
     "dynamic.K_v": (list, POS, REQUIRED, "velocity-error gain of tau_des (10,), 1/s"),
+    "dynamic.K_i": (list, NONNEG, [0.0] * 10, "integral gain on the velocity error (10,), 1/s^2"),
+    "dynamic.sigma_max": (float, POS, 0.2, "clamp of the velocity-error integral (m, rad)"),
     "dynamic.rho": (list, POS, REQUIRED, "velocity bounds rho (10,) (paper eq. eq:111)"),
-    "dynamic.delta_bar": (float, NONNEG, REQUIRED, "disturbance bound delta_bar (paper eq. SetKnew)"),
+    "dynamic.delta_bar": (list, NONNEG, REQUIRED, "per-DOF disturbance bounds (10,) (paper eq. SetKnew, per DOF)"),
     "dynamic.velocity_cbf.enabled": (bool, None, True, "switch: velocity CBF row"),
     "dynamic.velocity_cbf.alpha": (float, POS, REQUIRED, "alpha_v(b) = a_v b"),
     "dynamic.energy_cbf.enabled": (bool, None, True, "switch: energy CBF row"),
@@ -96,6 +98,7 @@ SCHEMA = {
     "dynamic.slack_weight_linear": (float, POS, 1e4, "linear (exact-penalty) weight of CBF-row slacks"),
     "dynamic.actuator_limits": (bool, None, True, "thrust box (via B f) and joint effort rows"),
     "dynamic.joint_effort_max": (float, POS, 9.0, "joint effort limit, N m"),
+    "dynamic.contact_wrench": (str, ("normal", "full"), "normal", "lambda_I used by the torque layer"),
     "dynamic.controller_knows_current": (bool, None, False, "nominal d uses the true current (else 0)"),
     "dynamic.osqp.eps_abs": (float, POS, 1e-8, "OSQP eps_abs (design.md 3.11)"),
     "dynamic.osqp.eps_rel": (float, POS, 1e-8, "OSQP eps_rel (design.md 3.11)"),
@@ -109,8 +112,8 @@ SCHEMA = {
     "plant.true_params_file": (str, None, "perturbed", "simulated plant YAML: 'default', 'perturbed' or a path"),
 }
 
-LIST_LEN = {"kinematic.joint_min": 4, "kinematic.joint_max": 4, "bounds.M_lo": 6, "bounds.M_hi": 6, "kinematic.alpha": 6, "dynamic.K_v": 10,
-            "dynamic.rho": 10, "plant.q_guess": 11, "trajectory.amplitude": 2, "current.amplitude": 3,
+LIST_LEN = {"kinematic.joint_min": 4, "kinematic.joint_max": 4, "bounds.M_lo": 6, "bounds.M_hi": 6, "kinematic.alpha": 6, "dynamic.K_v": 10, "dynamic.K_i": 10, "dynamic.delta_bar": 10,
+    "dynamic.rho": 10, "plant.q_guess": 11, "trajectory.amplitude": 2, "current.amplitude": 3,
             "contact.plane.n_s_I": 3, "contact.plane.t1_I": 3, "contact.plane.t2_I": 3}
 
 
