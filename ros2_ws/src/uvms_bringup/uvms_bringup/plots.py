@@ -92,7 +92,8 @@ def plot_errors(path, arrays, params, title):
         ax.axhline(0.0, color="k", lw=0.4)
         ax.set_ylabel(f"{lab} ({unit})")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, loc="upper right")
+        if i == 0:
+            ax.legend(fontsize=7, loc="upper right")
     for ax in axes[-1]:
         ax.set_xlabel("time t (s, sim)")
     fig.suptitle(f"First-level errors e with bounds (Fig. 3, {name}) - {title}")
@@ -123,7 +124,8 @@ def plot_velocity_errors(path, arrays, params, title):
             ax.axhline(-1.0, color="r", ls=":", lw=1.0, label="-1")
             ax.set_ylabel(f"xi {lab} (-)")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, loc="upper right")
+        if i == 0:
+            ax.legend(fontsize=7, loc="upper right")
     for ax in axes[-1]:
         ax.set_xlabel("time t (s, sim)")
     what = "zeta - zeta_r with +-rho" if scaled else "xi = rho^-1 (zeta - zeta_r) with +-1 (no rho in scenario.yaml)"
