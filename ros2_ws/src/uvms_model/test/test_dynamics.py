@@ -149,3 +149,66 @@ def test_forward_dynamics_consistent(model):
         t = model.terms(q, z, vc)
         r = t.M @ zd + t.c + t.d + t.g + t.J.T @ lam - tau
         assert np.max(np.abs(r)) < 1e-9
+
+
+def _integrate_oracle(q, dz):
+    """Independent SE(3) x R^4 update for the oracle checks (exp map of a constant body twist, numpy)."""
+    from uvms_model.reference import quat_to_R
+    v, w = dz[:3], dz[3:6]
+    th = np.linalg.norm(w)
+    S = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+    if th < 1e-12:
+        Rexp, V = np.eye(3) + S, np.eye(3) + 0.5 * S
+    else:
+        Rexp = np.eye(3) + np.sin(th) / th * S + (1 - np.cos(th)) / th ** 2 * S @ S
+        V = np.eye(3) + (1 - np.cos(th)) / th ** 2 * S + (th - np.sin(th)) / th ** 3 * S @ S
+    R0 = quat_to_R(q[3:7])
+    R1 = R0 @ Rexp
+    qn = q.copy()
+    qn[:3] = q[:3] + R0 @ (V @ v)
+    # rotation matrix -> quaternion (x, y, z, w)
+    import pinocchio as pin
+    qn[3:7] = pin.Quaternion(R1).coeffs()
+    qn[7:] = q[7:] + dz[6:]
+    return qn
+
+
+def test_drag_matches_independent_computation(params, model):
+    """d(q, zeta_rel) vs an independent evaluation: vehicle Fossen linear+quadratic on nu_r plus, for each
+    link, F = -0.5 rho Cd A |v| v (per link axis) at the COB with the COB velocity and the generalized force
+    from central finite differences of the numpy-oracle kinematics (h = 1e-6). Tolerance 1e-6 abs."""
+    from uvms_model.reference import RigidBodyOracle
+    oracle = RigidBodyOracle(params)
+    rng = np.random.default_rng(8)
+    h = 1e-6
+    rho = params.environment.rho
+    for _ in range(5):
+        q, z = random_config(rng), random_velocity(rng, 0.5)
+        vc = rng.normal(scale=0.2, size=3)
+        t = model.terms(q, z, vc)
+        from uvms_model.reference import quat_to_R
+        zc = np.zeros(10)
+        zc[:3] = quat_to_R(q[3:7]).T @ vc
+        zr = z - zc
+        nu = zr[:6]
+        v = params.vehicle
+        d_ref = np.zeros(10)
+        d_ref[:6] = (v.linear_damping + v.quadratic_damping * np.abs(nu)) * nu
+
+        def cob(qq, k):
+            R, p = oracle.poses(qq)[k]
+            return p + R @ params.arm.bodies[k].cob, R
+
+        for k in range(1, 5):
+            b = params.arm.bodies[k]
+            _, R = cob(q, k)
+            v_w = (cob(_integrate_oracle(q, h * zr), k)[0] - cob(_integrate_oracle(q, -h * zr), k)[0]) / (2 * h)
+            v_l = R.T @ v_w
+            F_w = R @ (-0.5 * rho * b.drag_cd * b.drag_area * np.abs(v_l) * v_l)
+            for j in range(10):
+                e = np.zeros(10)
+                e[j] = h
+                dp = (cob(_integrate_oracle(q, e), k)[0] - cob(_integrate_oracle(q, -e), k)[0]) / (2 * h)
+                d_ref[j] -= dp @ F_w
+        assert np.allclose(t.d, d_ref, atol=1e-6)
+        assert np.max(np.abs(t.d[6:])) > 1e-4   # link drag really present

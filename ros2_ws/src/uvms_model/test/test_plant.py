@@ -134,3 +134,44 @@ def test_contact_in_the_loop_pushes_back(params, model):
     for _ in range(20):
         pl2.step(g0)
     assert abs((model.jacobian(pl2.q) @ pl2.zeta)[0]) < 1e-6
+
+
+def test_plant_private_data(params, model):
+    """The plant forks the model: using the caller's model in between steps (as a controller would)
+    does not change the trajectory (bitwise identical to an undisturbed run)."""
+    contact = ContactModel([1.0, 0.0, 0.0], [1.0, 0.0, 0.0], k=300.0)
+    q0 = solve_initial_contact(model, contact, 0.45, np.eye(3), None)
+    tau = model.restoring_forces(q0)
+    a = Plant(model, contact=contact, current=paper_current, q0=q0)
+    b = Plant(model, contact=contact, current=paper_current, q0=q0)
+    rng = np.random.default_rng(9)
+    for _ in range(50):
+        a.step(tau)
+        model.terms(rng.normal(size=11) * 0 + model.neutral(), rng.normal(size=10), None)
+        b.step(tau)
+    assert np.array_equal(a.q, b.q) and np.array_equal(a.zeta, b.zeta)
+
+
+def test_semi_implicit_close_to_rk4(params, model):
+    """Paper contact scenario (f0 = 0.45 N, paper current) under an inertia-scaled joint/vehicle PD at 1 kHz
+    ZOH (omega = 5 rad/s on diag(M)), 3 s; the soft gains let the arm swing ~0.67 m, so this is a large-motion
+    check. Semi-implicit Euler vs RK4 at the same dt and ZOH: force within 2e-3 N, tip within 3e-3 m
+    (measured 4.3e-4 N / 8.8e-4 m; vs an RK4 dt = 1e-4 reference: euler_si 1.7e-3 m, RK4 dt = 1e-3 2.6e-3 m,
+    i.e. the ZOH of the controller dominates). See README for the uncontrolled (free-joint) case."""
+    contact = ContactModel([1.0, 0.0, 0.0], [1.0, 0.0, 0.0], k=300.0)
+    q0 = solve_initial_contact(model, contact, 0.45, np.eye(3), None)
+    g0 = model.restoring_forces(q0)
+    Md = np.diag(model.mass_matrix(q0))
+    w = 5.0
+    a = Plant(model, contact=contact, current=paper_current, q0=q0, method='euler_si')
+    b = Plant(model, contact=contact, current=paper_current, q0=q0, method='rk4')
+    df, dp = 0.0, 0.0
+    for _ in range(3000):
+        for pl in (a, b):
+            tau = g0 - 2 * w * Md * pl.zeta
+            tau[6:] -= w * w * Md[6:] * (pl.q[7:] - q0[7:])
+            pl.step(tau)
+        df = max(df, abs(a.f - b.f))
+        dp = max(dp, np.linalg.norm(a.p_e_I - b.p_e_I))
+    assert df < 2e-3 and dp < 3e-3
+    assert b.f < 0.3   # non-vacuous: the force really evolved from 0.45 N

@@ -199,6 +199,7 @@ class UVMSModel:
         # DOFs (crba adds it to diag(M), aba inverts the full M): exact, and keeps aba O(n) on the hot path.
         arm_v = np.zeros(NV)
         arm_v[:6] = self.M_A_diag
+        arm_v[6:] = params.arm.joint_armature
         self.pmodel.armature = arm_v
         self.pdata = self.pmodel.createData()
         self.adata = self.pmodel.createData()     # separate data for aba (does not clobber pdata.J)

@@ -104,6 +104,7 @@ class ArmParams:
     dh: np.ndarray               # (5,4) [d, theta_offset, a, alpha]
     bodies: tuple                # 5 BodyParams; body 0 fixed to the vehicle
     link_added_mass_coeff: float
+    joint_armature: np.ndarray   # (4,) kg m^2 reflected rotor inertia
     joint_lower: np.ndarray
     joint_upper: np.ndarray
     effort_limit: np.ndarray
@@ -249,6 +250,8 @@ def params_from_dict(raw: Mapping, source: str = '') -> ModelParams:
         dh=_arr(arm['dh'], (5, 4), 'arm.dh'),
         bodies=tuple(bodies),
         link_added_mass_coeff=cam,
+        joint_armature=_nonneg(_arr(arm.get('joint_armature', [0.0] * 4), (4,), 'arm.joint_armature'),
+                               'arm.joint_armature'),
         joint_lower=lo, joint_upper=hi,
         effort_limit=_arr(arm['effort_limit'], (4,), 'arm.effort_limit'),
         velocity_limit=_arr(arm['velocity_limit'], (4,), 'arm.velocity_limit'),

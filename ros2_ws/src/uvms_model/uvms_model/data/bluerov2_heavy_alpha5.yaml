@@ -125,6 +125,10 @@ arm:
   # each moving body at its COB (rigid-body-like, so the Coriolis term stays passive); rotational
   # added mass of the links neglected. ca = 0.5 averages transverse (~1, cylinder) and axial (~0).
   link_added_mass_coeff: 0.5
+  # Reflected actuator (rotor x gear^2) inertia per joint, kg m^2, added to diag(M). Not published in
+  # [RA7]; [ours] default 0 (pure link inertia). NOTE: the wrist-rotate DOF then has only ~7e-5 kg m^2,
+  # so joint gains must scale with M (computed torque) for a 1 kHz explicit step to stay stable.
+  joint_armature: [0.0, 0.0, 0.0, 0.0]
   joint_lower: [0.0, 0.0, 0.0, 0.0]       # rad [RA7 / vendor SDK ranges], informational (not enforced by the plant)
   joint_upper: [6.3, 3.8, 3.5, 6.2]       # rad
   effort_limit: [9.0, 9.0, 9.0, 9.0]       # N m [vendor URDF]
