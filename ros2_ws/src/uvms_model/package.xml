@@ -9,6 +9,8 @@
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- rigid-body engine (Python bindings; PyPI package `pin`, import name `pinocchio`) -->
+  <exec_depend>pinocchio</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
