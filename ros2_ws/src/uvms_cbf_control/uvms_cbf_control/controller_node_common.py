@@ -13,13 +13,13 @@ from uvms_cbf_control.node_runtime import ParameterValueError, Throttle, declare
 from uvms_cbf_control.plant_inputs import PlantInputs
 from uvms_cbf_control.scenario import ScenarioError, load_scenario
 
-RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 COMMON_PARAMETERS_HELP = """  scenario (string, "paper")      scenario name (uvms_bringup/scenarios) or path to a YAML file
   kinematic_cbf (bool, scenario)  ablation switches; each defaults to the scenario's value
   velocity_cbf (bool, scenario)
   energy_cbf (bool, scenario)
-  stale_timeout (double, 0.05)    s of sim time after which an input sample is stale (not used)
+  stale_timeout (double, 0.1)     s of sim time after which an input sample is stale (not used)
   use_sim_time (bool, false)      run the control timer on /clock (set true in the graph)"""
 
 
@@ -41,7 +41,7 @@ class ControllerNode(Node):
             'energy_cbf': declare(self, 'energy_cbf', bool(scenario.dyn['energy_cbf']['enabled']),
                                   'energy CBF row on (ablation switch)'),
         }
-        self.stale_timeout = declare(self, 'stale_timeout', 0.05, 'input staleness limit (sim s)',
+        self.stale_timeout = declare(self, 'stale_timeout', 0.1, 'input staleness limit (sim s)',
                                      low=1e-3, high=10.0)
         try:
             self.system = build_system(scenario, switches)

@@ -29,7 +29,14 @@ QP (paper Theorem 1, design.md 3.6, 3.11): decision z, tau = G z
   * actuator limits off: z = tau (10,), G = I
   * actuator limits on : z = [f_thr (8,), tau_m (4,)], tau = [B f_thr; tau_m], f_min <= f_thr <= f_max,
     |tau_m| <= joint_effort_max (vehicle wrench limits exactly through the allocation B, no polytope).
-  min ||G z - tau_des||^2 + eps_f ||f_thr||^2 + sum_j (W_lin s_j + W_quad s_j^2)
+  min ||G z - tau_des||_W^2 + eps_f ||f_thr||^2 + sum_j (W_lin s_j + W_quad s_j^2)
+  W = diag(1/M_ii(q_first)) (dynamic.qp_weighting = inertia, default) or I (= paper Theorem 1).
+  [ours, deviation from paper Theorem 1's ||tau - tau_des||^2] The UVMS spans inertias from ~25 kg
+  (vehicle incl. added mass) to 6e-5 kg m^2 (wrist roll): with W = I the cheapest way to satisfy a CBF
+  row is to move the low-inertia joints, which at 100 Hz zero-order hold produces accelerations of
+  1e4 rad/s^2 (observed: divergence). Weighting by 1/M_ii penalises acceleration deviations instead;
+  the rows, hence the safe set, are unchanged (any positive-definite weight keeps the guarantee).
+  W is frozen at the first call so that P stays constant (design.md 3.11).
   s.t. (a_j^T G z)/|a_j| + s_j >= l_j/|a_j|, s_j >= 0          (j in {velocity, energy})
   eps_f = 1e-6 regularises the 2-dimensional null space of B (8 thrusters, 6 DOF); the linear slack
   weight makes the penalty exact (s = 0 whenever the rows are feasible, up to solver accuracy).
@@ -81,13 +88,15 @@ class TorqueResult:
 class TorqueQP:
     """Persistent OSQP problem with fixed sparsity: CBF rows dense in z, box rows identity."""
 
-    def __init__(self, G, z_lo, z_hi, reg_diag, slack_lin, slack_quad, eps_abs, eps_rel, max_iter, polishing):
+    def __init__(self, G, z_lo, z_hi, reg_diag, slack_lin, slack_quad, eps_abs, eps_rel, max_iter, polishing,
+                 W_diag=None):
         self.G = np.asarray(G, float)
+        self.W = np.ones(self.G.shape[0]) if W_diag is None else np.asarray(W_diag, float)
         self.nz = self.G.shape[1]
         self.nx = self.nz + 2
         nz = self.nz
         Pd = np.zeros(self.nx)
-        GtG = self.G.T @ self.G + np.diag(reg_diag)
+        GtG = (self.G.T * self.W) @ self.G + np.diag(reg_diag)
         P = np.zeros((self.nx, self.nx))
         P[:nz, :nz] = GtG
         P[nz:, nz:] = np.eye(2) * slack_quad
@@ -133,7 +142,7 @@ class TorqueQP:
     def solve(self, tau_des, a_rows, l_rows):
         """a_rows (2, 10) tau-coefficients (normalised), l_rows (2,) lower bounds (-inf: row off)."""
         qv = np.empty(self.nx)
-        qv[:self.nz] = -2.0 * (self.G.T @ tau_des)
+        qv[:self.nz] = -2.0 * (self.G.T @ (self.W * tau_des))
         qv[self.nz:] = self.q_slack
         aG = a_rows @ self.G
         self.Ax[self._pos[0]] = aG[0]
@@ -193,9 +202,12 @@ class DynamicCBF:
         else:
             G, z_lo, z_hi, reg = np.eye(10), None, None, np.zeros(10)
         self.act = act
-        self.qp = TorqueQP(G, z_lo, z_hi, reg, slack_lin=float(dy["slack_weight_linear"]),
+        self.qp = None
+        self._qp_args = (G, z_lo, z_hi, reg)
+        self._qp_kw = dict( slack_lin=float(dy["slack_weight_linear"]),
                            slack_quad=float(dy["slack_weight"]), eps_abs=o["eps_abs"], eps_rel=o["eps_rel"],
                            max_iter=o["max_iter"], polishing=o["polishing"])
+        self.weighting = dy["qp_weighting"]
         self.z_lo, self.z_hi = z_lo, z_hi
         self.tau_prev = np.zeros(10)
 
@@ -285,6 +297,9 @@ class DynamicCBF:
                                 ok=False, slack=nan2, iterations=0, solve_time_s=time.perf_counter() - t0,
                                 active=[], b_v=np.nan, b_d=np.nan, b_k=np.nan, xi=np.full(10, np.nan),
                                 residual=np.inf)
+        if self.qp is None:   # built once; the weights are frozen at the first configuration
+            W = 1.0 / np.diag(terms.M) if self.weighting == "inertia" else np.ones(10)
+            self.qp = TorqueQP(*self._qp_args, W_diag=W, **self._qp_kw)
         res = self._solve_rows(R)
         res.solve_time_s = time.perf_counter() - t0
         return res

@@ -10,7 +10,9 @@ import time
 
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.task import Future
 
 
 class ParameterValueError(ValueError):
@@ -65,11 +67,24 @@ def wants_help(argv):
     return '-h' in args or '--help' in args
 
 
+def _stop_future(node):
+    if not hasattr(node, '_uvms_stop_future'):
+        node._uvms_stop_future = Future()
+    return node._uvms_stop_future
+
+
+def request_stop(node):
+    """Make run_node's spin return after the current callback (e.g. the simulation is over)."""
+    future = _stop_future(node)
+    if not future.done():
+        future.set_result(True)
+
+
 def run_node(node_factory, help_text, args=None):
     """Create the node, spin it until Ctrl-C / SIGTERM / ``node.finished``, then clean up.
 
-    ``node_factory()`` builds the node (after rclpy.init). A node may define ``finished`` (spinning
-    stops once it is true), ``close()`` (called before destroy) and ``exit_code`` (returned).
+    ``node_factory()`` builds the node (after rclpy.init). A node may call ``request_stop(node)``
+    to end spinning, and define ``close()`` (called before destroy) and ``exit_code`` (returned).
     Returns the process exit code.
     """
     argv = sys.argv if args is None else args
@@ -83,10 +98,12 @@ def run_node(node_factory, help_text, args=None):
         node = node_factory()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok() and not getattr(node, 'finished', False):
-            executor.spin_once(timeout_sec=0.1)
+        executor.spin_until_future_complete(_stop_future(node))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        if rclpy.ok():      # a real error, not the context shut down by SIGTERM mid-spin
+            raise
     except ParameterValueError as exc:
         print(f'error: {exc}', file=sys.stderr)
         code = 2

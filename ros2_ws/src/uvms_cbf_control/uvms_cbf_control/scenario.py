@@ -99,6 +99,7 @@ SCHEMA = {
     "dynamic.actuator_limits": (bool, None, True, "thrust box (via B f) and joint effort rows"),
     "dynamic.joint_effort_max": (float, POS, 9.0, "joint effort limit, N m"),
     "dynamic.contact_wrench": (str, ("normal", "full"), "normal", "lambda_I used by the torque layer"),
+    "dynamic.qp_weighting": (str, ("inertia", "identity"), "inertia", "QP objective weight W (see dynamic_cbf)"),
     "dynamic.controller_knows_current": (bool, None, False, "nominal d uses the true current (else 0)"),
     "dynamic.osqp.eps_abs": (float, POS, 1e-8, "OSQP eps_abs (design.md 3.11)"),
     "dynamic.osqp.eps_rel": (float, POS, 1e-8, "OSQP eps_rel (design.md 3.11)"),
