@@ -1,0 +1,286 @@
+"""simulator: integrate the true UVMS plant (uvms_model) at a fixed physics step, paced to wall time,
+and publish sim time, joint states, vehicle odometry, a noisy F/T wrench and the contact ground truth.
+
+Thin shell: the plant, the contact, the current, the initial state and the sensor noise are the same
+objects the headless closed loop uses (uvms_cbf_control.closed_loop.build_system), so a node-graph run
+and a headless run of one scenario integrate the same plant from the same initial state.
+"""
+import time
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from uvms_msgs.msg import ContactState, GeneralizedForce, SimStatus
+
+from uvms_cbf_control import msg_conversions as mc
+from uvms_cbf_control.closed_loop import FTSensorNoise, build_system
+from uvms_cbf_control.closed_loop import _true_wrench_S as true_wrench_in_sensor
+from uvms_cbf_control.node_runtime import (ParameterValueError, Throttle, declare, request_stop,
+                                          run_node)
+from uvms_cbf_control.scenario import ScenarioError, load_scenario
+
+HELP = """usage: simulator [--help] [--ros-args -p NAME:=VALUE ...]
+
+Integrate the UVMS plant of a scenario (true parameters, compliant plane, sea current) at a fixed
+physics step, paced to wall time; publish /clock (sim time) and the plant's outputs; apply /uvms/tau
+with a zero-order hold.
+
+publishes: /clock (rosgraph_msgs/Clock), /uvms/joint_states (sensor_msgs/JointState),
+  /uvms/odom (nav_msgs/Odometry, world_ned -> base_link_frd, body twist),
+  /uvms/wrench (geometry_msgs/WrenchStamped, frame ft_sensor, noisy),
+  /uvms/contact_true (uvms_msgs/ContactState, noise-free), /uvms/sim_status (uvms_msgs/SimStatus)
+subscribes: /uvms/tau (uvms_msgs/GeneralizedForce)
+
+parameters:
+  scenario (string, "paper")          scenario name (in uvms_bringup/scenarios) or path to a YAML file
+  real_time_factor (double, 1.0)      sim seconds per wall second; 0 = as fast as possible
+  clock_rate_hz (double, 200.0)       /clock publish rate (sim time)
+  state_rate_hz (double, 200.0)       /uvms/odom, /uvms/joint_states, /uvms/contact_true rate
+  sensor_rate_hz (double, 200.0)      /uvms/wrench (F/T sensor) rate
+  noise_ratio (double, -1.0)          F/T noise std relative to each component; -1 = scenario value
+  noise_abs (double, -1.0)            F/T absolute noise std (N, N m); -1 = scenario value
+  sensor_bias (double[6], zeros)      constant F/T bias [N, N, N, N m, N m, N m] in ft_sensor
+  seed (int, -1)                      noise seed; -1 = scenario seed
+  tau_timeout (double, 0.1)           s of sim time without a valid tau before the safe command
+  start_timeout (double, 30.0)        wall s to wait for a /uvms/tau publisher before starting time
+  duration (double, 0.0)              sim s after which the simulator stops (0 = run until stopped)
+  hold_until_first_tau (bool, true)   plant held at its initial state (sim time runs, as if held
+                                      by a launch cradle) until the first valid tau arrives
+
+Safe command: when no valid tau arrived for tau_timeout (and, with hold_until_first_tau false,
+before the first one), the simulator applies tau = 0 (thrusters and joint motors off, as a thruster watchdog would), logs it once per
+episode and sets safe_command_active in /uvms/sim_status.
+"""
+
+# Deep history: a recorder that falls behind for a moment must not lose samples.
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class Simulator(Node):
+    """Plant stepping in a 1 ms wall timer, catching up with several steps when behind."""
+
+    def __init__(self):
+        super().__init__('simulator')
+        log = self.get_logger()
+        scenario_arg = declare(self, 'scenario', 'paper', 'scenario name or YAML path')
+        self.rtf_target = declare(self, 'real_time_factor', 1.0, 'sim s per wall s; 0 = unpaced',
+                                  low=0.0, high=1000.0)
+        clock_hz = declare(self, 'clock_rate_hz', 200.0, '/clock rate (Hz)', low=1.0, high=1e4)
+        state_hz = declare(self, 'state_rate_hz', 200.0, 'state topics rate (Hz)', low=1.0, high=1e4)
+        sensor_hz = declare(self, 'sensor_rate_hz', 200.0, 'F/T rate (Hz)', low=1.0, high=1e4)
+        noise_ratio = declare(self, 'noise_ratio', -1.0, 'F/T relative noise std (-1: scenario)',
+                              low=-1.0, high=1.0)
+        noise_abs = declare(self, 'noise_abs', -1.0, 'F/T absolute noise std (-1: scenario)',
+                            low=-1.0, high=100.0)
+        bias = declare(self, 'sensor_bias', [0.0] * 6, 'F/T constant bias (6)')
+        seed = declare(self, 'seed', -1, 'noise seed (-1: scenario)', low=-1, high=2**31 - 1)
+        self.tau_timeout = declare(self, 'tau_timeout', 0.1, 'sim s without tau before safe command',
+                                   low=1e-3, high=1e3)
+        self.start_timeout = declare(self, 'start_timeout', 30.0, 'wall s to wait for a tau publisher',
+                                     low=0.0, high=3600.0)
+        self.duration = declare(self, 'duration', 0.0, 'sim s to run (0 = until stopped)',
+                                low=0.0, high=1e6)
+        self.hold_until_first_tau = declare(
+            self, 'hold_until_first_tau', True,
+            'keep the plant at its initial state (time runs) until the first valid tau arrives')
+        try:
+            self.sensor_bias = mc.checked_vector(bias, 6, 'sensor_bias')
+        except mc.InputError as exc:
+            raise ParameterValueError(str(exc)) from None
+        try:
+            scenario = load_scenario(scenario_arg)
+            self.system = build_system(scenario)
+        except (ScenarioError, ValueError, OSError) as exc:
+            raise ParameterValueError(f'scenario {scenario_arg!r}: {exc}') from None
+        self.scenario = scenario
+        self.plant = self.system.plant
+        self.dt = float(self.plant.dt)
+        sens = scenario.raw['sensor']
+        self.noise = FTSensorNoise(sens['noise_rel'] if noise_ratio < 0 else noise_ratio,
+                                   sens['noise_abs'] if noise_abs < 0 else noise_abs,
+                                   scenario.raw['seed'] if seed < 0 else seed)
+        self.every_clock = max(1, int(round(1.0 / (clock_hz * self.dt))))
+        self.every_state = max(1, int(round(1.0 / (state_hz * self.dt))))
+        self.every_sensor = max(1, int(round(1.0 / (sensor_hz * self.dt))))
+
+        self.pub_clock = self.create_publisher(Clock, '/clock', RELIABLE)
+        self.pub_joints = self.create_publisher(JointState, '/uvms/joint_states', RELIABLE)
+        self.pub_odom = self.create_publisher(Odometry, '/uvms/odom', RELIABLE)
+        self.pub_wrench = self.create_publisher(WrenchStamped, '/uvms/wrench', RELIABLE)
+        self.pub_contact = self.create_publisher(ContactState, '/uvms/contact_true', RELIABLE)
+        self.pub_status = self.create_publisher(SimStatus, '/uvms/sim_status', RELIABLE)
+        self.create_subscription(GeneralizedForce, '/uvms/tau', self._on_tau, RELIABLE)
+
+        self.tau = np.zeros(mc.N_DOF)
+        self.tau_time = None           # sim time of the last accepted tau
+        self.safe_active = True
+        self.rejected = 0
+        self.steps = 0
+        self.throttle = Throttle(2.0)
+        self.started = False
+        self.finished = False
+        self.wall_created = time.monotonic()
+        self.wall_start = None
+        self.status_every = max(1, int(round(0.1 / self.dt)))
+        self._rtf_mark = None
+        self._publish_all()
+        self.timer = self.create_timer(0.001, self._tick)
+        log.info(f'scenario {scenario.name!r} ({scenario.path}); physics dt {self.dt} s, '
+                 f'RTF target {self.rtf_target}, tau timeout {self.tau_timeout} s; '
+                 f'f(0) = {self.plant.f:.3f} N')
+
+    # ------------------------------------------------------------------ inputs
+    def _on_tau(self, msg):
+        try:
+            tau = mc.checked_vector(list(msg.tau), mc.N_DOF, 'tau')
+        except mc.InputError as exc:
+            self.rejected += 1
+            if self.throttle.ready('bad_tau'):
+                self.get_logger().warn(f'rejected /uvms/tau ({exc}); {self.rejected} rejected so far')
+            return
+        self.tau = tau
+        self.tau_time = self.plant.t
+        if self.safe_active and self.started:
+            self.get_logger().info(f't = {self.plant.t:.3f} s: valid tau received, safe command off')
+        self.safe_active = False
+
+    # ------------------------------------------------------------------ stepping
+    def _tick(self):
+        if self.finished:
+            return
+        now = time.monotonic()
+        if not self.started:
+            has_controller = self.count_publishers('/uvms/tau') > 0
+            if has_controller or now - self.wall_created > self.start_timeout:
+                self.started = True
+                self.wall_start = now
+                self._rtf_mark = (now, self.plant.t)
+                self.get_logger().info('starting sim time' + (
+                    '' if has_controller else f' without a /uvms/tau publisher after '
+                    f'{self.start_timeout:.0f} s'))
+            else:
+                self._publish_clock()
+                return
+        if self.rtf_target > 0.0:
+            target_t = (now - self.wall_start) * self.rtf_target
+            n_steps = int((target_t - self.plant.t) / self.dt)
+            n_steps = min(n_steps, 50)     # stay responsive to /uvms/tau when far behind
+        else:
+            n_steps = 10
+        for _ in range(max(0, n_steps)):
+            self._step_once()
+            if self.finished:
+                break
+
+    def _step_once(self):
+        age = None if self.tau_time is None else self.plant.t - self.tau_time
+        if age is not None and age > self.tau_timeout and not self.safe_active:
+            self.safe_active = True
+            self.get_logger().warn(f't = {self.plant.t:.3f} s: no valid tau for {age:.3f} s '
+                                   f'(> tau_timeout {self.tau_timeout} s): applying safe command tau = 0')
+        tau = np.zeros(mc.N_DOF) if self.safe_active else self.tau
+        if self.tau_time is None and self.hold_until_first_tau:
+            self.plant.t += self.dt          # held: time runs, the state stays at q0, zeta = 0
+        else:
+            self.plant.step(tau)
+        self.steps += 1
+        if not (np.all(np.isfinite(self.plant.q)) and np.all(np.isfinite(self.plant.zeta))):
+            self.get_logger().error(f't = {self.plant.t:.3f} s: plant state is not finite; stopping')
+            self.finished = True
+            self.exit_code = 1
+            request_stop(self)
+            return
+        self._applied_tau = tau
+        self._publish_all()
+        if self.duration > 0.0 and self.plant.t >= self.duration - 0.5 * self.dt:
+            self.finished = True
+            self._publish_status('duration reached')
+            self.get_logger().info(f'duration {self.duration} s reached after {self.steps} steps')
+            request_stop(self)
+
+    # ------------------------------------------------------------------ outputs
+    def _stamp(self, header, frame_id):
+        header.stamp.sec, header.stamp.nanosec = mc.sec_to_stamp_fields(self.plant.t)
+        header.frame_id = frame_id
+
+    def _publish_clock(self):
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = mc.sec_to_stamp_fields(self.plant.t)
+        self.pub_clock.publish(msg)
+
+    def _publish_all(self):
+        k = self.steps
+        if k % self.every_clock == 0:
+            self._publish_clock()
+        if k % self.every_state == 0:
+            self._publish_state()
+        if k % self.every_sensor == 0:
+            self._publish_wrench()
+        if k % self.status_every == 0:
+            self._publish_status('')
+
+    def _publish_state(self):
+        q, zeta = self.plant.q, self.plant.zeta
+        odom = Odometry()
+        self._stamp(odom.header, mc.FRAME_WORLD)
+        odom.child_frame_id = mc.FRAME_BODY
+        p, o = odom.pose.pose.position, odom.pose.pose.orientation
+        p.x, p.y, p.z = (float(v) for v in q[0:3])
+        o.x, o.y, o.z, o.w = (float(v) for v in q[3:7])
+        tl, ta = odom.twist.twist.linear, odom.twist.twist.angular
+        tl.x, tl.y, tl.z = (float(v) for v in zeta[0:3])
+        ta.x, ta.y, ta.z = (float(v) for v in zeta[3:6])
+        self.pub_odom.publish(odom)
+
+        js = JointState()
+        self._stamp(js.header, mc.FRAME_BODY)
+        js.name = list(mc.JOINT_NAMES)
+        js.position = [float(v) for v in q[7:11]]
+        js.velocity = [float(v) for v in zeta[6:10]]
+        applied = getattr(self, '_applied_tau', np.zeros(mc.N_DOF))
+        js.effort = [float(v) for v in applied[6:10]]
+        self.pub_joints.publish(js)
+
+        cs = ContactState()
+        self._stamp(cs.header, mc.FRAME_WORLD)
+        chi = float(self.system.contact.deformation(self.plant.p_e_I))
+        cs.f, cs.chi, cs.in_contact = float(self.plant.f), chi, bool(chi > 0.0)
+        cs.wrench_world = [float(v) for v in self.plant.lambda_I]
+        cs.tool_position_world = [float(v) for v in self.plant.p_e_I]
+        self.pub_contact.publish(cs)
+
+    def _publish_wrench(self):
+        true_S = true_wrench_in_sensor(self.system, self.plant.q, self.plant.lambda_I)
+        measured_S = self.noise(true_S) + self.sensor_bias
+        msg = WrenchStamped()
+        self._stamp(msg.header, mc.FRAME_SENSOR)
+        mc.fill_wrench(msg, measured_S)
+        self.pub_wrench.publish(msg)
+
+    def _publish_status(self, message):
+        msg = SimStatus()
+        self._stamp(msg.header, mc.FRAME_WORLD)
+        now = time.monotonic()
+        if self._rtf_mark is not None and now > self._rtf_mark[0]:
+            msg.real_time_factor = (self.plant.t - self._rtf_mark[1]) / (now - self._rtf_mark[0])
+            self._rtf_mark = (now, self.plant.t)
+        msg.real_time_factor_target = float(self.rtf_target)
+        msg.steps = int(self.steps)
+        msg.physics_dt = self.dt
+        msg.tau_age = float('inf') if self.tau_time is None else float(self.plant.t - self.tau_time)
+        msg.safe_command_active = bool(self.safe_active)
+        msg.rejected_tau = int(self.rejected)
+        msg.message = message or ('safe command (tau = 0)' if self.safe_active else 'ok')
+        self.pub_status.publish(msg)
+
+
+def main(args=None):
+    return run_node(Simulator, HELP, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
