@@ -175,3 +175,55 @@ def test_semi_implicit_close_to_rk4(params, model):
         dp = max(dp, np.linalg.norm(a.p_e_I - b.p_e_I))
     assert df < 2e-3 and dp < 3e-3
     assert b.f < 0.3   # non-vacuous: the force really evolved from 0.45 N
+
+
+def test_spatial_momentum_conserved(conservative_model):
+    """Free system (damping, restoring, current off): the total spatial momentum in {I} is conserved.
+    h_B = (M zeta)[:6] is the system momentum in {B} about o_B (added mass included); P_I = R_IB h_lin,
+    L_I = R_IB h_ang + p_IB x P_I. RK4, 5 s at 1 kHz: drift < 1e-6 relative. This checks the sign and
+    form of the added-mass Coriolis term (energy alone cannot: any skew term conserves energy)."""
+    from uvms_model.reference import quat_to_R
+    m = conservative_model
+
+    def mom(pl):
+        h = (m.mass_matrix(pl.q) @ pl.zeta)[:6]
+        R = quat_to_R(pl.q[3:7])
+        P = R @ h[:3]
+        return np.concatenate([P, R @ h[3:] + np.cross(pl.q[:3], P)])
+
+    rng = np.random.default_rng(41)
+    q0 = m.neutral()
+    q0[:3] = [0.3, -0.2, 0.1]
+    q0[7:] = [0.3, 0.8, 0.6, 1.0]
+    z0 = np.concatenate([rng.normal(scale=0.2, size=6), rng.normal(scale=0.4, size=4)])
+    pl = Plant(m, dt=1e-3, q0=q0, zeta0=z0, method='rk4')
+    h0 = mom(pl)
+    for _ in range(5000):
+        pl.step(np.zeros(10))
+    assert np.linalg.norm(mom(pl) - h0) < 1e-6 * np.linalg.norm(h0)
+    assert np.linalg.norm(pl.q[:3] - q0[:3]) > 0.05   # it really moved
+
+
+def test_momentum_check_detects_wrong_added_mass_coriolis(conservative_model):
+    """Non-vacuity of the momentum test: flipping the sign of C_A breaks conservation (> 1e-4 relative)."""
+    from uvms_model.reference import quat_to_R
+    m = conservative_model.fork()
+    orig = m._added_mass_coriolis
+    m._added_mass_coriolis = lambda nu: -orig(nu)
+
+    def mom(pl):
+        h = (m.mass_matrix(pl.q) @ pl.zeta)[:6]
+        R = quat_to_R(pl.q[3:7])
+        P = R @ h[:3]
+        return np.concatenate([P, R @ h[3:] + np.cross(pl.q[:3], P)])
+
+    rng = np.random.default_rng(41)
+    q0 = m.neutral()
+    q0[7:] = [0.3, 0.8, 0.6, 1.0]
+    z0 = np.concatenate([rng.normal(scale=0.2, size=6), rng.normal(scale=0.4, size=4)])
+    pl = Plant(m, dt=1e-3, q0=q0, zeta0=z0, method='rk4')
+    pl.model._added_mass_coriolis = m._added_mass_coriolis
+    h0 = mom(pl)
+    for _ in range(2000):
+        pl.step(np.zeros(10))
+    assert np.linalg.norm(mom(pl) - h0) > 1e-4 * np.linalg.norm(h0)
