@@ -1,0 +1,108 @@
+"""Tests of the replay tool (file named test_regress_* because the brief limits this work to
+test_analyze*/test_compare*/test_regress* files).
+
+replay runs as a real process on a private ROS_DOMAIN_ID; an rclpy subscriber in the test receives what it
+publishes and compares with the values written into the synthetic bag.
+"""
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from test_analyze import write_synthetic_bag  # noqa: E402
+
+from uvms_bringup import replay  # noqa: E402
+
+SRC = str(Path(__file__).resolve().parents[1])
+
+
+def _env(domain):
+    env = dict(os.environ)
+    env["PYTHONPATH"] = SRC + os.pathsep + env.get("PYTHONPATH", "")
+    env["ROS_DOMAIN_ID"] = str(domain)
+    return env
+
+
+def test_due_times_pure():
+    d = replay.due_times_s([10**9, 2 * 10**9, 4 * 10**9], rate=2.0)
+    assert d.tolist() == [0.0, 0.5, 1.5]
+    d = replay.due_times_s([0, 10**9], rate=1.0, start_s=0.5)
+    assert d.tolist() == [-0.5, 0.5]
+    assert replay.parse_topics(["/a,/b", "/c"], {}) == ["/a", "/b", "/c"]
+    assert replay.parse_topics(None, {"/clock": 1, "/uvms/wrench": 1, "/uvms/tau": 1}) == ["/clock", "/uvms/wrench"]
+
+
+def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypatch):
+    rclpy = pytest.importorskip("rclpy")
+    from uvms_msgs.msg import ContactState
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    p = tmp_path / "bag"
+    s = write_synthetic_bag(p)
+    domain = random.randint(30, 99)
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
+    rclpy.init()
+    node = rclpy.create_node("replay_test_sub")
+    got = []
+    node.create_subscription(ContactState, "/uvms/contact_true", lambda m: got.append((time.monotonic(), m.f,
+                             m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)),
+                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    proc = subprocess.Popen([sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "2",
+                             "--topics", "/uvms/contact_true,/clock", "--quiet"], env=_env(domain),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and (proc.poll() is None or len(got) < s["n"]):
+            rclpy.spin_once(node, timeout_sec=0.05)
+        out, err = proc.communicate(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        node.destroy_node()
+        rclpy.shutdown()
+    assert proc.returncode == 0, err
+    assert len(got) == s["n"], (len(got), err)
+    assert [g[1] for g in got] == pytest.approx(list(s["f"]))
+    assert [g[2] for g in got] == [int(x) for x in s["stamp"]]
+    # bag log-time span of /uvms/contact_true is (wall[-1] - wall[0]); at rate 2 it takes half as long
+    span_bag = (int(s["wall"][-1]) - int(s["wall"][0])) * 1e-9
+    span_rx = got[-1][0] - got[0][0]
+    assert span_rx == pytest.approx(span_bag / 2, rel=0.25), (span_rx, span_bag)
+
+
+def test_replay_sigint_is_clean(tmp_path):
+    p = tmp_path / "bag"
+    write_synthetic_bag(p)
+    proc = subprocess.Popen([sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "0.05"],
+                            env=_env(random.randint(30, 99)), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=10)
+    assert proc.returncode == 0, err
+    assert "Traceback" not in err
+    assert "interrupted" in out
+
+
+def test_replay_errors(tmp_path):
+    env = _env(random.randint(30, 99))
+    r = subprocess.run([sys.executable, "-m", "uvms_bringup.replay", str(tmp_path)], capture_output=True, text=True,
+                       env=env)
+    assert r.returncode == 1 and "not a rosbag2 directory" in r.stderr and "Traceback" not in r.stderr
+    p = tmp_path / "bag"
+    write_synthetic_bag(p, skip_topics=("/uvms/odom",))
+    r = subprocess.run([sys.executable, "-m", "uvms_bringup.replay", str(p), "--topics", "/uvms/odom", "/nope"],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 1 and "/uvms/odom" in r.stderr and "/nope" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "0"], capture_output=True,
+                       text=True, env=env)
+    assert r.returncode == 2
+    r = subprocess.run([sys.executable, "-m", "uvms_bringup.replay", "--help"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0 and "--rate" in r.stdout and "examples" in r.stdout
