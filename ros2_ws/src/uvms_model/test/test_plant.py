@@ -31,20 +31,23 @@ def conservative_model():
 
 
 def test_energy_conserved_rk4(conservative_model):
-    """Damping, gravity/buoyancy, current off: kinetic energy (incl. added mass) drift over 5 s at 1 kHz,
-    max |E - E0| / E0 < 1e-6 for the RK4 integrator."""
+    """Damping, gravity/buoyancy, current off: kinetic energy (incl. added mass) over 5 s at 1 kHz,
+    max |E - E0| / E0 < 1e-9 for the RK4 integrator (measured 5e-13)."""
     E0, Es, _ = _energy_run(conservative_model, 'rk4')
     assert E0 > 0.05
-    assert np.max(np.abs(Es - E0)) / E0 < 1e-6
+    assert np.max(np.abs(Es - E0)) / E0 < 1e-9
 
 
 def test_energy_semi_implicit_euler(conservative_model):
-    """Same run with the default one-evaluation semi-implicit Euler: energy error is O(dt) and bounded,
-    max |E - E0| / E0 < 1e-2 and the mean over the last second within 1e-2 of E0 (no secular drift)."""
+    """Same run with the default one-evaluation semi-implicit Euler. It is NOT exactly energy conserving
+    (explicit velocity-dependent Coriolis terms): measured secular growth ~ +1.1e-3 E0 per second
+    (first order in dt). Bounds: max |E - E0| / E0 < 1e-2 over 5 s and the 1-s mean energy growth rate
+    between the first and last second < 2e-3 E0 / s."""
     E0, Es, _ = _energy_run(conservative_model, 'euler_si')
     rel = np.abs(Es - E0) / E0
     assert rel.max() < 1e-2
-    assert abs(Es[-1000:].mean() - E0) / E0 < 1e-2
+    rate = (Es[-1000:].mean() - Es[:1000].mean()) / E0 / 4.0
+    assert abs(rate) < 2e-3
 
 
 def test_energy_test_detects_dissipation():
