@@ -118,6 +118,8 @@ def test_initial_contact(params, model):
     pl = Plant(model, contact=contact, current=paper_current, dt=1e-3, q0=q0)
     assert abs(pl.f - 0.45) < 1e-9
     assert np.allclose(pl.lambda_I, [0.45, 0, 0, 0, 0, 0], atol=1e-9)
+    # sensor frame aligned with {E} = {I} and on the tool axis: reads [f, 0, 0, 0, 0, 0]
+    assert np.allclose(pl.wrench_S(), [0.45, 0, 0, 0, 0, 0], atol=1e-9)
 
 
 def test_contact_in_the_loop_pushes_back(params, model):

@@ -60,6 +60,13 @@ class Plant:
             self.f = float(self.contact.n_s_I @ self.lambda_I[:3])
         self._kin = (p, R, J, self.lambda_I if self.contact is not None else None)
 
+    def wrench_S(self):
+        """True (noise-free) contact wrench as seen by the F/T sensor frame {S} (6,) [N; N m] at the current
+        state (uvms_model.contact.ContactModel.wrench_in_sensor). Feed it to sensor.FTSensor.measure."""
+        p_S_I, R_IS = self.model.sensor_pose(self.q)
+        return self.contact.wrench_in_sensor(self.lambda_I, self.p_e_I, R_IS, p_S_I) \
+            if self.contact is not None else np.zeros(6)
+
     def step(self, tau):
         """Advance one dt with tau (10,) held constant. After the call, q, zeta, t, and lambda_I / f
         (contact wrench / true normal force) refer to the new state at time t."""
