@@ -1,6 +1,5 @@
 """Dynamics properties (design.md section 5). Tolerances stated per test."""
 import numpy as np
-import pytest
 
 from uvms_model_testutil import random_config, random_velocity
 from uvms_model.model import UVMSModel
@@ -133,7 +132,6 @@ def test_damping_dissipative_and_current(model):
         t2 = model.terms(q, zc, vc)
         assert np.max(np.abs(t2.d)) < 1e-12
         # vehicle translating with the current in {I}: zc[:3] = R_IB^T vc
-        R = t.R_IE  # unused; keep the check on zc only
         assert np.isclose(np.linalg.norm(zc[:3]), np.linalg.norm(vc))
 
 

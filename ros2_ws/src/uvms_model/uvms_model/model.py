@@ -122,7 +122,7 @@ def arm_geometry(params: ModelParams, link_added_mass: bool = True):
         'tool': tool,
         'sensor': sensor,
         # gravity/buoyancy points: body 0 = vehicle + base link, in {B}
-        'weights': [(m_v, c_v), (m_0, c_0)] ,
+        'weights': [(m_v, c_v), (m_0, c_0)],
         'buoyancies': [(rho * v.volume, v.r_b_B), (rho * b0.volume, p_BA + R_B0 @ b0.cob)],
         'link_mass_com': [(arm.bodies[k].mass, arm.bodies[k].com) for k in range(1, 5)],
         'link_buoy_cob': [(rho * arm.bodies[k].volume, arm.bodies[k].cob) for k in range(1, 5)],
