@@ -66,8 +66,8 @@ dynamic:
   delta_bar: [3.0, 3.0, 3.0, 0.5, 0.5, 0.5, 0.005, 0.005, 0.002, 0.0001]  # [ours] per-DOF |delta_i|: current drag ~2.8 N on the vehicle; link drag moments ~5e-3 N m (shoulder), ~0 (wrist roll, inertia 6e-5 kg m^2)
   velocity_cbf: {enabled: true, alpha: 5.0}
   energy_cbf: {enabled: true, alpha: 5.0, gamma_d: 1.0, eta: 50.0}
-  slack_weight: 1.0e+6
-  slack_weight_linear: 1.0e+4
+  slack_weight: 1.0            # quadratic slack weight
+  slack_weight_linear: 1.0e+3  # linear (exact-penalty) slack weight; tuned for OSQP convergence
   actuator_limits: true
   joint_effort_max: 9.0
   controller_knows_current: false

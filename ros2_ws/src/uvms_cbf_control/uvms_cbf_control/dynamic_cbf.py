@@ -27,9 +27,11 @@ Energy CBF (paper eq. dynamic_barrier, cont_dyn; design.md 3.5, 3.8, 3.9):
 
 QP (paper Theorem 1, design.md 3.6, 3.11): decision z, tau = G z
   * actuator limits off: z = tau (10,), G = I
-  * actuator limits on : z = [f_thr (8,), tau_m (4,)], tau = [B f_thr; tau_m], f_min <= f_thr <= f_max,
-    |tau_m| <= joint_effort_max (vehicle wrench limits exactly through the allocation B, no polytope).
-  min ||G z - tau_des||_W^2 + eps_f ||f_thr||^2 + sum_j (W_lin s_j + W_quad s_j^2)
+  * actuator limits on : z = [tau (10,), y (2,)], thrust f = B^+ tau_B + N_B y (N_B spans null(B)),
+    f_min <= f <= f_max, |tau_m| <= joint_effort_max: the vehicle wrench limits are exact (tau_B = B f
+    for the reported f), no polytope approximation. Parametrising by tau keeps P diagonal (an earlier
+    f-parametrisation with P = B^T B + eps I made OSQP hit max_iter).
+  min ||tau - tau_des||_W^2 + eps_y ||y||^2 + sum_j (W_lin s_j + W_quad s_j^2)
   W = diag(1/M_ii(q_first)) (dynamic.qp_weighting = inertia, default) or I (= paper Theorem 1).
   [ours, deviation from paper Theorem 1's ||tau - tau_des||^2] The UVMS spans inertias from ~25 kg
   (vehicle incl. added mass) to 6e-5 kg m^2 (wrist roll): with W = I the cheapest way to satisfy a CBF
@@ -38,7 +40,7 @@ QP (paper Theorem 1, design.md 3.6, 3.11): decision z, tau = G z
   the rows, hence the safe set, are unchanged (any positive-definite weight keeps the guarantee).
   W is frozen at the first call so that P stays constant (design.md 3.11).
   s.t. (a_j^T G z)/|a_j| + s_j >= l_j/|a_j|, s_j >= 0          (j in {velocity, energy})
-  eps_f = 1e-6 regularises the 2-dimensional null space of B (8 thrusters, 6 DOF); the linear slack
+  eps_y = 1e-6 regularises the 2-dimensional null space of B (8 thrusters, 6 DOF); the linear slack
   weight makes the penalty exact (s = 0 whenever the rows are feasible, up to solver accuracy).
   CBF rows are normalised to unit tau-norm because OSQP's equilibration is computed once at setup.
   ONE persistent osqp.OSQP object, fixed sparsity (CBF rows dense), only q, Ax, l, u updated,
@@ -88,8 +90,8 @@ class TorqueResult:
 class TorqueQP:
     """Persistent OSQP problem with fixed sparsity: CBF rows dense in z, box rows identity."""
 
-    def __init__(self, G, z_lo, z_hi, reg_diag, slack_lin, slack_quad, eps_abs, eps_rel, max_iter, polishing,
-                 W_diag=None):
+    def __init__(self, G, C_box, z_lo, z_hi, reg_diag, slack_lin, slack_quad, eps_abs, eps_rel, max_iter,
+                 polishing, W_diag=None):
         self.G = np.asarray(G, float)
         self.W = np.ones(self.G.shape[0]) if W_diag is None else np.asarray(W_diag, float)
         self.nz = self.G.shape[1]
@@ -104,7 +106,8 @@ class TorqueQP:
         self.P = sp.csc_matrix(np.triu(P))
         self.q_slack = np.array([slack_lin, slack_lin])
         self.has_box = z_lo is not None
-        m = 4 + (nz if self.has_box else 0)
+        self.C_box = None if C_box is None else np.asarray(C_box, float)
+        m = 4 + (self.C_box.shape[0] if self.has_box else 0)
         self.m = m
         mask = np.zeros((m, self.nx), bool)
         mask[0, :nz] = True
@@ -114,7 +117,7 @@ class TorqueQP:
         mask[2, nz] = True
         mask[3, nz + 1] = True
         if self.has_box:
-            mask[4:, :nz] = np.eye(nz, dtype=bool)
+            mask[4:, :nz] = np.abs(self.C_box) > 0
         rows, cols = np.nonzero(mask)
         A = sp.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, self.nx))
         A.sort_indices()
@@ -126,6 +129,13 @@ class TorqueQP:
                 r = A.indices[k]
                 if r < 2 and c < nz:
                     self._pos[r, c] = k
+        if self.has_box:
+            Cfull = np.zeros((m, self.nx))
+            Cfull[4:, :nz] = self.C_box
+            for c in range(self.nx):
+                for k in range(A.indptr[c], A.indptr[c + 1]):
+                    if A.indices[k] >= 4:
+                        A.data[k] = Cfull[A.indices[k], c]
         self.Ax = A.data.copy()
         self.l = np.zeros(m)
         self.u = np.full(m, np.inf)
@@ -192,18 +202,26 @@ class DynamicCBF:
         self.current = current if (current is not None and dy["controller_knows_current"]) else None
         o = dy["osqp"]
         if act:
+            # z = [tau (10), y (2)], thrust f = B^+ tau_B + N_B y (N_B: null space of B, 8 thrusters, 6 DOF)
             B = np.asarray(thrusters.B, float)
-            G = np.zeros((10, 12))
-            G[:6, :8] = B
-            G[6:, 8:] = np.eye(4)
+            Bp = np.linalg.pinv(B)
+            _, sv, Vt = np.linalg.svd(B)
+            NB = Vt[np.sum(sv > 1e-9 * sv[0]):].T              # (8, 8 - rank)
+            ny = NB.shape[1]
+            G = np.hstack([np.eye(10), np.zeros((10, ny))])
+            C = np.zeros((12, 10 + ny))
+            C[:8, :6] = Bp
+            C[:8, 10:] = NB
+            C[8:, 6:10] = np.eye(4)
+            self._thr_map = (Bp, NB)
             z_lo = np.concatenate([np.asarray(thrusters.f_min, float), -self.tau_m_max * np.ones(4)])
             z_hi = np.concatenate([np.asarray(thrusters.f_max, float), self.tau_m_max * np.ones(4)])
-            reg = np.concatenate([1e-6 * np.ones(8), np.zeros(4)])
+            reg = np.concatenate([np.zeros(10), 1e-6 * np.ones(ny)])
         else:
-            G, z_lo, z_hi, reg = np.eye(10), None, None, np.zeros(10)
+            G, C, z_lo, z_hi, reg = np.eye(10), None, None, None, np.zeros(10)
         self.act = act
         self.qp = None
-        self._qp_args = (G, z_lo, z_hi, reg)
+        self._qp_args = (G, C, z_lo, z_hi, reg)
         self._qp_kw = dict( slack_lin=float(dy["slack_weight_linear"]),
                            slack_quad=float(dy["slack_weight"]), eps_abs=o["eps_abs"], eps_rel=o["eps_rel"],
                            max_iter=o["max_iter"], polishing=o["polishing"])
@@ -344,13 +362,14 @@ class DynamicCBF:
             if on[j]:
                 viol.append(max(0.0, -(margin_n[j] + s[j])))
         if self.qp.has_box:
-            viol.append(float(np.max(np.maximum(self.z_lo - z, 0.0))))
-            viol.append(float(np.max(np.maximum(z - self.z_hi, 0.0))))
+            cz = self.qp.C_box @ z
+            viol.append(float(np.max(np.maximum(self.z_lo - cz, 0.0))))
+            viol.append(float(np.max(np.maximum(cz - self.z_hi, 0.0))))
         residual = float(max(viol))
         slack_phys = np.where(on, s * na, 0.0)
         active = [ROW_NAMES[j] for j in range(2) if on[j] and margin_n[j] + s[j] < 1e-7]
         if self.qp.has_box:
-            nb = int(np.sum((z - self.z_lo < 1e-7) | (self.z_hi - z < 1e-7)))
+            nb = int(np.sum((cz - self.z_lo < 1e-7) | (self.z_hi - cz < 1e-7)))
             if nb:
                 active.append(f"actuator_box:{nb}")
         row_margin = np.where(on, a @ tau - l, np.inf)
@@ -360,7 +379,7 @@ class DynamicCBF:
                                 slack=slack_phys, iterations=it, solve_time_s=0.0, active=active,
                                 residual=residual, row_margin=row_margin, **common)
         self.tau_prev = tau.copy()
-        thrust = z[:8].copy() if self.act else None
+        thrust = (self.qp.C_box @ z)[:8] if self.act else None
         st = "solved" if not np.any(slack_phys > 1e-7) else "solved_with_slack"
         return TorqueResult(tau=tau, status=st, ok=True, slack=slack_phys, iterations=it, solve_time_s=0.0,
                             active=active, residual=residual, thrust=thrust, row_margin=row_margin, **common)
