@@ -2,10 +2,13 @@
 # Units SI. Every choice the paper leaves open is marked [ours].
 name: paper_hard
 description: >
+  ABLATION: weak velocity tracking (K_v = 2, no integral) and 2x current. With the CBF layers off the
+  errors leave their bounds (contact is lost). See test_closed_loop.py for the measured outcome.
+ 
   Paper scenario (design.md section 4): quadratic contact k=300 N/m^2, f(0)=0.45 N, f_d=1 N,
   f in [0.2, 1.8] N, Mlo_f = 0.7 (design.md 3.7), rho = 0.5, R_d = I, current 0.1 sin(pi t/25) m/s
   on x, y, z of {I}, 5 % F/T noise, 60 s. In-plane reference: slow figure-8 [ours].
-duration: 30.0
+duration: 20.0
 seed: 7
 rates:
   physics_dt: 0.001          # plant integration step, s
@@ -38,14 +41,14 @@ trajectory:                  # [ours] figure-8 (Gerono) around the initial conta
   ramp: 5.0                  # s, C1 amplitude ramp so that p_d_dot(0) = 0
   R_d_IE: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
 current:
-  amplitude: [0.3, 0.3, 0.3] # m/s, 3x the paper current (ablation)
+  amplitude: [0.2, 0.2, 0.2] # m/s, 2x the paper current (ablation)
   omega: 0.12566370614359174 # pi/25 rad/s (paper)
 sensor:
   noise_rel: 0.05            # 5 % std Gaussian (paper) on every F/T component
   noise_abs: 0.0
 kinematic:
   cbf_enabled: true
-  gamma: 4.0                 # [ours] AGGRESSIVE nominal gain (ablation)
+  gamma: 0.5                 # [ours] e_dot_c = -gamma e
   alpha: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]   # [ours] linear class-K gains
   force_filter_tau: 0.0      # raw measured force
   w_vehicle_lin: 10.0        # [ours] pseudo-inverse weights: vehicle motion costs more than arm motion
@@ -59,8 +62,8 @@ kinematic:
   joint_min: [-1.5, -0.5, -0.5, 0.0708]   # [ours] window around the nominal posture (model joint zero != vendor SDK zero)
   joint_max: [1.5, 1.5, 1.5, 3.0708]
 dynamic:
-  K_v: [10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0, 10.0]   # [ours] 1/s
-  K_i: [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]   # [ours] 1/s^2 (critically damped with K_v)
+  K_v: [2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0]   # WEAK tracking (ablation)
+  K_i: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]   # no integral action (ablation)
   sigma_max: 0.2
   rho: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]    # paper
   delta_bar: [3.0, 3.0, 3.0, 0.5, 0.5, 0.5, 0.005, 0.005, 0.002, 0.0001]  # [ours] per-DOF |delta_i|: current drag ~2.8 N on the vehicle; link drag moments ~5e-3 N m (shoulder), ~0 (wrist roll, inertia 6e-5 kg m^2)

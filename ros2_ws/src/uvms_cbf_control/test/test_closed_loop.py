@@ -1,0 +1,102 @@
+"""Headless closed loop on the real uvms_model (true = perturbed plant, nominal controller model).
+
+Paper scenario (60 s, current 0.1 sin(pi t/25) on x, y, z, 5 % F/T noise), checked at every 100 Hz
+sample (force also at every 1 kHz plant step), on the TRUE errors (true force), no tolerance added:
+contact never lost (f > 0), f in [f_min, f_max], every e_i strictly inside (-Mlo_i, Mhi_i), |xi| < 1,
+b_i >= 0, b_k >= 0, b_d >= 0, b_v >= 0, slack == 0 (< 1e-9), every QP solve ok.
+"""
+import os
+
+import numpy as np
+import pytest
+
+pytest.importorskip("uvms_model.plant")
+from uvms_cbf_control.closed_loop import ControllerCore, build_system, run_headless  # noqa: E402
+from uvms_cbf_control.scenario import default_scenario_dir, load_scenario  # noqa: E402
+
+D = default_scenario_dir()
+OFF = dict(kinematic_cbf=False, velocity_cbf=False, energy_cbf=False)
+
+
+def _violations(ts, sc):
+    v = {}
+    if ts.f_phys.min() <= 0.0:
+        v["contact_lost"] = float(ts.f_phys.min())
+    if ts.f_phys.min() < sc.f_min or ts.f_phys.max() > sc.f_max:
+        v["force_range"] = (float(ts.f_phys.min()), float(ts.f_phys.max()))
+    if np.any(ts.e_true <= ts.e_lo) or np.any(ts.e_true >= ts.e_hi):
+        v["error_bounds"] = True
+    if np.nanmax(np.abs(ts.xi)) >= 1.0:
+        v["xi"] = float(np.nanmax(np.abs(ts.xi)))
+    for name in ("b_i", "b_k", "b_d", "b_v"):
+        if np.nanmin(getattr(ts, name)) < 0.0:
+            v[name] = float(np.nanmin(getattr(ts, name)))
+    return v
+
+
+@pytest.fixture(scope="module")
+def paper_run():
+    sc = load_scenario(os.path.join(D, "paper.yaml"))
+    return sc, run_headless(sc)
+
+
+def test_paper_scenario_safe(paper_run):
+    sc, ts = paper_run
+    assert ts.t[-1] >= sc.duration - 0.011 and len(ts.t) == int(sc.duration * 100)
+    assert _violations(ts, sc) == {}, _violations(ts, sc)
+    assert np.all(ts.qp_ok), [s for s in ts.qp_status if s != "solved"][:5]
+    assert np.nanmax(ts.slack) < 1e-9
+    assert np.max(ts.residual) <= 1e-6
+    assert np.max(ts.kin_residual) < 1e-3          # J zeta_r realises x_dot_star (m/s, rad/s)
+    print(ts.summary())
+
+
+def test_paper_noise_and_current_are_on(paper_run):
+    sc, ts = paper_run
+    assert np.std(ts.f_meas - ts.f_true) > 0.03     # 5 % of f_d = 0.05 N std
+    assert sc.current(12.5)[0] == pytest.approx(0.1)
+
+
+def test_nodes_and_loop_share_the_core():
+    """ControllerCore methods reproduce the loop's numbers for the same inputs (determinism)."""
+    sc = load_scenario(os.path.join(D, "paper.yaml"))
+    s1, s2 = build_system(sc), build_system(load_scenario(os.path.join(D, "paper.yaml")))
+    assert isinstance(s1.core, ControllerCore)
+    q, z = s1.plant.q, s1.plant.zeta
+    w_S = np.array([0.45, 0.01, -0.02, 0.0, 0.001, 0.0])
+    k1, k2 = s1.core.kinematic_step(0.0, q, z, w_S), s2.core.kinematic_step(0.0, q, z, w_S)
+    t1, t2 = s1.core.torque_step(0.0, q, z, w_S, k1), s2.core.torque_step(0.0, q, z, w_S, k2)
+    assert np.array_equal(k1.zeta_r, k2.zeta_r) and np.allclose(t1.tau, t2.tau, atol=1e-9)
+
+
+def test_sensor_frame_round_trip():
+    from uvms_model.contact import ContactModel
+    from uvms_cbf_control.closed_loop import lambda_I_from_sensor
+    rng = np.random.default_rng(3)
+    from scipy.spatial.transform import Rotation
+    for _ in range(50):
+        lam = rng.normal(size=6)
+        p_e, p_S = rng.normal(size=3), rng.normal(size=3)
+        R = Rotation.random(random_state=rng.integers(1e9)).as_matrix()
+        w_S = ContactModel.wrench_in_sensor(lam, p_e, R, p_S)
+        assert np.allclose(lambda_I_from_sensor(w_S, R, p_S, p_e), lam, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def hard_runs():
+    sc = load_scenario(os.path.join(D, "paper_hard.yaml"))
+    return sc, run_headless(sc), run_headless(load_scenario(os.path.join(D, "paper_hard.yaml")), switches=OFF)
+
+
+def test_ablation_cbf_off_violates(hard_runs):
+    """Proof the checks can fail: with the CBF layers off the hard variant leaves its bounds."""
+    sc, _, ts_off = hard_runs
+    v = _violations(ts_off, sc)
+    assert "error_bounds" in v and "b_i" in v, v
+
+
+@pytest.mark.xfail(strict=True, reason="KNOWN FAILURE (reported): on paper_hard the full controller is NOT "
+                   "safe; the energy-CBF row at small ||zeta|| demands large wrenches under noise at 100 Hz")
+def test_ablation_full_controller_safe(hard_runs):
+    sc, ts_on, _ = hard_runs
+    assert _violations(ts_on, sc) == {}, _violations(ts_on, sc)
