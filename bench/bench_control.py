@@ -1,0 +1,103 @@
+"""Benchmark of the controller core (a script, not a test).
+
+    PYTHONPATH=ros2_ws/src/uvms_model:ros2_ws/src/uvms_cbf_control python bench/bench_control.py
+
+Measures, on states recorded from a headless paper-scenario run (so the rows are realistic):
+  kinematic_step  : KinematicCBF.step (FK, Jacobian, errors, filter, pseudo-inverse, zeta_r_dot)
+  qp_solve        : TorqueQP update (q, Ax, l, u) + OSQP solve on the ONE persistent object
+  torque_step     : whole 100 Hz DynamicCBF.step incl. model.terms, rows, solve, checks
+  naive_osqp_ratio: median(new osqp.OSQP() + setup + solve every cycle) / median(qp_solve), same rows
+Targets: torque_step p99 < 1 ms, qp_solve p50 < 100 us.
+"""
+from __future__ import annotations
+
+import copy
+import os
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SRC = os.path.join(HERE, "..", "ros2_ws", "src")
+for p in (os.path.join(SRC, "uvms_cbf_control"), os.path.join(SRC, "uvms_model")):
+    if p not in sys.path:
+        sys.path.insert(0, os.path.abspath(p))
+
+import osqp  # noqa: E402
+
+from uvms_cbf_control.closed_loop import build_system  # noqa: E402
+from uvms_cbf_control.scenario import default_scenario_dir, load_scenario  # noqa: E402
+
+
+def _pct(x):
+    x = np.asarray(x) * 1e6
+    return float(np.median(x)), float(np.percentile(x, 99))
+
+
+def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
+    sc = load_scenario(os.path.join(default_scenario_dir(), "paper.yaml"))
+    sysm = build_system(sc)
+    plant, core = sysm.plant, sysm.core
+    dt = sc.rates["physics_dt"]
+    r_c = int(round(1.0 / (sc.rates["controller_hz"] * dt)))
+    rng = np.random.default_rng(0)
+    from uvms_model.sensor import FTSensor
+    sensor = FTSensor(noise_ratio=0.05, force_scale=sc.f_d)
+    from uvms_cbf_control.closed_loop import _true_wrench_S
+    states, t_kin, t_tq, t_qp, t_naive = [], [], [], [], []
+    tau = np.zeros(10)
+    n = int(seconds / dt)
+    for k in range(n):
+        t = k * dt
+        if k % r_c == 0:
+            q, z = plant.q.copy(), plant.zeta.copy()
+            w_S = sensor.measure(_true_wrench_S(sysm, q, plant.lambda_I), rng)
+            t0 = time.perf_counter()
+            kin = core.kinematic_step(t, q, z, w_S)
+            t1 = time.perf_counter()
+            res = core.torque_step(t, q, z, w_S, kin)
+            t2 = time.perf_counter()
+            t_kin.append(t1 - t0)
+            t_tq.append(t2 - t1)
+            tau = res.tau
+            states.append((t, q, z, w_S, kin))
+        plant.step(tau)
+    # QP update+solve alone, and naive re-creation, on the recorded rows
+    dyn = core.dyn
+    qp = dyn.qp
+    for (t, q, z, w_S, kin) in states[:n_states]:
+        lam = core.lambda_I_used(q, w_S)
+        R = dyn.rows(t, q, z, lam, kin, dyn._terms(t, q, z))
+        na = np.maximum(np.linalg.norm(R["a"], axis=1), 1e-9)
+        an, ln = R["a"] / na[:, None], R["l"] / na
+        ln = np.where(ln < -(1e3 + 10 * np.linalg.norm(R["tau_des"])), -np.inf, ln)
+        t0 = time.perf_counter()
+        qp.solve(R["tau_des"], an, ln)
+        t1 = time.perf_counter()
+        t_qp.append(t1 - t0)
+        # naive: a fresh OSQP object with the same data, every cycle
+        A = qp.A.copy()
+        A.data[:] = qp.Ax
+        qv = np.concatenate([-2.0 * (qp.G.T @ (qp.W * R["tau_des"])), qp.q_slack])
+        t0 = time.perf_counter()
+        p = osqp.OSQP()
+        p.setup(qp.P, qv, A, qp.l.copy(), qp.u.copy(), **qp.settings)
+        p.solve(raise_error=False)
+        t_naive.append(time.perf_counter() - t0)
+    k50, k99 = _pct(t_kin)
+    q50, q99 = _pct(t_qp)
+    s50, s99 = _pct(t_tq)
+    n50, _ = _pct(t_naive)
+    return dict(kinematic_step_us_p50=k50, kinematic_step_us_p99=k99, qp_solve_us_p50=q50, qp_solve_us_p99=q99,
+                torque_step_us_p50=s50, torque_step_us_p99=s99, naive_osqp_ratio=n50 / q50,
+                n_cycles=len(t_tq), n_qp=len(t_qp))
+
+
+if __name__ == "__main__":
+    r = run()
+    print(f"{'quantity':28s} {'value':>12s}")
+    for k, v in r.items():
+        print(f"{k:28s} {v:12.1f}" if isinstance(v, float) else f"{k:28s} {v:12d}")
+    print("targets: torque_step_us_p99 < 1000 ->", "MET" if r["torque_step_us_p99"] < 1000 else "NOT MET",
+          "; qp_solve_us_p50 < 100 ->", "MET" if r["qp_solve_us_p50"] < 100 else "NOT MET")
