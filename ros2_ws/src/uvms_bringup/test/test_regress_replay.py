@@ -41,6 +41,7 @@ def test_due_times_pure():
 
 def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypatch):
     rclpy = pytest.importorskip("rclpy")
+    from rosgraph_msgs.msg import Clock
     from uvms_msgs.msg import ContactState
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -54,12 +55,15 @@ def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypat
     node.create_subscription(ContactState, "/uvms/contact_true", lambda m: got.append((time.monotonic(), m.f,
                              m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)),
                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    clocks = []
+    node.create_subscription(Clock, "/clock", lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec),
+                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     proc = subprocess.Popen([sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "2",
-                             "--topics", "/uvms/contact_true,/clock", "--quiet"], env=_env(domain),
+                             "--topics", "/uvms/contact_true,/clock", "--wait", "15", "--quiet"], env=_env(domain),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline and (proc.poll() is None or len(got) < s["n"]):
+        deadline = time.monotonic() + 40
+        while time.monotonic() < deadline and (proc.poll() is None or len(got) < s["n"] or len(clocks) < s["n"]):
             rclpy.spin_once(node, timeout_sec=0.05)
         out, err = proc.communicate(timeout=10)
     finally:
@@ -71,20 +75,22 @@ def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypat
     assert len(got) == s["n"], (len(got), err)
     assert [g[1] for g in got] == pytest.approx(list(s["f"]))
     assert [g[2] for g in got] == [int(x) for x in s["stamp"]]
+    assert clocks == [int(x) for x in s["stamp"]]
     # bag log-time span of /uvms/contact_true is (wall[-1] - wall[0]); at rate 2 it takes half as long
     span_bag = (int(s["wall"][-1]) - int(s["wall"][0])) * 1e-9
     span_rx = got[-1][0] - got[0][0]
     assert span_rx == pytest.approx(span_bag / 2, rel=0.25), (span_rx, span_bag)
 
 
-def test_replay_sigint_is_clean(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_replay_sigint_is_clean(tmp_path, sig):
     p = tmp_path / "bag"
     write_synthetic_bag(p)
     proc = subprocess.Popen([sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "0.05"],
                             env=_env(random.randint(30, 99)), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     time.sleep(2.0)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     out, err = proc.communicate(timeout=10)
     assert proc.returncode == 0, err
     assert "Traceback" not in err

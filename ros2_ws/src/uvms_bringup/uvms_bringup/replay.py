@@ -58,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "/uvms/wrench, /uvms/contact_true by default) into the live graph with their original "
                     "timing, scaled by --rate, as the recorded raw CDR messages.",
         epilog="examples:\n  replay bags/20250101-120000_paper\n  replay bags/run --rate 0.5\n"
-               "  replay bags/run --topics /clock /uvms/wrench --start 10\n"
+               "  replay bags/run --topics /clock /uvms/wrench --start 10 --wait 5\n"
                "exit codes: 0 done or interrupted (Ctrl-C), 1 unreadable bag / topic not in the bag, 2 bad usage",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("bag", metavar="BAG", help="rosbag2 directory")
@@ -68,6 +68,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="topics to republish (default: the plant topics present in the bag)")
     p.add_argument("--start", type=float, default=0.0, metavar="S",
                    help="skip the first S seconds of the bag (log time)")
+    p.add_argument("--wait", type=float, default=1.0, metavar="S",
+                   help="discovery wait before the first message: start after S seconds, or as soon as every "
+                        "selected topic has a matched subscriber (default 1)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     return p
 
@@ -77,12 +80,22 @@ class _Stop(Exception):
 
 
 def main(argv=None) -> int:
+    try:
+        return _main(argv)
+    except (KeyboardInterrupt, _Stop):   # Ctrl-C before playback started (imports, rclpy.init, discovery)
+        print("replay: interrupted before playback")
+        return 0
+
+
+def _main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not (args.rate > 0 and np.isfinite(args.rate)):
         parser.error("--rate must be a positive number")
     if args.start < 0:
         parser.error("--start must be >= 0")
+    if args.wait < 0:
+        parser.error("--wait must be >= 0")
     try:
         bag = open_bag(args.bag)
     except BagError as exc:
@@ -111,14 +124,17 @@ def _run(bag, topics, classes, args) -> int:
         raise _Stop()
 
     old = signal.signal(signal.SIGTERM, on_term)
-    rclpy.init()
-    node = rclpy.create_node("uvms_replay")
-    qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-    pubs = {t: node.create_publisher(classes[t], t, qos) for t in topics}
     n_pub = 0
     first_log = None
+    node = None
     try:
-        time.sleep(0.5)   # let discovery match subscribers before the first message
+        rclpy.init()
+        node = rclpy.create_node("uvms_replay")
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        pubs = {t: node.create_publisher(classes[t], t, qos) for t in topics}
+        wait_until = time.monotonic() + args.wait    # let discovery match subscribers first
+        while time.monotonic() < wait_until and not all(p.get_subscription_count() > 0 for p in pubs.values()):
+            time.sleep(0.05)
         t_start = time.monotonic()
         last_report = t_start
         for topic, _msgtype, log_ns, raw in bag.iter_raw(topics):
@@ -148,7 +164,8 @@ def _run(bag, topics, classes, args) -> int:
         return 1
     finally:
         signal.signal(signal.SIGTERM, old)
-        node.destroy_node()
+        if node is not None:
+            node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
     return 0
