@@ -17,7 +17,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 
 from uvms_bringup.topics import PROJECT_TOPICS, message_class
 from uvms_bringup.typestore import project_typestore
-from uvms_cbf_control.node_runtime import ParameterValueError, declare, run_node
+from uvms_cbf_control.node_runtime import NODE_OPTIONS, ParameterValueError, declare, run_node
 
 HELP = """usage: recorder [--help] [--ros-args -p NAME:=VALUE ...]
 
@@ -44,7 +44,7 @@ class Recorder(Node):
     """Raw subscriptions -> rosbags MCAP writer, one connection per topic."""
 
     def __init__(self):
-        super().__init__('recorder')
+        super().__init__('recorder', **NODE_OPTIONS)
         output_dir = declare(self, 'output_dir', default_output_dir(), 'parent directory of the bag')
         bag_name = declare(self, 'bag_name', '', 'bag directory name ("" = <time>_<scenario>)')
         scenario_name = declare(self, 'scenario_name', 'paper', 'scenario name for the bag name')

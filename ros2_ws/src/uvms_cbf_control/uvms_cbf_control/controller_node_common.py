@@ -9,7 +9,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from uvms_cbf_control.closed_loop import build_system
-from uvms_cbf_control.node_runtime import ParameterValueError, Throttle, declare
+from uvms_cbf_control.node_runtime import NODE_OPTIONS, ParameterValueError, Throttle, declare
 from uvms_cbf_control.plant_inputs import PlantInputs
 from uvms_cbf_control.scenario import ScenarioError, load_scenario
 
@@ -27,7 +27,7 @@ class ControllerNode(Node):
     """Base: builds the same ControllerCore the headless loop builds, and keeps validated inputs."""
 
     def __init__(self, name, rate_key):
-        super().__init__(name)
+        super().__init__(name, **NODE_OPTIONS)
         scenario_arg = declare(self, 'scenario', 'paper', 'scenario name or YAML path')
         try:
             scenario = load_scenario(scenario_arg)

@@ -15,6 +15,13 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.task import Future
 
 
+# Every parameter of the project's nodes is read-only and fixed at start-up (declared with
+# ``declare``), so the six parameter services per node only cost executor time: rclpy rebuilds its
+# wait set from every entity on every spin, and on this 2-core machine the services roughly doubled
+# a controller node's idle overhead. Parameters are still set with --ros-args -p NAME:=VALUE.
+NODE_OPTIONS = dict(start_parameter_services=False)
+
+
 class ParameterValueError(ValueError):
     """A node parameter has a value outside its documented range or meaning."""
 

@@ -19,8 +19,8 @@ from uvms_msgs.msg import ContactState, GeneralizedForce, SimStatus
 from uvms_cbf_control import msg_conversions as mc
 from uvms_cbf_control.closed_loop import FTSensorNoise, build_system
 from uvms_cbf_control.closed_loop import _true_wrench_S as true_wrench_in_sensor
-from uvms_cbf_control.node_runtime import (ParameterValueError, Throttle, declare, request_stop,
-                                          run_node)
+from uvms_cbf_control.node_runtime import (NODE_OPTIONS, ParameterValueError, Throttle, declare,
+                                          request_stop, run_node)
 from uvms_cbf_control.scenario import ScenarioError, load_scenario
 
 HELP = """usage: simulator [--help] [--ros-args -p NAME:=VALUE ...]
@@ -39,8 +39,12 @@ parameters:
   scenario (string, "paper")          scenario name (in uvms_bringup/scenarios) or path to a YAML file
   real_time_factor (double, 1.0)      sim seconds per wall second; 0 = as fast as possible
   clock_rate_hz (double, 200.0)       /clock publish rate (sim time)
-  state_rate_hz (double, 200.0)       /uvms/odom, /uvms/joint_states, /uvms/contact_true rate
-  sensor_rate_hz (double, 200.0)      /uvms/wrench (F/T sensor) rate
+  state_rate_hz (double, 100.0)       /uvms/odom, /uvms/joint_states rate
+  sensor_rate_hz (double, 100.0)      /uvms/wrench (F/T sensor) rate
+  truth_rate_hz (double, 200.0)       /uvms/contact_true (ground truth, for analysis) rate
+  (rates are decimations of the physics step; the defaults keep four Python nodes and the
+   recorder within two cores; the state of a step is published before its /clock tick, so a
+   controller tick at time t sees the state of time t)
   noise_ratio (double, -1.0)          F/T noise std relative to each component; -1 = scenario value
   noise_abs (double, -1.0)            F/T absolute noise std (N, N m); -1 = scenario value
   sensor_bias (double[6], zeros)      constant F/T bias [N, N, N, N m, N m, N m] in ft_sensor
@@ -64,14 +68,16 @@ class Simulator(Node):
     """Plant stepping in a 1 ms wall timer, catching up with several steps when behind."""
 
     def __init__(self):
-        super().__init__('simulator')
+        super().__init__('simulator', **NODE_OPTIONS)
         log = self.get_logger()
         scenario_arg = declare(self, 'scenario', 'paper', 'scenario name or YAML path')
         self.rtf_target = declare(self, 'real_time_factor', 1.0, 'sim s per wall s; 0 = unpaced',
                                   low=0.0, high=1000.0)
         clock_hz = declare(self, 'clock_rate_hz', 200.0, '/clock rate (Hz)', low=1.0, high=1e4)
-        state_hz = declare(self, 'state_rate_hz', 200.0, 'state topics rate (Hz)', low=1.0, high=1e4)
-        sensor_hz = declare(self, 'sensor_rate_hz', 200.0, 'F/T rate (Hz)', low=1.0, high=1e4)
+        state_hz = declare(self, 'state_rate_hz', 100.0, 'odom / joint_states rate (Hz)', low=1.0,
+                           high=1e4)
+        truth_hz = declare(self, 'truth_rate_hz', 200.0, 'contact_true rate (Hz)', low=1.0, high=1e4)
+        sensor_hz = declare(self, 'sensor_rate_hz', 100.0, 'F/T rate (Hz)', low=1.0, high=1e4)
         noise_ratio = declare(self, 'noise_ratio', -1.0, 'F/T relative noise std (-1: scenario)',
                               low=-1.0, high=1.0)
         noise_abs = declare(self, 'noise_abs', -1.0, 'F/T absolute noise std (-1: scenario)',
@@ -106,6 +112,7 @@ class Simulator(Node):
         self.every_clock = max(1, int(round(1.0 / (clock_hz * self.dt))))
         self.every_state = max(1, int(round(1.0 / (state_hz * self.dt))))
         self.every_sensor = max(1, int(round(1.0 / (sensor_hz * self.dt))))
+        self.every_truth = max(1, int(round(1.0 / (truth_hz * self.dt))))
 
         self.pub_clock = self.create_publisher(Clock, '/clock', RELIABLE)
         self.pub_joints = self.create_publisher(JointState, '/uvms/joint_states', RELIABLE)
@@ -214,12 +221,14 @@ class Simulator(Node):
 
     def _publish_all(self):
         k = self.steps
-        if k % self.every_clock == 0:
-            self._publish_clock()
         if k % self.every_state == 0:
             self._publish_state()
+        if k % self.every_truth == 0:
+            self._publish_truth()
         if k % self.every_sensor == 0:
             self._publish_wrench()
+        if k % self.every_clock == 0:
+            self._publish_clock()
         if k % self.status_every == 0:
             self._publish_status('')
 
@@ -245,6 +254,7 @@ class Simulator(Node):
         js.effort = [float(v) for v in applied[6:10]]
         self.pub_joints.publish(js)
 
+    def _publish_truth(self):
         cs = ContactState()
         self._stamp(cs.header, mc.FRAME_WORLD)
         chi = float(self.system.contact.deformation(self.plant.p_e_I))

@@ -1,0 +1,69 @@
+"""Start the node graph's processes for an integration test and read its bag back with rosbags.
+
+Uses the same Graph class as run_graph (separate processes, logs per node) on the test's exclusive
+ROS domain. Reading is done here with rosbags directly (not with the project's analysis code), so the
+integration tests check the recording independently of uvms_bringup.analyze.
+"""
+import pathlib
+import time
+
+import numpy as np
+from rosbags.rosbag2 import Reader
+from uvms_bringup.run_graph import Graph
+from uvms_bringup.typestore import project_typestore
+
+from testenv import SCENARIO_DIR
+
+
+def start_graph(env, workdir, scenario='paper', duration=10.0, sim_params=(), controller_params=()):
+    """Start recorder, kinematic_cbf, dynamic_cbf and simulator; return (graph, bag_path)."""
+    workdir = pathlib.Path(workdir)
+    log_dir = workdir / 'logs'
+    log_dir.mkdir(parents=True, exist_ok=True)
+    scenario_file = str(SCENARIO_DIR / f'{scenario}.yaml')
+    bag = workdir / 'bag'
+    graph = Graph(env, log_dir)
+    graph.start('uvms_bringup', 'recorder', [
+        '-p', f'output_dir:={workdir}', '-p', 'bag_name:=bag', '-p', f'scenario_name:={scenario}',
+        '-p', f'scenario_file:={scenario_file}'])
+    common = ['-p', f'scenario:={scenario_file}', '-p', 'use_sim_time:=true']
+    for name in ('kinematic_cbf', 'dynamic_cbf'):
+        graph.start('uvms_cbf_control', name, common + [a for p in controller_params
+                                                        for a in ('-p', p)])
+    graph.start('uvms_sim', 'simulator', ['-p', f'scenario:={scenario_file}',
+                                          '-p', f'duration:={duration}'] +
+                [a for p in sim_params for a in ('-p', p)])
+    return graph, bag
+
+
+def wait_for_exit(graph, name, timeout):
+    """Wait until process `name` exits; return its exit code (None on timeout)."""
+    proc = graph.procs[name][0]
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            return proc.returncode
+        time.sleep(0.2)
+    return None
+
+
+def read_bag(bag):
+    """{topic: [(log_time_ns, message), ...]} for every topic in the bag."""
+    store = project_typestore()
+    out = {}
+    with Reader(bag) as reader:
+        for conn, log_time, raw in reader.messages():
+            out.setdefault(conn.topic, []).append((log_time, store.deserialize_cdr(raw, conn.msgtype)))
+    return out
+
+
+def stamp(msg_header_stamp):
+    return msg_header_stamp.sec + 1e-9 * msg_header_stamp.nanosec
+
+
+def series(messages, getter):
+    return np.array([getter(m) for _, m in messages], dtype=float)
+
+
+def log_text(workdir, name):
+    return (pathlib.Path(workdir) / 'logs' / f'{name}.log').read_text()
