@@ -19,20 +19,20 @@ DOFS = ['surge', 'sway', 'heave', 'roll_rate', 'pitch_rate', 'yaw_rate',
 def reference_samples():
     """One message of each type with distinct, non-trivial values in every field."""
     rv = ReferenceVelocity()
-    rv.header.stamp.sec, rv.header.stamp.nanosec, rv.header.frame_id = 12, 345, 'base_link'
+    rv.header.stamp.sec, rv.header.stamp.nanosec, rv.header.frame_id = 12, 345, 'base_link_frd'
     rv.dof_names = DOFS
     rv.zeta_r = [0.1 * i - 0.3 for i in range(10)]
     rv.zeta_r_dot = [-0.01 * i for i in range(10)]
     rv.x_dot_star = [1.5, -2.5, 3.25, 0.125, -0.0625, 7.0]
 
     gf = GeneralizedForce()
-    gf.header.stamp.sec, gf.header.frame_id = 99, 'base_link'
+    gf.header.stamp.sec, gf.header.frame_id = 99, 'base_link_frd'
     gf.dof_names = DOFS
     gf.tau = [float(i) ** 1.5 for i in range(10)]
     gf.source_stamp.sec, gf.source_stamp.nanosec = 98, 990000000
 
     ks = KinematicStatus()
-    ks.header.stamp.nanosec, ks.header.frame_id = 777, 'world'
+    ks.header.stamp.nanosec, ks.header.frame_id = 777, 'world_ned'
     ks.error_names = ['f', 'y', 'z', 'o1', 'o2', 'o3']
     ks.e = [-0.55, 0.01, -0.02, 0.03, -0.04, 0.05]
     ks.e_dot = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
@@ -46,7 +46,7 @@ def reference_samples():
     ks.task_residual, ks.inputs_ok, ks.message, ks.compute_time = 1e-9, True, 'ok', 2.5e-4
 
     cs = ControllerStatus()
-    cs.header.stamp.sec, cs.header.frame_id = 3, 'base_link'
+    cs.header.stamp.sec, cs.header.frame_id = 3, 'base_link_frd'
     cs.e = ks.e
     cs.e_lower, cs.e_upper, cs.b = ks.e_lower, ks.e_upper, ks.b
     cs.b_k, cs.b_d, cs.b_v = 0.0625, 0.031, 0.48
@@ -60,13 +60,13 @@ def reference_samples():
     cs.kinematic_cbf_enabled, cs.velocity_cbf_enabled, cs.energy_cbf_enabled = True, False, True
     cs.inputs_ok, cs.message = False, 'stale wrench'
     cst = ContactState()
-    cst.header.stamp.sec, cst.header.frame_id = 5, 'world'
+    cst.header.stamp.sec, cst.header.frame_id = 5, 'world_ned'
     cst.f, cst.chi, cst.in_contact = 0.45, 0.0387, True
     cst.wrench_world = [0.45, 0.01, -0.02, 0.001, -0.002, 0.003]
     cst.tool_position_world = [0.0387, 0.25, -0.5]
 
     ss = SimStatus()
-    ss.header.stamp.sec, ss.header.frame_id = 6, 'world'
+    ss.header.stamp.sec, ss.header.frame_id = 6, 'world_ned'
     ss.real_time_factor, ss.real_time_factor_target = 0.998, 1.0
     ss.steps, ss.physics_dt, ss.tau_age = 123456, 0.001, 0.25
     ss.safe_command_active, ss.rejected_tau, ss.message = True, 7, 'tau timeout'

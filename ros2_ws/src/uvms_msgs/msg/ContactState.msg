@@ -1,7 +1,7 @@
 # Ground truth of the end-effector / plane contact, noise-free, from the simulator (for analysis only;
 # controllers use the noisy /uvms/wrench). Published by uvms_sim/simulator on /uvms/contact_true.
 #
-# header.stamp: sim time of the physics step; header.frame_id: "world" (inertial frame {I}).
+# header.stamp: sim time of the physics step; header.frame_id: "world_ned" (inertial frame {I}).
 std_msgs/Header header
 
 # Normal force f = Phi(chi) exerted by the end-effector on the plane (N), >= 0.

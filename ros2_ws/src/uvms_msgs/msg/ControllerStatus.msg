@@ -1,7 +1,7 @@
 # Per-cycle status of the 100 Hz dynamic CBF torque layer (paper Theorem 1, design.md 3.4-3.6).
 # Published by uvms_cbf_control/dynamic_cbf on /uvms/controller_status, one per control cycle.
 #
-# header.stamp: control time of the cycle (sim time when use_sim_time); header.frame_id: "base_link".
+# header.stamp: control time of the cycle (sim time when use_sim_time); header.frame_id: "base_link_frd".
 std_msgs/Header header
 
 # Errors e (paper eq. eq8, order f, y, z, o1, o2, o3) and their bounds -e_lower < e < e_upper,

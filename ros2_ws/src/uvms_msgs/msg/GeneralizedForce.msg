@@ -2,7 +2,7 @@
 # Published by uvms_cbf_control/dynamic_cbf on /uvms/tau at 100 Hz; consumed by uvms_sim/simulator.
 #
 # header.stamp: control time of the cycle that computed tau (sim time when use_sim_time).
-# header.frame_id: "base_link" (vehicle body frame {B}, in which the body wrench is expressed).
+# header.frame_id: "base_link_frd" (vehicle body frame {B}, in which the body wrench is expressed).
 std_msgs/Header header
 
 # Names of the n = 10 coordinates of tau, in order: force_x, force_y, force_z (N, {B});

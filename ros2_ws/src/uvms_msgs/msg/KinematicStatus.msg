@@ -1,7 +1,7 @@
 # Per-cycle status of the kinematic CBF layer (paper Section III-B, Lemma 1).
 # Published by uvms_cbf_control/kinematic_cbf on /uvms/kinematic_status, one per computed zeta_r.
 #
-# header.stamp: time of the input sample; header.frame_id: "world" (inertial frame {I}).
+# header.stamp: time of the input sample; header.frame_id: "world_ned" (inertial frame {I}).
 std_msgs/Header header
 
 # Error coordinates, in order: ["f", "y", "z", "o1", "o2", "o3"] (paper eq. eq8).

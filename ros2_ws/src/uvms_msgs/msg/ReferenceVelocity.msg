@@ -2,7 +2,7 @@
 # Published by uvms_cbf_control/kinematic_cbf on /uvms/zeta_r.
 #
 # header.stamp: time of the state/wrench sample the reference was computed from (sim time when use_sim_time).
-# header.frame_id: "base_link" (vehicle body frame {B}, in which the first six entries of zeta_r are expressed).
+# header.frame_id: "base_link_frd" (vehicle body frame {B}, in which the first six entries of zeta_r are expressed).
 std_msgs/Header header
 
 # Names of the n = 10 generalized velocity coordinates, in order:
@@ -15,6 +15,6 @@ float64[] zeta_r
 # zeta_r_dot: time derivative of zeta_r (m/s^2, rad/s^2), used by the velocity CBF (design.md 3.4).
 float64[] zeta_r_dot
 
-# x_dot_star: safe task-space velocity of the end-effector in the inertial frame {I} ("world"):
+# x_dot_star: safe task-space velocity of the end-effector in the inertial frame {I} ("world_ned"):
 # [linear m/s (3); angular rad/s (3)], output of the kinematic CBF filter (paper eq. closed_form).
 float64[6] x_dot_star

@@ -1,6 +1,6 @@
 # Simulator health, published by uvms_sim/simulator on /uvms/sim_status (about 10 Hz).
 #
-# header.stamp: sim time; header.frame_id: "world".
+# header.stamp: sim time; header.frame_id: "world_ned".
 std_msgs/Header header
 
 # Measured real-time factor over the last status period (sim seconds per wall second), and its target.
