@@ -7,6 +7,9 @@ from graph_harness import read_bag, series, stamp, start_graph, wait_for_exit
 from uvms_bringup.topics import PROJECT_TOPICS
 
 DURATION_S = 30.0
+# OSQP returns slack values of the order of 1e-40 when a row is inactive; anything below this is
+# a zero slack (the same threshold the analysis uses), anything above is a relaxed CBF row.
+SLACK_ZERO = 1e-9
 
 
 @pytest.fixture(scope='module')
@@ -66,6 +69,6 @@ def test_every_error_within_its_bounds_and_no_slack(paper_run):
     hi = np.array([m.e_upper for m in used])
     assert np.all(e > -lo) and np.all(e < hi), 'an error left its bounds'
     slack = np.array([m.slack for m in used])
-    assert np.all(slack == 0.0), f'slack max {slack.max()}'
+    assert np.all(slack <= SLACK_ZERO), f'slack max {slack.max()}'
     xi = np.array([m.xi for m in used])
     assert np.max(np.abs(xi)) < 1.0
