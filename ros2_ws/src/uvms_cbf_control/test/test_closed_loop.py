@@ -84,19 +84,37 @@ def test_sensor_frame_round_trip():
 
 @pytest.fixture(scope="module")
 def hard_runs():
+    """paper_hard.yaml (ablation variant, header of the file): fast 0.16 m / 11 s reference, nominal
+    kinematic law without reference feed-forward, gamma = 0.2. Full duration (30 s) ON and OFF."""
     sc = load_scenario(os.path.join(D, "paper_hard.yaml"))
-    return sc, run_headless(sc), run_headless(load_scenario(os.path.join(D, "paper_hard.yaml")), switches=OFF)
+    ts_on = run_headless(sc)
+    ts_off = run_headless(load_scenario(os.path.join(D, "paper_hard.yaml")), switches=OFF)
+    for tag, ts in (("ON", ts_on), ("OFF", ts_off)):
+        print(tag, ts.summary())
+    return sc, ts_on, ts_off
 
 
 def test_ablation_cbf_off_violates(hard_runs):
-    """Proof the checks can fail: with the CBF layers off the hard variant leaves its bounds."""
+    """Proof the checks can fail: with the three CBF layers off the nominal law lags the reference and
+    e_y leaves its bound (TRUE values), so b_y < 0."""
     sc, _, ts_off = hard_runs
+    assert ts_off.t[-1] >= sc.duration - 0.011
     v = _violations(ts_off, sc)
     assert "error_bounds" in v and "b_i" in v, v
+    ratio = np.where(ts_off.e_true >= 0, ts_off.e_true / ts_off.e_hi, ts_off.e_true / ts_off.e_lo)
+    assert np.max(ratio[:, 1]) > 1.2          # e_y beyond its bound by > 20 % (measured 1.53)
+    assert not np.any(ts_off.kin_active)       # the filter really was off
 
 
-@pytest.mark.xfail(strict=True, reason="KNOWN FAILURE (reported): on paper_hard the full controller is NOT "
-                   "safe; the energy-CBF row at small ||zeta|| demands large wrenches under noise at 100 Hz")
 def test_ablation_full_controller_safe(hard_runs):
+    """Same variant, full controller: every check of test_paper_scenario_safe holds, no tolerance added,
+    and the kinematic CBF is what made the difference (its e_y clip was active)."""
     sc, ts_on, _ = hard_runs
+    assert ts_on.t[-1] >= sc.duration - 0.011 and len(ts_on.t) == int(sc.duration * 100)
     assert _violations(ts_on, sc) == {}, _violations(ts_on, sc)
+    assert ts_on.f_phys.min() > 0.0
+    assert np.all(ts_on.qp_ok), [s for s in ts_on.qp_status if s != "solved"][:5]
+    assert np.nanmax(ts_on.slack) < 1e-9          # neither row needed slack on this run (reported)
+    assert np.max(ts_on.residual) <= 1e-6
+    assert np.max(ts_on.kin_residual) < 1e-3
+    assert np.mean(ts_on.kin_active[:, 1]) > 0.1   # e_y clip active (measured ~46 % of the samples)

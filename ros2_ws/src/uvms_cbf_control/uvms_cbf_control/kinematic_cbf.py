@@ -3,6 +3,9 @@
 Pipeline of KinematicCBF.step(t, q, zeta, f_measured):
   1. e (paper eq. eq8) from measured f, FK and the references.
   2. nominal error rate e_dot_c = -gamma e                      # paper eq. traj_cont
+     (kinematic.nominal_feedforward = false: nominal task velocity without the reference rates, i.e.
+     e_dot_c = -gamma e - [f_d_dot, p_d_dot, -L^T omega_d]; used by the ablation variant paper_hard,
+     where this nominal lags the reference by ~|p_d_dot|/gamma and the filter alone keeps e bounded)
   3. ZCBFs b_i = (e_i + Mlo_i)(Mhi_i - e_i)                     # paper eq. barrier1
      filter: min ||e_dot - e_dot_c||^2 s.t. b_i' e_dot_i >= -a_i b_i  (design.md 3.2; replaces the
      paper's Lemma 1 / eq. closed_form, whose printed expression mixes task velocity and errors).
@@ -140,6 +143,7 @@ class KinematicCBF:
         c = scenario.contact
         self.cbf_enabled = k["cbf_enabled"] if cbf_enabled is None else bool(cbf_enabled)
         self.gamma = float(k["gamma"])
+        self.feedforward = bool(k.get("nominal_feedforward", True))
         self.alpha = np.array(k["alpha"], float)
         self.law = ContactLawEstimate(c["law"], c["k_hat"], c["dphi_lo"], c["dphi_hi"])
         self.w_diag = np.array([k["w_vehicle_lin"]] * 3 + [k["w_vehicle_ang"]] * 3 + [k["w_arm"]] * 4, float)
@@ -202,6 +206,12 @@ class KinematicCBF:
         e = task_errors(f, p_e_I, R_IE, f_d, p_d_t, R_d_IE, self.plane)      # paper eq. eq8
         b = barriers(e, sc.M_lo, sc.M_hi)                                     # paper eq. barrier1
         e_dot_c = -self.gamma * e                                             # paper eq. traj_cont
+        L = L_matrix(R_IE, R_d_IE)                                            # design.md 3.1
+        if not self.feedforward:
+            # nominal task velocity WITHOUT the reference rates (pure regulator): v_n = -gamma e_f / Phi',
+            # v_t = -gamma e_p, omega = gamma L^-1 e_o; its error rate is
+            # e_dot_c = -gamma e - [f_d_dot, p_d_dot, -L^T omega_d]   (err_dot with these velocities)
+            e_dot_c = e_dot_c - np.concatenate([[f_d_dot], p_d_dot_t, -(L.T @ omega_d_I)])
         if self.cbf_enabled:
             e_dot_star, active = kinematic_filter(e, e_dot_c, sc.M_lo, sc.M_hi, self.alpha)  # design.md 3.2
         else:
@@ -211,7 +221,6 @@ class KinematicCBF:
         dphi_hat = self.law.dphi_nominal(f)                                   # design.md 3.10
         pl = self.plane
         v_e_I = pl.n_s_I * ((e_dot_star[0] + f_d_dot) / dphi_hat) + pl.T_I @ (e_dot_star[1:3] + p_d_dot_t)
-        L = L_matrix(R_IE, R_d_IE)                                            # design.md 3.1
         rhs = L.T @ omega_d_I - e_dot_star[3:6]
         Lc = np.linalg.cond(L)
         if Lc < self.L_cond_max:

@@ -70,6 +70,10 @@ SCHEMA = {
     "sensor.noise_abs": (float, NONNEG, 0.0, "additional absolute F/T noise std, N"),
     "kinematic.cbf_enabled": (bool, None, True, "switch: kinematic CBF (ablation)"),
     "kinematic.gamma": (float, POS, REQUIRED, "nominal e_dot_c = -gamma e (paper eq. traj_cont)"),
+    "kinematic.nominal_feedforward": (bool, None, True,
+                                      "nominal task velocity includes the reference rates f_d_dot, p_d_dot, "
+                                      "omega_d (paper eq. traj_cont); false = pure regulator -gamma e "
+                                      "(harder variant: tracking lag ~ |p_d_dot|/gamma)"),
     "kinematic.alpha": (list, POS, REQUIRED, "class-K gains a_i: alpha_i(b) = a_i b"),
     "kinematic.force_filter_tau": (float, NONNEG, 0.0, "1st-order filter on measured f, s (0: off)"),
     "kinematic.w_vehicle_lin": (float, POS, 10.0, "pseudo-inverse weight, vehicle linear DOFs"),
