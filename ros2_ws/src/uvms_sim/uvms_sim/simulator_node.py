@@ -38,7 +38,7 @@ subscribes: /uvms/tau (uvms_msgs/GeneralizedForce)
 parameters:
   scenario (string, "paper")          scenario name (in uvms_bringup/scenarios) or path to a YAML file
   real_time_factor (double, 1.0)      sim seconds per wall second; 0 = as fast as possible
-  clock_rate_hz (double, 200.0)       /clock publish rate (sim time)
+  clock_rate_hz (double, 100.0)       /clock publish rate (sim time)
   state_rate_hz (double, 100.0)       /uvms/odom, /uvms/joint_states rate
   sensor_rate_hz (double, 100.0)      /uvms/wrench (F/T sensor) rate
   truth_rate_hz (double, 200.0)       /uvms/contact_true (ground truth, for analysis) rate
@@ -65,7 +65,7 @@ RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class Simulator(Node):
-    """Plant stepping in a 1 ms wall timer, catching up with several steps when behind."""
+    """Plant stepping in a 2 ms wall timer, catching up with several steps when behind."""
 
     def __init__(self):
         super().__init__('simulator', **NODE_OPTIONS)
@@ -73,7 +73,7 @@ class Simulator(Node):
         scenario_arg = declare(self, 'scenario', 'paper', 'scenario name or YAML path')
         self.rtf_target = declare(self, 'real_time_factor', 1.0, 'sim s per wall s; 0 = unpaced',
                                   low=0.0, high=1000.0)
-        clock_hz = declare(self, 'clock_rate_hz', 200.0, '/clock rate (Hz)', low=1.0, high=1e4)
+        clock_hz = declare(self, 'clock_rate_hz', 100.0, '/clock rate (Hz)', low=1.0, high=1e4)
         state_hz = declare(self, 'state_rate_hz', 100.0, 'odom / joint_states rate (Hz)', low=1.0,
                            high=1e4)
         truth_hz = declare(self, 'truth_rate_hz', 200.0, 'contact_true rate (Hz)', low=1.0, high=1e4)
@@ -105,6 +105,9 @@ class Simulator(Node):
         self.scenario = scenario
         self.plant = self.system.plant
         self.dt = float(self.plant.dt)
+        self.dt_ns = int(round(self.dt * 1e9))
+        if abs(self.dt_ns - self.dt * 1e9) > 1e-3:
+            raise ParameterValueError(f'physics_dt {self.dt} s is not a whole number of nanoseconds')
         sens = scenario.raw['sensor']
         self.noise = FTSensorNoise(sens['noise_rel'] if noise_ratio < 0 else noise_ratio,
                                    sens['noise_abs'] if noise_abs < 0 else noise_abs,
@@ -135,7 +138,9 @@ class Simulator(Node):
         self.status_every = max(1, int(round(0.1 / self.dt)))
         self._rtf_mark = None
         self._publish_all()
-        self.timer = self.create_timer(0.001, self._tick)
+        # 2 ms wall ticks (about two physics steps each): half the executor overhead of a 1 ms timer;
+        # a new tau is applied at most 2 ms after it arrives.
+        self.timer = self.create_timer(0.002, self._tick)
         log.info(f'scenario {scenario.name!r} ({scenario.path}); physics dt {self.dt} s, '
                  f'RTF target {self.rtf_target}, tau timeout {self.tau_timeout} s; '
                  f'f(0) = {self.plant.f:.3f} N')
@@ -210,13 +215,19 @@ class Simulator(Node):
             request_stop(self)
 
     # ------------------------------------------------------------------ outputs
+    def _sim_time_fields(self):
+        # Stamps from the integer step count (not the accumulated float plant.t), so that sim time
+        # lands exactly on the controllers' timer deadlines (10 ms = 10 steps, never 9.999 ms).
+        ns = self.steps * self.dt_ns
+        return ns // 1_000_000_000, ns % 1_000_000_000
+
     def _stamp(self, header, frame_id):
-        header.stamp.sec, header.stamp.nanosec = mc.sec_to_stamp_fields(self.plant.t)
+        header.stamp.sec, header.stamp.nanosec = self._sim_time_fields()
         header.frame_id = frame_id
 
     def _publish_clock(self):
         msg = Clock()
-        msg.clock.sec, msg.clock.nanosec = mc.sec_to_stamp_fields(self.plant.t)
+        msg.clock.sec, msg.clock.nanosec = self._sim_time_fields()
         self.pub_clock.publish(msg)
 
     def _publish_all(self):
