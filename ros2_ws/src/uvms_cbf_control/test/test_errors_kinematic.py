@@ -134,3 +134,18 @@ def test_weighted_damped_pinv_realises_task_and_nullspace():
         Wi = np.diag(1 / w)
         ref = Wi @ J.T @ np.linalg.inv(J @ Wi @ J.T)
         assert np.allclose(Jp, ref, atol=1e-6)
+
+
+def test_closed_form_orientation_error_and_L_match_literal_definitions():
+    """The loop-free forms used in the 100 Hz path equal the literal paper/design.md definitions."""
+    from scipy.spatial.transform import Rotation
+    from uvms_cbf_control.errors import (L_matrix, L_matrix_reference, cross3, orientation_error,
+                                         orientation_error_reference)
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        Re = Rotation.random(random_state=rng.integers(1e9)).as_matrix()
+        Rd = Rotation.random(random_state=rng.integers(1e9)).as_matrix()
+        assert np.allclose(orientation_error(Re, Rd), orientation_error_reference(Re, Rd), atol=1e-14)
+        assert np.allclose(L_matrix(Re, Rd), L_matrix_reference(Re, Rd), atol=1e-14)
+        a, b = rng.normal(size=3), rng.normal(size=3)
+        assert np.allclose(cross3(a, b), np.cross(a, b), atol=1e-14)

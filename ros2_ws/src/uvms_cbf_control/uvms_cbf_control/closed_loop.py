@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .dynamic_cbf import DynamicCBF, TorqueResult
-from .errors import Plane, barriers, soft_min_barrier, task_errors
+from .errors import Plane, barriers, cross3, soft_min_barrier, task_errors
 from .kinematic_cbf import KinematicCBF, KinematicOutput
 from .scenario import Scenario, check_initial_errors
 
@@ -30,7 +30,7 @@ def lambda_I_from_sensor(wrench_S, R_IS, p_S_I, p_e_I):
     f_I = R_IS f_S;  m_e_I = R_IS m_S + (p_S_I - p_e_I) x f_I   (moment transport S -> E).
     """
     f_I = R_IS @ wrench_S[:3]
-    m_I = R_IS @ wrench_S[3:] + np.cross(p_S_I - p_e_I, f_I)
+    m_I = R_IS @ wrench_S[3:] + cross3(p_S_I - p_e_I, f_I)
     return np.concatenate([f_I, m_I])
 
 
@@ -216,7 +216,9 @@ class TimeSeries:
     qp_ok: np.ndarray
     qp_status: list
     iterations: np.ndarray
-    solve_time_s: np.ndarray
+    solve_time_s: np.ndarray     # QP only: OSQP update + solve (+ tight re-solve) + row checks
+    step_time_s: np.ndarray      # whole torque step (DynamicCBF.step)
+    resolved: np.ndarray         # tight re-solve was needed
     residual: np.ndarray
     kin_residual: np.ndarray
     kin_active: np.ndarray
@@ -234,7 +236,10 @@ class TimeSeries:
                     max_residual=float(np.nanmax(self.residual)),
                     max_kin_residual=float(np.max(self.kin_residual)),
                     solve_time_p50_us=float(np.median(self.solve_time_s) * 1e6),
-                    solve_time_p99_us=float(np.percentile(self.solve_time_s, 99) * 1e6))
+                    solve_time_p99_us=float(np.percentile(self.solve_time_s, 99) * 1e6),
+                    step_time_p50_us=float(np.median(self.step_time_s) * 1e6),
+                    step_time_p99_us=float(np.percentile(self.step_time_s, 99) * 1e6),
+                    n_resolved=int(np.sum(self.resolved)))
 
 
 def run_headless(scenario: Scenario, duration=None, switches=None, system: System | None = None) -> TimeSeries:
@@ -253,7 +258,7 @@ def run_headless(scenario: Scenario, duration=None, switches=None, system: Syste
     eta = core.dyn.eta
     rows = {k: [] for k in ("t", "f_true", "f_meas", "e", "e_true", "b_i", "b_k", "b_k_ctrl", "b_d", "b_v", "xi",
                             "tau", "tau_des", "zeta", "zeta_r", "zeta_r_dot", "slack", "qp_ok", "qp_status",
-                            "iterations", "solve_time_s", "residual", "kin_residual", "kin_active")}
+                            "iterations", "solve_time_s", "step_time_s", "resolved", "residual", "kin_residual", "kin_active")}
     f_phys = np.empty(n + 1)
     tau = np.zeros(10)
     kin = None
@@ -284,6 +289,7 @@ def run_headless(scenario: Scenario, duration=None, switches=None, system: Syste
             rows["zeta"].append(zeta); rows["zeta_r"].append(kin.zeta_r); rows["zeta_r_dot"].append(kin.zeta_r_dot)
             rows["slack"].append(res.slack); rows["qp_ok"].append(res.ok); rows["qp_status"].append(res.status)
             rows["iterations"].append(res.iterations); rows["solve_time_s"].append(res.solve_time_s)
+            rows["step_time_s"].append(res.step_time_s); rows["resolved"].append(res.resolved)
             rows["residual"].append(res.residual); rows["kin_residual"].append(kin.residual)
             rows["kin_active"].append(kin.active)
         plant.step(tau)

@@ -43,9 +43,15 @@ QP (paper Theorem 1, design.md 3.6, 3.11): decision z, tau = G z
   eps_y = 1e-6 regularises the 2-dimensional null space of B (8 thrusters, 6 DOF); the linear slack
   weight makes the penalty exact (s = 0 whenever the rows are feasible, up to solver accuracy).
   CBF rows are normalised to unit tau-norm because OSQP's equilibration is computed once at setup.
-  ONE persistent osqp.OSQP object, fixed sparsity (CBF rows dense), only q, Ax, l, u updated,
-  warm started, tolerances 1e-8 + polishing. After each solve every row is re-checked on tau
-  (residual); ok=False and the fallback is used if the status is not solved or residual > tol.
+  ONE persistent osqp.OSQP object, fixed sparsity (CBF rows dense), only q, Ax, l updated (u is
+  constant and set once at setup), warm started. Two-pass accuracy (design.md 3.11): a fast pass at
+  eps_fast (1e-5) + polishing (polishing solves the reduced KKT system of the identified active set,
+  so a successful polish is exact to ~1e-12); if polishing did not succeed, the status is not solved
+  or a row check fails, the same problem is re-solved at eps_abs/eps_rel (1e-8) and checked again.
+  After each solve every row is re-checked on tau (residual); ok=False and the fallback is used if
+  the status is not solved or residual > tol.
+Timing (TorqueResult): solve_time_s = QP only (OSQP update + solve, the optional tight re-solve and
+  the row checks); step_time_s = the whole step (input checks, model.terms, rows, QP, checks).
 
 Fallback (never raises in the loop): tau = h + J^T lambda_I (bias + gravity/buoyancy + contact
 compensation on the nominal model, i.e. zero commanded acceleration), clipped to the actuator box
@@ -73,7 +79,7 @@ class TorqueResult:
     ok: bool
     slack: np.ndarray                 # (2,) [velocity, energy], in row units (unnormalised)
     iterations: int
-    solve_time_s: float               # wall time of update + solve + checks
+    solve_time_s: float               # wall time of the QP only: OSQP update + solve (+ re-solve) + row checks
     active: list
     b_v: float
     b_d: float
@@ -85,13 +91,15 @@ class TorqueResult:
     row_margin: np.ndarray = field(default_factory=lambda: np.zeros(2))  # a^T tau - l (>=0 satisfied)
     b_k_dot: float = 0.0
     e: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    step_time_s: float = 0.0          # wall time of the whole DynamicCBF.step (model terms, rows, QP, checks)
+    resolved: bool = False            # True if the fast pass was not accepted and the QP was re-solved tight
 
 
 class TorqueQP:
     """Persistent OSQP problem with fixed sparsity: CBF rows dense in z, box rows identity."""
 
     def __init__(self, G, C_box, z_lo, z_hi, reg_diag, slack_lin, slack_quad, eps_abs, eps_rel, max_iter,
-                 polishing, W_diag=None):
+                 polishing, W_diag=None, eps_fast=None, check_termination=25):
         self.G = np.asarray(G, float)
         self.W = np.ones(self.G.shape[0]) if W_diag is None else np.asarray(W_diag, float)
         self.nz = self.G.shape[1]
@@ -137,26 +145,41 @@ class TorqueQP:
                     if A.indices[k] >= 4:
                         A.data[k] = Cfull[A.indices[k], c]
         self.Ax = A.data.copy()
+        self.Ax[self._pos[self._pos >= 0]] = 0.0   # CBF-row coefficients are written every solve
+        ng = self.G.shape[0]
+        self._g_eye = (ng <= nz and np.array_equal(self.G[:, :ng], np.eye(ng))
+                       and not np.any(self.G[:, ng:]))   # G = [I 0]: a G = [a, 0]
         self.l = np.zeros(m)
         self.u = np.full(m, np.inf)
         self.l[2:4] = 0.0
         if self.has_box:
             self.l[4:] = z_lo
             self.u[4:] = z_hi
-        self.settings = dict(verbose=False, eps_abs=eps_abs, eps_rel=eps_rel, max_iter=max_iter,
+        self.eps_tight = (float(eps_abs), float(eps_rel))
+        self.eps_fast = float(eps_fast) if eps_fast is not None else None
+        e0 = (self.eps_fast, self.eps_fast) if self.eps_fast is not None else self.eps_tight
+        self.settings = dict(verbose=False, eps_abs=e0[0], eps_rel=e0[1], max_iter=max_iter,
                              polishing=polishing, warm_starting=True, eps_prim_inf=1e-9, eps_dual_inf=1e-9,
-                             polish_refine_iter=5)
+                             polish_refine_iter=5, check_termination=int(check_termination))
+        self.n_resolves = 0
+        self._qv = np.empty(self.nx)
+        self._qv[self.nz:] = self.q_slack
+        self._GtW = self.G.T * self.W
         self.solver = None
         self.n_setups = 0
 
     def solve(self, tau_des, a_rows, l_rows):
         """a_rows (2, 10) tau-coefficients (normalised), l_rows (2,) lower bounds (-inf: row off)."""
-        qv = np.empty(self.nx)
-        qv[:self.nz] = -2.0 * (self.G.T @ (self.W * tau_des))
-        qv[self.nz:] = self.q_slack
-        aG = a_rows @ self.G
-        self.Ax[self._pos[0]] = aG[0]
-        self.Ax[self._pos[1]] = aG[1]
+        qv = self._qv
+        qv[:self.nz] = -2.0 * (self._GtW @ tau_des)
+        if self._g_eye:                              # only the tau columns change (the rest stay 0)
+            ng = a_rows.shape[1]
+            self.Ax[self._pos[0, :ng]] = a_rows[0]
+            self.Ax[self._pos[1, :ng]] = a_rows[1]
+        else:
+            aG = a_rows @ self.G
+            self.Ax[self._pos[0]] = aG[0]
+            self.Ax[self._pos[1]] = aG[1]
         self.l[:2] = l_rows
         if self.solver is None:
             self.A.data[:] = self.Ax
@@ -164,8 +187,23 @@ class TorqueQP:
             self.solver.setup(self.P, qv, self.A, self.l, self.u, **self.settings)
             self.n_setups += 1
         else:
-            self.solver.update(q=qv, Ax=self.Ax, l=self.l, u=self.u)
+            self.solver.update(q=qv, Ax=self.Ax, l=self.l)   # u is constant (set at setup)
         return self.solver.solve(raise_error=False)
+
+    def fast_pass_accepted(self, sol):
+        """Fast pass accepted only if solved and polished (polish status 1), or if there is no fast pass."""
+        if self.eps_fast is None:
+            return True
+        return str(sol.info.status) == "solved" and int(sol.info.status_polish) == 1
+
+    def resolve_tight(self):
+        """Re-solve the CURRENT data (warm started) at the tight tolerances, then restore the fast ones."""
+        self.n_resolves += 1
+        self.solver.update_settings(eps_abs=self.eps_tight[0], eps_rel=self.eps_tight[1])
+        try:
+            return self.solver.solve(raise_error=False)
+        finally:
+            self.solver.update_settings(eps_abs=self.eps_fast, eps_rel=self.eps_fast)
 
 
 class DynamicCBF:
@@ -224,7 +262,8 @@ class DynamicCBF:
         self._qp_args = (G, C, z_lo, z_hi, reg)
         self._qp_kw = dict( slack_lin=float(dy["slack_weight_linear"]),
                            slack_quad=float(dy["slack_weight"]), eps_abs=o["eps_abs"], eps_rel=o["eps_rel"],
-                           max_iter=o["max_iter"], polishing=o["polishing"])
+                           max_iter=o["max_iter"], polishing=o["polishing"], eps_fast=o["eps_fast"],
+                           check_termination=o["check_termination"])
         self.weighting = dy["qp_weighting"]
         self.z_lo, self.z_hi = z_lo, z_hi
         self.tau_prev = np.zeros(10)
@@ -300,8 +339,8 @@ class DynamicCBF:
         nan2 = np.full(2, np.nan)
         if not finite:
             return TorqueResult(tau=self.tau_prev.copy(), status="rejected:nonfinite_input", ok=False,
-                                slack=nan2, iterations=0, solve_time_s=time.perf_counter() - t0, active=[],
-                                b_v=np.nan, b_d=np.nan, b_k=np.nan, xi=np.full(10, np.nan), residual=np.inf)
+                                slack=nan2, iterations=0, solve_time_s=0.0, active=[],
+                                step_time_s=time.perf_counter() - t0, b_v=np.nan, b_d=np.nan, b_k=np.nan, xi=np.full(10, np.nan), residual=np.inf)
         # integral of the velocity error (rectangle rule over the controller period)
         if self._t_last is not None and t > self._t_last:
             self.sigma = np.clip(self.sigma + (t - self._t_last) * (zeta - kin.zeta_r), -self.sigma_max,
@@ -312,15 +351,37 @@ class DynamicCBF:
             R = self.rows(t, q, zeta, lambda_I, kin, terms)
         except Exception as ex:  # noqa: BLE001 - never raise in the loop
             return TorqueResult(tau=self.tau_prev.copy(), status=f"fallback:model_error:{type(ex).__name__}",
-                                ok=False, slack=nan2, iterations=0, solve_time_s=time.perf_counter() - t0,
-                                active=[], b_v=np.nan, b_d=np.nan, b_k=np.nan, xi=np.full(10, np.nan),
+                                ok=False, slack=nan2, iterations=0, solve_time_s=0.0,
+                                step_time_s=time.perf_counter() - t0, active=[], b_v=np.nan, b_d=np.nan, b_k=np.nan, xi=np.full(10, np.nan),
                                 residual=np.inf)
         if self.qp is None:   # built once; the weights are frozen at the first configuration
             W = 1.0 / np.diag(terms.M) if self.weighting == "inertia" else np.ones(10)
             self.qp = TorqueQP(*self._qp_args, W_diag=W, **self._qp_kw)
+        t1 = time.perf_counter()
         res = self._solve_rows(R)
-        res.solve_time_s = time.perf_counter() - t0
+        t2 = time.perf_counter()
+        res.solve_time_s = t2 - t1
+        res.step_time_s = t2 - t0
         return res
+
+    def _check(self, x, an, ln_true, on):
+        """Re-check every row on the returned tau (design.md 3.11). None if x is unusable, else
+        (residual, z, s, tau, normalised margins, C_box z or None)."""
+        if x is None or not np.all(np.isfinite(x)):
+            return None
+        nz = self.qp.nz
+        z, s = x[:nz], np.maximum(x[nz:], 0.0)
+        tau = self.qp.G @ z if not self.qp._g_eye else z[:self.qp.G.shape[0]].copy()
+        margin_n = an @ tau - ln_true                  # normalised rows (-inf if off -> +inf margin)
+        residual = 0.0
+        for j in range(2):
+            if on[j]:
+                residual = max(residual, -(margin_n[j] + s[j]))
+        cz = None
+        if self.qp.has_box:
+            cz = self.qp.C_box @ z
+            residual = max(residual, float(np.max(self.z_lo - cz)), float(np.max(cz - self.z_hi)))
+        return float(residual), z, s, tau, margin_n, cz
 
     def _solve_rows(self, R):
         tau_des, a, l = R["tau_des"], R["a"], R["l"]
@@ -343,29 +404,23 @@ class DynamicCBF:
                                 iterations=0, solve_time_s=0.0, active=[], residual=np.inf, **common)
         try:
             sol = self.qp.solve(tau_des, an, ln)
-            status = str(sol.info.status)
-            it = int(sol.info.iter)
-            x = sol.x
+            resolved = False
+            if not self.qp.fast_pass_accepted(sol):
+                sol, resolved = self.qp.resolve_tight(), True
+            status, it, x = str(sol.info.status), int(sol.info.iter), sol.x
+            chk = self._check(x, an, ln_true, on) if status == "solved" else None
+            if chk is not None and chk[0] > self.res_tol and not resolved:
+                sol, resolved = self.qp.resolve_tight(), True      # row check failed: tight re-solve
+                status, it, x = str(sol.info.status), it + int(sol.info.iter), sol.x
+                chk = self._check(x, an, ln_true, on) if status == "solved" else None
         except Exception as ex:  # noqa: BLE001
-            status, it, x = f"osqp_exception:{type(ex).__name__}", 0, None
-        if x is None or not np.all(np.isfinite(x)) or status not in ("solved",):
+            status, it, x, chk, resolved = f"osqp_exception:{type(ex).__name__}", 0, None, None, False
+        if chk is None:
             tau = self._fallback_tau(R["h"], R["JtL"])
             return TorqueResult(tau=tau, status=f"fallback:{status}", ok=False, slack=np.full(2, np.nan),
-                                iterations=it, solve_time_s=0.0, active=[], residual=np.inf, **common)
-        nz = self.qp.nz
-        z, s = x[:nz], np.maximum(x[nz:], 0.0)
-        tau = self.qp.G @ z
-        # re-check every row on tau (design.md 3.11)
-        margin_n = an @ tau - ln_true                  # normalised rows (-inf if off -> +inf margin)
-        viol = [0.0]
-        for j in range(2):
-            if on[j]:
-                viol.append(max(0.0, -(margin_n[j] + s[j])))
-        if self.qp.has_box:
-            cz = self.qp.C_box @ z
-            viol.append(float(np.max(np.maximum(self.z_lo - cz, 0.0))))
-            viol.append(float(np.max(np.maximum(cz - self.z_hi, 0.0))))
-        residual = float(max(viol))
+                                iterations=it, solve_time_s=0.0, active=[], residual=np.inf, resolved=resolved,
+                                **common)
+        residual, z, s, tau, margin_n, cz = chk
         slack_phys = np.where(on, s * na, 0.0)
         active = [ROW_NAMES[j] for j in range(2) if on[j] and margin_n[j] + s[j] < 1e-7]
         if self.qp.has_box:
@@ -377,9 +432,10 @@ class DynamicCBF:
             tau_f = self._fallback_tau(R["h"], R["JtL"])
             return TorqueResult(tau=tau_f, status=f"fallback:residual {residual:.2e}", ok=False,
                                 slack=slack_phys, iterations=it, solve_time_s=0.0, active=active,
-                                residual=residual, row_margin=row_margin, **common)
+                                residual=residual, row_margin=row_margin, resolved=resolved, **common)
         self.tau_prev = tau.copy()
-        thrust = (self.qp.C_box @ z)[:8] if self.act else None
+        thrust = cz[:8] if self.act else None
         st = "solved" if not np.any(slack_phys > 1e-7) else "solved_with_slack"
         return TorqueResult(tau=tau, status=st, ok=True, slack=slack_phys, iterations=it, solve_time_s=0.0,
-                            active=active, residual=residual, thrust=thrust, row_margin=row_margin, **common)
+                            active=active, residual=residual, thrust=thrust, row_margin=row_margin, resolved=resolved,
+                            **common)

@@ -30,18 +30,47 @@ def skew(d):
     return np.array([[0.0, -d[2], d[1]], [d[2], 0.0, -d[0]], [-d[1], d[0], 0.0]])
 
 
+def cross3(a, b):
+    """a x b for 3-vectors (np.cross costs ~10 us per call in its generic axis handling)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def orientation_error(R_IE, R_d_IE):
-    """e_o = 1/2 sum_k (R_e[:,k] x R_d[:,k])  # paper eq. err_4"""
-    return 0.5 * (np.cross(R_IE[:, 0], R_d_IE[:, 0]) + np.cross(R_IE[:, 1], R_d_IE[:, 1])
-                  + np.cross(R_IE[:, 2], R_d_IE[:, 2]))
+    """e_o = 1/2 sum_k (R_e[:,k] x R_d[:,k])  # paper eq. err_4
+
+    Evaluated as 1/2 vee(Q^T - Q)-style contraction with Q = R_e R_d^T: (sum_k a_k x b_k)_i =
+    eps_ijl Q_jl, identical to the column-wise cross products (test_errors_kinematic checks both).
+    """
+    Q = R_IE @ R_d_IE.T
+    return 0.5 * np.array([Q[1, 2] - Q[2, 1], Q[2, 0] - Q[0, 2], Q[0, 1] - Q[1, 0]])
 
 
 def L_matrix(R_IE, R_d_IE):
-    """L = -1/2 (S(n_d)S(n_e) + S(o_d)S(o_e) + S(a_d)S(a_e))  # design.md 3.1 (corrects paper eq. L_defin)"""
+    """L = -1/2 (S(n_d)S(n_e) + S(o_d)S(o_e) + S(a_d)S(a_e))  # design.md 3.1 (corrects paper eq. L_defin)
+
+    With S(d)S(e) = e d^T - (d.e) I:  L = 1/2 (tr(Q) I - Q),  Q = R_e R_d^T (same matrix, no loop).
+    """
+    Q = R_IE @ R_d_IE.T
+    L = -0.5 * Q
+    tr = 0.5 * (Q[0, 0] + Q[1, 1] + Q[2, 2])
+    L[0, 0] += tr
+    L[1, 1] += tr
+    L[2, 2] += tr
+    return L
+
+
+def L_matrix_reference(R_IE, R_d_IE):
+    """Literal sum of skew products (reference for tests)."""
     L = np.zeros((3, 3))
     for k in range(3):
         L += skew(R_d_IE[:, k]) @ skew(R_IE[:, k])
     return -0.5 * L
+
+
+def orientation_error_reference(R_IE, R_d_IE):
+    """Literal column-wise cross products (reference for tests)."""
+    return 0.5 * (np.cross(R_IE[:, 0], R_d_IE[:, 0]) + np.cross(R_IE[:, 1], R_d_IE[:, 1])
+                  + np.cross(R_IE[:, 2], R_d_IE[:, 2]))
 
 
 class Plane:

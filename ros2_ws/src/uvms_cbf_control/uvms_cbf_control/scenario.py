@@ -109,6 +109,9 @@ SCHEMA = {
     "dynamic.osqp.eps_rel": (float, POS, 1e-8, "OSQP eps_rel (design.md 3.11)"),
     "dynamic.osqp.max_iter": (int, POS, 10000, "OSQP iteration cap"),
     "dynamic.osqp.polishing": (bool, None, True, "OSQP polishing (design.md 3.11)"),
+    "dynamic.osqp.eps_fast": (float, POS, 1e-5, "first-pass OSQP eps_abs = eps_rel (with polishing); re-solved at "
+                              "eps_abs/eps_rel if polishing fails or a row check fails (design.md 3.11)"),
+    "dynamic.osqp.check_termination": (int, POS, 10, "OSQP check_termination interval (iterations)"),
     "dynamic.residual_tol": (float, POS, 1e-6, "max accepted row violation after solve (else fallback)"),
     "plant.q_guess": (list, None, REQUIRED, "initial configuration guess (11,) for solve_initial_contact"),
     "plant.nominal_overrides": (dict, None, {}, "ModelParams overrides for the controller's model"),
