@@ -4,9 +4,15 @@
 
 Measures, on states recorded from a headless paper-scenario run (so the rows are realistic):
   kinematic_step  : KinematicCBF.step (FK, Jacobian, errors, filter, pseudo-inverse, zeta_r_dot)
-  qp_solve        : TorqueQP update (q, Ax, l, u) + OSQP solve on the ONE persistent object
-  torque_step     : whole 100 Hz DynamicCBF.step incl. model.terms, rows, solve, checks
-  naive_osqp_ratio: median(new osqp.OSQP() + setup + solve every cycle) / median(qp_solve), same rows
+  qp_solve        : the QP part of the torque step = TorqueResult.solve_time_s: OSQP update (q, Ax, l)
+                    + solve on the ONE persistent object (+ tight re-solve when the fast pass is not
+                    accepted) + the row re-check (design.md 3.11); measured by calling
+                    DynamicCBF._solve_rows on the recorded rows
+  osqp_update_solve: TorqueQP.solve alone (OSQP update + one solve, no checks, no re-solve)
+  torque_step     : whole 100 Hz ControllerCore.torque_step (sensor->lambda_I, model.terms, rows, QP,
+                    checks), wall time around the call in the closed loop
+  naive_osqp_ratio: median(new osqp.OSQP() + setup + solve every cycle) / median(osqp_update_solve),
+                  same rows, same settings, same run
 Targets: torque_step p99 < 1 ms, qp_solve p50 < 100 us.
 """
 from __future__ import annotations
@@ -63,19 +69,24 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
             tau = res.tau
             states.append((t, q, z, w_S, kin))
         plant.step(tau)
-    # QP update+solve alone, and naive re-creation, on the recorded rows
+    # QP part (= solve_time_s semantics), OSQP alone, and naive re-creation, on the recorded rows
     dyn = core.dyn
     qp = dyn.qp
+    t_osqp = []
+    n_res0 = qp.n_resolves
     for (t, q, z, w_S, kin) in states[:n_states]:
         lam = core.lambda_I_used(q, w_S)
         R = dyn.rows(t, q, z, lam, kin, dyn._terms(t, q, z))
+        t0 = time.perf_counter()
+        dyn._solve_rows(R)
+        t1 = time.perf_counter()
+        t_qp.append(t1 - t0)
         na = np.maximum(np.linalg.norm(R["a"], axis=1), 1e-9)
         an, ln = R["a"] / na[:, None], R["l"] / na
         ln = np.where(ln < -(1e3 + 10 * np.linalg.norm(R["tau_des"])), -np.inf, ln)
         t0 = time.perf_counter()
         qp.solve(R["tau_des"], an, ln)
-        t1 = time.perf_counter()
-        t_qp.append(t1 - t0)
+        t_osqp.append(time.perf_counter() - t0)
         # naive: a fresh OSQP object with the same data, every cycle
         A = qp.A.copy()
         A.data[:] = qp.Ax
@@ -85,13 +96,16 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
         p.setup(qp.P, qv, A, qp.l.copy(), qp.u.copy(), **qp.settings)
         p.solve(raise_error=False)
         t_naive.append(time.perf_counter() - t0)
+    n_resolved = qp.n_resolves - n_res0
     k50, k99 = _pct(t_kin)
     q50, q99 = _pct(t_qp)
     s50, s99 = _pct(t_tq)
     n50, _ = _pct(t_naive)
+    o50, o99 = _pct(t_osqp)
     return dict(kinematic_step_us_p50=k50, kinematic_step_us_p99=k99, qp_solve_us_p50=q50, qp_solve_us_p99=q99,
-                torque_step_us_p50=s50, torque_step_us_p99=s99, naive_osqp_ratio=n50 / q50,
-                n_cycles=len(t_tq), n_qp=len(t_qp))
+                torque_step_us_p50=s50, torque_step_us_p99=s99, naive_osqp_ratio=n50 / o50,
+                osqp_update_solve_us_p50=o50, osqp_update_solve_us_p99=o99, naive_osqp_us_p50=n50,
+                qp_tight_resolves=n_resolved, n_cycles=len(t_tq), n_qp=len(t_qp))
 
 
 if __name__ == "__main__":

@@ -53,7 +53,10 @@ current:
   amplitude: [0.1, 0.1, 0.1] # m/s (paper)
   omega: 0.12566370614359174 # pi/25 rad/s (paper)
 sensor:
-  noise_rel: 0.05            # 5 % std Gaussian (paper) on every F/T component
+  noise_rel: 0.05            # paper "5 % standard deviation", read as: std = 5 % of a FIXED scale
+                             # (uvms_model.sensor.FTSensor: force_scale = f_d = 1 N -> 0.05 N on each force
+                             # component, 0.05 N x 0.12 m lever on each torque), NOT 5 % of each component
+                             # (that would vanish on the ~0 tangential components and at contact loss)
   noise_abs: 0.0
 kinematic:
   cbf_enabled: true

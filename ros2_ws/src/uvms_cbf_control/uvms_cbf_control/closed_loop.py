@@ -161,7 +161,7 @@ def build_system(scenario: Scenario, switches=None) -> System:
 
 
 # ---------------------------------------------------------------- sensor
-class FTSensorNoise:
+class FTSensorNoise:  # noqa: D101 - kept: wraps uvms_model.sensor.FTSensor (the ONE noise model)
     """F/T noise through uvms_model.sensor.FTSensor (std = noise_rel * f_d on forces, * lever on torques,
     i.e. 5 % of the desired force as in the paper), plus an optional absolute std noise_abs. Seeded."""
 
@@ -188,6 +188,11 @@ def _true_wrench_S(system: System, q, lambda_I):
     if hasattr(contact, "wrench_in_sensor"):
         return np.asarray(contact.wrench_in_sensor(lambda_I, p_e_I, R_IS, p_S_I), float)
     return sensor_from_lambda_I(lambda_I, R_IS, p_S_I, p_e_I)
+
+
+def true_wrench_in_sensor(system: System, q, lambda_I):
+    """Public name of _true_wrench_S: TRUE contact wrench lambda_I (about the tip, {I}) expressed in {S}."""
+    return _true_wrench_S(system, q, lambda_I)
 
 
 # ---------------------------------------------------------------- time series

@@ -60,6 +60,7 @@ non-finite (model cannot be evaluated): the previous accepted tau, or zero. Both
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -267,6 +268,8 @@ class DynamicCBF:
         self.weighting = dy["qp_weighting"]
         self.z_lo, self.z_hi = z_lo, z_hi
         self.tau_prev = np.zeros(10)
+        self._on = (bool(self.vel_on), bool(self.en_on))
+        self._on_arr = np.array(self._on)
 
     def reset(self):
         self.sigma = np.zeros(10)
@@ -367,38 +370,45 @@ class DynamicCBF:
     def _check(self, x, an, ln_true, on):
         """Re-check every row on the returned tau (design.md 3.11). None if x is unusable, else
         (residual, z, s, tau, normalised margins, C_box z or None)."""
-        if x is None or not np.all(np.isfinite(x)):
+        if x is None or not math.isfinite(float(x.sum())):
             return None
         nz = self.qp.nz
         z, s = x[:nz], np.maximum(x[nz:], 0.0)
-        tau = self.qp.G @ z if not self.qp._g_eye else z[:self.qp.G.shape[0]].copy()
+        tau = z[:self.qp.G.shape[0]].copy() if self.qp._g_eye else self.qp.G @ z
         margin_n = an @ tau - ln_true                  # normalised rows (-inf if off -> +inf margin)
         residual = 0.0
         for j in range(2):
             if on[j]:
-                residual = max(residual, -(margin_n[j] + s[j]))
+                residual = max(residual, -(float(margin_n[j]) + float(s[j])))
         cz = None
         if self.qp.has_box:
             cz = self.qp.C_box @ z
-            residual = max(residual, float(np.max(self.z_lo - cz)), float(np.max(cz - self.z_hi)))
+            residual = max(residual, float(np.max(np.concatenate([self.z_lo - cz, cz - self.z_hi]))))
         return float(residual), z, s, tau, margin_n, cz
 
     def _solve_rows(self, R):
         tau_des, a, l = R["tau_des"], R["a"], R["l"]
-        on = np.array([self.vel_on, self.en_on])
-        na_raw = np.linalg.norm(a, axis=1)
-        tiny = na_raw < 1e-9            # e.g. energy row at zeta = 0 (design.md 3.9): 0 >= l, slack = max(l, 0)
-        na = np.where(tiny, 1.0, na_raw)
-        an = np.where(tiny[:, None], 0.0, a / na[:, None])
-        ln_true = np.where(on, l / na, -np.inf)
+        on = self._on
+        # per-row scalar arithmetic (2 rows): numpy calls on 2-element arrays cost more than the maths
+        na = np.ones(2)
+        an = np.zeros_like(a)
+        ln_true = np.full(2, -np.inf)
+        ln = np.full(2, -np.inf)
         # A row whose bound lies far below anything tau can reach is dropped from THIS solve (l = -inf):
         # huge finite bounds wreck OSQP's relative tolerance. It is still checked on the solution below
         # (if tau violated it the residual check fails -> fallback), so nothing is lost.
-        far = -(1e3 + 10.0 * np.linalg.norm(tau_des))
-        ln = np.where(ln_true < far, -np.inf, ln_true)
+        far = -(1e3 + 10.0 * math.sqrt(float(tau_des @ tau_des)))
+        for j in range(2):
+            nr = math.sqrt(float(a[j] @ a[j]))
+            if nr >= 1e-9:               # else e.g. energy row at zeta = 0 (design.md 3.9): 0 >= l
+                na[j] = nr
+                an[j] = a[j] / nr
+            if on[j]:
+                ln_true[j] = l[j] / na[j]
+                ln[j] = -np.inf if ln_true[j] < far else ln_true[j]
         common = dict(b_v=float(R["b_v"]), b_d=float(R["b_d"]), b_k=float(R["b_k"]), xi=R["xi"],
                       tau_des=tau_des, b_k_dot=R["b_k_dot"], e=R["e"])
-        if not (np.all(np.isfinite(an)) and np.all(np.isfinite(tau_des)) and not np.any(np.isnan(ln_true))):
+        if not (math.isfinite(float(an.sum() + tau_des.sum())) and not (math.isnan(ln_true[0]) or math.isnan(ln_true[1]))):
             tau = self._fallback_tau(R["h"], R["JtL"])
             return TorqueResult(tau=tau, status="fallback:nonfinite_rows", ok=False, slack=np.full(2, np.nan),
                                 iterations=0, solve_time_s=0.0, active=[], residual=np.inf, **common)
@@ -421,13 +431,13 @@ class DynamicCBF:
                                 iterations=it, solve_time_s=0.0, active=[], residual=np.inf, resolved=resolved,
                                 **common)
         residual, z, s, tau, margin_n, cz = chk
-        slack_phys = np.where(on, s * na, 0.0)
+        slack_phys = np.where(self._on_arr, s * na, 0.0)
         active = [ROW_NAMES[j] for j in range(2) if on[j] and margin_n[j] + s[j] < 1e-7]
         if self.qp.has_box:
             nb = int(np.sum((cz - self.z_lo < 1e-7) | (self.z_hi - cz < 1e-7)))
             if nb:
                 active.append(f"actuator_box:{nb}")
-        row_margin = np.where(on, a @ tau - l, np.inf)
+        row_margin = np.where(self._on_arr, a @ tau - l, np.inf)
         if residual > self.res_tol:
             tau_f = self._fallback_tau(R["h"], R["JtL"])
             return TorqueResult(tau=tau_f, status=f"fallback:residual {residual:.2e}", ok=False,

@@ -1,0 +1,79 @@
+"""`make bench`: model and controller benchmarks in ONE process, one table, bench/results.json.
+
+    tools/with_env python bench/run_all.py        (the Makefile's `bench` target)
+
+Runs bench_model.run() and bench_control.run() (their docstrings say what each number measures),
+prints name / median us / p99 us / notes, and writes bench/results.json with flat numeric keys
+(plant_rtf_headless, kinematic_step_us_p99, qp_solve_us_p50, qp_solve_us_p99, torque_step_us_p99,
+naive_osqp_ratio, ...) plus machine info. Every ratio is computed from numbers of this same run.
+Targets (issue): qp_solve_us_p50 < 100, torque_step_us_p99 < 1000.
+"""
+from __future__ import annotations
+
+import datetime
+import json
+import os
+import platform
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SRC = os.path.join(HERE, "..", "ros2_ws", "src")
+for p in (HERE, os.path.join(SRC, "uvms_cbf_control"), os.path.join(SRC, "uvms_model")):
+    p = os.path.abspath(p)
+    if p not in sys.path:
+        sys.path.insert(0, p)
+
+import bench_control  # noqa: E402
+import bench_model  # noqa: E402
+
+ROWS = [  # (label, median key, p99 key, notes)
+    ("plant step (model)", "plant_step_us_median", "plant_step_us_p99", "1 kHz plant integration step"),
+    ("model.terms", "terms_us_median", "terms_us_p99", "M, c, d, g, J at one state"),
+    ("kinematic step", "kinematic_step_us_p50", "kinematic_step_us_p99", "KinematicCBF.step, 100 Hz"),
+    ("QP (solve_time_s)", "qp_solve_us_p50", "qp_solve_us_p99", "OSQP update+solve(+re-solve)+row checks; target p50 < 100"),
+    ("OSQP update+solve", "osqp_update_solve_us_p50", "osqp_update_solve_us_p99", "TorqueQP.solve only"),
+    ("torque step", "torque_step_us_p50", "torque_step_us_p99", "whole ControllerCore.torque_step; target p99 < 1000"),
+    ("naive OSQP (setup/cycle)", "naive_osqp_us_p50", None, "new OSQP object + setup + solve each cycle"),
+]
+
+
+def main(out_path=os.path.join(HERE, "results.json")) -> dict:
+    model = bench_model.run(verbose=False)
+    ctrl = bench_control.run()
+    res = {}
+    for d in (model, ctrl):
+        for k, v in d.items():
+            if isinstance(v, bool):
+                continue
+            if isinstance(v, (int, float)):
+                res[k] = float(v)
+    res["qp_target_met"] = float(res["qp_solve_us_p50"] < 100.0)
+    res["torque_step_target_met"] = float(res["torque_step_us_p99"] < 1000.0)
+    try:
+        load1 = os.getloadavg()[0]
+    except OSError:
+        load1 = float("nan")
+    res.update(cpu_count=float(os.cpu_count() or 0), load_avg_1min=load1)
+    info = dict(python_version=platform.python_version(), platform=platform.platform(),
+                machine=platform.machine(), processor=platform.processor(),
+                timestamp=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+                plant_method=str(model.get("plant_method", "")))
+    out = dict(res, **info)
+    print(f"{'name':26s} {'median us':>10s} {'p99 us':>10s}  notes")
+    for label, km, kp, note in ROWS:
+        med = res.get(km, float("nan"))
+        p99 = res.get(kp, float("nan")) if kp else float("nan")
+        print(f"{label:26s} {med:10.1f} {p99:10.1f}  {note}")
+    print(f"{'plant_rtf_headless':26s} {res['plant_rtf_headless']:10.1f} {'':>10s}  x real time, plant alone")
+    print(f"{'naive_osqp_ratio':26s} {res['naive_osqp_ratio']:10.1f} {'':>10s}  naive / persistent, same run")
+    print(f"targets: qp_solve_us_p50 < 100 {'MET' if res['qp_target_met'] else 'NOT MET'}; "
+          f"torque_step_us_p99 < 1000 {'MET' if res['torque_step_target_met'] else 'NOT MET'} "
+          f"(cpu_count {os.cpu_count()}, load {load1:.2f}, python {info['python_version']})")
+    with open(out_path, "w") as fh:
+        json.dump(out, fh, indent=2, sort_keys=True)
+    print(f"wrote {out_path}")
+    return out
+
+
+if __name__ == "__main__":
+    main()
