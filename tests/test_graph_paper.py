@@ -72,3 +72,75 @@ def test_every_error_within_its_bounds_and_no_slack(paper_run):
     assert np.all(slack <= SLACK_ZERO), f'slack max {slack.max()}'
     xi = np.array([m.xi for m in used])
     assert np.max(np.abs(xi)) < 1.0
+
+
+def _stamp_ns(s):
+    return s.sec * 1_000_000_000 + s.nanosec
+
+
+def test_analysis_of_the_recorded_run_matches_an_independent_computation(paper_run):
+    """`analyze` on the real bag: each report value recomputed here from the raw messages."""
+    import json
+    import subprocess
+    import sys
+    workdir, bag, _, topics = paper_run
+    out = workdir / 'analysis'
+    run = subprocess.run([sys.executable, '-m', 'uvms_bringup.analyze', str(bag), '--out', str(out),
+                          '--quiet'], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    rep = json.loads((out / 'report.json').read_text())
+    for name in ('fig2_force.png', 'fig3_errors.png', 'fig4_velocity_errors.png', 'barriers.png',
+                 'qp_solve_time_hist.png', 'tau_period_hist.png'):
+        assert (out / name).stat().st_size > 10_000, name
+
+    contact = [m for _, m in topics['/uvms/contact_true']]
+    cs = [m for _, m in topics['/uvms/controller_status']]
+    ks = [m for _, m in topics['/uvms/kinematic_status']]
+    tau = topics['/uvms/tau']
+    f = [m.f for m in contact]
+    assert rep['force_min_N'] == min(f) and rep['force_max_N'] == max(f)
+    assert rep['contact_lost'] is (not all(m.in_contact for m in contact))
+    ratios = []
+    for m in cs + ks:
+        for e, lo, hi in zip(m.e, m.e_lower, m.e_upper):
+            ratios.append(e / hi if e >= 0 else -e / lo)
+    assert rep['max_error_ratio'] == pytest.approx(max(ratios), rel=1e-12)
+    assert rep['min_barrier'] == pytest.approx(min(b for m in cs + ks for b in m.b), rel=1e-12)
+    xi = [abs(v) for m in cs for v in m.xi if np.isfinite(v)]
+    assert rep['max_xi'] == pytest.approx(max(xi), rel=1e-12)
+    assert rep['qp_solves'] == len(cs)
+    assert rep['qp_infeasible'] == sum(1 for m in cs if not m.qp_ok)
+    slack = [abs(v) for m in cs for v in m.slack if np.isfinite(v)]
+    assert rep['slack_max'] == pytest.approx(max(slack), rel=1e-12, abs=1e-300)
+    solve_us = sorted(m.solve_time * 1e6 for m in cs)
+    assert rep['qp_solve_us_p50'] == pytest.approx(np.median(solve_us), rel=1e-9)
+    t_ns = [_stamp_ns(m.header.stamp) for _, m in tau]
+    periods_ms = [(b - a) * 1e-6 for a, b in zip(t_ns, t_ns[1:])]
+    assert rep['tau_rate_hz'] == pytest.approx((len(t_ns) - 1) / ((t_ns[-1] - t_ns[0]) * 1e-9))
+    assert rep['tau_max_gap_ms'] == pytest.approx(max(periods_ms))
+    # end-to-end latency: tau log time minus the log time of the wrench sample it was computed from
+    wrench_log = {}
+    for log_ns, m in topics['/uvms/wrench']:
+        wrench_log.setdefault(_stamp_ns(m.header.stamp), log_ns)
+    lat = [(log_ns - wrench_log[_stamp_ns(m.source_stamp)]) * 1e-6 for log_ns, m in tau
+           if _stamp_ns(m.source_stamp) in wrench_log]
+    assert len(lat) > 0.95 * len(tau)
+    assert rep['e2e_latency_ms_p50'] == pytest.approx(np.median(lat), rel=1e-9)
+    expected_safe = (not rep['contact_lost'] and 0.2 <= min(f) and max(f) <= 1.8
+                     and max(ratios) < 1 and max(xi) < 1 and rep['min_barrier'] >= 0
+                     and max(slack) <= SLACK_ZERO and rep['qp_infeasible'] == 0)
+    assert rep['safe'] is expected_safe
+
+
+def test_regress_on_the_unchanged_controller_reproduces_the_recording(paper_run):
+    import json
+    import subprocess
+    import sys
+    workdir, bag, _, _ = paper_run
+    out = workdir / 'regress.json'
+    run = subprocess.run([sys.executable, '-m', 'uvms_bringup.regress', str(bag), '--json', str(out)],
+                         capture_output=True, text=True, timeout=600)
+    result = json.loads(out.read_text())
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert result['tau']['max_abs_diff'] <= 1e-6
+    assert result['zeta_r']['max_abs_diff'] <= 1e-9

@@ -33,6 +33,7 @@ def reference_samples():
 
     ks = KinematicStatus()
     ks.header.stamp.nanosec, ks.header.frame_id = 777, 'world_ned'
+    ks.odom_stamp.sec, ks.joints_stamp.sec, ks.wrench_stamp.nanosec = 11, 12, 13
     ks.error_names = ['f', 'y', 'z', 'o1', 'o2', 'o3']
     ks.e = [-0.55, 0.01, -0.02, 0.03, -0.04, 0.05]
     ks.e_dot = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
@@ -47,6 +48,8 @@ def reference_samples():
 
     cs = ControllerStatus()
     cs.header.stamp.sec, cs.header.frame_id = 3, 'base_link_frd'
+    cs.odom_stamp.sec, cs.joints_stamp.nanosec, cs.wrench_stamp.sec = 21, 22, 23
+    cs.reference_stamp.sec, cs.reference_stamp.nanosec = 24, 25
     cs.e = ks.e
     cs.e_lower, cs.e_upper, cs.b = ks.e_lower, ks.e_upper, ks.b
     cs.b_k, cs.b_d, cs.b_v = 0.0625, 0.031, 0.48

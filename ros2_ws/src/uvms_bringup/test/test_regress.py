@@ -1,8 +1,8 @@
 """regress on a bag recorded from a short headless closed loop of the real controller core.
 
-The test bag is written the way the nodes publish (kinematic output stamped with the wrench sample it
-used, tau stamped with the tick time and source_stamp = wrench stamp, zeta_r logged before the tau
-that used it). Re-running a fresh core over it must reproduce zeta_r and tau (deterministic core);
+The test bag is written the way the nodes publish (zeta_r, kinematic_status, tau and controller_status
+stamped with the tick time, the statuses naming the odom / joint_states / wrench / zeta_r samples used,
+source_stamp = wrench stamp). Re-running a fresh core over it must reproduce zeta_r and tau (deterministic core);
 perturbing one recorded value by a known amount must be reported exactly, at the right cycle and DOF.
 """
 import json
@@ -72,6 +72,13 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
         msgs.append((wl + 1_000_000, "/uvms/zeta_r", T["uvms_msgs/msg/ReferenceVelocity"](
             header=_header(ts, st, "base_link"), dof_names=[f"d{j}" for j in range(10)], zeta_r=zr,
             zeta_r_dot=np.asarray(kin.zeta_r_dot, float).copy(), x_dot_star=np.asarray(kin.x_dot_star_I, float))))
+        msgs.append((wl + 1_000_100, "/uvms/kinematic_status", T["uvms_msgs/msg/KinematicStatus"](
+            header=_header(ts, st, "world"), odom_stamp=_time(ts, st), joints_stamp=_time(ts, st),
+            wrench_stamp=_time(ts, st), error_names=["f", "y", "z", "o1", "o2", "o3"],
+            e=np.asarray(kin.e, float), e_dot=np.zeros(6), e_lower=sc.M_lo.copy(), e_upper=sc.M_hi.copy(),
+            b=np.asarray(kin.b, float), b_scaled=np.zeros(6), b_k=0.0, active=np.zeros(6, bool),
+            f_measured=float(kin.f_used), f_desired=1.0, chi_hat=0.0, dphi_hat=float(kin.dphi_hat),
+            task_residual=float(kin.residual), inputs_ok=True, message="", compute_time=0.0)))
         res = core.torque_step(st * 1e-9, q, zeta, w, SimpleNamespace(zeta_r=zr, zeta_r_dot=kin.zeta_r_dot))
         tau = np.asarray(res.tau, float).copy()
         rec_tau.append(tau.copy())
@@ -87,7 +94,8 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
             slack=np.nan_to_num(np.asarray(res.slack, float)), active=np.zeros(2, bool), residual=0.0,
             iterations=int(res.iterations), solve_time=float(res.solve_time_s), compute_time=0.0, period=0.01,
             kinematic_cbf_enabled=True, velocity_cbf_enabled=True, energy_cbf_enabled=True, inputs_ok=True,
-            message="")))
+            message="", odom_stamp=_time(ts, st), joints_stamp=_time(ts, st), wrench_stamp=_time(ts, st),
+            reference_stamp=_time(ts, st))))
         for _ in range(sub):
             plant.step(res.tau)
     msgs.sort(key=lambda m: m[0])
@@ -154,7 +162,5 @@ def test_regress_errors(tmp_path, capsys):
 
 
 def test_pure_helpers():
-    keys = np.array([10, 20, 20, 30])
-    assert regress.newest_at_or_before(keys, [5, 10, 25, 99]).tolist() == [-1, 0, 2, 3]
     d = regress.diff_summary([[0.0, 1.0], [2.0, 3.5]], [[0.0, 1.0], [2.0, 3.0]], np.array([0.0, 0.5]), ["a", "b"])
     assert d["max_abs_diff"] == 0.5 and d["worst_cycle"] == 1 and d["max_abs_diff_per_dof"] == {"a": 0.0, "b": 0.5}

@@ -1,26 +1,19 @@
 """regress BAG: re-run the controller core offline over the recorded inputs and compare with the recording.
 
-Each layer is re-run on its own recorded inputs, in recorded order (the core has state: force filter,
-zeta_r_dot filter, velocity-error integral, warm-started QP), with one ControllerCore built exactly as
+Each layer is re-run on exactly the inputs it used, in recorded order (the core has state: force
+filter, zeta_r_dot filter, velocity-error integral, warm-started QP), with one ControllerCore built as
 the nodes build it (uvms_cbf_control.closed_loop.build_system on the bag's scenario.yaml, ablation
-switches from the first /uvms/controller_status):
+switches from the first /uvms/controller_status). The nodes name their inputs in their status
+messages, so nothing is guessed:
 
-  kinematic layer, one call per recorded /uvms/zeta_r:
-      inputs: the /uvms/wrench sample whose header.stamp equals zeta_r.header.stamp (the node stamps its
-      output with the wrench sample it used), /uvms/odom and /uvms/joint_states = newest with
-      header.stamp <= that stamp; time t = newest /clock received (log time) before the zeta_r was
-      logged (the node's sim clock at its tick; falls back to the header stamp without /clock).
-      If the matching /uvms/kinematic_status says 'stale input', the wrench is NaN (the node's hold path).
-      compared: recomputed zeta_r vs recorded zeta_r.
-  torque layer, one call per recorded /uvms/tau:
-      inputs: t = tau.header.stamp; the /uvms/wrench sample with header.stamp == tau.source_stamp;
-      odom / joint_states newest with stamp <= source_stamp; the RECORDED zeta_r newest logged before the
-      tau was logged (so a kinematic difference does not propagate into the tau comparison); the
-      matching /uvms/controller_status message's 'stale zeta_r' / 'stale input' flags are replayed.
-      compared: recomputed tau vs recorded tau.
-
-Approximations (the recording does not hold them exactly): the node's receive order of the inputs is
-taken from the bag log times, and the kinematic tick time from /clock.
+  kinematic layer, one call per /uvms/kinematic_status (one per published zeta_r, same header.stamp):
+      t = header.stamp (the tick); /uvms/odom, /uvms/joint_states, /uvms/wrench = the samples whose
+      header.stamp equals odom_stamp / joints_stamp / wrench_stamp; a 'stale input' status replays the
+      node's hold path (wrench NaN). Compared: recomputed vs recorded zeta_r.
+  torque layer, one call per /uvms/controller_status (one per published tau, same header.stamp):
+      t = header.stamp; odom / joint_states / wrench by their stamps as above; the RECORDED zeta_r whose
+      header.stamp equals reference_stamp (so a kinematic difference does not propagate into the tau
+      comparison); 'stale zeta_r' / 'stale input' flags replayed. Compared: recomputed vs recorded tau.
 """
 from __future__ import annotations
 
@@ -35,22 +28,10 @@ import numpy as np
 from .bagio import BagError, open_bag, time_to_ns
 
 REQUIRED_TOPICS = ("/uvms/odom", "/uvms/joint_states", "/uvms/wrench", "/uvms/tau", "/uvms/zeta_r",
-                   "/uvms/controller_status")
+                   "/uvms/controller_status", "/uvms/kinematic_status")
 
 
 # ------------------------------------------------------------------------------ pure helpers
-
-def newest_at_or_before(sorted_keys, query):
-    """Index of the last element of sorted_keys <= each query value (-1 where none)."""
-    return np.searchsorted(np.asarray(sorted_keys), np.asarray(query), side="right") - 1
-
-
-def exact_or_newest(sorted_keys, query):
-    """Index of an element equal to query if present, else the newest <= query (-1 if none).
-
-    With equal keys the last one is used (same as newest_at_or_before)."""
-    return newest_at_or_before(sorted_keys, query)
-
 
 def diff_summary(recomputed, recorded, t_s, names=None) -> dict:
     """Largest |recomputed - recorded| overall, per column, and where (pure)."""
@@ -90,59 +71,44 @@ def build_core(scenario_path, switches):
         raise BagError(f"{scenario_path}: cannot build the controller core ({type(exc).__name__}: {exc})") from exc
 
 
-def _states(data):
+def _index_by_stamp(td, convert):
+    """{header stamp ns: converted value} using, per stamp, the first message that converts (a bag of
+    a fault test also holds injected invalid messages, which convert() rejects)."""
     from uvms_cbf_control import msg_conversions as mc
-    odom, js, w = data["/uvms/odom"], data["/uvms/joint_states"], data["/uvms/wrench"]
-    o_ord = np.argsort(odom.stamp_ns, kind="stable")
-    j_ord = np.argsort(js.stamp_ns, kind="stable")
-    w_ord = np.argsort(w.stamp_ns, kind="stable")
-
-    def vehicle(i):
+    out = {}
+    for stamp_ns, msg in zip(td.stamp_ns.tolist(), td.msgs):
+        if stamp_ns in out:
+            continue
         try:
-            return mc.vehicle_from_odometry(odom.msgs[i])
+            out[stamp_ns] = convert(msg)
         except mc.InputError:
-            return None
+            pass
+    return out
 
-    def arm(i):
-        try:
-            return mc.arm_from_joint_state(js.msgs[i])
-        except mc.InputError:
-            return None
 
-    def wrench(i):
-        try:
-            return mc.wrench_from_msg(w.msgs[i])
-        except mc.InputError:
-            return None
+def _inputs(data):
+    """Function (odom_stamp, joints_stamp, wrench_stamp) -> (q, zeta, wrench_S) or None."""
+    from uvms_cbf_control import msg_conversions as mc
+    odom = _index_by_stamp(data["/uvms/odom"], mc.vehicle_from_odometry)
+    joints = _index_by_stamp(data["/uvms/joint_states"], mc.arm_from_joint_state)
+    wrench = _index_by_stamp(data["/uvms/wrench"], mc.wrench_from_msg)
 
-    def at(stamp_ns):
-        """(q, zeta, wrench_S) for a wrench stamp, or None when an input is missing/invalid."""
-        iw = exact_or_newest(w.stamp_ns[w_ord], stamp_ns)
-        io = newest_at_or_before(odom.stamp_ns[o_ord], stamp_ns)
-        ij = newest_at_or_before(js.stamp_ns[j_ord], stamp_ns)
-        if min(iw, io, ij) < 0:
-            return None
-        v, a, ws = vehicle(o_ord[io]), arm(j_ord[ij]), wrench(w_ord[iw])
-        if v is None or a is None or ws is None:
+    def at(status):
+        v = odom.get(time_to_ns(status.odom_stamp))
+        a = joints.get(time_to_ns(status.joints_stamp))
+        w = wrench.get(time_to_ns(status.wrench_stamp))
+        if v is None or a is None or w is None:
             return None
         p_I, quat_IB, nu_B = v
         q_m, qdot_m = a
-        return np.concatenate([p_I, quat_IB, q_m]), np.concatenate([nu_B, qdot_m]), ws
+        return np.concatenate([p_I, quat_IB, q_m]), np.concatenate([nu_B, qdot_m]), w
 
     return at
 
 
-def _by_stamp(td, stamps_ns):
-    """Message of td whose header stamp equals each stamp (first occurrence), or None."""
-    first = {}
-    for i, s in enumerate(td.stamp_ns.tolist()):
-        first.setdefault(s, i)
-    return [td.msgs[first[s]] if s in first else None for s in np.asarray(stamps_ns).tolist()]
-
-
 def run_regression(bag, scenario_path=None, max_cycles=None, core=None) -> dict:
     """Re-run both layers (see module doc); returns the regression report dict."""
-    data = bag.read(REQUIRED_TOPICS + ("/clock", "/uvms/kinematic_status"))
+    data = bag.read(REQUIRED_TOPICS)
     cs = data["/uvms/controller_status"]
     m0 = cs.msgs[0]
     switches = {"kinematic_cbf": bool(m0.kinematic_cbf_enabled), "velocity_cbf": bool(m0.velocity_cbf_enabled),
@@ -152,61 +118,55 @@ def run_regression(bag, scenario_path=None, max_cycles=None, core=None) -> dict:
         raise BagError(f"{scenario_path}: scenario file missing (regress needs the scenario the run used; "
                        "pass --scenario)")
     core = core or build_core(scenario_path, switches)
-    at = _states(data)
-    zr, tau = data["/uvms/zeta_r"], data["/uvms/tau"]
-    clock = data.get("/clock")
-    ks = data.get("/uvms/kinematic_status")
-    n_k = len(zr) if max_cycles is None else min(len(zr), max_cycles)
-    n_t = len(tau) if max_cycles is None else min(len(tau), max_cycles)
+    at = _inputs(data)
+    zr, tau, ks = data["/uvms/zeta_r"], data["/uvms/tau"], data["/uvms/kinematic_status"]
+    zr_by_stamp = {s_: i for i, s_ in reversed(list(enumerate(zr.stamp_ns.tolist())))}
+    tau_by_stamp = {s_: i for i, s_ in reversed(list(enumerate(tau.stamp_ns.tolist())))}
+    n_k = len(ks) if max_cycles is None else min(len(ks), max_cycles)
+    n_t = len(cs) if max_cycles is None else min(len(cs), max_cycles)
 
-    # ---- kinematic layer
-    ks_msgs = (ks.msgs if ks is not None and len(ks) == len(zr) else
-               (_by_stamp(ks, zr.stamp_ns) if ks is not None else [None] * len(zr)))
-    zr_rec = zr.field("zeta_r")
+    # ---- kinematic layer: one call per kinematic tick, in order
+    zr_rec, zr_dot_rec = zr.field("zeta_r"), zr.field("zeta_r_dot")
     k_new, k_rec, k_t, k_skipped = [], [], [], 0
     for i in range(n_k):
-        st = at(int(zr.stamp_ns[i]))
-        if st is None:
+        m = ks.msgs[i]
+        st = at(m)
+        ir = zr_by_stamp.get(int(ks.stamp_ns[i]))
+        if st is None or ir is None:
             k_skipped += 1
             continue
         q, zeta, w = st
-        if ks_msgs[i] is not None and "stale input" in str(ks_msgs[i].message):
+        if "stale input" in str(m.message):
             w = w * np.nan
-        if clock is not None and len(clock):
-            ic = newest_at_or_before(clock.log_ns, zr.log_ns[i])
-            t = clock.stamp_ns[ic] * 1e-9 if ic >= 0 else zr.stamp_ns[i] * 1e-9
-        else:
-            t = zr.stamp_ns[i] * 1e-9
-        out = core.kinematic_step(float(t), q, zeta, w)
+        out = core.kinematic_step(ks.stamp_ns[i] * 1e-9, q, zeta, w)
         k_new.append(np.asarray(out.zeta_r, float))
-        k_rec.append(zr_rec[i])
-        k_t.append(zr.stamp_ns[i] * 1e-9)
+        k_rec.append(zr_rec[ir])
+        k_t.append(ks.stamp_ns[i] * 1e-9)
 
-    # ---- torque layer
-    cs_msgs = _by_stamp(cs, tau.stamp_ns)
-    zr_dot_rec = zr.field("zeta_r_dot")
+    # ---- torque layer: one call per torque tick, in order
     tau_rec = tau.field("tau")
     t_new, t_rec, t_t, t_skipped, ok_mismatch = [], [], [], 0, 0
     for j in range(n_t):
-        m = tau.msgs[j]
-        st = at(time_to_ns(m.source_stamp))
-        ir = newest_at_or_before(zr.log_ns, tau.log_ns[j])
-        if st is None or ir < 0:
+        m = cs.msgs[j]
+        st = at(m)
+        ir = zr_by_stamp.get(time_to_ns(m.reference_stamp))
+        it = tau_by_stamp.get(int(cs.stamp_ns[j]))
+        if st is None or ir is None or it is None:
             t_skipped += 1
             continue
         q, zeta, w = st
         zeta_r, zeta_r_dot = zr_rec[ir], zr_dot_rec[ir]
-        msg = str(cs_msgs[j].message) if cs_msgs[j] is not None else ""
+        msg = str(m.message)
         if "stale zeta_r" in msg:
             zeta_r, zeta_r_dot = np.zeros(10), np.zeros(10)
         if msg.startswith("stale input"):
             w = w * np.nan
-        res = core.torque_step(tau.stamp_ns[j] * 1e-9, q, zeta, w,
+        res = core.torque_step(cs.stamp_ns[j] * 1e-9, q, zeta, w,
                                SimpleNamespace(zeta_r=zeta_r, zeta_r_dot=zeta_r_dot))
         t_new.append(np.asarray(res.tau, float))
-        t_rec.append(tau_rec[j])
-        t_t.append(tau.stamp_ns[j] * 1e-9)
-        if cs_msgs[j] is not None and bool(res.ok) != bool(cs_msgs[j].qp_ok):
+        t_rec.append(tau_rec[it])
+        t_t.append(cs.stamp_ns[j] * 1e-9)
+        if bool(res.ok) != bool(m.qp_ok):
             ok_mismatch += 1
 
     from uvms_cbf_control.msg_conversions import TAU_NAMES, ZETA_NAMES

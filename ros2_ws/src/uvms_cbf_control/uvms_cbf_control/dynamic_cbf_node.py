@@ -40,7 +40,7 @@ class DynamicCBFNode(ControllerNode):
         self.pub_tau = self.create_publisher(GeneralizedForce, '/uvms/tau', RELIABLE)
         self.pub_status = self.create_publisher(ControllerStatus, '/uvms/controller_status', RELIABLE)
         self.create_subscription(ReferenceVelocity, '/uvms/zeta_r', self._on_zeta_r, RELIABLE)
-        self.reference = None        # (stamp_s, zeta_r, zeta_r_dot)
+        self.reference = None        # (stamp_s, zeta_r, zeta_r_dot, stamp_msg)
         self.rejected_reference = 0
         sc = self.scenario
         self.get_logger().info(
@@ -58,14 +58,15 @@ class DynamicCBFNode(ControllerNode):
                 self.get_logger().warn(f'rejected /uvms/zeta_r ({exc}); '
                                        f'{self.rejected_reference} rejected so far')
             return
-        self.reference = (mc.stamp_to_sec(msg.header.stamp), zeta_r, zeta_r_dot)
+        self.reference = (mc.stamp_to_sec(msg.header.stamp), zeta_r, zeta_r_dot, msg.header.stamp)
 
     def control_step(self, now_s, wall0):
-        q, zeta, wrench_S, wrench_stamp, problem = self.inputs.snapshot(now_s)
-        if q is None or self.reference is None:
+        snap = self.inputs.snapshot(now_s)
+        if snap.q is None or self.reference is None:
             if self.throttle.ready('waiting'):
-                self.get_logger().info(problem or 'waiting for /uvms/zeta_r')
+                self.get_logger().info(snap.problem or 'waiting for /uvms/zeta_r')
             return
+        q, zeta, wrench_S, problem = snap.q, snap.zeta, snap.wrench_S, snap.problem
         ref_age = now_s - self.reference[0]
         zeta_r, zeta_r_dot = self.reference[1], self.reference[2]
         if ref_age > self.stale_timeout + 1.0 / self.scenario.rates['kinematic_hz']:
@@ -78,22 +79,24 @@ class DynamicCBFNode(ControllerNode):
         kin = SimpleNamespace(zeta_r=zeta_r, zeta_r_dot=zeta_r_dot)
         res = self.core.torque_step(now_s, q, zeta, wrench_S, kin)
         compute_time = time.perf_counter() - wall0
-        self.publish(now_s, res, wrench_stamp, problem, compute_time)
+        self.publish(res, snap.stamps, problem, compute_time)
 
-    def publish(self, now_s, res, wrench_stamp, problem, compute_time):
+    def publish(self, res, stamps, problem, compute_time):
         stamp = self.get_clock().now().to_msg()
         out = GeneralizedForce()
         out.header.stamp = stamp
         out.header.frame_id = mc.FRAME_BODY
         out.dof_names = list(mc.TAU_NAMES)
         out.tau = [float(v) for v in res.tau]
-        out.source_stamp = wrench_stamp
+        out.source_stamp = stamps['wrench']
         self.pub_tau.publish(out)
 
         sc = self.scenario
         st = ControllerStatus()
         st.header.stamp = stamp
         st.header.frame_id = mc.FRAME_BODY
+        st.odom_stamp, st.joints_stamp = stamps['odom'], stamps['joints']
+        st.wrench_stamp, st.reference_stamp = stamps['wrench'], self.reference[3]
         st.e = [float(v) for v in res.e]
         st.e_lower = [float(v) for v in sc.M_lo]
         st.e_upper = [float(v) for v in sc.M_hi]

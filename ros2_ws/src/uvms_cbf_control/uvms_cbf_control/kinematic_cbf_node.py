@@ -41,19 +41,22 @@ class KinematicCBFNode(ControllerNode):
                                f'at {self.rate_hz:g} Hz, scenario {sc.name!r}')
 
     def control_step(self, now_s, wall0):
-        q, zeta, wrench_S, wrench_stamp, problem = self.inputs.snapshot(now_s)
-        if q is None:
+        snap = self.inputs.snapshot(now_s)
+        if snap.q is None:
             if self.throttle.ready('waiting'):
-                self.get_logger().info(problem)
+                self.get_logger().info(snap.problem)
             return
-        if problem:
+        wrench_S = snap.wrench_S
+        if snap.problem:
             wrench_S = wrench_S * float('nan')   # the core's flagged hold path (zeta_r = 0)
             if self.throttle.ready('stale'):
-                self.get_logger().warn(problem)
-        out = self.core.kinematic_step(now_s, q, zeta, wrench_S)
-        self.publish(out, wrench_stamp, problem, time.perf_counter() - wall0)
+                self.get_logger().warn(snap.problem)
+        out = self.core.kinematic_step(now_s, snap.q, snap.zeta, wrench_S)
+        self.publish(out, snap, time.perf_counter() - wall0)
 
-    def publish(self, out, stamp, problem, compute_time):
+    def publish(self, out, snap, compute_time):
+        stamp = self.get_clock().now().to_msg()
+        problem = snap.problem
         ref = ReferenceVelocity()
         ref.header.stamp = stamp
         ref.header.frame_id = mc.FRAME_BODY
@@ -67,6 +70,8 @@ class KinematicCBFNode(ControllerNode):
         st = KinematicStatus()
         st.header.stamp = stamp
         st.header.frame_id = mc.FRAME_WORLD
+        st.odom_stamp, st.joints_stamp = snap.stamps['odom'], snap.stamps['joints']
+        st.wrench_stamp = snap.stamps['wrench']
         st.error_names = ['f', 'y', 'z', 'o1', 'o2', 'o3']
         st.e = [float(v) for v in out.e]
         st.e_dot = [float(v) for v in out.e_dot_star]

@@ -4,9 +4,20 @@ Shell code (rclpy message objects in, numpy out); the checks themselves are msg_
 message is rejected and counted, never stored, so a controller can only ever compute from the last
 good sample; ``snapshot()`` says why the inputs cannot be used (missing, stale) instead of raising.
 """
+from typing import NamedTuple
+
 import numpy as np
 
 from uvms_cbf_control import msg_conversions as mc
+
+
+class Snapshot(NamedTuple):
+    """Inputs for one control tick; ``problem`` is '' when they are present and fresh."""
+    q: object                # (11,) or None when an input is missing
+    zeta: object             # (10,) or None
+    wrench_S: object         # (6,) or None
+    stamps: dict             # {'odom', 'joints', 'wrench'} -> builtin_interfaces/Time of the samples
+    problem: str
 
 
 class PlantInputs:
@@ -14,9 +25,10 @@ class PlantInputs:
 
     def __init__(self, stale_after_s):
         self.stale_after_s = float(stale_after_s)
-        self.vehicle = None        # (stamp, p_I, quat_IB, nu_B)
-        self.arm = None            # (stamp, q_m, qdot_m)
-        self.wrench = None         # (stamp, wrench_S, stamp_msg)
+        self.vehicle = None        # (stamp_s, p_I, quat_IB, nu_B)
+        self.arm = None            # (stamp_s, q_m, qdot_m)
+        self.wrench = None         # (stamp_s, wrench_S)
+        self.stamps = {}           # 'odom' / 'joints' / 'wrench' -> header.stamp of the stored sample
         self.rejected = {'odom': 0, 'joint_states': 0, 'wrench': 0}
         self.last_error = ''
 
@@ -33,6 +45,7 @@ class PlantInputs:
             self.vehicle = (mc.stamp_to_sec(msg.header.stamp),) + mc.vehicle_from_odometry(msg)
         except mc.InputError as exc:
             return self._reject('odom', exc)
+        self.stamps['odom'] = msg.header.stamp
         return ''
 
     def on_joint_state(self, msg):
@@ -40,30 +53,30 @@ class PlantInputs:
             self.arm = (mc.stamp_to_sec(msg.header.stamp),) + mc.arm_from_joint_state(msg)
         except mc.InputError as exc:
             return self._reject('joint_states', exc)
+        self.stamps['joints'] = msg.header.stamp
         return ''
 
     def on_wrench(self, msg):
         try:
             if msg.header.frame_id and msg.header.frame_id != mc.FRAME_SENSOR:
                 raise mc.InputError(f'frame_id {msg.header.frame_id!r}, expected {mc.FRAME_SENSOR!r}')
-            self.wrench = (mc.stamp_to_sec(msg.header.stamp), mc.wrench_from_msg(msg),
-                           msg.header.stamp)
+            self.wrench = (mc.stamp_to_sec(msg.header.stamp), mc.wrench_from_msg(msg))
         except mc.InputError as exc:
             return self._reject('wrench', exc)
+        self.stamps['wrench'] = msg.header.stamp
         return ''
 
     def snapshot(self, now_s):
-        """(q, zeta, wrench_S, wrench_stamp_msg, problem). problem == '' when every input is present
-        and no older than stale_after_s at sim time now_s."""
+        """Snapshot of the newest samples; problem == '' when every input is present and no older
+        than stale_after_s at sim time now_s."""
         missing = [name for name, v in (('odom', self.vehicle), ('joint_states', self.arm),
                                         ('wrench', self.wrench)) if v is None]
         if missing:
-            return None, None, None, None, f'waiting for {", ".join(missing)}'
+            return Snapshot(None, None, None, {}, f'waiting for {", ".join(missing)}')
         ages = {'odom': now_s - self.vehicle[0], 'joint_states': now_s - self.arm[0],
                 'wrench': now_s - self.wrench[0]}
         stale = [f'{k} {a:.3f} s old' for k, a in ages.items() if a > self.stale_after_s]
         q = np.concatenate([self.vehicle[1], self.vehicle[2], self.arm[1]])
         zeta = np.concatenate([self.vehicle[3], self.arm[2]])
-        if stale:
-            return q, zeta, self.wrench[1], self.wrench[2], 'stale input: ' + ', '.join(stale)
-        return q, zeta, self.wrench[1], self.wrench[2], ''
+        problem = ('stale input: ' + ', '.join(stale)) if stale else ''
+        return Snapshot(q, zeta, self.wrench[1], dict(self.stamps), problem)

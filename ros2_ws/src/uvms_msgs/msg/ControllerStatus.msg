@@ -4,6 +4,13 @@
 # header.stamp: control time of the cycle (sim time when use_sim_time); header.frame_id: "base_link_frd".
 std_msgs/Header header
 
+# header.stamp of the inputs this cycle used: /uvms/odom, /uvms/joint_states, /uvms/wrench and the
+# /uvms/zeta_r message (its header.stamp = the kinematic tick that computed it).
+builtin_interfaces/Time odom_stamp
+builtin_interfaces/Time joints_stamp
+builtin_interfaces/Time wrench_stamp
+builtin_interfaces/Time reference_stamp
+
 # Errors e (paper eq. eq8, order f, y, z, o1, o2, o3) and their bounds -e_lower < e < e_upper,
 # as seen by this cycle (copied from the kinematic layer's latest output). Units as in KinematicStatus.
 float64[6] e

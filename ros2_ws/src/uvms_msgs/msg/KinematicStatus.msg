@@ -1,8 +1,14 @@
 # Per-cycle status of the kinematic CBF layer (paper Section III-B, Lemma 1).
 # Published by uvms_cbf_control/kinematic_cbf on /uvms/kinematic_status, one per computed zeta_r.
 #
-# header.stamp: time of the input sample; header.frame_id: "world_ned" (inertial frame {I}).
+# header.stamp: control time of the tick (sim time when use_sim_time); header.frame_id: "world_ned".
 std_msgs/Header header
+
+# header.stamp of the input samples this cycle used (/uvms/odom, /uvms/joint_states, /uvms/wrench),
+# so that a recording can be replayed through the core exactly (uvms_bringup regress).
+builtin_interfaces/Time odom_stamp
+builtin_interfaces/Time joints_stamp
+builtin_interfaces/Time wrench_stamp
 
 # Error coordinates, in order: ["f", "y", "z", "o1", "o2", "o3"] (paper eq. eq8).
 string[] error_names

@@ -1,7 +1,8 @@
 # Safe reference velocity from the kinematic CBF layer (paper eq. jointtask and Lemma 1).
 # Published by uvms_cbf_control/kinematic_cbf on /uvms/zeta_r.
 #
-# header.stamp: time of the state/wrench sample the reference was computed from (sim time when use_sim_time).
+# header.stamp: control time of the kinematic tick that computed it (sim time when use_sim_time);
+# the input samples it used are named in the matching /uvms/kinematic_status.
 # header.frame_id: "base_link_frd" (vehicle body frame {B}, in which the first six entries of zeta_r are expressed).
 std_msgs/Header header
 
