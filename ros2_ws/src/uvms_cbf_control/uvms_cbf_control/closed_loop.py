@@ -178,6 +178,14 @@ class FTSensorNoise:  # noqa: D101 - kept: wraps uvms_model.sensor.FTSensor (the
         return w
 
 
+def scenario_sensor(scenario: Scenario, noise_rel=None, noise_abs=None, seed=None) -> FTSensorNoise:
+    """The F/T sensor of a scenario (headless loop and simulator node alike); None keeps its value."""
+    s = scenario.raw["sensor"]
+    return FTSensorNoise(s["noise_rel"] if noise_rel is None else noise_rel,
+                         s["noise_abs"] if noise_abs is None else noise_abs,
+                         scenario.raw["seed"] if seed is None else seed, force_scale=scenario.f_d)
+
+
 def _true_wrench_S(system: System, q, lambda_I):
     m, contact = system.model_true, system.contact
     p_e_I, R_IE = m.forward_kinematics(q)
@@ -257,8 +265,7 @@ def run_headless(scenario: Scenario, duration=None, switches=None, system: Syste
     n = int(round(T / dt))
     r_c = int(round(1.0 / (sc.rates["controller_hz"] * dt)))
     r_k = int(round(1.0 / (sc.rates["kinematic_hz"] * dt)))
-    sensor = FTSensorNoise(sc.raw["sensor"]["noise_rel"], sc.raw["sensor"]["noise_abs"], sc.raw["seed"],
-                           force_scale=sc.f_d)
+    sensor = scenario_sensor(sc)
     M_lo, M_hi = sc.M_lo, sc.M_hi
     eta = core.dyn.eta
     rows = {k: [] for k in ("t", "f_true", "f_meas", "e", "e_true", "b_i", "b_k", "b_k_ctrl", "b_d", "b_v", "xi",

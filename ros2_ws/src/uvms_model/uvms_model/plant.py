@@ -67,6 +67,11 @@ class Plant:
         return self.contact.wrench_in_sensor(self.lambda_I, self.p_e_I, R_IS, p_S_I) \
             if self.contact is not None else np.zeros(6)
 
+    def hold(self):
+        """Advance time by one dt without integrating: the plant is held (e.g. by a launch cradle
+        until its controller starts); q, zeta and the contact state are unchanged."""
+        self.t += self.dt
+
     def step(self, tau):
         """Advance one dt with tau (10,) held constant. After the call, q, zeta, t, and lambda_I / f
         (contact wrench / true normal force) refer to the new state at time t."""

@@ -17,8 +17,7 @@ from sensor_msgs.msg import JointState
 from uvms_msgs.msg import ContactState, GeneralizedForce, SimStatus
 
 from uvms_cbf_control import msg_conversions as mc
-from uvms_cbf_control.closed_loop import FTSensorNoise, build_system
-from uvms_cbf_control.closed_loop import _true_wrench_S as true_wrench_in_sensor
+from uvms_cbf_control.closed_loop import build_system, scenario_sensor, true_wrench_in_sensor
 from uvms_cbf_control.node_runtime import (NODE_OPTIONS, ParameterValueError, Throttle, declare,
                                           request_stop, run_node)
 from uvms_cbf_control.scenario import ScenarioError, load_scenario
@@ -45,7 +44,7 @@ parameters:
   (rates are decimations of the physics step; the defaults keep four Python nodes and the
    recorder within two cores; the state of a step is published before its /clock tick, so a
    controller tick at time t sees the state of time t)
-  noise_ratio (double, -1.0)          F/T noise std relative to each component; -1 = scenario value
+  noise_ratio (double, -1.0)          F/T noise std as a fraction of f_d (torques: x lever); -1 = scenario
   noise_abs (double, -1.0)            F/T absolute noise std (N, N m); -1 = scenario value
   sensor_bias (double[6], zeros)      constant F/T bias [N, N, N, N m, N m, N m] in ft_sensor
   seed (int, -1)                      noise seed; -1 = scenario seed
@@ -108,10 +107,8 @@ class Simulator(Node):
         self.dt_ns = int(round(self.dt * 1e9))
         if abs(self.dt_ns - self.dt * 1e9) > 1e-3:
             raise ParameterValueError(f'physics_dt {self.dt} s is not a whole number of nanoseconds')
-        sens = scenario.raw['sensor']
-        self.noise = FTSensorNoise(sens['noise_rel'] if noise_ratio < 0 else noise_ratio,
-                                   sens['noise_abs'] if noise_abs < 0 else noise_abs,
-                                   scenario.raw['seed'] if seed < 0 else seed)
+        self.noise = scenario_sensor(scenario, None if noise_ratio < 0 else noise_ratio,
+                                     None if noise_abs < 0 else noise_abs, None if seed < 0 else seed)
         self.every_clock = max(1, int(round(1.0 / (clock_hz * self.dt))))
         self.every_state = max(1, int(round(1.0 / (state_hz * self.dt))))
         self.every_sensor = max(1, int(round(1.0 / (sensor_hz * self.dt))))
@@ -196,7 +193,7 @@ class Simulator(Node):
                                    f'(> tau_timeout {self.tau_timeout} s): applying safe command tau = 0')
         tau = np.zeros(mc.N_DOF) if self.safe_active else self.tau
         if self.tau_time is None and self.hold_until_first_tau:
-            self.plant.t += self.dt          # held: time runs, the state stays at q0, zeta = 0
+            self.plant.hold()                # time runs, the state stays at q0, zeta = 0
         else:
             self.plant.step(tau)
         self.steps += 1
