@@ -54,6 +54,10 @@ parameters:
   hold_until_first_tau (bool, true)   plant held at its initial state (sim time runs, as if held
                                       by a launch cradle) until the first valid tau arrives
 
+Pacing: sim time follows wall time x real_time_factor; when the machine is too busy to keep up,
+sim time slips (the real-time factor dips, /uvms/sim_status says so) rather than racing to catch up,
+so controllers running on /clock never skip a tick.
+
 Safe command: when no valid tau arrived for tau_timeout (and, with hold_until_first_tau false,
 before the first one), the simulator applies tau = 0 (thrusters and joint motors off, as a thruster watchdog would), logs it once per
 episode and sets safe_command_active in /uvms/sim_status.
@@ -61,6 +65,10 @@ episode and sets safe_command_active in /uvms/sim_status.
 
 # Deep history: a recorder that falls behind for a moment must not lose samples.
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+# Pacing: at most this many physics steps per 2 ms wall tick (sim time at most 2.5x wall time while
+# catching up), and at most this much lag behind the wall clock before sim time slips.
+MAX_STEPS_PER_TICK = 5
+MAX_LAG_S = 0.02
 
 
 class Simulator(Node):
@@ -126,6 +134,7 @@ class Simulator(Node):
         self.tau_time = None           # sim time of the last accepted tau
         self.safe_active = True
         self.rejected = 0
+        self.slips = 0
         self.steps = 0
         self.throttle = Throttle(2.0)
         self.started = False
@@ -176,8 +185,15 @@ class Simulator(Node):
                 return
         if self.rtf_target > 0.0:
             target_t = (now - self.wall_start) * self.rtf_target
-            n_steps = int((target_t - self.plant.t) / self.dt)
-            n_steps = min(n_steps, 50)     # stay responsive to /uvms/tau when far behind
+            lag = target_t - self.plant.t
+            if lag > MAX_LAG_S:
+                # Behind (the machine was busy): let sim time slip instead of racing to catch up.
+                # A burst of sim time would make the controllers, whose timers run on /clock, skip
+                # ticks; a slower sim-time second is harmless to them.
+                self.wall_start += (lag - MAX_LAG_S) / self.rtf_target
+                self.slips += 1
+                target_t = (now - self.wall_start) * self.rtf_target
+            n_steps = min(int((target_t - self.plant.t) / self.dt), MAX_STEPS_PER_TICK)
         else:
             n_steps = 10
         for _ in range(max(0, n_steps)):
@@ -293,6 +309,8 @@ class Simulator(Node):
         msg.safe_command_active = bool(self.safe_active)
         msg.rejected_tau = int(self.rejected)
         msg.message = message or ('safe command (tau = 0)' if self.safe_active else 'ok')
+        if self.slips and not message:
+            msg.message += f'; sim time slipped {self.slips} time(s) (machine busy)'
         self.pub_status.publish(msg)
 
 
