@@ -64,10 +64,14 @@ def test_every_error_within_its_bounds_and_no_slack(paper_run):
     status = [m for _, m in topics['/uvms/controller_status']]
     used = [m for m in status if m.qp_ok and m.inputs_ok]
     assert len(used) > 0.95 * len(status), f'{len(status) - len(used)} cycles not ok'
-    e = np.array([m.e for m in used])
-    lo = np.array([m.e_lower for m in used])
-    hi = np.array([m.e_upper for m in used])
+    # position and orientation errors (from the noise-free state) as the controller computed them
+    e = np.array([m.e for m in used])[:, 1:]
+    lo = np.array([m.e_lower for m in used])[:, 1:]
+    hi = np.array([m.e_upper for m in used])[:, 1:]
     assert np.all(e > -lo) and np.all(e < hi), 'an error left its bounds'
+    # force error from the ground truth (the status' e_f carries the 5 % F/T noise)
+    e_f = series(topics['/uvms/contact_true'], lambda m: m.f) - 1.0
+    assert np.all(e_f > -0.7) and np.all(e_f < 0.5), (e_f.min(), e_f.max())
     slack = np.array([m.slack for m in used])
     assert np.all(slack <= SLACK_ZERO), f'slack max {slack.max()}'
     xi = np.array([m.xi for m in used])
@@ -100,9 +104,9 @@ def test_analysis_of_the_recorded_run_matches_an_independent_computation(paper_r
     f = [m.f for m in contact]
     assert rep['force_min_N'] == min(f) and rep['force_max_N'] == max(f)
     assert rep['contact_lost'] is (not all(m.in_contact for m in contact))
-    ratios = []
+    ratios = [(x - 1.0) / 0.5 if x >= 1.0 else (1.0 - x) / 0.7 for x in f]   # true e_f, f_d = 1 N
     for m in cs + ks:
-        for e, lo, hi in zip(m.e, m.e_lower, m.e_upper):
+        for e, lo, hi in list(zip(m.e, m.e_lower, m.e_upper))[1:]:
             ratios.append(e / hi if e >= 0 else -e / lo)
     assert rep['max_error_ratio'] == pytest.approx(max(ratios), rel=1e-12)
     assert rep['min_barrier'] == pytest.approx(min(b for m in cs + ks for b in m.b), rel=1e-12)

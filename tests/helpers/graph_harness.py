@@ -10,7 +10,7 @@ import time
 import numpy as np
 from rosbags.rosbag2 import Reader
 from uvms_bringup.run_graph import Graph
-from uvms_bringup.typestore import project_typestore
+from uvms_bringup.bagio import make_typestore
 
 from testenv import SCENARIO_DIR
 
@@ -49,7 +49,7 @@ def wait_for_exit(graph, name, timeout):
 
 def read_bag(bag):
     """{topic: [(log_time_ns, message), ...]} for every topic in the bag."""
-    store = project_typestore()
+    store = make_typestore()
     out = {}
     with Reader(bag) as reader:
         for conn, log_time, raw in reader.messages():

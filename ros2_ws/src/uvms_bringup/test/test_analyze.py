@@ -40,7 +40,7 @@ def _header(ts, ns, frame):
 
 
 def make_series(n=200, gap_after=120, gap_cycles=3, contact_lost_at=None, qp_fail_at=(), slack_at=None,
-                error_peak=(1, -0.09), xi_peak=(7, -0.93), force_min=0.31, force_max=1.62, seed=1):
+                error_peak=(1, -0.09), xi_peak=(7, -0.93), force_min=0.40, force_max=1.40, seed=1):
     """Known arrays of one synthetic run (everything the bag will hold)."""
     rng = np.random.default_rng(seed)
     k = np.arange(n)
@@ -155,7 +155,9 @@ def expected_report(s):
     n = s["n"]
     ratios = []
     for i in range(n):
-        for j in range(6):
+        e_f_true = s["f"][i] - 1.0                    # e_f from the ground-truth force, f_d = 1 N
+        ratios.append(e_f_true / M_HI[0] if e_f_true >= 0 else -e_f_true / M_LO[0])
+        for j in range(1, 6):
             e = s["e"][i][j]
             ratios.append(e / s["e_upper"][i][j] if e >= 0 else -e / s["e_lower"][i][j])
     barriers = [(s["e"][i][j] + M_LO[j]) * (M_HI[j] - s["e"][i][j]) for i in range(n) for j in range(6)]
@@ -204,7 +206,7 @@ def test_report_values_match_independent_computation(good_bag, capsys):
     for k, v in exp.items():
         assert rep[k] == pytest.approx(v, rel=1e-9, abs=1e-9), k
     # values chosen by construction
-    assert rep["force_min_N"] == pytest.approx(0.31) and rep["force_max_N"] == pytest.approx(1.62)
+    assert rep["force_min_N"] == pytest.approx(0.40) and rep["force_max_N"] == pytest.approx(1.40)
     assert rep["max_error_ratio"] == pytest.approx(0.9)        # e_y = -0.09 against Mlo_y = 0.1
     assert rep["max_xi"] == pytest.approx(0.93)
     assert rep["tau_max_gap_ms"] == pytest.approx(40.0)        # 3 missing cycles at 10 ms
@@ -224,7 +226,8 @@ def test_report_values_match_independent_computation(good_bag, capsys):
     (dict(contact_lost_at=33), "contact_lost"),
     (dict(force_min=0.15), "force_min_N"),
     (dict(force_max=1.85), "force_max_N"),
-    (dict(error_peak=(0, 0.5)), "max_error_ratio"),           # e_f == Mhi_f: ratio exactly 1
+    (dict(error_peak=(2, 0.1)), "max_error_ratio"),           # e_z == Mhi_z: ratio exactly 1
+    (dict(force_max=1.5), "max_error_ratio"),                 # true e_f == Mhi_f: ratio exactly 1
     (dict(xi_peak=(3, 1.2)), "max_xi"),
     (dict(qp_fail_at=(10, 11)), "qp_infeasible"),
     (dict(slack_at=(5, 1e-6)), "slack_max"),
@@ -240,7 +243,7 @@ def test_each_unsafe_condition_flips_verdict(tmp_path, kw, reason):
     for k in ("contact_lost", "force_min_N", "force_max_N", "max_error_ratio", "max_xi", "qp_infeasible",
               "slack_max", "min_barrier"):
         assert rep[k] == pytest.approx(exp[k]), k
-    if reason == "max_error_ratio":
+    if kw.get("error_peak"):
         assert rep["min_barrier"] == pytest.approx(0.0, abs=1e-12)
     assert analyze.main([str(p), "--no-plots", "--quiet", "--fail-unsafe"]) == 3
 

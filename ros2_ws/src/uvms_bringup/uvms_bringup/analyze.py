@@ -7,8 +7,10 @@ Definitions (all computed from the recording; no control math beyond these):
   contact_lost      true if any /uvms/contact_true sample has in_contact false.
   max_error_ratio   max over coordinates i and samples of e_i / e_upper_i (e_i >= 0) or -e_i / e_lower_i
                     (e_i < 0), with -e_lower < e < e_upper the bounds carried by the status messages
-                    (primary source); where a status bound is not > 0 the scenario's bounds.M_lo / M_hi are
-                    used. Taken over /uvms/controller_status and, when recorded, /uvms/kinematic_status.
+                    (primary source; where a status bound is not > 0 the scenario's bounds.M_lo / M_hi).
+                    e_f = f_true - f_d from /uvms/contact_true (the statuses' e_f carries the F/T noise;
+                    that view is max_error_ratio_measured); e_y .. e_o3 from /uvms/controller_status and,
+                    when recorded, /uvms/kinematic_status (computed from the noise-free state).
                     < 1 means strictly inside.
   max_xi            max |xi_i| of /uvms/controller_status (normalised velocity error, < 1 inside).
   min_barrier       smallest raw b_i of the status messages.
@@ -224,7 +226,7 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
         rep["force_measured_max_N"] = float(np.nanmax(ks["f_measured"]))
 
     # errors vs bounds (status messages primary, scenario where the status has no valid bound)
-    ratios, barriers = [], []
+    ratios, barriers, notes = [], [], []
     for src in (cs, ks):
         if src is None or not len(src["e"]):
             continue
@@ -232,6 +234,16 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
         ratios.append(error_ratio(src["e"], lo, hi))
         barriers.append(src["b"])
     r = np.vstack(ratios)
+    rep["max_error_ratio_measured"] = float(np.max(r))     # the controller's view (noisy e_f)
+    # Safety is judged on the plant: e_f from the ground-truth force (the statuses' e_f carries the
+    # F/T noise), e_y .. e_o3 from the statuses (computed from the noise-free state).
+    if params.get("f_d") is not None:
+        lo_f, hi_f = effective_bounds(cs["e_lower"][:1], cs["e_upper"][:1], params.get("M_lo"),
+                                      params.get("M_hi"))
+        r_f_true = error_ratio(f - params["f_d"], lo_f[0, 0], hi_f[0, 0])
+        r = np.hstack([np.full((r.shape[0], 1), float(np.max(r_f_true))), r[:, 1:]])
+    else:
+        notes.append("f_d unknown: e_f ratio from the measured force")
     rep["max_error_ratio"] = float(np.max(r))
     per = np.max(r, axis=0)
     rep["max_error_ratio_per_coord"] = {n: finite_or_none(v) for n, v in zip(ERROR_NAMES, per)}
@@ -276,7 +288,7 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
             rep[k] = finite_or_none(rep[k])
     rep["safe"], rep["unsafe_reasons"] = safety_verdict(rep)
     rep["slack_tolerance"] = SLACK_TOL
-    rep["warnings"] = list(meta.get("warnings", []))
+    rep["warnings"] = list(meta.get("warnings", [])) + notes
     return rep
 
 

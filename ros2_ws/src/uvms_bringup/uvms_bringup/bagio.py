@@ -27,20 +27,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-PLANT_TOPICS = ("/clock", "/uvms/odom", "/uvms/joint_states", "/uvms/wrench", "/uvms/contact_true")
-
-TOPIC_TYPES = {
-    "/clock": "rosgraph_msgs/msg/Clock",
-    "/uvms/joint_states": "sensor_msgs/msg/JointState",
-    "/uvms/odom": "nav_msgs/msg/Odometry",
-    "/uvms/wrench": "geometry_msgs/msg/WrenchStamped",
-    "/uvms/contact_true": "uvms_msgs/msg/ContactState",
-    "/uvms/sim_status": "uvms_msgs/msg/SimStatus",
-    "/uvms/zeta_r": "uvms_msgs/msg/ReferenceVelocity",
-    "/uvms/kinematic_status": "uvms_msgs/msg/KinematicStatus",
-    "/uvms/tau": "uvms_msgs/msg/GeneralizedForce",
-    "/uvms/controller_status": "uvms_msgs/msg/ControllerStatus",
-}
+from .topics import PLANT_TOPICS, PROJECT_TOPICS as TOPIC_TYPES  # noqa: F401  (one topic table)
 
 
 class BagError(Exception):

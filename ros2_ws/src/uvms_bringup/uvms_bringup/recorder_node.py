@@ -16,7 +16,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from uvms_bringup.topics import PROJECT_TOPICS, message_class
-from uvms_bringup.typestore import project_typestore
+from uvms_bringup.bagio import make_typestore
 from uvms_cbf_control.node_runtime import NODE_OPTIONS, ParameterValueError, declare, run_node
 
 HELP = """usage: recorder [--help] [--ros-args -p NAME:=VALUE ...]
@@ -62,7 +62,7 @@ class Recorder(Node):
             raise ParameterValueError(f'bag directory {self.bag_path} already exists')
         self.bag_path.parent.mkdir(parents=True, exist_ok=True)
 
-        store = project_typestore()
+        store = make_typestore()
         self.writer = Writer(self.bag_path, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
         if scenario_file:
