@@ -102,7 +102,10 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
     s50, s99 = _pct(t_tq)
     n50, _ = _pct(t_naive)
     o50, o99 = _pct(t_osqp)
-    return dict(kinematic_step_us_p50=k50, kinematic_step_us_p99=k99, qp_solve_us_p50=q50, qp_solve_us_p99=q99,
+    # qp_solve_us_*: OSQP update + solve (the "QP update+solve"); qp_checked_us_*: the core's
+    # solve_time_s, i.e. that plus a tight re-solve when needed and the post-solve row checks.
+    return dict(kinematic_step_us_p50=k50, kinematic_step_us_p99=k99, qp_solve_us_p50=o50, qp_solve_us_p99=o99,
+                qp_checked_us_p50=q50, qp_checked_us_p99=q99,
                 torque_step_us_p50=s50, torque_step_us_p99=s99, naive_osqp_ratio=n50 / o50,
                 osqp_update_solve_us_p50=o50, osqp_update_solve_us_p99=o99, naive_osqp_us_p50=n50,
                 qp_tight_resolves=n_resolved, n_cycles=len(t_tq), n_qp=len(t_qp))

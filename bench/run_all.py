@@ -30,8 +30,8 @@ ROWS = [  # (label, median key, p99 key, notes)
     ("plant step (model)", "plant_step_us_median", "plant_step_us_p99", "1 kHz plant integration step"),
     ("model.terms", "terms_us_median", "terms_us_p99", "M, c, d, g, J at one state"),
     ("kinematic step", "kinematic_step_us_p50", "kinematic_step_us_p99", "KinematicCBF.step, 100 Hz"),
-    ("QP (solve_time_s)", "qp_solve_us_p50", "qp_solve_us_p99", "OSQP update+solve(+re-solve)+row checks; target p50 < 100"),
-    ("OSQP update+solve", "osqp_update_solve_us_p50", "osqp_update_solve_us_p99", "TorqueQP.solve only"),
+    ("QP update+solve", "qp_solve_us_p50", "qp_solve_us_p99", "OSQP update + solve (TorqueQP.solve); target p50 < 100"),
+    ("QP checked (solve_time_s)", "qp_checked_us_p50", "qp_checked_us_p99", "update+solve, tight re-solve if needed, row checks"),
     ("torque step", "torque_step_us_p50", "torque_step_us_p99", "whole ControllerCore.torque_step; target p99 < 1000"),
     ("naive OSQP (setup/cycle)", "naive_osqp_us_p50", None, "new OSQP object + setup + solve each cycle"),
 ]

@@ -16,8 +16,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_analyze import _header, _time  # noqa: E402
 
-pytest.importorskip("uvms_cbf_control.closed_loop")
-pytest.importorskip("uvms_model.model")
+import uvms_cbf_control.closed_loop  # noqa: E402,F401  (required: regress re-runs the core)
+import uvms_model.model  # noqa: E402,F401
 
 from uvms_bringup import regress  # noqa: E402
 from uvms_bringup.bagio import make_typestore  # noqa: E402

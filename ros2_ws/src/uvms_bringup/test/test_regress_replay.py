@@ -40,7 +40,7 @@ def test_due_times_pure():
 
 
 def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypatch):
-    rclpy = pytest.importorskip("rclpy")
+    import rclpy
     from rosgraph_msgs.msg import Clock
     from uvms_msgs.msg import ContactState
     from rclpy.qos import QoSProfile, ReliabilityPolicy

@@ -10,7 +10,7 @@ import os
 import numpy as np
 import pytest
 
-pytest.importorskip("uvms_model.plant")
+import uvms_model.plant  # noqa: E402,F401  (required)
 from uvms_cbf_control.closed_loop import ControllerCore, build_system, run_headless  # noqa: E402
 from uvms_cbf_control.scenario import default_scenario_dir, load_scenario  # noqa: E402
 

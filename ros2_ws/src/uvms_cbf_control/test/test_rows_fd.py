@@ -10,7 +10,7 @@ import os
 import numpy as np
 import pytest
 
-pytest.importorskip("uvms_model.model")
+import uvms_model.model  # noqa: E402,F401  (required)
 from uvms_cbf_control.scenario import default_scenario_dir  # noqa: E402
 SCEN_DIR = default_scenario_dir()
 
