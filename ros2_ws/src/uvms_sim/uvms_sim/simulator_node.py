@@ -65,9 +65,9 @@ episode and sets safe_command_active in /uvms/sim_status.
 
 # Deep history: a recorder that falls behind for a moment must not lose samples.
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-# Pacing: at most this many physics steps per 2 ms wall tick (sim time at most 2.5x wall time while
-# catching up), and at most this much lag behind the wall clock before sim time slips.
-MAX_STEPS_PER_TICK = 5
+# Pacing: sim time runs at most MAX_CATCHUP x wall time while catching up, and lags the wall clock
+# by at most MAX_LAG_S before it slips.
+MAX_CATCHUP = 1.25
 MAX_LAG_S = 0.02
 
 
@@ -143,6 +143,7 @@ class Simulator(Node):
         self.wall_start = None
         self.status_every = max(1, int(round(0.1 / self.dt)))
         self._rtf_mark = None
+        self._last_tick_wall = None
         self._publish_all()
         # 2 ms wall ticks (about two physics steps each): half the executor overhead of a 1 ms timer;
         # a new tau is applied at most 2 ms after it arrives.
@@ -171,6 +172,8 @@ class Simulator(Node):
         if self.finished:
             return
         now = time.monotonic()
+        wall_dt = 0.0 if self._last_tick_wall is None else now - self._last_tick_wall
+        self._last_tick_wall = now
         if not self.started:
             has_controller = self.count_publishers('/uvms/tau') > 0
             if has_controller or now - self.wall_created > self.start_timeout:
@@ -193,7 +196,11 @@ class Simulator(Node):
                 self.wall_start += (lag - MAX_LAG_S) / self.rtf_target
                 self.slips += 1
                 target_t = (now - self.wall_start) * self.rtf_target
-            n_steps = min(int((target_t - self.plant.t) / self.dt), MAX_STEPS_PER_TICK)
+            # Catch up at most MAX_CATCHUP x real time: faster bursts would bunch /clock messages
+            # (10 ms of sim time a few ms of wall apart) and a controller busy for those few ms
+            # would see its rcl timer skip the tick it was late for.
+            allowed = int(MAX_CATCHUP * wall_dt * self.rtf_target / self.dt) + 1
+            n_steps = min(int((target_t - self.plant.t) / self.dt), allowed)
         else:
             n_steps = 10
         for _ in range(max(0, n_steps)):
