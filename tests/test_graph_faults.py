@@ -93,3 +93,22 @@ def test_malformed_inputs_are_rejected_and_never_used(tmp_path):
     assert f.min() >= 0.2 and f.max() <= 1.8
     ctrl = [m for _, m in topics['/uvms/controller_status']]
     assert all(np.all(np.isfinite(list(m.xi))) for m in ctrl if m.qp_ok)
+
+
+def test_every_node_exits_cleanly_on_sigterm_and_the_bag_is_closed(tmp_path):
+    with exclusive_domain() as domain:
+        graph, bag = start_graph(isolated_env(domain), tmp_path, 'paper', duration=0.0)  # runs on
+        try:
+            assert wait_for_log(tmp_path, 'simulator', 'valid tau received', 60.0)
+            time.sleep(1.5)
+            for name in ('simulator', 'dynamic_cbf', 'kinematic_cbf', 'recorder'):
+                graph.procs[name][0].send_signal(signal.SIGTERM)
+            codes = {name: wait_for_exit(graph, name, 20.0) for name in graph.procs}
+        finally:
+            graph.stop_all()
+    assert codes == {'recorder': 0, 'kinematic_cbf': 0, 'dynamic_cbf': 0, 'simulator': 0}, codes
+    for name in codes:
+        assert 'Traceback' not in log_text(tmp_path, name), name
+    assert 'closed' in log_text(tmp_path, 'recorder')
+    topics = read_bag(bag)
+    assert len(topics['/uvms/tau']) > 100
