@@ -93,6 +93,10 @@ def test_malformed_inputs_are_rejected_and_never_used(tmp_path):
     assert f.min() >= 0.2 and f.max() <= 1.8
     ctrl = [m for _, m in topics['/uvms/controller_status']]
     assert all(np.all(np.isfinite(list(m.xi))) for m in ctrl if m.qp_ok)
+    # the rejections are visible in both controllers' statuses
+    kin = [m for _, m in topics['/uvms/kinematic_status']]
+    assert ctrl[-1].rejected_inputs > 0 and kin[-1].rejected_inputs > 0
+    assert ctrl[0].rejected_inputs == 0 and kin[0].rejected_inputs == 0
 
 
 def test_every_node_exits_cleanly_on_sigterm_and_the_bag_is_closed(tmp_path):

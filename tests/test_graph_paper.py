@@ -146,5 +146,7 @@ def test_regress_on_the_unchanged_controller_reproduces_the_recording(paper_run)
                          capture_output=True, text=True, timeout=600)
     result = json.loads(out.read_text())
     assert run.returncode == 0, run.stdout + run.stderr
+    assert result['warnings'] == []          # recorded from each node's first cycle, gap-free
+    assert result['tau']['skipped'] == 0 and result['zeta_r']['skipped'] == 0
     assert result['tau']['max_abs_diff'] <= 1e-6
     assert result['zeta_r']['max_abs_diff'] <= 1e-9

@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 from rosbags.rosbag2 import Reader
-from uvms_bringup.run_graph import Graph
+from uvms_bringup.run_graph import WAIT_FOR_NODES, Graph
 from uvms_bringup.bagio import make_typestore
 
 from testenv import SCENARIO_DIR
@@ -31,7 +31,8 @@ def start_graph(env, workdir, scenario='paper', duration=10.0, sim_params=(), co
         graph.start('uvms_cbf_control', name, common + [a for p in controller_params
                                                         for a in ('-p', p)])
     graph.start('uvms_sim', 'simulator', ['-p', f'scenario:={scenario_file}',
-                                          '-p', f'duration:={duration}'] +
+                                          '-p', f'duration:={duration}',
+                                          '-p', f'wait_for_nodes:={WAIT_FOR_NODES}'] +
                 [a for p in sim_params for a in ('-p', p)])
     return graph, bag
 

@@ -45,6 +45,7 @@ def reference_samples():
     ks.active = [True, False, True, False, False, True]
     ks.f_measured, ks.f_desired, ks.chi_hat, ks.dphi_hat = 0.45, 1.0, 0.0387, 23.2
     ks.task_residual, ks.inputs_ok, ks.message, ks.compute_time = 1e-9, True, 'ok', 2.5e-4
+    ks.rejected_inputs, ks.cycle = 31, 4096
 
     cs = ControllerStatus()
     cs.header.stamp.sec, cs.header.frame_id = 3, 'base_link_frd'
@@ -61,7 +62,8 @@ def reference_samples():
     cs.residual, cs.iterations = 2e-9, 25
     cs.solve_time, cs.compute_time, cs.period = 4e-5, 3e-4, 0.01
     cs.kinematic_cbf_enabled, cs.velocity_cbf_enabled, cs.energy_cbf_enabled = True, False, True
-    cs.inputs_ok, cs.message = False, 'stale wrench'
+    cs.inputs_ok, cs.message, cs.rejected_inputs = False, 'stale wrench', 2**40 + 5
+    cs.cycle = 77
     cst = ContactState()
     cst.header.stamp.sec, cst.header.frame_id = 5, 'world_ned'
     cst.f, cst.chi, cst.in_contact = 0.45, 0.0387, True

@@ -113,7 +113,7 @@ def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), **kw):
             e_dot=np.zeros(6), e_lower=s["e_lower"][i].copy(), e_upper=s["e_upper"][i].copy(), b=b,
             b_scaled=b / ((lo + hi) / 2) ** 2, b_k=float(np.min(b)), active=np.zeros(6, bool),
             f_measured=float(s["f"][i]) + 0.01, f_desired=1.0, chi_hat=0.05, dphi_hat=30.0,
-            task_residual=0.0, inputs_ok=True, message="", compute_time=1e-4)))
+            task_residual=0.0, inputs_ok=True, message="", compute_time=1e-4, rejected_inputs=0, cycle=i)))
         msgs.append((tau_log - 100, "/uvms/controller_status", T["uvms_msgs/msg/ControllerStatus"](
             header=_header(ts, st, "base_link"), e=e.copy(), e_lower=s["e_lower"][i].copy(),
             e_upper=s["e_upper"][i].copy(), b=b, b_k=float(np.min(b)), b_d=0.1, b_v=0.3, xi=s["xi"][i].copy(),
@@ -121,7 +121,8 @@ def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), **kw):
             constraint_names=["velocity", "energy"], slack=s["slack"][i].copy(), active=np.zeros(2, bool),
             residual=0.0, iterations=10, solve_time=float(s["solve_time"][i]), compute_time=2e-4, period=0.01,
             kinematic_cbf_enabled=True, velocity_cbf_enabled=True, energy_cbf_enabled=True, inputs_ok=True,
-            message="", odom_stamp=_time(ts, st), joints_stamp=_time(ts, st), wrench_stamp=_time(ts, st),
+            message="", rejected_inputs=0, cycle=i, odom_stamp=_time(ts, st), joints_stamp=_time(ts, st),
+            wrench_stamp=_time(ts, st),
             reference_stamp=_time(ts, st))))
         msgs.append((tau_log, "/uvms/tau", T["uvms_msgs/msg/GeneralizedForce"](
             header=_header(ts, st, "base_link"), dof_names=[f"d{j}" for j in range(10)],

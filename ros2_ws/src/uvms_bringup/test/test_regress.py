@@ -26,7 +26,7 @@ SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "paper.yaml"
 N_CYCLES = 25
 
 
-def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r=None):
+def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r=None, drop_first=0):
     """Run plant + core for n_cycles control periods and write the bag; returns the recorded arrays."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     from uvms_cbf_control.closed_loop import _true_wrench_S, build_system
@@ -78,7 +78,8 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
             e=np.asarray(kin.e, float), e_dot=np.zeros(6), e_lower=sc.M_lo.copy(), e_upper=sc.M_hi.copy(),
             b=np.asarray(kin.b, float), b_scaled=np.zeros(6), b_k=0.0, active=np.zeros(6, bool),
             f_measured=float(kin.f_used), f_desired=1.0, chi_hat=0.0, dphi_hat=float(kin.dphi_hat),
-            task_residual=float(kin.residual), inputs_ok=True, message="", compute_time=0.0)))
+            task_residual=float(kin.residual), inputs_ok=True, message="", compute_time=0.0,
+            rejected_inputs=0, cycle=c)))
         res = core.torque_step(st * 1e-9, q, zeta, w, SimpleNamespace(zeta_r=zr, zeta_r_dot=kin.zeta_r_dot))
         tau = np.asarray(res.tau, float).copy()
         rec_tau.append(tau.copy())
@@ -94,10 +95,13 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
             slack=np.nan_to_num(np.asarray(res.slack, float)), active=np.zeros(2, bool), residual=0.0,
             iterations=int(res.iterations), solve_time=float(res.solve_time_s), compute_time=0.0, period=0.01,
             kinematic_cbf_enabled=True, velocity_cbf_enabled=True, energy_cbf_enabled=True, inputs_ok=True,
-            message="", odom_stamp=_time(ts, st), joints_stamp=_time(ts, st), wrench_stamp=_time(ts, st),
+            message="", rejected_inputs=0, cycle=c, odom_stamp=_time(ts, st), joints_stamp=_time(ts, st),
+            wrench_stamp=_time(ts, st),
             reference_stamp=_time(ts, st))))
         for _ in range(sub):
             plant.step(res.tau)
+    first_log = wall0 + t_off_ns + int(round(drop_first * sub * sc.rates["physics_dt"] * 1e9))
+    msgs = [m for m in msgs if m[0] >= first_log]        # a recording that starts late
     msgs.sort(key=lambda m: m[0])
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as wr:
         conns = {}
@@ -146,6 +150,19 @@ def test_regress_zeta_r_perturbation_isolated(tmp_path):
     assert rep["max_abs_zeta_r_diff"] == pytest.approx(0.01, abs=1e-9)
     assert rep["zeta_r"]["worst_cycle"] == 4
     assert rep["max_abs_tau_diff"] <= 1e-9
+
+
+def test_regress_warns_when_the_recording_starts_mid_run(tmp_path):
+    """Started after the nodes: the core's state at the first recorded cycle is unknown; say so."""
+    p = tmp_path / "run"
+    record_closed_loop(p, n_cycles=12, drop_first=5)
+    with regress.open_bag(p, required=regress.REQUIRED_TOPICS) as bag:
+        rep = regress.run_regression(bag)
+    assert any("starts at the node's cycle 5" in w for w in rep["warnings"]), rep["warnings"]
+    p2 = tmp_path / "full"
+    record_closed_loop(p2, n_cycles=12)
+    with regress.open_bag(p2, required=regress.REQUIRED_TOPICS) as bag:
+        assert regress.run_regression(bag)["warnings"] == []
 
 
 def test_regress_errors(tmp_path, capsys):

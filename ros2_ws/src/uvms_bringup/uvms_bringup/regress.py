@@ -169,6 +169,16 @@ def run_regression(bag, scenario_path=None, max_cycles=None, core=None) -> dict:
         if bool(res.ok) != bool(m.qp_ok):
             ok_mismatch += 1
 
+    # A replay reproduces the core's internal state only from the node's first cycle on, gap-free.
+    warnings = []
+    for label, td in (("kinematic_status", ks), ("controller_status", cs)):
+        cyc = [int(getattr(m, "cycle", -1)) for m in td.msgs]
+        if cyc and cyc[0] > 0:
+            warnings.append(f"{label}: the recording starts at the node's cycle {cyc[0]}, not 0: its "
+                            "internal state (filters, integral, warm start) was not recorded")
+        gaps = sum(1 for a, b in zip(cyc, cyc[1:]) if b != a + 1)
+        if gaps:
+            warnings.append(f"{label}: {gaps} gap(s) in the cycle count (messages missing)")
     from uvms_cbf_control.msg_conversions import TAU_NAMES, ZETA_NAMES
     t_first = (min(int(zr.stamp_ns[0]), int(tau.stamp_ns[0]))) * 1e-9
     zeta_r_rep = diff_summary(np.array(k_new).reshape(-1, 10), np.array(k_rec).reshape(-1, 10),
@@ -179,12 +189,14 @@ def run_regression(bag, scenario_path=None, max_cycles=None, core=None) -> dict:
     tau_rep["skipped"] = t_skipped
     tau_rep["qp_ok_mismatch"] = ok_mismatch
     return {"bag": str(bag.path), "scenario_file": str(scenario_path), "switches": switches,
+            "warnings": warnings,
             "tau": tau_rep, "zeta_r": zeta_r_rep,
             "max_abs_tau_diff": tau_rep["max_abs_diff"], "max_abs_zeta_r_diff": zeta_r_rep["max_abs_diff"]}
 
 
 def summary_text(rep: dict, tol_tau: float, tol_zr: float) -> str:
     lines = [f"bag: {rep['bag']}   scenario: {rep['scenario_file']}   switches: {rep['switches']}"]
+    lines += [f"warning: {w}" for w in rep.get("warnings", [])]
     for key, tol, unit in (("zeta_r", tol_zr, "m/s, rad/s"), ("tau", tol_tau, "N, N m")):
         r = rep[key]
         mx = r["max_abs_diff"]

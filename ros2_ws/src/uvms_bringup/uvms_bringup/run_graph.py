@@ -16,6 +16,9 @@ import sys
 import tempfile
 import time
 
+# The simulator starts sim time only when these are up, so the bag holds the run from its first tick.
+WAIT_FOR_NODES = "['recorder', 'kinematic_cbf', 'dynamic_cbf']"
+
 NODES = (  # (package, executable); started in this order, stopped in reverse
     ('uvms_bringup', 'recorder'),
     ('uvms_cbf_control', 'kinematic_cbf'),
@@ -163,6 +166,7 @@ def run(args):
                 graph.start(pkg, name, common + sum((['-p', s] for s in switches), []))
             graph.start('uvms_sim', 'simulator', [
                 '-p', f'scenario:={scenario.path}', '-p', f'duration:={duration}',
+                '-p', f'wait_for_nodes:={WAIT_FOR_NODES}',
                 '-p', f'real_time_factor:={args.real_time_factor}'] +
                 sum((['-p', s] for s in args.sim_param), []))
             last_print = 0.0

@@ -60,6 +60,7 @@ class ControllerNode(Node):
                                  RELIABLE)
         self.rate_hz = float(scenario.rates[rate_key])
         self.last_tick = None
+        self.cycle = 0               # computed (published) cycles so far
         self.period = 0.0
         self.create_timer(1.0 / self.rate_hz, self._on_timer)
 
@@ -69,6 +70,10 @@ class ControllerNode(Node):
             if problem and self.throttle.ready(problem.split(':')[0]):
                 self.get_logger().warn(f'rejected input {problem} (counts {self.inputs.rejected})')
         return callback
+
+    def rejected_total(self):
+        """Plant-input messages rejected since start (all topics)."""
+        return int(sum(self.inputs.rejected.values()))
 
     def now_s(self):
         return self.get_clock().now().nanoseconds * 1e-9

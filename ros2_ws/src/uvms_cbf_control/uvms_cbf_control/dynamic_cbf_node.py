@@ -116,6 +116,8 @@ class DynamicCBFNode(ControllerNode):
         st.kinematic_cbf_enabled = bool(self.switches['kinematic_cbf'])
         st.velocity_cbf_enabled = bool(self.switches['velocity_cbf'])
         st.energy_cbf_enabled = bool(self.switches['energy_cbf'])
+        st.rejected_inputs = self.rejected_total() + self.rejected_reference
+        st.cycle, self.cycle = self.cycle, self.cycle + 1
         st.inputs_ok = not problem
         st.message = problem or res.status
         self.pub_status.publish(st)

@@ -88,6 +88,8 @@ class KinematicCBFNode(ControllerNode):
             if out.f_used == out.f_used else float('nan')
         st.dphi_hat = float(out.dphi_hat)
         st.task_residual = float(out.residual)
+        st.rejected_inputs = self.rejected_total()
+        st.cycle, self.cycle = self.cycle, self.cycle + 1
         st.inputs_ok = not problem and bool(out.ok)
         st.message = problem or out.status
         st.compute_time = float(compute_time)

@@ -47,6 +47,12 @@ bool kinematic_cbf_enabled
 bool velocity_cbf_enabled
 bool energy_cbf_enabled
 
+# Number of this node's computed cycles before this one (0 = its first): a recording that starts
+# later, or misses one, cannot replay the core's internal state (filters, integral, warm start).
+uint64 cycle
+# Input messages rejected since start (NaN/Inf, wrong size, wrong frame, non-unit quaternion):
+# they are never stored or used; the node also logs each kind (throttled).
+uint64 rejected_inputs
 # True if all inputs of this cycle were finite, well-sized and fresh; otherwise message says which.
 bool inputs_ok
 string message

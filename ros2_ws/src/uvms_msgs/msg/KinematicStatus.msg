@@ -37,6 +37,12 @@ float64 dphi_hat
 # Redundancy-resolution residual || J zeta_r - x_dot_star || (m/s and rad/s mixed, design.md 3.3).
 float64 task_residual
 
+# Number of this node's computed cycles before this one (0 = its first): a recording that starts
+# later, or misses one, cannot replay the core's internal state (filters, integral, warm start).
+uint64 cycle
+# Input messages rejected since start (NaN/Inf, wrong size, wrong frame, non-unit quaternion):
+# they are never stored or used; the node also logs each kind (throttled).
+uint64 rejected_inputs
 # True if the inputs of this cycle were finite and fresh; false -> zeta_r held at zero, see message.
 bool inputs_ok
 string message

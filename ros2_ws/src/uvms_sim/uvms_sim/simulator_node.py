@@ -49,7 +49,11 @@ parameters:
   sensor_bias (double[6], zeros)      constant F/T bias [N, N, N, N m, N m, N m] in ft_sensor
   seed (int, -1)                      noise seed; -1 = scenario seed
   tau_timeout (double, 0.1)           s of sim time without a valid tau before the safe command
-  start_timeout (double, 30.0)        wall s to wait for a /uvms/tau publisher before starting time
+  wait_for_nodes (string[], [kinematic_cbf, dynamic_cbf])  sim time starts once these nodes are
+                                      discovered, /uvms/tau and /uvms/zeta_r have publishers, and 0.5 s
+                                      passed for endpoint matching (run_graph adds the recorder, so
+                                      the bag holds every message from the first tick)
+  start_timeout (double, 30.0)        wall s after which time starts anyway (0: do not wait)
   duration (double, 0.0)              sim s after which the simulator stops (0 = run until stopped)
   hold_until_first_tau (bool, true)   plant held at its initial state (sim time runs, as if held
                                       by a launch cradle) until the first valid tau arrives
@@ -93,8 +97,11 @@ class Simulator(Node):
         seed = declare(self, 'seed', -1, 'noise seed (-1: scenario)', low=-1, high=2**31 - 1)
         self.tau_timeout = declare(self, 'tau_timeout', 0.1, 'sim s without tau before safe command',
                                    low=1e-3, high=1e3)
-        self.start_timeout = declare(self, 'start_timeout', 30.0, 'wall s to wait for a tau publisher',
+        self.start_timeout = declare(self, 'start_timeout', 30.0,
+                                     'wall s to wait for wait_for_nodes before starting time',
                                      low=0.0, high=3600.0)
+        self.wait_for_nodes = declare(self, 'wait_for_nodes', ['kinematic_cbf', 'dynamic_cbf'],
+                                      'nodes that must be up (and settled 0.5 s) before time starts')
         self.duration = declare(self, 'duration', 0.0, 'sim s to run (0 = until stopped)',
                                 low=0.0, high=1e6)
         self.hold_until_first_tau = declare(
@@ -144,6 +151,7 @@ class Simulator(Node):
         self.status_every = max(1, int(round(0.1 / self.dt)))
         self._rtf_mark = None
         self._last_tick_wall = None
+        self._peers_ready_at = None
         self._publish_all()
         # 2 ms wall ticks (about two physics steps each): half the executor overhead of a 1 ms timer;
         # a new tau is applied at most 2 ms after it arrives.
@@ -175,14 +183,18 @@ class Simulator(Node):
         wall_dt = 0.0 if self._last_tick_wall is None else now - self._last_tick_wall
         self._last_tick_wall = now
         if not self.started:
-            has_controller = self.count_publishers('/uvms/tau') > 0
-            if has_controller or now - self.wall_created > self.start_timeout:
+            missing = self._missing_peers()
+            if missing:
+                self._peers_ready_at = None
+            elif self._peers_ready_at is None:
+                self._peers_ready_at = now
+            settled = self._peers_ready_at is not None and now - self._peers_ready_at >= 0.5
+            if settled or now - self.wall_created > self.start_timeout:
                 self.started = True
                 self.wall_start = now
                 self._rtf_mark = (now, self.plant.t)
                 self.get_logger().info('starting sim time' + (
-                    '' if has_controller else f' without a /uvms/tau publisher after '
-                    f'{self.start_timeout:.0f} s'))
+                    '' if settled else f' after {self.start_timeout:.0f} s without {missing}'))
             else:
                 self._publish_clock()
                 return
@@ -207,6 +219,14 @@ class Simulator(Node):
             self._step_once()
             if self.finished:
                 break
+
+    def _missing_peers(self):
+        """What must exist before sim time starts: the wait_for_nodes and the controller outputs."""
+        names = set(self.get_node_names())
+        missing = [n for n in self.wait_for_nodes if n not in names]
+        missing += [t for t in ('/uvms/tau', '/uvms/zeta_r')
+                    if self.wait_for_nodes and self.count_publishers(t) == 0]
+        return missing
 
     def _step_once(self):
         age = None if self.tau_time is None else self.plant.t - self.tau_time
