@@ -11,6 +11,7 @@ import time
 import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy._rclpy_pybind11 import RCLError
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.task import Future
 
@@ -103,6 +104,10 @@ def run_node(node_factory, help_text, args=None):
     code = 0
     try:
         node = node_factory()
+        # A steady-clock heartbeat: the executor's wait returns at least every 0.5 s and sees a
+        # context shut down by SIGTERM even if the signal's wake-up was missed (seen once in CI: a
+        # node idle after its inputs stopped never left its wait), whatever the node's ROS clock.
+        node.create_timer(0.5, lambda: None, clock=Clock(clock_type=ClockType.STEADY_TIME))
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin_until_future_complete(_stop_future(node))
