@@ -14,6 +14,7 @@ from uvms_cbf_control import msg_conversions as mc
 from uvms_cbf_control.controller_node_common import (COMMON_PARAMETERS_HELP, RELIABLE,
                                                      ControllerNode)
 from uvms_cbf_control.dynamic_cbf import ROW_NAMES
+from uvms_cbf_control.errors import barriers
 from uvms_cbf_control.node_runtime import run_node
 
 HELP = f"""usage: dynamic_cbf [--help] [--ros-args -p NAME:=VALUE ...]
@@ -100,8 +101,7 @@ class DynamicCBFNode(ControllerNode):
         st.e = [float(v) for v in res.e]
         st.e_lower = [float(v) for v in sc.M_lo]
         st.e_upper = [float(v) for v in sc.M_hi]
-        b = (np.asarray(res.e) + sc.M_lo) * (sc.M_hi - np.asarray(res.e))   # paper eq. barrier1
-        st.b = [float(v) for v in b]
+        st.b = [float(v) for v in barriers(np.asarray(res.e), sc.M_lo, sc.M_hi)]
         st.b_k, st.b_d, st.b_v = float(res.b_k), float(res.b_d), float(res.b_v)
         st.xi = [float(v) for v in res.xi]
         st.qp_status, st.qp_ok = str(res.status), bool(res.ok)
