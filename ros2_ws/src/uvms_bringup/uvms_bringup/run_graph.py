@@ -16,6 +16,10 @@ import sys
 import tempfile
 import time
 
+# The recorder only has to keep up on average (deep queues), the controllers and the simulator have
+# deadlines: on a machine with fewer cores than busy nodes the recorder yields to them.
+NICENESS = {'recorder': 5}
+
 # The simulator starts sim time only when these are up, so the bag holds the run from its first tick.
 WAIT_FOR_NODES = "['recorder', 'kinematic_cbf', 'dynamic_cbf']"
 
@@ -77,8 +81,11 @@ class Graph:
     def start(self, package, name, ros_args):
         log = open(self.log_dir / f'{name}.log', 'w')
         cmd = [executable(package, name), '--ros-args', '--log-level', 'info'] + ros_args
+        niceness = NICENESS.get(name, 0)
         self.procs[name] = (subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT,
-                                             start_new_session=True), log)
+                                             start_new_session=True,
+                                             preexec_fn=(lambda: os.nice(niceness)) if niceness else None),
+                            log)
 
     def cpu_seconds(self):
         """User + system CPU seconds of each running node process (Linux /proc)."""

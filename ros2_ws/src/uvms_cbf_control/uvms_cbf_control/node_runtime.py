@@ -5,6 +5,7 @@
 - ``declare``: declare a parameter with a typed descriptor (description, range) and read it back.
 - ``Throttle``: at most one log line per key and period, with a count of what was suppressed.
 """
+import gc
 import sys
 import time
 
@@ -108,6 +109,11 @@ def run_node(node_factory, help_text, args=None):
         # context shut down by SIGTERM even if the signal's wake-up was missed (seen once in CI: a
         # node idle after its inputs stopped never left its wait), whatever the node's ROS clock.
         node.create_timer(0.5, lambda: None, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # Everything built so far (imports, model, solver) lives for the whole run: move it out of
+        # the garbage collector's reach, so that no full collection (14-22 ms measured after start-up,
+        # more on a busy machine) lands in a control cycle.
+        gc.collect()
+        gc.freeze()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         executor.spin_until_future_complete(_stop_future(node))

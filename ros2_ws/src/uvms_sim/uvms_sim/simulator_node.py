@@ -48,9 +48,9 @@ parameters:
   noise_abs (double, -1.0)            F/T absolute noise std (N, N m); -1 = scenario value
   sensor_bias (double[6], zeros)      constant F/T bias [N, N, N, N m, N m, N m] in ft_sensor
   seed (int, -1)                      noise seed; -1 = scenario seed
-  tau_timeout (double, 0.1)           s of sim time without a valid tau before the safe command
+  tau_timeout (double, 0.5)           s of sim time without a valid tau before the safe command
   wait_for_nodes (string[], [kinematic_cbf, dynamic_cbf])  sim time starts once these nodes are
-                                      discovered, /uvms/tau and /uvms/zeta_r have publishers, and 0.5 s
+                                      discovered, /uvms/tau and /uvms/zeta_r have publishers, and 2 s
                                       passed for endpoint matching (run_graph adds the recorder, so
                                       the bag holds every message from the first tick)
   start_timeout (double, 30.0)        wall s after which time starts anyway (0: do not wait)
@@ -72,6 +72,10 @@ RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 # Pacing: sim time runs at most MAX_CATCHUP x wall time while catching up, and lags the wall clock
 # by at most MAX_LAG_S before it slips.
 MAX_CATCHUP = 1.25
+# Wall seconds between "every awaited node is discovered" and the start of sim time, for DDS
+# endpoint matching and discovery traffic to finish (controller stalls of ~0.3 s were seen about
+# 2 s after start-up when time started after 0.5 s).
+START_SETTLE_S = 2.0
 MAX_LAG_S = 0.02
 
 
@@ -95,13 +99,13 @@ class Simulator(Node):
                             low=-1.0, high=100.0)
         bias = declare(self, 'sensor_bias', [0.0] * 6, 'F/T constant bias (6)')
         seed = declare(self, 'seed', -1, 'noise seed (-1: scenario)', low=-1, high=2**31 - 1)
-        self.tau_timeout = declare(self, 'tau_timeout', 0.1, 'sim s without tau before safe command',
+        self.tau_timeout = declare(self, 'tau_timeout', 0.5, 'sim s without tau before safe command',
                                    low=1e-3, high=1e3)
         self.start_timeout = declare(self, 'start_timeout', 30.0,
                                      'wall s to wait for wait_for_nodes before starting time',
                                      low=0.0, high=3600.0)
         self.wait_for_nodes = declare(self, 'wait_for_nodes', ['kinematic_cbf', 'dynamic_cbf'],
-                                      'nodes that must be up (and settled 0.5 s) before time starts')
+                                      'nodes that must be up (and settled 2 s) before time starts')
         self.duration = declare(self, 'duration', 0.0, 'sim s to run (0 = until stopped)',
                                 low=0.0, high=1e6)
         self.hold_until_first_tau = declare(
@@ -188,7 +192,8 @@ class Simulator(Node):
                 self._peers_ready_at = None
             elif self._peers_ready_at is None:
                 self._peers_ready_at = now
-            settled = self._peers_ready_at is not None and now - self._peers_ready_at >= 0.5
+            settled = (self._peers_ready_at is not None
+                       and now - self._peers_ready_at >= START_SETTLE_S)
             if settled or now - self.wall_created > self.start_timeout:
                 self.started = True
                 self.wall_start = now
