@@ -6,7 +6,7 @@ Measures, on states recorded from a headless paper-scenario run (so the rows are
   kinematic_step  : KinematicCBF.step (FK, Jacobian, errors, filter, pseudo-inverse, zeta_r_dot)
   qp_solve        : the QP part of the torque step = TorqueResult.solve_time_s: OSQP update (q, Ax, l)
                     + solve on the ONE persistent object (+ tight re-solve when the fast pass is not
-                    accepted) + the row re-check (design.md 3.11); measured by calling
+                    accepted) + the row re-check (derivation note D17); measured by calling
                     DynamicCBF._solve_rows on the recorded rows
   osqp_update_solve: TorqueQP.solve alone (OSQP update + one solve, no checks, no re-solve)
   torque_step     : whole 100 Hz ControllerCore.torque_step (sensor->lambda_I, model.terms, rows, QP,
@@ -15,9 +15,9 @@ Measures, on states recorded from a headless paper-scenario run (so the rows are
                   same rows, same settings, same run
 Targets: torque_step p99 < 1 ms, qp_solve p50 < 100 us.
 """
+
 from __future__ import annotations
 
-import copy
 import os
 import sys
 import time
@@ -26,14 +26,20 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SRC = os.path.join(HERE, "..", "ros2_ws", "src")
-for p in (os.path.join(SRC, "uvms_cbf_control"), os.path.join(SRC, "uvms_model")):
+for p in (
+    os.path.join(SRC, "uvms_cbf_control"),
+    os.path.join(SRC, "uvms_model"),
+    os.path.join(SRC, "uvms_scenario"),
+):
     if p not in sys.path:
         sys.path.insert(0, os.path.abspath(p))
 
 import osqp  # noqa: E402
 
-from uvms_cbf_control.closed_loop import build_system  # noqa: E402
-from uvms_cbf_control.scenario import default_scenario_dir, load_scenario  # noqa: E402
+from uvms_cbf_control.core import ControllerCore  # noqa: E402
+from uvms_model.sensor import FTSensor, true_wrench_in_sensor  # noqa: E402
+from uvms_scenario.assembly import assemble, build_plant  # noqa: E402
+from uvms_scenario.scenario import load_scenario  # noqa: E402
 
 
 def _pct(x):
@@ -42,15 +48,13 @@ def _pct(x):
 
 
 def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
-    sc = load_scenario(os.path.join(default_scenario_dir(), "paper.yaml"))
-    sysm = build_system(sc)
-    plant, core = sysm.plant, sysm.core
-    dt = sc.rates["physics_dt"]
-    r_c = int(round(1.0 / (sc.rates["controller_hz"] * dt)))
+    sc = load_scenario("paper")
+    asm = assemble(sc)
+    plant, core = build_plant(asm), ControllerCore(asm)
+    dt = sc.rates.physics_dt
+    r_c = int(round(1.0 / (sc.rates.controller_hz * dt)))
     rng = np.random.default_rng(0)
-    from uvms_model.sensor import FTSensor
-    sensor = FTSensor(noise_ratio=0.05, force_scale=sc.f_d)
-    from uvms_cbf_control.closed_loop import _true_wrench_S
+    sensor = FTSensor(noise_ratio=0.05, force_scale=sc.force.f_d)
     states, t_kin, t_tq, t_qp, t_naive = [], [], [], [], []
     tau = np.zeros(10)
     n = int(seconds / dt)
@@ -58,11 +62,11 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
         t = k * dt
         if k % r_c == 0:
             q, z = plant.q.copy(), plant.zeta.copy()
-            w_S = sensor.measure(_true_wrench_S(sysm, q, plant.lambda_I), rng)
+            w_S = sensor.measure(true_wrench_in_sensor(asm.model_true, asm.contact, q, plant.lambda_I), rng)
             t0 = time.perf_counter()
             kin = core.kinematic_step(t, q, z, w_S)
             t1 = time.perf_counter()
-            res = core.torque_step(t, q, z, w_S, kin)
+            res = core.torque_step(t, q, z, w_S, kin.zeta_r, kin.zeta_r_dot)
             t2 = time.perf_counter()
             t_kin.append(t1 - t0)
             t_tq.append(t2 - t1)
@@ -74,11 +78,11 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
     qp = dyn.qp
     t_osqp = []
     n_res0 = qp.n_resolves
-    for (t, q, z, w_S, kin) in states[:n_states]:
+    for t, q, z, w_S, kin in states[:n_states]:
         lam = core.lambda_I_used(q, w_S)
-        R = dyn.rows(t, q, z, lam, kin, dyn._terms(t, q, z))
+        R = dyn.rows(t, z, lam, kin.zeta_r, kin.zeta_r_dot, dyn.terms(t, q, z))
         t0 = time.perf_counter()
-        dyn._solve_rows(R)
+        dyn.solve_rows(R)
         t1 = time.perf_counter()
         t_qp.append(t1 - t0)
         na = np.maximum(np.linalg.norm(R["a"], axis=1), 1e-9)
@@ -104,11 +108,23 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
     o50, o99 = _pct(t_osqp)
     # qp_solve_us_*: OSQP update + solve (the issue's "QP update+solve"); qp_checked_us_*: the core's
     # solve_time_s, i.e. that plus a tight re-solve when needed and the post-solve row checks.
-    return dict(kinematic_step_us_p50=k50, kinematic_step_us_p99=k99, qp_solve_us_p50=o50, qp_solve_us_p99=o99,
-                qp_checked_us_p50=q50, qp_checked_us_p99=q99,
-                torque_step_us_p50=s50, torque_step_us_p99=s99, naive_osqp_ratio=n50 / o50,
-                osqp_update_solve_us_p50=o50, osqp_update_solve_us_p99=o99, naive_osqp_us_p50=n50,
-                qp_tight_resolves=n_resolved, n_cycles=len(t_tq), n_qp=len(t_qp))
+    return dict(
+        kinematic_step_us_p50=k50,
+        kinematic_step_us_p99=k99,
+        qp_solve_us_p50=o50,
+        qp_solve_us_p99=o99,
+        qp_checked_us_p50=q50,
+        qp_checked_us_p99=q99,
+        torque_step_us_p50=s50,
+        torque_step_us_p99=s99,
+        naive_osqp_ratio=n50 / o50,
+        osqp_update_solve_us_p50=o50,
+        osqp_update_solve_us_p99=o99,
+        naive_osqp_us_p50=n50,
+        qp_tight_resolves=n_resolved,
+        n_cycles=len(t_tq),
+        n_qp=len(t_qp),
+    )
 
 
 if __name__ == "__main__":
@@ -116,5 +132,9 @@ if __name__ == "__main__":
     print(f"{'quantity':28s} {'value':>12s}")
     for k, v in r.items():
         print(f"{k:28s} {v:12.1f}" if isinstance(v, float) else f"{k:28s} {v:12d}")
-    print("targets: torque_step_us_p99 < 1000 ->", "MET" if r["torque_step_us_p99"] < 1000 else "NOT MET",
-          "; qp_solve_us_p50 < 100 ->", "MET" if r["qp_solve_us_p50"] < 100 else "NOT MET")
+    print(
+        "targets: torque_step_us_p99 < 1000 ->",
+        "MET" if r["torque_step_us_p99"] < 1000 else "NOT MET",
+        "; qp_solve_us_p50 < 100 ->",
+        "MET" if r["qp_solve_us_p50"] < 100 else "NOT MET",
+    )

@@ -8,6 +8,7 @@ prints name / median us / p99 us / notes, and writes bench/results.json with fla
 naive_osqp_ratio, ...) plus machine info. Every ratio is computed from numbers of this same run.
 Targets (issue): qp_solve_us_p50 < 100, torque_step_us_p99 < 1000.
 """
+
 from __future__ import annotations
 
 import datetime
@@ -30,9 +31,24 @@ ROWS = [  # (label, median key, p99 key, notes)
     ("plant step (model)", "plant_step_us_median", "plant_step_us_p99", "1 kHz plant integration step"),
     ("model.terms", "terms_us_median", "terms_us_p99", "M, c, d, g, J at one state"),
     ("kinematic step", "kinematic_step_us_p50", "kinematic_step_us_p99", "KinematicCBF.step, 100 Hz"),
-    ("QP update+solve", "qp_solve_us_p50", "qp_solve_us_p99", "OSQP update + solve (TorqueQP.solve); target p50 < 100"),
-    ("QP checked (solve_time_s)", "qp_checked_us_p50", "qp_checked_us_p99", "update+solve, tight re-solve if needed, row checks"),
-    ("torque step", "torque_step_us_p50", "torque_step_us_p99", "whole ControllerCore.torque_step; target p99 < 1000"),
+    (
+        "QP update+solve",
+        "qp_solve_us_p50",
+        "qp_solve_us_p99",
+        "OSQP update + solve (TorqueQP.solve); target p50 < 100",
+    ),
+    (
+        "QP checked (solve_time_s)",
+        "qp_checked_us_p50",
+        "qp_checked_us_p99",
+        "update+solve, tight re-solve if needed, row checks",
+    ),
+    (
+        "torque step",
+        "torque_step_us_p50",
+        "torque_step_us_p99",
+        "whole ControllerCore.torque_step; target p99 < 1000",
+    ),
     ("naive OSQP (setup/cycle)", "naive_osqp_us_p50", None, "new OSQP object + setup + solve each cycle"),
 ]
 
@@ -54,10 +70,14 @@ def main(out_path=os.path.join(HERE, "results.json")) -> dict:
     except OSError:
         load1 = float("nan")
     res.update(cpu_count=float(os.cpu_count() or 0), load_avg_1min=load1)
-    info = dict(python_version=platform.python_version(), platform=platform.platform(),
-                machine=platform.machine(), processor=platform.processor(),
-                timestamp=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-                plant_method=str(model.get("plant_method", "")))
+    info = dict(
+        python_version=platform.python_version(),
+        platform=platform.platform(),
+        machine=platform.machine(),
+        processor=platform.processor(),
+        timestamp=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        plant_method=str(model.get("plant_method", "")),
+    )
     out = dict(res, **info)
     print(f"{'name':26s} {'median us':>10s} {'p99 us':>10s}  notes")
     for label, km, kp, note in ROWS:
@@ -66,9 +86,11 @@ def main(out_path=os.path.join(HERE, "results.json")) -> dict:
         print(f"{label:26s} {med:10.1f} {p99:10.1f}  {note}")
     print(f"{'plant_rtf_headless':26s} {res['plant_rtf_headless']:10.1f} {'':>10s}  x real time, plant alone")
     print(f"{'naive_osqp_ratio':26s} {res['naive_osqp_ratio']:10.1f} {'':>10s}  naive / persistent, same run")
-    print(f"targets: qp_solve_us_p50 < 100 {'MET' if res['qp_target_met'] else 'NOT MET'}; "
-          f"torque_step_us_p99 < 1000 {'MET' if res['torque_step_target_met'] else 'NOT MET'} "
-          f"(cpu_count {os.cpu_count()}, load {load1:.2f}, python {info['python_version']})")
+    print(
+        f"targets: qp_solve_us_p50 < 100 {'MET' if res['qp_target_met'] else 'NOT MET'}; "
+        f"torque_step_us_p99 < 1000 {'MET' if res['torque_step_target_met'] else 'NOT MET'} "
+        f"(cpu_count {os.cpu_count()}, load {load1:.2f}, python {info['python_version']})"
+    )
     with open(out_path, "w") as fh:
         json.dump(out, fh, indent=2, sort_keys=True)
     print(f"wrote {out_path}")

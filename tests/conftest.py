@@ -4,7 +4,9 @@ Every test that starts ROS processes gets its own ROS_DOMAIN_ID, held exclusivel
 of the test (uvms_bringup.domain), so parallel pytest runs on one machine never share a domain, and
 localhost-only discovery, so nothing crosses to other machines.
 """
+
 import pytest
+
 from uvms_bringup.domain import exclusive_domain, isolated_env
 
 

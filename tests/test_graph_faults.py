@@ -1,14 +1,15 @@
 """Faults in a running node graph (real processes, isolated domain): a controller that dies, and
 malformed messages on every input. Checked from the recorded bag and the nodes' exit codes."""
+
 import signal
 import subprocess
 import sys
 import time
 
 import numpy as np
-
 from graph_harness import log_text, read_bag, series, stamp, start_graph, wait_for_exit
 from testenv import REPO_ROOT
+
 from uvms_bringup.domain import exclusive_domain, isolated_env
 
 TAU_TIMEOUT_S = 0.1
@@ -25,94 +26,104 @@ def wait_for_log(workdir, name, text, timeout):
 
 def test_killed_torque_node_triggers_safe_command_and_bag_stays_readable(tmp_path):
     with exclusive_domain() as domain:
-        graph, bag = start_graph(isolated_env(domain), tmp_path, 'paper', duration=7.0,
-                                 sim_params=[f'tau_timeout:={TAU_TIMEOUT_S}'])
+        graph, bag = start_graph(
+            isolated_env(domain),
+            tmp_path,
+            "paper",
+            duration=7.0,
+            sim_params=[f"tau_timeout:={TAU_TIMEOUT_S}"],
+        )
         try:
-            assert wait_for_log(tmp_path, 'simulator', 'valid tau received', 60.0)
+            assert wait_for_log(tmp_path, "simulator", "valid tau received", 60.0)
             time.sleep(3.0)
-            graph.procs['dynamic_cbf'][0].send_signal(signal.SIGKILL)   # a crash, not a clean stop
-            sim_code = wait_for_exit(graph, 'simulator', 60.0)
+            graph.procs["dynamic_cbf"][0].send_signal(signal.SIGKILL)  # a crash, not a clean stop
+            sim_code = wait_for_exit(graph, "simulator", 60.0)
         finally:
             codes = graph.stop_all()
     assert sim_code == 0
-    assert codes['recorder'] == 0 and codes['kinematic_cbf'] == 0
-    assert codes['dynamic_cbf'] == -signal.SIGKILL
-    topics = read_bag(bag)                       # readable: metadata and summary were written
-    t_last_tau = series(topics['/uvms/tau'], lambda m: stamp(m.header.stamp)).max()
+    assert codes["recorder"] == 0 and codes["kinematic_cbf"] == 0
+    assert codes["dynamic_cbf"] == -signal.SIGKILL
+    topics = read_bag(bag)  # readable: metadata and summary were written
+    t_last_tau = series(topics["/uvms/tau"], lambda m: stamp(m.header.stamp)).max()
     assert 2.0 < t_last_tau < 6.0, t_last_tau
-    status = [m for _, m in topics['/uvms/sim_status']]
+    status = [m for _, m in topics["/uvms/sim_status"]]
     t_status = np.array([stamp(m.header.stamp) for m in status])
     active = np.array([m.safe_command_active for m in status])
     running = (t_status > 0.5) & (t_status < t_last_tau - 0.05)
-    assert not active[running].any(), 'safe command while tau was flowing'
+    assert not active[running].any(), "safe command while tau was flowing"
     after = t_status > t_last_tau + TAU_TIMEOUT_S + 0.05
-    assert after.sum() >= 5 and active[after].all(), 'safe command not applied after the timeout'
-    efforts = [(stamp(m.header.stamp), list(m.effort)) for _, m in topics['/uvms/joint_states']]
+    assert after.sum() >= 5 and active[after].all(), "safe command not applied after the timeout"
+    efforts = [(stamp(m.header.stamp), list(m.effort)) for _, m in topics["/uvms/joint_states"]]
     late = [e for t, e in efforts if t > t_last_tau + TAU_TIMEOUT_S + 0.05]
-    assert late and all(e == [0.0, 0.0, 0.0, 0.0] for e in late), 'joint efforts not zeroed'
-    assert 'applying safe command' in log_text(tmp_path, 'simulator')
+    assert late and all(e == [0.0, 0.0, 0.0, 0.0] for e in late), "joint efforts not zeroed"
+    assert "applying safe command" in log_text(tmp_path, "simulator")
 
 
 def test_malformed_inputs_are_rejected_and_never_used(tmp_path):
-    injector = REPO_ROOT / 'tests' / 'helpers' / 'inject_bad.py'
+    injector = REPO_ROOT / "tests" / "helpers" / "inject_bad.py"
     with exclusive_domain() as domain:
         env = isolated_env(domain)
-        inj = subprocess.Popen([sys.executable, str(injector), '3.0'], env=env,
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(3.0)       # the injector's imports are done before the graph runs
-        graph, bag = start_graph(env, tmp_path, 'paper', duration=8.0)
+        inj = subprocess.Popen(
+            [sys.executable, str(injector), "3.0"],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        time.sleep(3.0)  # the injector's imports are done before the graph runs
+        graph, bag = start_graph(env, tmp_path, "paper", duration=8.0)
         try:
             out, err = inj.communicate(timeout=120)
             assert inj.returncode == 0, err
-            sim_code = wait_for_exit(graph, 'simulator', 60.0)
+            sim_code = wait_for_exit(graph, "simulator", 60.0)
         finally:
             codes = graph.stop_all()
     assert sim_code == 0
-    assert codes == {'recorder': 0, 'kinematic_cbf': 0, 'dynamic_cbf': 0, 'simulator': 0}, codes
-    for name in ('simulator', 'kinematic_cbf', 'dynamic_cbf'):
-        assert 'Traceback' not in log_text(tmp_path, name), name
-    assert 'rejected /uvms/tau' in log_text(tmp_path, 'simulator')
-    assert 'rejected input' in log_text(tmp_path, 'kinematic_cbf')
-    assert 'rejected /uvms/zeta_r' in log_text(tmp_path, 'dynamic_cbf')
+    assert codes == {"recorder": 0, "kinematic_cbf": 0, "dynamic_cbf": 0, "simulator": 0}, codes
+    for name in ("simulator", "kinematic_cbf", "dynamic_cbf"):
+        assert "Traceback" not in log_text(tmp_path, name), name
+    assert "rejected /uvms/tau" in log_text(tmp_path, "simulator")
+    assert "rejected input" in log_text(tmp_path, "kinematic_cbf")
+    assert "rejected /uvms/zeta_r" in log_text(tmp_path, "dynamic_cbf")
 
     topics = read_bag(bag)
-    injected = [m for _, m in topics['/uvms/tau'] if m.header.frame_id == 'injected']
-    assert len(injected) > 0, 'the injected messages did not reach the bag'
-    own = [m for _, m in topics['/uvms/tau'] if m.header.frame_id != 'injected']
+    injected = [m for _, m in topics["/uvms/tau"] if m.header.frame_id == "injected"]
+    assert len(injected) > 0, "the injected messages did not reach the bag"
+    own = [m for _, m in topics["/uvms/tau"] if m.header.frame_id != "injected"]
     tau = np.array([list(m.tau) for m in own])
-    assert tau.shape[1] == 10 and np.all(np.isfinite(tau)), 'a non-finite tau was published'
+    assert tau.shape[1] == 10 and np.all(np.isfinite(tau)), "a non-finite tau was published"
     t = np.array([stamp(m.header.stamp) for m in own])
     # tau kept flowing while the graph was flooded: never as long as the simulator's timeout
-    assert np.max(np.diff(t)) < TAU_TIMEOUT_S, 'tau stream interrupted'
-    status = [m for _, m in topics['/uvms/sim_status']]
+    assert np.max(np.diff(t)) < TAU_TIMEOUT_S, "tau stream interrupted"
+    status = [m for _, m in topics["/uvms/sim_status"]]
     assert status[-1].rejected_tau > 0
     assert not any(m.safe_command_active for m in status if stamp(m.header.stamp) > 1.0)
     # the plant kept following the controller: contact and force limits held throughout
-    f = series(topics['/uvms/contact_true'], lambda m: m.f)
-    assert np.all(series(topics['/uvms/contact_true'], lambda m: m.in_contact) == 1.0)
+    f = series(topics["/uvms/contact_true"], lambda m: m.f)
+    assert np.all(series(topics["/uvms/contact_true"], lambda m: m.in_contact) == 1.0)
     assert f.min() >= 0.2 and f.max() <= 1.8
-    ctrl = [m for _, m in topics['/uvms/controller_status']]
+    ctrl = [m for _, m in topics["/uvms/controller_status"]]
     assert all(np.all(np.isfinite(list(m.xi))) for m in ctrl if m.qp_ok)
     # the rejections are visible in both controllers' statuses
-    kin = [m for _, m in topics['/uvms/kinematic_status']]
+    kin = [m for _, m in topics["/uvms/kinematic_status"]]
     assert ctrl[-1].rejected_inputs > 0 and kin[-1].rejected_inputs > 0
     assert ctrl[0].rejected_inputs == 0 and kin[0].rejected_inputs == 0
 
 
 def test_every_node_exits_cleanly_on_sigterm_and_the_bag_is_closed(tmp_path):
     with exclusive_domain() as domain:
-        graph, bag = start_graph(isolated_env(domain), tmp_path, 'paper', duration=0.0)  # runs on
+        graph, bag = start_graph(isolated_env(domain), tmp_path, "paper", duration=0.0)  # runs on
         try:
-            assert wait_for_log(tmp_path, 'simulator', 'valid tau received', 60.0)
+            assert wait_for_log(tmp_path, "simulator", "valid tau received", 60.0)
             time.sleep(1.5)
-            for name in ('simulator', 'dynamic_cbf', 'kinematic_cbf', 'recorder'):
+            for name in ("simulator", "dynamic_cbf", "kinematic_cbf", "recorder"):
                 graph.procs[name][0].send_signal(signal.SIGTERM)
             codes = {name: wait_for_exit(graph, name, 20.0) for name in graph.procs}
         finally:
             graph.stop_all()
-    assert codes == {'recorder': 0, 'kinematic_cbf': 0, 'dynamic_cbf': 0, 'simulator': 0}, codes
+    assert codes == {"recorder": 0, "kinematic_cbf": 0, "dynamic_cbf": 0, "simulator": 0}, codes
     for name in codes:
-        assert 'Traceback' not in log_text(tmp_path, name), name
-    assert 'closed' in log_text(tmp_path, 'recorder')
+        assert "Traceback" not in log_text(tmp_path, name), name
+    assert "closed" in log_text(tmp_path, "recorder")
     topics = read_bag(bag)
-    assert len(topics['/uvms/tau']) > 100
+    assert len(topics["/uvms/tau"]) > 100

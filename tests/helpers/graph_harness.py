@@ -4,36 +4,56 @@ Uses the same Graph class as run_graph (separate processes, logs per node) on th
 ROS domain. Reading is done here with rosbags directly (not with the project's analysis code), so the
 integration tests check the recording independently of uvms_bringup.analyze.
 """
+
 import pathlib
 import time
 
 import numpy as np
 from rosbags.rosbag2 import Reader
-from uvms_bringup.run_graph import WAIT_FOR_NODES, Graph
-from uvms_bringup.bagio import make_typestore
-
 from testenv import SCENARIO_DIR
 
+from uvms_bringup.bagio import make_typestore
+from uvms_bringup.run_graph import WAIT_FOR_NODES, Graph
 
-def start_graph(env, workdir, scenario='paper', duration=10.0, sim_params=(), controller_params=()):
+
+def start_graph(env, workdir, scenario="paper", duration=10.0, sim_params=(), controller_params=()):
     """Start recorder, kinematic_cbf, dynamic_cbf and simulator; return (graph, bag_path)."""
     workdir = pathlib.Path(workdir)
-    log_dir = workdir / 'logs'
+    log_dir = workdir / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
-    scenario_file = str(SCENARIO_DIR / f'{scenario}.yaml')
-    bag = workdir / 'bag'
+    scenario_file = str(SCENARIO_DIR / f"{scenario}.yaml")
+    bag = workdir / "bag"
     graph = Graph(env, log_dir)
-    graph.start('uvms_bringup', 'recorder', [
-        '-p', f'output_dir:={workdir}', '-p', 'bag_name:=bag', '-p', f'scenario_name:={scenario}',
-        '-p', f'scenario_file:={scenario_file}'])
-    common = ['-p', f'scenario:={scenario_file}', '-p', 'use_sim_time:=true']
-    for name in ('kinematic_cbf', 'dynamic_cbf'):
-        graph.start('uvms_cbf_control', name, common + [a for p in controller_params
-                                                        for a in ('-p', p)])
-    graph.start('uvms_sim', 'simulator', ['-p', f'scenario:={scenario_file}',
-                                          '-p', f'duration:={duration}',
-                                          '-p', f'wait_for_nodes:={WAIT_FOR_NODES}'] +
-                [a for p in sim_params for a in ('-p', p)])
+    graph.start(
+        "uvms_bringup",
+        "recorder",
+        [
+            "-p",
+            f"output_dir:={workdir}",
+            "-p",
+            "bag_name:=bag",
+            "-p",
+            f"scenario_name:={scenario}",
+            "-p",
+            f"scenario_file:={scenario_file}",
+        ],
+    )
+    common = ["-p", f"scenario:={scenario_file}", "-p", "use_sim_time:=true"]
+    for name in ("kinematic_cbf", "dynamic_cbf"):
+        graph.start("uvms_cbf_control", name, common + [a for p in controller_params for a in ("-p", p)])
+    graph.start(
+        "uvms_sim",
+        "simulator",
+        [
+            "-p",
+            f"scenario:={scenario_file}",
+            "-p",
+            f"duration:={duration}",
+            "-p",
+            f"wait_for_nodes:={WAIT_FOR_NODES}",
+        ]
+        + [a for p in sim_params for a in ("-p", p)],
+    )
     return graph, bag
 
 
@@ -67,4 +87,4 @@ def series(messages, getter):
 
 
 def log_text(workdir, name):
-    return (pathlib.Path(workdir) / 'logs' / f'{name}.log').read_text()
+    return (pathlib.Path(workdir) / "logs" / f"{name}.log").read_text()

@@ -3,20 +3,22 @@
 <package format="3">
   <name>uvms_bringup</name>
   <version>0.1.0</version>
-  <description>Scenario files, graph runner, MCAP recorder and bag analysis / replay / regression for the UVMS graph.</description>
+  <description>Graph runner, MCAP recorder, headless closed loop, and bag analysis / replay / regression / comparison for the UVMS graph.</description>
   <maintainer email="uvms-dev@example.com">UVMS CBF developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>uvms_msgs</exec_depend>
   <exec_depend>uvms_model</exec_depend>
+  <exec_depend>uvms_scenario</exec_depend>
+  <exec_depend>uvms_ros_common</exec_depend>
   <exec_depend>uvms_cbf_control</exec_depend>
   <exec_depend>uvms_sim</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>nav_msgs</exec_depend>
-  <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>rosbags</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -1,33 +1,32 @@
-from glob import glob
-
 from setuptools import find_packages, setup
 
-package_name = 'uvms_bringup'
+package_name = "uvms_bringup"
 
 setup(
     name=package_name,
-    version='0.1.0',
-    packages=find_packages(exclude=['test']),
-    package_data={package_name: ['data/*.yaml', 'data/*.urdf']},
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
     data_files=[
-        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/scenarios', glob('scenarios/*.yaml')),
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
     ],
-    install_requires=['setuptools'],
+    install_requires=["setuptools"],
     zip_safe=True,
-    maintainer='UVMS CBF developers',
-    maintainer_email='uvms-dev@example.com',
-    description='Scenario files, graph runner, MCAP recorder and bag analysis / replay / regression for the UVMS graph.',
-    license='Apache-2.0',
+    maintainer="UVMS CBF developers",
+    maintainer_email="uvms-dev@example.com",
+    description=(
+        "Graph runner, MCAP recorder, headless closed loop, and bag analysis / replay / "
+        "regression / comparison for the UVMS graph."
+    ),
+    license="Apache-2.0",
     entry_points={
-        'console_scripts': [
-            'recorder = uvms_bringup.recorder_node:main',
-            'run_graph = uvms_bringup.run_graph:main',
-            'analyze = uvms_bringup.analyze:main',
-            'replay = uvms_bringup.replay:main',
-            'regress = uvms_bringup.regress:main',
-            'compare = uvms_bringup.compare:main'
-        ],
+        "console_scripts": [
+            "recorder = uvms_bringup.recorder_node:main",
+            "run_graph = uvms_bringup.run_graph:main",
+            "analyze = uvms_bringup.analyze:main",
+            "replay = uvms_bringup.replay:main",
+            "regress = uvms_bringup.regress:main",
+            "compare = uvms_bringup.compare:main",
+        ]
     },
 )

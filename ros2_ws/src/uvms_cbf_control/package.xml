@@ -8,14 +8,16 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>uvms_model</exec_depend>
   <exec_depend>uvms_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>uvms_model</exec_depend>
+  <exec_depend>uvms_scenario</exec_depend>
+  <exec_depend>uvms_ros_common</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-osqp</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

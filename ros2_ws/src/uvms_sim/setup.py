@@ -1,28 +1,23 @@
-from glob import glob
-
 from setuptools import find_packages, setup
 
-package_name = 'uvms_sim'
+package_name = "uvms_sim"
 
 setup(
     name=package_name,
-    version='0.1.0',
-    packages=find_packages(exclude=['test']),
-    package_data={package_name: ['data/*.yaml', 'data/*.urdf']},
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
     data_files=[
-        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/scenarios', glob('scenarios/*.yaml')),
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
     ],
-    install_requires=['setuptools'],
+    install_requires=["setuptools"],
     zip_safe=True,
-    maintainer='UVMS CBF developers',
-    maintainer_email='uvms-dev@example.com',
-    description='Simulator node: integrates the UVMS plant with contact and sea current, publishes states and a noisy F/T wrench.',
-    license='Apache-2.0',
-    entry_points={
-        'console_scripts': [
-            'simulator = uvms_sim.simulator_node:main'
-        ],
-    },
+    maintainer="UVMS CBF developers",
+    maintainer_email="uvms-dev@example.com",
+    description=(
+        "Simulator node: integrates the true UVMS plant with contact and sea current, publishes "
+        "sim time, states, a noisy F/T wrench and the contact ground truth. Knows no controller."
+    ),
+    license="Apache-2.0",
+    entry_points={"console_scripts": ["simulator = uvms_sim.simulator_node:main"]},
 )

@@ -4,6 +4,7 @@ write_synthetic_bag() builds a rosbag2 MCAP directory with the real message type
 that every report value is known by construction; the expected values below are computed here
 independently (plain Python loops), never by calling the analysis code.
 """
+
 import json
 import math
 import os
@@ -19,16 +20,20 @@ import yaml
 from uvms_bringup import analyze
 from uvms_bringup.bagio import BagError, make_typestore, open_bag
 
-T0_SIM_NS = 100 * 10**9           # sim time of the first sample
+T0_SIM_NS = 100 * 10**9  # sim time of the first sample
 T0_WALL_NS = 1_700_000_000 * 10**9
-DT_NS = 10_000_000                # 100 Hz
+DT_NS = 10_000_000  # 100 Hz
 M_LO = [0.7, 0.1, 0.1, 0.3, 0.2, 0.2]
 M_HI = [0.5, 0.1, 0.1, 0.3, 0.2, 0.2]
 RHO = [0.5] * 10
 
-SCENARIO = {"name": "synthetic", "duration": 2.0,
-            "force": {"f0": 0.45, "f_d": 1.0, "f_min": 0.2, "f_max": 1.8},
-            "bounds": {"M_lo": M_LO, "M_hi": M_HI}, "dynamic": {"rho": RHO}}
+SCENARIO = {
+    "name": "synthetic",
+    "duration": 2.0,
+    "force": {"f0": 0.45, "f_d": 1.0, "f_min": 0.2, "f_max": 1.8},
+    "bounds": {"M_lo": M_LO, "M_hi": M_HI},
+    "dynamic": {"rho": RHO},
+}
 
 
 def _time(ts, ns):
@@ -39,17 +44,28 @@ def _header(ts, ns, frame):
     return ts.types["std_msgs/msg/Header"](stamp=_time(ts, ns), frame_id=frame)
 
 
-def make_series(n=200, gap_after=120, gap_cycles=3, contact_lost_at=None, qp_fail_at=(), slack_at=None,
-                error_peak=(1, -0.09), xi_peak=(7, -0.93), force_min=0.40, force_max=1.40, seed=1):
+def make_series(
+    n=200,
+    gap_after=120,
+    gap_cycles=3,
+    contact_lost_at=None,
+    qp_fail_at=(),
+    slack_at=None,
+    error_peak=(1, -0.09),
+    xi_peak=(7, -0.93),
+    force_min=0.40,
+    force_max=1.40,
+    seed=1,
+):
     """Known arrays of one synthetic run (everything the bag will hold)."""
     rng = np.random.default_rng(seed)
     k = np.arange(n)
     # control cycles: 100 Hz sim-time stamps with a gap of gap_cycles missing cycles after index gap_after
     stamp = T0_SIM_NS + k * DT_NS + np.where(k > gap_after, gap_cycles * DT_NS, 0)
-    wall = T0_WALL_NS + (stamp - T0_SIM_NS) + rng.integers(0, 200_000, n)   # wall jitter < 0.2 ms
-    wall[150] += 7_000_000                                                  # one late recording: 7 ms
+    wall = T0_WALL_NS + (stamp - T0_SIM_NS) + rng.integers(0, 200_000, n)  # wall jitter < 0.2 ms
+    wall[150] += 7_000_000  # one late recording: 7 ms
     wall = np.maximum.accumulate(wall)
-    latency_ns = 2_000_000 + k * 10_000                                     # 2 ms .. 3.99 ms
+    latency_ns = 2_000_000 + k * 10_000  # 2 ms .. 3.99 ms
     f = 1.0 + 0.25 * np.sin(k * 0.05)
     f[40] = force_min
     f[90] = force_max
@@ -67,66 +83,189 @@ def make_series(n=200, gap_after=120, gap_cycles=3, contact_lost_at=None, qp_fai
         slack[slack_at[0], 1] = slack_at[1]
     qp_ok = np.ones(n, bool)
     qp_ok[list(qp_fail_at)] = False
-    solve_time = 1e-6 * (50 + (k % 100))          # 50..149 us
-    return dict(n=n, stamp=stamp, wall=wall, latency_ns=latency_ns, f=f, in_contact=in_contact, e=e,
-                e_lower=np.tile(lo, (n, 1)), e_upper=np.tile(hi, (n, 1)), xi=xi, slack=slack, qp_ok=qp_ok,
-                solve_time=solve_time)
+    solve_time = 1e-6 * (50 + (k % 100))  # 50..149 us
+    return dict(
+        n=n,
+        stamp=stamp,
+        wall=wall,
+        latency_ns=latency_ns,
+        f=f,
+        in_contact=in_contact,
+        e=e,
+        e_lower=np.tile(lo, (n, 1)),
+        e_upper=np.tile(hi, (n, 1)),
+        xi=xi,
+        slack=slack,
+        qp_ok=qp_ok,
+        solve_time=solve_time,
+    )
 
 
 def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), **kw):
     """Write a rosbag2 MCAP dir (metadata.yaml, .mcap, scenario.yaml) from make_series() arrays."""
     from rosbags.rosbag2 import StoragePlugin, Writer
+
     s = s or make_series(**kw)
     ts = make_typestore()
     T = ts.types
     path = Path(path)
     lo, hi = np.array(M_LO), np.array(M_HI)
-    msgs = []   # (log_ns, topic, msg)
+    msgs = []  # (log_ns, topic, msg)
     for i in range(s["n"]):
         st, wl = int(s["stamp"][i]), int(s["wall"][i])
         w_log = wl
         tau_log = wl + int(s["latency_ns"][i])
         msgs.append((wl - 1000, "/clock", T["rosgraph_msgs/msg/Clock"](clock=_time(ts, st))))
-        msgs.append((w_log, "/uvms/wrench", T["geometry_msgs/msg/WrenchStamped"](
-            header=_header(ts, st, "ft_sensor"),
-            wrench=T["geometry_msgs/msg/Wrench"](force=T["geometry_msgs/msg/Vector3"](x=float(s["f"][i]), y=0.0, z=0.0),
-                                                 torque=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0)))))
-        msgs.append((wl + 100, "/uvms/contact_true", T["uvms_msgs/msg/ContactState"](
-            header=_header(ts, st, "world"), f=float(s["f"][i]), chi=0.05, in_contact=bool(s["in_contact"][i]),
-            wrench_world=np.array([s["f"][i], 0, 0, 0, 0, 0], float), tool_position_world=np.zeros(3))))
-        pose = T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=0.1 * i, y=0.0, z=1.0),
-                                           orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0))
-        twist = T["geometry_msgs/msg/Twist"](linear=T["geometry_msgs/msg/Vector3"](x=0.01, y=0.0, z=0.0),
-                                             angular=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0))
-        msgs.append((wl + 200, "/uvms/odom", T["nav_msgs/msg/Odometry"](
-            header=_header(ts, st, "world"), child_frame_id="base_link",
-            pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),
-            twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=np.zeros(36)))))
-        msgs.append((wl + 300, "/uvms/joint_states", T["sensor_msgs/msg/JointState"](
-            header=_header(ts, st, ""), name=[f"joint_{j}" for j in range(1, 5)],
-            position=np.array([0.1, 0.2, 0.3, 0.4]), velocity=np.zeros(4), effort=np.zeros(4))))
+        msgs.append(
+            (
+                w_log,
+                "/uvms/wrench",
+                T["geometry_msgs/msg/WrenchStamped"](
+                    header=_header(ts, st, "ft_sensor"),
+                    wrench=T["geometry_msgs/msg/Wrench"](
+                        force=T["geometry_msgs/msg/Vector3"](x=float(s["f"][i]), y=0.0, z=0.0),
+                        torque=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0),
+                    ),
+                ),
+            )
+        )
+        msgs.append(
+            (
+                wl + 100,
+                "/uvms/contact_true",
+                T["uvms_msgs/msg/ContactState"](
+                    header=_header(ts, st, "world"),
+                    f=float(s["f"][i]),
+                    chi=0.05,
+                    in_contact=bool(s["in_contact"][i]),
+                    wrench_world=np.array([s["f"][i], 0, 0, 0, 0, 0], float),
+                    tool_position_world=np.zeros(3),
+                ),
+            )
+        )
+        pose = T["geometry_msgs/msg/Pose"](
+            position=T["geometry_msgs/msg/Point"](x=0.1 * i, y=0.0, z=1.0),
+            orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
+        )
+        twist = T["geometry_msgs/msg/Twist"](
+            linear=T["geometry_msgs/msg/Vector3"](x=0.01, y=0.0, z=0.0),
+            angular=T["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0),
+        )
+        msgs.append(
+            (
+                wl + 200,
+                "/uvms/odom",
+                T["nav_msgs/msg/Odometry"](
+                    header=_header(ts, st, "world"),
+                    child_frame_id="base_link",
+                    pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),
+                    twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=np.zeros(36)),
+                ),
+            )
+        )
+        msgs.append(
+            (
+                wl + 300,
+                "/uvms/joint_states",
+                T["sensor_msgs/msg/JointState"](
+                    header=_header(ts, st, ""),
+                    name=[f"joint_{j}" for j in range(1, 5)],
+                    position=np.array([0.1, 0.2, 0.3, 0.4]),
+                    velocity=np.zeros(4),
+                    effort=np.zeros(4),
+                ),
+            )
+        )
         e = s["e"][i]
         b = (e + lo) * (hi - e)
-        msgs.append((wl + 500, "/uvms/kinematic_status", T["uvms_msgs/msg/KinematicStatus"](
-            header=_header(ts, st, "world"), odom_stamp=_time(ts, st), joints_stamp=_time(ts, st),
-            wrench_stamp=_time(ts, st), error_names=["f", "y", "z", "o1", "o2", "o3"], e=e.copy(),
-            e_dot=np.zeros(6), e_lower=s["e_lower"][i].copy(), e_upper=s["e_upper"][i].copy(), b=b,
-            b_scaled=b / ((lo + hi) / 2) ** 2, b_k=float(np.min(b)), active=np.zeros(6, bool),
-            f_measured=float(s["f"][i]) + 0.01, f_desired=1.0, chi_hat=0.05, dphi_hat=30.0,
-            task_residual=0.0, inputs_ok=True, message="", compute_time=1e-4, rejected_inputs=0, cycle=i)))
-        msgs.append((tau_log - 100, "/uvms/controller_status", T["uvms_msgs/msg/ControllerStatus"](
-            header=_header(ts, st, "base_link"), e=e.copy(), e_lower=s["e_lower"][i].copy(),
-            e_upper=s["e_upper"][i].copy(), b=b, b_k=float(np.min(b)), b_d=0.1, b_v=0.3, xi=s["xi"][i].copy(),
-            qp_status="solved" if s["qp_ok"][i] else "primal infeasible", qp_ok=bool(s["qp_ok"][i]),
-            constraint_names=["velocity", "energy"], slack=s["slack"][i].copy(), active=np.zeros(2, bool),
-            residual=0.0, iterations=10, solve_time=float(s["solve_time"][i]), compute_time=2e-4, period=0.01,
-            kinematic_cbf_enabled=True, velocity_cbf_enabled=True, energy_cbf_enabled=True, inputs_ok=True,
-            message="", rejected_inputs=0, cycle=i, odom_stamp=_time(ts, st), joints_stamp=_time(ts, st),
-            wrench_stamp=_time(ts, st),
-            reference_stamp=_time(ts, st))))
-        msgs.append((tau_log, "/uvms/tau", T["uvms_msgs/msg/GeneralizedForce"](
-            header=_header(ts, st, "base_link"), dof_names=[f"d{j}" for j in range(10)],
-            tau=np.linspace(0, 1, 10) * i, source_stamp=_time(ts, st))))
+        msgs.append(
+            (
+                wl + 500,
+                "/uvms/kinematic_status",
+                T["uvms_msgs/msg/KinematicStatus"](
+                    header=_header(ts, st, "world"),
+                    odom_stamp=_time(ts, st),
+                    joints_stamp=_time(ts, st),
+                    wrench_stamp=_time(ts, st),
+                    error_names=["f", "y", "z", "o1", "o2", "o3"],
+                    e=e.copy(),
+                    e_dot=np.zeros(6),
+                    e_lower=s["e_lower"][i].copy(),
+                    e_upper=s["e_upper"][i].copy(),
+                    b=b,
+                    b_scaled=b / ((lo + hi) / 2) ** 2,
+                    b_k=float(np.min(b)),
+                    active=np.zeros(6, bool),
+                    f_measured=float(s["f"][i]) + 0.01,
+                    f_desired=1.0,
+                    chi_hat=0.05,
+                    dphi_hat=30.0,
+                    task_residual=0.0,
+                    inputs_ok=True,
+                    message="",
+                    compute_time=1e-4,
+                    rejected_inputs=0,
+                    cycle=i,
+                    status=0,
+                    state_age=0.0,
+                    stale_timeout=0.1,
+                ),
+            )
+        )
+        msgs.append(
+            (
+                tau_log - 100,
+                "/uvms/controller_status",
+                T["uvms_msgs/msg/ControllerStatus"](
+                    header=_header(ts, st, "base_link"),
+                    e=e.copy(),
+                    e_lower=s["e_lower"][i].copy(),
+                    e_upper=s["e_upper"][i].copy(),
+                    b=b,
+                    b_k=float(np.min(b)),
+                    b_d=0.1,
+                    b_v=0.3,
+                    xi=s["xi"][i].copy(),
+                    qp_status="solved" if s["qp_ok"][i] else "primal infeasible",
+                    qp_ok=bool(s["qp_ok"][i]),
+                    constraint_names=["velocity", "energy"],
+                    slack=s["slack"][i].copy(),
+                    active=np.zeros(2, bool),
+                    residual=0.0,
+                    iterations=10,
+                    solve_time=float(s["solve_time"][i]),
+                    compute_time=2e-4,
+                    period=0.01,
+                    kinematic_cbf_enabled=True,
+                    velocity_cbf_enabled=True,
+                    energy_cbf_enabled=True,
+                    inputs_ok=True,
+                    message="",
+                    rejected_inputs=0,
+                    cycle=i,
+                    odom_stamp=_time(ts, st),
+                    joints_stamp=_time(ts, st),
+                    status=0,
+                    state_age=0.0,
+                    stale_timeout=0.1,
+                    reference_age=0.0,
+                    wrench_stamp=_time(ts, st),
+                    reference_stamp=_time(ts, st),
+                ),
+            )
+        )
+        msgs.append(
+            (
+                tau_log,
+                "/uvms/tau",
+                T["uvms_msgs/msg/GeneralizedForce"](
+                    header=_header(ts, st, "base_link"),
+                    dof_names=[f"d{j}" for j in range(10)],
+                    tau=np.linspace(0, 1, 10) * i,
+                    source_stamp=_time(ts, st),
+                ),
+            )
+        )
     msgs.sort(key=lambda m: m[0])
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
         conns = {}
@@ -143,6 +282,7 @@ def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), **kw):
 
 # --------------------------------------------------------------------- independent expectations
 
+
 def pct(values, q):
     """Linear-interpolation percentile (numpy's default definition), written out."""
     v = sorted(values)
@@ -156,7 +296,7 @@ def expected_report(s):
     n = s["n"]
     ratios = []
     for i in range(n):
-        e_f_true = s["f"][i] - 1.0                    # e_f from the ground-truth force, f_d = 1 N
+        e_f_true = s["f"][i] - 1.0  # e_f from the ground-truth force, f_d = 1 N
         ratios.append(e_f_true / M_HI[0] if e_f_true >= 0 else -e_f_true / M_LO[0])
         for j in range(1, 6):
             e = s["e"][i][j]
@@ -171,18 +311,25 @@ def expected_report(s):
     us = [float(x) * 1e6 for x in s["solve_time"]]
     return {
         "duration_s": (st[-1] - st[0]) / 1e9,
-        "force_min_N": min(s["f"]), "force_max_N": max(s["f"]),
+        "force_min_N": min(s["f"]),
+        "force_max_N": max(s["f"]),
         "contact_lost": not all(s["in_contact"]),
-        "max_error_ratio": max(ratios), "min_barrier": min(barriers),
+        "max_error_ratio": max(ratios),
+        "min_barrier": min(barriers),
         "max_xi": max(abs(x) for row in s["xi"] for x in row),
-        "qp_solves": n, "qp_infeasible": sum(1 for ok in s["qp_ok"] if not ok),
+        "qp_solves": n,
+        "qp_infeasible": sum(1 for ok in s["qp_ok"] if not ok),
         "slack_max": max(abs(x) for row in s["slack"] for x in row),
-        "qp_solve_us_p50": pct(us, 50), "qp_solve_us_p99": pct(us, 99),
+        "qp_solve_us_p50": pct(us, 50),
+        "qp_solve_us_p99": pct(us, 99),
         "tau_rate_hz": (n - 1) / ((st[-1] - st[0]) / 1e9),
-        "tau_period_ms_p99": pct(d_sim, 99), "tau_max_gap_ms": max(d_sim),
+        "tau_period_ms_p99": pct(d_sim, 99),
+        "tau_max_gap_ms": max(d_sim),
         "tau_rate_hz_wall": (n - 1) / ((tau_log[-1] - tau_log[0]) / 1e9),
-        "tau_period_ms_p99_wall": pct(d_wall, 99), "tau_max_gap_ms_wall": max(d_wall),
-        "e2e_latency_ms_p50": pct(lat, 50), "e2e_latency_ms_p99": pct(lat, 99),
+        "tau_period_ms_p99_wall": pct(d_wall, 99),
+        "tau_max_gap_ms_wall": max(d_wall),
+        "e2e_latency_ms_p50": pct(lat, 50),
+        "e2e_latency_ms_p99": pct(lat, 99),
     }
 
 
@@ -191,6 +338,7 @@ def dir_listing(p):
 
 
 # ----------------------------------------------------------------------------------------- tests
+
 
 @pytest.fixture
 def good_bag(tmp_path):
@@ -208,9 +356,9 @@ def test_report_values_match_independent_computation(good_bag, capsys):
         assert rep[k] == pytest.approx(v, rel=1e-9, abs=1e-9), k
     # values chosen by construction
     assert rep["force_min_N"] == pytest.approx(0.40) and rep["force_max_N"] == pytest.approx(1.40)
-    assert rep["max_error_ratio"] == pytest.approx(0.9)        # e_y = -0.09 against Mlo_y = 0.1
+    assert rep["max_error_ratio"] == pytest.approx(0.9)  # e_y = -0.09 against Mlo_y = 0.1
     assert rep["max_xi"] == pytest.approx(0.93)
-    assert rep["tau_max_gap_ms"] == pytest.approx(40.0)        # 3 missing cycles at 10 ms
+    assert rep["tau_max_gap_ms"] == pytest.approx(40.0)  # 3 missing cycles at 10 ms
     assert rep["e2e_latency_matched"] == s["n"] and rep["e2e_latency_unmatched"] == 0
     assert rep["scenario"] == "synthetic"
     assert rep["safe"] is True and rep["unsafe_reasons"] == []
@@ -223,16 +371,19 @@ def test_report_values_match_independent_computation(good_bag, capsys):
     assert not [x for x in p.iterdir() if x.name.startswith(".uvms-analysis-")]
 
 
-@pytest.mark.parametrize("kw,reason", [
-    (dict(contact_lost_at=33), "contact_lost"),
-    (dict(force_min=0.15), "force_min_N"),
-    (dict(force_max=1.85), "force_max_N"),
-    (dict(error_peak=(2, 0.1)), "max_error_ratio"),           # e_z == Mhi_z: ratio exactly 1
-    (dict(force_max=1.5), "max_error_ratio"),                 # true e_f == Mhi_f: ratio exactly 1
-    (dict(xi_peak=(3, 1.2)), "max_xi"),
-    (dict(qp_fail_at=(10, 11)), "qp_infeasible"),
-    (dict(slack_at=(5, 1e-6)), "slack_max"),
-])
+@pytest.mark.parametrize(
+    "kw,reason",
+    [
+        (dict(contact_lost_at=33), "contact_lost"),
+        (dict(force_min=0.15), "force_min_N"),
+        (dict(force_max=1.85), "force_max_N"),
+        (dict(error_peak=(2, 0.1)), "max_error_ratio"),  # e_z == Mhi_z: ratio exactly 1
+        (dict(force_max=1.5), "max_error_ratio"),  # true e_f == Mhi_f: ratio exactly 1
+        (dict(xi_peak=(3, 1.2)), "max_xi"),
+        (dict(qp_fail_at=(10, 11)), "qp_infeasible"),
+        (dict(slack_at=(5, 1e-6)), "slack_max"),
+    ],
+)
 def test_each_unsafe_condition_flips_verdict(tmp_path, kw, reason):
     p = tmp_path / "bag"
     s = write_synthetic_bag(p, **kw)
@@ -241,8 +392,16 @@ def test_each_unsafe_condition_flips_verdict(tmp_path, kw, reason):
     assert rep["safe"] is False
     assert any(reason in r for r in rep["unsafe_reasons"]), rep["unsafe_reasons"]
     exp = expected_report(s)
-    for k in ("contact_lost", "force_min_N", "force_max_N", "max_error_ratio", "max_xi", "qp_infeasible",
-              "slack_max", "min_barrier"):
+    for k in (
+        "contact_lost",
+        "force_min_N",
+        "force_max_N",
+        "max_error_ratio",
+        "max_xi",
+        "qp_infeasible",
+        "slack_max",
+        "min_barrier",
+    ):
         assert rep[k] == pytest.approx(exp[k]), k
     if kw.get("error_peak"):
         assert rep["min_barrier"] == pytest.approx(0.0, abs=1e-12)
@@ -255,7 +414,7 @@ def test_missing_scenario_force_limits_is_not_safe(tmp_path):
     assert analyze.main([str(p), "--no-plots", "--quiet"]) == 0
     rep = json.loads((p / "report.json").read_text())
     assert rep["safe"] is False and any("f_min" in r for r in rep["unsafe_reasons"])
-    assert rep["max_error_ratio"] == pytest.approx(0.9)        # bounds from the status messages
+    assert rep["max_error_ratio"] == pytest.approx(0.9)  # bounds from the status messages
     assert any("scenario.yaml" in w for w in rep["warnings"])
 
 
@@ -309,6 +468,7 @@ def test_metadata_missing(good_bag, tmp_path, capsys):
 
 def test_zero_messages(tmp_path, capsys):
     from rosbags.rosbag2 import StoragePlugin, Writer
+
     ts = make_typestore()
     p = tmp_path / "empty"
     with Writer(p, version=9, storage_plugin=StoragePlugin.MCAP) as w:
@@ -319,7 +479,9 @@ def test_zero_messages(tmp_path, capsys):
 def test_missing_topics_all_named(tmp_path, capsys):
     p = tmp_path / "partial"
     write_synthetic_bag(p, skip_topics=("/uvms/tau", "/uvms/wrench", "/uvms/controller_status"))
-    _expect_bag_error(p, capsys, "missing required topic", "/uvms/tau", "/uvms/wrench", "/uvms/controller_status")
+    _expect_bag_error(
+        p, capsys, "missing required topic", "/uvms/tau", "/uvms/wrench", "/uvms/controller_status"
+    )
     with pytest.raises(BagError) as ei:
         open_bag(p, required=analyze.REQUIRED_TOPICS)
     assert "/uvms/contact_true" not in str(ei.value).split("present:")[0]
@@ -333,6 +495,7 @@ def test_failure_during_write_leaves_nothing(good_bag, monkeypatch):
     def boom(out_dir, *a, **k):
         (Path(out_dir) / "fig2_force.png").write_bytes(b"half")
         raise RuntimeError("plot failed")
+
     monkeypatch.setattr(plots, "write_run_figures", boom)
     with pytest.raises(RuntimeError):
         analyze.main([str(p), "--quiet"])
@@ -343,10 +506,18 @@ def test_cli_help_and_usage_errors():
     env = dict(os.environ)
     src = str(Path(__file__).resolve().parents[1])
     env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
-    r = subprocess.run([sys.executable, "-m", "uvms_bringup.analyze", "--help"], capture_output=True, text=True, env=env)
+    r = subprocess.run(
+        [sys.executable, "-m", "uvms_bringup.analyze", "--help"], capture_output=True, text=True, env=env
+    )
     assert r.returncode == 0 and "examples" in r.stdout and "--no-plots" in r.stdout
-    r = subprocess.run([sys.executable, "-m", "uvms_bringup.analyze"], capture_output=True, text=True, env=env)
+    r = subprocess.run(
+        [sys.executable, "-m", "uvms_bringup.analyze"], capture_output=True, text=True, env=env
+    )
     assert r.returncode == 2
-    r = subprocess.run([sys.executable, "-m", "uvms_bringup.analyze", "/nonexistent/bag"], capture_output=True,
-                       text=True, env=env)
+    r = subprocess.run(
+        [sys.executable, "-m", "uvms_bringup.analyze", "/nonexistent/bag"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert r.returncode == 1 and "no such file" in r.stderr and "Traceback" not in r.stderr

@@ -1,4 +1,5 @@
 """compare on two synthetic bags (a safe one and one that leaves the error bound and loses contact)."""
+
 import json
 import os
 import subprocess
@@ -7,8 +8,9 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))   # pytest may use importlib mode
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # pytest may use importlib mode
 from test_analyze import dir_listing, expected_report, write_synthetic_bag
+
 from uvms_bringup import compare
 
 
@@ -25,26 +27,32 @@ def test_compare_table_json_and_plots(two_bags, tmp_path, capsys):
     before_a, before_b = dir_listing(a), dir_listing(b)
     out = tmp_path / "cmp"
     assert compare.main([str(a), str(b), "--out", str(out), "--labels", "CBF on", "CBF off"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["compare.json", "compare_error_ratio.png",
-                                                      "compare_errors.png", "compare_force.png"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "compare.json",
+        "compare_error_ratio.png",
+        "compare_errors.png",
+        "compare_force.png",
+    ]
     doc = json.loads((out / "compare.json").read_text())
     assert doc["labels"] == ["CBF on", "CBF off"]
     ea, eb = expected_report(sa), expected_report(sb)
     for k in ("max_error_ratio", "force_min_N", "tau_max_gap_ms", "e2e_latency_ms_p99"):
         assert doc["a"][k] == pytest.approx(ea[k]) and doc["b"][k] == pytest.approx(eb[k]), k
-    assert eb["max_error_ratio"] == pytest.approx(1.5)       # e_z = 0.15 against Mhi_z = 0.1
+    assert eb["max_error_ratio"] == pytest.approx(1.5)  # e_z = 0.15 against Mhi_z = 0.1
     assert doc["a"]["safe"] is True and doc["b"]["safe"] is False
     text = capsys.readouterr().out
     line = next(ln for ln in text.splitlines() if ln.startswith("max_error_ratio "))
-    assert "0.9" in line and "1.5" in line and "0.6" in line      # A, B and B - A
+    assert "0.9" in line and "1.5" in line and "0.6" in line  # A, B and B - A
     assert "message_counts./uvms/tau" in text
     assert "CBF off: UNSAFE" in text and "CBF on: SAFE" in text
-    assert dir_listing(a) == before_a and dir_listing(b) == before_b   # nothing written into the bags
+    assert dir_listing(a) == before_a and dir_listing(b) == before_b  # nothing written into the bags
 
 
 def test_table_rows_pure():
-    rows = compare.table_rows({"safe": True, "x": 1.0, "message_counts": {"/t": 3}},
-                              {"safe": False, "x": 3.5, "message_counts": {"/t": 5}})
+    rows = compare.table_rows(
+        {"safe": True, "x": 1.0, "message_counts": {"/t": 3}},
+        {"safe": False, "x": 3.5, "message_counts": {"/t": 5}},
+    )
     d = {k: (a, b, dl) for k, a, b, dl in rows}
     assert d["safe"] == (True, False, None)
     assert d["x"] == (1.0, 3.5, 2.5)
@@ -63,8 +71,11 @@ def test_compare_bad_bag_names_which(two_bags, tmp_path, capsys):
 def test_compare_cli_usage():
     env = dict(os.environ)
     env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1]) + os.pathsep + env.get("PYTHONPATH", "")
-    r = subprocess.run([sys.executable, "-m", "uvms_bringup.compare", "--help"], capture_output=True, text=True, env=env)
+    r = subprocess.run(
+        [sys.executable, "-m", "uvms_bringup.compare", "--help"], capture_output=True, text=True, env=env
+    )
     assert r.returncode == 0 and "examples" in r.stdout
-    r = subprocess.run([sys.executable, "-m", "uvms_bringup.compare", "only_one"], capture_output=True, text=True,
-                       env=env)
+    r = subprocess.run(
+        [sys.executable, "-m", "uvms_bringup.compare", "only_one"], capture_output=True, text=True, env=env
+    )
     assert r.returncode == 2

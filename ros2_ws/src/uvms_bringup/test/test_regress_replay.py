@@ -4,6 +4,7 @@ test_analyze*/test_compare*/test_regress* files).
 replay runs as a real process on a private ROS_DOMAIN_ID; an rclpy subscriber in the test receives what it
 publishes and compares with the values written into the synthetic bag.
 """
+
 import os
 import random
 import signal
@@ -12,7 +13,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -36,14 +36,18 @@ def test_due_times_pure():
     d = replay.due_times_s([0, 10**9], rate=1.0, start_s=0.5)
     assert d.tolist() == [-0.5, 0.5]
     assert replay.parse_topics(["/a,/b", "/c"], {}) == ["/a", "/b", "/c"]
-    assert replay.parse_topics(None, {"/clock": 1, "/uvms/wrench": 1, "/uvms/tau": 1}) == ["/clock", "/uvms/wrench"]
+    assert replay.parse_topics(None, {"/clock": 1, "/uvms/wrench": 1, "/uvms/tau": 1}) == [
+        "/clock",
+        "/uvms/wrench",
+    ]
 
 
 def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypatch):
     import rclpy
-    from rosgraph_msgs.msg import Clock
-    from uvms_msgs.msg import ContactState
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    from uvms_msgs.msg import ContactState
 
     p = tmp_path / "bag"
     s = write_synthetic_bag(p)
@@ -52,18 +56,43 @@ def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypat
     rclpy.init()
     node = rclpy.create_node("replay_test_sub")
     got = []
-    node.create_subscription(ContactState, "/uvms/contact_true", lambda m: got.append((time.monotonic(), m.f,
-                             m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)),
-                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    node.create_subscription(
+        ContactState,
+        "/uvms/contact_true",
+        lambda m: got.append((time.monotonic(), m.f, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)),
+        QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE),
+    )
     clocks = []
-    node.create_subscription(Clock, "/clock", lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec),
-                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-    proc = subprocess.Popen([sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "2",
-                             "--topics", "/uvms/contact_true,/clock", "--wait", "15", "--quiet"], env=_env(domain),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    node.create_subscription(
+        Clock,
+        "/clock",
+        lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec),
+        QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE),
+    )
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "uvms_bringup.replay",
+            str(p),
+            "--rate",
+            "2",
+            "--topics",
+            "/uvms/contact_true,/clock",
+            "--wait",
+            "15",
+            "--quiet",
+        ],
+        env=_env(domain),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 40
-        while time.monotonic() < deadline and (proc.poll() is None or len(got) < s["n"] or len(clocks) < s["n"]):
+        while time.monotonic() < deadline and (
+            proc.poll() is None or len(got) < s["n"] or len(clocks) < s["n"]
+        ):
             rclpy.spin_once(node, timeout_sec=0.05)
         out, err = proc.communicate(timeout=10)
     finally:
@@ -86,9 +115,13 @@ def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypat
 def test_replay_sigint_is_clean(tmp_path, sig):
     p = tmp_path / "bag"
     write_synthetic_bag(p)
-    proc = subprocess.Popen([sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "0.05"],
-                            env=_env(random.randint(30, 99)), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "0.05"],
+        env=_env(random.randint(30, 99)),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     time.sleep(2.0)
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=10)
@@ -99,16 +132,27 @@ def test_replay_sigint_is_clean(tmp_path, sig):
 
 def test_replay_errors(tmp_path):
     env = _env(random.randint(30, 99))
-    r = subprocess.run([sys.executable, "-m", "uvms_bringup.replay", str(tmp_path)], capture_output=True, text=True,
-                       env=env)
+    r = subprocess.run(
+        [sys.executable, "-m", "uvms_bringup.replay", str(tmp_path)], capture_output=True, text=True, env=env
+    )
     assert r.returncode == 1 and "not a rosbag2 directory" in r.stderr and "Traceback" not in r.stderr
     p = tmp_path / "bag"
     write_synthetic_bag(p, skip_topics=("/uvms/odom",))
-    r = subprocess.run([sys.executable, "-m", "uvms_bringup.replay", str(p), "--topics", "/uvms/odom", "/nope"],
-                       capture_output=True, text=True, env=env)
+    r = subprocess.run(
+        [sys.executable, "-m", "uvms_bringup.replay", str(p), "--topics", "/uvms/odom", "/nope"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert r.returncode == 1 and "/uvms/odom" in r.stderr and "/nope" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "0"], capture_output=True,
-                       text=True, env=env)
+    r = subprocess.run(
+        [sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "0"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert r.returncode == 2
-    r = subprocess.run([sys.executable, "-m", "uvms_bringup.replay", "--help"], capture_output=True, text=True, env=env)
+    r = subprocess.run(
+        [sys.executable, "-m", "uvms_bringup.replay", "--help"], capture_output=True, text=True, env=env
+    )
     assert r.returncode == 0 and "--rate" in r.stdout and "examples" in r.stdout

@@ -25,6 +25,7 @@ Definitions (all computed from the recording; no control math beyond these):
                     An unknown quantity (no scenario f_min/f_max, NaN values) makes the run NOT safe;
                     unsafe_reasons says why.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,18 +38,33 @@ from pathlib import Path
 
 import numpy as np
 
+from uvms_ros_common import topics
+from uvms_scenario.task import ERROR_NAMES
+
 from .bagio import BagError, open_bag, read_scenario
 
 SLACK_TOL = 1e-9
-REQUIRED_TOPICS = ("/uvms/tau", "/uvms/controller_status", "/uvms/contact_true", "/uvms/wrench")
-OPTIONAL_TOPICS = ("/uvms/kinematic_status", "/uvms/zeta_r", "/uvms/odom", "/uvms/joint_states",
-                   "/uvms/sim_status", "/clock")
-ERROR_NAMES = ("f", "y", "z", "o1", "o2", "o3")
-FIGURES = ("fig2_force.png", "fig3_errors.png", "fig4_velocity_errors.png", "barriers.png",
-           "qp_solve_time_hist.png", "tau_period_hist.png")
+REQUIRED_TOPICS = (topics.TAU, topics.CONTROLLER_STATUS, topics.CONTACT_TRUE, topics.WRENCH)
+OPTIONAL_TOPICS = (
+    topics.KINEMATIC_STATUS,
+    topics.ZETA_R,
+    topics.ODOM,
+    topics.JOINT_STATES,
+    topics.SIM_STATUS,
+    topics.CLOCK,
+)
+FIGURES = (
+    "fig2_force.png",
+    "fig3_errors.png",
+    "fig4_velocity_errors.png",
+    "barriers.png",
+    "qp_solve_time_hist.png",
+    "tau_period_hist.png",
+)
 
 
 # ------------------------------------------------------------------------------------- scenario
+
 
 def scenario_get(sc: dict, *keys, default=None):
     """First present value among dotted keys (schema not final: several spellings accepted)."""
@@ -68,6 +84,7 @@ def scenario_get(sc: dict, *keys, default=None):
 
 def scenario_params(sc: dict) -> dict:
     """Scenario parameters the analysis uses, each None when absent or malformed."""
+
     def num(v):
         try:
             return float(v)
@@ -97,6 +114,7 @@ def scenario_params(sc: dict) -> dict:
 
 
 # ------------------------------------------------------------------------- pure computations
+
 
 def percentile(x, q):
     x = np.asarray(x, dtype=float)
@@ -186,7 +204,11 @@ def safety_verdict(rep: dict) -> tuple[bool, list]:
         elif not ok(v):
             reasons.append(text.format(v=v))
 
-    need("contact_lost", lambda v: not v, "contact_lost: in_contact false in " + str(rep.get("contact_lost_samples")) + " sample(s)")
+    need(
+        "contact_lost",
+        lambda v: not v,
+        "contact_lost: in_contact false in " + str(rep.get("contact_lost_samples")) + " sample(s)",
+    )
     fmin, fmax = rep.get("f_min_N"), rep.get("f_max_N")
     if fmin is None or fmax is None:
         reasons.append("force limits f_min/f_max unknown (scenario.yaml lacks force.f_min/f_max)")
@@ -234,12 +256,13 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
         ratios.append(error_ratio(src["e"], lo, hi))
         barriers.append(src["b"])
     r = np.vstack(ratios)
-    rep["max_error_ratio_measured"] = float(np.max(r))     # the controller's view (noisy e_f)
+    rep["max_error_ratio_measured"] = float(np.max(r))  # the controller's view (noisy e_f)
     # Safety is judged on the plant: e_f from the ground-truth force (the statuses' e_f carries the
     # F/T noise), e_y .. e_o3 from the statuses (computed from the noise-free state).
     if params.get("f_d") is not None:
-        lo_f, hi_f = effective_bounds(cs["e_lower"][:1], cs["e_upper"][:1], params.get("M_lo"),
-                                      params.get("M_hi"))
+        lo_f, hi_f = effective_bounds(
+            cs["e_lower"][:1], cs["e_upper"][:1], params.get("M_lo"), params.get("M_hi")
+        )
         r_f_true = error_ratio(f - params["f_d"], lo_f[0, 0], hi_f[0, 0])
         r = np.hstack([np.full((r.shape[0], 1), float(np.max(r_f_true))), r[:, 1:]])
     else:
@@ -255,8 +278,11 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
     rep["qp_infeasible"] = int(np.count_nonzero(~cs["qp_ok"]))
     sl = cs["slack"]
     rep["slack_max"] = float(np.nanmax(np.abs(sl))) if sl.size and np.any(np.isfinite(sl)) else 0.0
-    rep["slack_cycles"] = (int(np.count_nonzero(np.any(np.nan_to_num(np.abs(sl)) > SLACK_TOL, axis=1)))
-                           if sl.ndim == 2 and sl.size else 0)
+    rep["slack_cycles"] = (
+        int(np.count_nonzero(np.any(np.nan_to_num(np.abs(sl)) > SLACK_TOL, axis=1)))
+        if sl.ndim == 2 and sl.size
+        else 0
+    )
     rep["residual_max"] = float(np.nanmax(cs["residual"])) if len(cs["residual"]) else None
     rep["controller_inputs_bad"] = int(np.count_nonzero(~cs["inputs_ok"]))
     solve_us = cs["solve_time"] * 1e6
@@ -294,35 +320,68 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
 
 # -------------------------------------------------------------------------------------- I/O
 
+
 def extract(bag) -> dict:
     """Read the bag into plain numpy arrays (dict of dicts) used by compute_report and the plots."""
-    data = bag.read(REQUIRED_TOPICS + ("/uvms/kinematic_status",))
-    c, cs = data["/uvms/contact_true"], data["/uvms/controller_status"]
-    tau, w = data["/uvms/tau"], data["/uvms/wrench"]
+    data = bag.read(REQUIRED_TOPICS + (topics.KINEMATIC_STATUS,))
+    c, cs = data[topics.CONTACT_TRUE], data[topics.CONTROLLER_STATUS]
+    tau, w = data[topics.TAU], data[topics.WRENCH]
     out = {
-        "contact": {"stamp_ns": c.stamp_ns, "log_ns": c.log_ns, "f": c.field("f"),
-                    "in_contact": c.field("in_contact", bool)},
-        "cs": {"stamp_ns": cs.stamp_ns, "log_ns": cs.log_ns, "e": cs.field("e"),
-               "e_lower": cs.field("e_lower"), "e_upper": cs.field("e_upper"), "b": cs.field("b"),
-               "b_k": cs.field("b_k"), "b_d": cs.field("b_d"), "b_v": cs.field("b_v"),
-               "xi": cs.field("xi"), "qp_ok": cs.field("qp_ok", bool), "slack": cs.field("slack"),
-               "residual": cs.field("residual"), "solve_time": cs.field("solve_time"),
-               "inputs_ok": cs.field("inputs_ok", bool)},
-        "tau": {"stamp_ns": tau.stamp_ns, "log_ns": tau.log_ns,
-                "source_ns": np.asarray([m.source_stamp.sec * 1_000_000_000 + m.source_stamp.nanosec
-                                         for m in tau.msgs], dtype=np.int64),
-                "tau": tau.field("tau")},
-        "wrench": {"stamp_ns": w.stamp_ns, "log_ns": w.log_ns,
-                   "force": np.column_stack([w.field("wrench.force.x"), w.field("wrench.force.y"),
-                                             w.field("wrench.force.z")])},
+        "contact": {
+            "stamp_ns": c.stamp_ns,
+            "log_ns": c.log_ns,
+            "f": c.field("f"),
+            "in_contact": c.field("in_contact", bool),
+        },
+        "cs": {
+            "stamp_ns": cs.stamp_ns,
+            "log_ns": cs.log_ns,
+            "e": cs.field("e"),
+            "e_lower": cs.field("e_lower"),
+            "e_upper": cs.field("e_upper"),
+            "b": cs.field("b"),
+            "b_k": cs.field("b_k"),
+            "b_d": cs.field("b_d"),
+            "b_v": cs.field("b_v"),
+            "xi": cs.field("xi"),
+            "qp_ok": cs.field("qp_ok", bool),
+            "slack": cs.field("slack"),
+            "residual": cs.field("residual"),
+            "solve_time": cs.field("solve_time"),
+            "inputs_ok": cs.field("inputs_ok", bool),
+        },
+        "tau": {
+            "stamp_ns": tau.stamp_ns,
+            "log_ns": tau.log_ns,
+            "source_ns": np.asarray(
+                [m.source_stamp.sec * 1_000_000_000 + m.source_stamp.nanosec for m in tau.msgs],
+                dtype=np.int64,
+            ),
+            "tau": tau.field("tau"),
+        },
+        "wrench": {
+            "stamp_ns": w.stamp_ns,
+            "log_ns": w.log_ns,
+            "force": np.column_stack(
+                [w.field("wrench.force.x"), w.field("wrench.force.y"), w.field("wrench.force.z")]
+            ),
+        },
         "ks": None,
     }
-    ks = data.get("/uvms/kinematic_status")
+    ks = data.get(topics.KINEMATIC_STATUS)
     if ks is not None and len(ks):
-        out["ks"] = {"stamp_ns": ks.stamp_ns, "log_ns": ks.log_ns, "e": ks.field("e"),
-                     "e_lower": ks.field("e_lower"), "e_upper": ks.field("e_upper"), "b": ks.field("b"),
-                     "b_scaled": ks.field("b_scaled"), "b_k": ks.field("b_k"),
-                     "f_measured": ks.field("f_measured"), "f_desired": ks.field("f_desired")}
+        out["ks"] = {
+            "stamp_ns": ks.stamp_ns,
+            "log_ns": ks.log_ns,
+            "e": ks.field("e"),
+            "e_lower": ks.field("e_lower"),
+            "e_upper": ks.field("e_upper"),
+            "b": ks.field("b"),
+            "b_scaled": ks.field("b_scaled"),
+            "b_k": ks.field("b_k"),
+            "f_measured": ks.field("f_measured"),
+            "f_desired": ks.field("f_desired"),
+        }
     return out
 
 
@@ -332,9 +391,13 @@ def load_run(bag_path):
     with open_bag(bag_path, required=REQUIRED_TOPICS) as bag:
         arrays = extract(bag)
         sc, warn = read_scenario(bag_path)
-        meta = {"bag_name": bag_path.resolve().name, "bag_path": str(bag_path.resolve()),
-                "duration_wall_s": bag.duration_wall_s, "message_counts": dict(bag.topic_counts),
-                "warnings": [warn] if warn else []}
+        meta = {
+            "bag_name": bag_path.resolve().name,
+            "bag_path": str(bag_path.resolve()),
+            "duration_wall_s": bag.duration_wall_s,
+            "message_counts": dict(bag.topic_counts),
+            "warnings": [warn] if warn else [],
+        }
     params = scenario_params(sc)
     report = compute_report(arrays, params, meta)
     return arrays, params, report
@@ -370,12 +433,24 @@ def write_report_json(path: Path, report: dict) -> None:
 
 
 SUMMARY_ROWS = (
-    ("duration_s", "s", None), ("force_min_N", "N", "f_min"), ("force_max_N", "N", "f_max"),
-    ("contact_lost", "", "== false"), ("max_error_ratio", "", "< 1"), ("max_xi", "", "< 1"),
-    ("min_barrier", "", ">= 0"), ("slack_max", "", f"<= {SLACK_TOL:g}"), ("qp_solves", "", None),
-    ("qp_infeasible", "", "== 0"), ("qp_solve_us_p50", "us", None), ("qp_solve_us_p99", "us", None),
-    ("tau_rate_hz", "Hz", None), ("tau_period_ms_p99", "ms", None), ("tau_max_gap_ms", "ms", None),
-    ("tau_max_gap_ms_wall", "ms", None), ("e2e_latency_ms_p50", "ms", None), ("e2e_latency_ms_p99", "ms", None),
+    ("duration_s", "s", None),
+    ("force_min_N", "N", "f_min"),
+    ("force_max_N", "N", "f_max"),
+    ("contact_lost", "", "== false"),
+    ("max_error_ratio", "", "< 1"),
+    ("max_xi", "", "< 1"),
+    ("min_barrier", "", ">= 0"),
+    ("slack_max", "", f"<= {SLACK_TOL:g}"),
+    ("qp_solves", "", None),
+    ("qp_infeasible", "", "== 0"),
+    ("qp_solve_us_p50", "us", None),
+    ("qp_solve_us_p99", "us", None),
+    ("tau_rate_hz", "Hz", None),
+    ("tau_period_ms_p99", "ms", None),
+    ("tau_max_gap_ms", "ms", None),
+    ("tau_max_gap_ms_wall", "ms", None),
+    ("e2e_latency_ms_p50", "ms", None),
+    ("e2e_latency_ms_p99", "ms", None),
 )
 
 
@@ -415,14 +490,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="analyze",
         description="Analyse one recorded UVMS run (rosbag2 MCAP directory): writes report.json "
-                    "(force range, contact, error/bound ratios, xi, barriers, QP status and timing, tau "
-                    "rate and gaps, end-to-end latency, SAFE verdict) and PNG figures (paper Figs 2-4, "
-                    "barriers, QP solve time and tau period histograms), and prints a summary table.",
+        "(force range, contact, error/bound ratios, xi, barriers, QP status and timing, tau "
+        "rate and gaps, end-to-end latency, SAFE verdict) and PNG figures (paper Figs 2-4, "
+        "barriers, QP solve time and tau period histograms), and prints a summary table.",
         epilog="examples:\n  analyze bags/20250101-120000_paper\n"
-               "  analyze bags/run --out /tmp/run_report --no-plots\n  analyze bags/run --quiet && echo safe\n"
-               "exit codes: 0 analysed (SAFE or UNSAFE; 3 for UNSAFE with --fail-unsafe), "
-               "1 unreadable bag (BagError), 2 bad usage",
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+        "  analyze bags/run --out /tmp/run_report --no-plots\n  analyze bags/run --quiet && echo safe\n"
+        "exit codes: 0 analysed (SAFE or UNSAFE; 3 for UNSAFE with --fail-unsafe), "
+        "1 unreadable bag (BagError), 2 bad usage",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("bag", metavar="BAG", help="rosbag2 directory (metadata.yaml + .mcap + scenario.yaml)")
     p.add_argument("--out", metavar="DIR", default=None, help="output directory (default: the bag directory)")
     p.add_argument("--no-plots", action="store_true", help="write report.json only")
@@ -441,6 +517,7 @@ def main(argv=None) -> int:
             write_report_json(tmp / "report.json", report)
             if not args.no_plots:
                 from . import plots
+
                 plots.write_run_figures(tmp, arrays, params, report)
 
         atomic_write(out_dir, writer)

@@ -18,16 +18,18 @@ bag does not describe, from the uvms_msgs .msg files (ament index share dir, els
 Errors: everything that makes a bag unusable raises BagError with a message naming the path and what
 is wrong (not a directory, no metadata.yaml, truncated/corrupt MCAP, zero messages, missing topics).
 """
+
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Sequence
 
 import numpy as np
 
-from .topics import PLANT_TOPICS, PROJECT_TOPICS as TOPIC_TYPES  # noqa: F401  (one topic table)
+from uvms_ros_common.topics import PLANT_TOPICS  # noqa: F401  (one topic table)
+from uvms_ros_common.topics import PROJECT_TOPICS as TOPIC_TYPES
 
 
 class BagError(Exception):
@@ -36,11 +38,13 @@ class BagError(Exception):
 
 # --------------------------------------------------------------------------------------------- types
 
+
 def uvms_msg_dir() -> Path:
     """Directory holding uvms_msgs/msg/*.msg: ament index share dir, else the source tree."""
     candidates = []
     try:
         from ament_index_python.packages import get_package_share_directory
+
         candidates.append(Path(get_package_share_directory("uvms_msgs")) / "msg")
     except Exception:  # package not found / ament_index not importable
         pass
@@ -52,13 +56,16 @@ def uvms_msg_dir() -> Path:
     for c in candidates:
         if c.is_dir() and any(c.glob("*.msg")):
             return c
-    raise BagError("cannot find the uvms_msgs message definitions (*.msg); looked in: "
-                   + ", ".join(str(c) for c in candidates))
+    raise BagError(
+        "cannot find the uvms_msgs message definitions (*.msg); looked in: "
+        + ", ".join(str(c) for c in candidates)
+    )
 
 
 def uvms_types_from_files(msg_dir: Path | None = None) -> dict:
     """rosbags Typesdict of every uvms_msgs/msg/*.msg."""
     from rosbags.typesys import get_types_from_msg
+
     msg_dir = msg_dir or uvms_msg_dir()
     types: dict = {}
     for f in sorted(Path(msg_dir).glob("*.msg")):
@@ -69,6 +76,7 @@ def uvms_types_from_files(msg_dir: Path | None = None) -> dict:
 def make_typestore(extra: dict | None = None):
     """ROS 2 Jazzy typestore with the uvms_msgs types registered (extra overrides the .msg files)."""
     from rosbags.typesys import Stores, get_typestore
+
     ts = get_typestore(Stores.ROS2_JAZZY)
     types = {}
     try:
@@ -83,13 +91,15 @@ def make_typestore(extra: dict | None = None):
 
 # ---------------------------------------------------------------------------------------- reading
 
+
 @dataclass
 class TopicData:
     """Messages of one topic in log-time order, with both time bases."""
+
     topic: str
     msgtype: str
-    log_ns: np.ndarray            # int64, bag log time (recorder receive time, wall clock)
-    stamp_ns: np.ndarray          # int64, header.stamp (or clock.clock for /clock)
+    log_ns: np.ndarray  # int64, bag log time (recorder receive time, wall clock)
+    stamp_ns: np.ndarray  # int64, header.stamp (or clock.clock for /clock)
     msgs: list = field(repr=False)
 
     def __len__(self) -> int:
@@ -118,7 +128,7 @@ class TopicData:
                 return np.vstack(rows) if width else np.zeros((len(rows), 0), dtype=dtype)
             out = np.full((len(rows), width), np.nan, dtype=np.float64)
             for i, r in enumerate(rows):
-                out[i, :r.size] = r
+                out[i, : r.size] = r
             return out
         return np.asarray(vals, dtype=dtype)
 
@@ -150,13 +160,14 @@ def _stamp_of(msg, log_ns: int) -> int:
 class Bag:
     """An opened, validated rosbag2 directory. Use open_bag()."""
 
-    def __init__(self, path: Path, reader, typestore, topic_counts: dict, topic_types: dict,
-                 start_ns: int, end_ns: int):
+    def __init__(
+        self, path: Path, reader, typestore, topic_counts: dict, topic_types: dict, start_ns: int, end_ns: int
+    ):
         self.path = path
         self._reader = reader
         self.typestore = typestore
-        self.topic_counts = topic_counts      # {topic: message count} (from the bag index)
-        self.topic_types = topic_types        # {topic: msgtype}
+        self.topic_counts = topic_counts  # {topic: message count} (from the bag index)
+        self.topic_types = topic_types  # {topic: msgtype}
         self.start_ns = start_ns
         self.end_ns = end_ns
 
@@ -186,14 +197,21 @@ class Bag:
         except BagError:
             raise
         except Exception as exc:  # corrupt chunk, CDR mismatch, truncated data
-            raise BagError(f"{self.path}: cannot read messages ({type(exc).__name__}: {exc}); "
-                           "the recording is corrupt or cut short") from exc
+            raise BagError(
+                f"{self.path}: cannot read messages ({type(exc).__name__}: {exc}); "
+                "the recording is corrupt or cut short"
+            ) from exc
         out = {}
         for t, (lg, st, ms) in buf.items():
             lg_a = np.asarray(lg, dtype=np.int64)
             order = np.argsort(lg_a, kind="stable")
-            out[t] = TopicData(t, self.topic_types[t], lg_a[order], np.asarray(st, dtype=np.int64)[order],
-                               [ms[i] for i in order])
+            out[t] = TopicData(
+                t,
+                self.topic_types[t],
+                lg_a[order],
+                np.asarray(st, dtype=np.int64)[order],
+                [ms[i] for i in order],
+            )
         return out
 
     def iter_raw(self, topics: Sequence[str]):
@@ -203,8 +221,10 @@ class Bag:
             for conn, log_ns, raw in self._reader.messages(connections=conns):
                 yield conn.topic, conn.msgtype, int(log_ns), bytes(raw)
         except Exception as exc:
-            raise BagError(f"{self.path}: cannot read messages ({type(exc).__name__}: {exc}); "
-                           "the recording is corrupt or cut short") from exc
+            raise BagError(
+                f"{self.path}: cannot read messages ({type(exc).__name__}: {exc}); "
+                "the recording is corrupt or cut short"
+            ) from exc
 
     def close(self) -> None:
         try:
@@ -229,15 +249,18 @@ def _check_directory(path: Path) -> None:
     mcaps = sorted(p.name for p in path.glob("*.mcap"))
     if not meta.is_file():
         if mcaps:
-            raise BagError(f"{path}: metadata.yaml is missing (found {', '.join(mcaps)}): the bag was cut short "
-                           "or the recorder did not finish; rosbag2 writes metadata.yaml when recording stops "
-                           "(`ros2 bag reindex` can rebuild it)")
+            raise BagError(
+                f"{path}: metadata.yaml is missing (found {', '.join(mcaps)}): the bag was cut short "
+                "or the recorder did not finish; rosbag2 writes metadata.yaml when recording stops "
+                "(`ros2 bag reindex` can rebuild it)"
+            )
         raise BagError(f"{path}: not a rosbag2 directory (no metadata.yaml and no .mcap file)")
 
 
 def _bag_msgdef_types(reader) -> dict:
     """uvms_msgs types from the message definitions embedded in the bag (may be empty)."""
     from rosbags.typesys import get_types_from_msg
+
     types: dict = {}
     for c in reader.connections:
         if not c.msgtype.startswith("uvms_msgs/"):
@@ -263,6 +286,7 @@ def open_bag(path, required: Sequence[str] = ()) -> Bag:
     required: topics that must be present with at least one message; all missing ones are named.
     """
     from rosbags.rosbag2 import Reader
+
     path = Path(path)
     _check_directory(path)
     reader = Reader(path)
@@ -271,22 +295,35 @@ def open_bag(path, required: Sequence[str] = ()) -> Bag:
     except Exception as exc:
         msg = str(exc)
         low = msg.lower()
-        if "magic" in low or "footer" in low or "summary" in low or "truncat" in low or "unexpected end" in low:
-            raise BagError(f"{path}: the MCAP file is truncated or corrupt ({msg}): no valid footer/summary, "
-                           "the recording was cut short") from exc
+        if (
+            "magic" in low
+            or "footer" in low
+            or "summary" in low
+            or "truncat" in low
+            or "unexpected end" in low
+        ):
+            raise BagError(
+                f"{path}: the MCAP file is truncated or corrupt ({msg}): no valid footer/summary, "
+                "the recording was cut short"
+            ) from exc
         raise BagError(f"{path}: cannot open the bag ({type(exc).__name__}: {msg})") from exc
     try:
         counts = {t: int(info.msgcount) for t, info in reader.topics.items()}
         types = {t: info.msgtype for t, info in reader.topics.items()}
         total = sum(counts.values())
         if total == 0 or reader.message_count == 0:
-            raise BagError(f"{path}: the bag holds zero messages (recording cut short or nothing was published)")
+            raise BagError(
+                f"{path}: the bag holds zero messages (recording cut short or nothing was published)"
+            )
         missing = [t for t in required if counts.get(t, 0) == 0]
         if missing:
             present = ", ".join(f"{t} ({n})" for t, n in sorted(counts.items())) or "none"
             raise BagError(f"{path}: missing required topic(s): {', '.join(missing)}; present: {present}")
-        wrong = [f"{t} is {types[t]}, expected {TOPIC_TYPES[t]}" for t in required
-                 if t in TOPIC_TYPES and types.get(t) != TOPIC_TYPES[t]]
+        wrong = [
+            f"{t} is {types[t]}, expected {TOPIC_TYPES[t]}"
+            for t in required
+            if t in TOPIC_TYPES and types.get(t) != TOPIC_TYPES[t]
+        ]
         if wrong:
             raise BagError(f"{path}: wrong message type: " + "; ".join(wrong))
         typestore = make_typestore(_bag_msgdef_types(reader))
@@ -306,6 +343,7 @@ def read_scenario(bag_dir) -> tuple[dict, str | None]:
         return {}, f"{p} not found: scenario parameters unknown, bounds taken from the status messages only"
     try:
         import yaml
+
         d = yaml.safe_load(p.read_text())
     except Exception as exc:
         return {}, f"{p}: cannot parse ({exc})"

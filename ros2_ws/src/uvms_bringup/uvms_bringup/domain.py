@@ -4,24 +4,26 @@ A domain is held by an flock on /tmp/uvms_ros_domains/domain_<id>.lock for as lo
 handle is open, so concurrent graph runs and test sessions never share a domain. Discovery is
 additionally restricted to localhost by ``isolated_env``.
 """
+
 import contextlib
 import fcntl
 import os
 import pathlib
 import random
 
-LOCK_DIR = pathlib.Path(os.environ.get('UVMS_DOMAIN_LOCK_DIR', '/tmp/uvms_ros_domains'))
-DOMAIN_RANGE = range(1, 101)   # safe for Fast DDS port mapping
+LOCK_DIR = pathlib.Path(os.environ.get("UVMS_DOMAIN_LOCK_DIR", "/tmp/uvms_ros_domains"))
+DOMAIN_RANGE = range(1, 101)  # safe for Fast DDS port mapping
 
 
 @contextlib.contextmanager
 def exclusive_domain(preferred=None):
     """Yield a ROS_DOMAIN_ID (int) nobody else on this machine holds through this module."""
     LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    candidates = [preferred] if preferred is not None else random.sample(list(DOMAIN_RANGE),
-                                                                         len(DOMAIN_RANGE))
+    candidates = (
+        [preferred] if preferred is not None else random.sample(list(DOMAIN_RANGE), len(DOMAIN_RANGE))
+    )
     for domain in candidates:
-        handle = open(LOCK_DIR / f'domain_{domain}.lock', 'w')
+        handle = open(LOCK_DIR / f"domain_{domain}.lock", "w")
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -33,14 +35,14 @@ def exclusive_domain(preferred=None):
             fcntl.flock(handle, fcntl.LOCK_UN)
             handle.close()
         return
-    raise RuntimeError(f'no free ROS_DOMAIN_ID among {candidates[:5]}... (all held by other runs)')
+    raise RuntimeError(f"no free ROS_DOMAIN_ID among {candidates[:5]}... (all held by other runs)")
 
 
 def isolated_env(domain, base=None):
     """Environment for child processes: the domain, localhost-only discovery, unbuffered output."""
     env = dict(os.environ if base is None else base)
-    env['ROS_DOMAIN_ID'] = str(domain)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.pop('ROS_LOCALHOST_ONLY', None)
-    env['PYTHONUNBUFFERED'] = '1'
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    env["PYTHONUNBUFFERED"] = "1"
     return env

@@ -4,6 +4,7 @@ Time axes are sim time (header stamps) in seconds from the first stamp of the ru
 Paper figures: Fig. 2 force vs desired with bounds, Fig. 3 first-level errors e with bounds,
 Fig. 4 second-level velocity errors zeta - zeta_r (= rho * xi) with +-rho.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -14,10 +15,21 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from uvms_ros_common import topics  # noqa: E402
+
 ERROR_LABELS = (("e_f", "N"), ("e_y", "m"), ("e_z", "m"), ("e_o1", "-"), ("e_o2", "-"), ("e_o3", "-"))
-DOF_LABELS = (("surge u", "m/s"), ("sway v", "m/s"), ("heave w", "m/s"), ("roll rate p", "rad/s"),
-              ("pitch rate q", "rad/s"), ("yaw rate r", "rad/s"), ("joint 1", "rad/s"), ("joint 2", "rad/s"),
-              ("joint 3", "rad/s"), ("joint 4", "rad/s"))
+DOF_LABELS = (
+    ("surge u", "m/s"),
+    ("sway v", "m/s"),
+    ("heave w", "m/s"),
+    ("roll rate p", "rad/s"),
+    ("pitch rate q", "rad/s"),
+    ("yaw rate r", "rad/s"),
+    ("joint 1", "rad/s"),
+    ("joint 2", "rad/s"),
+    ("joint 3", "rad/s"),
+    ("joint 4", "rad/s"),
+)
 
 
 def t0_ns(arrays) -> int:
@@ -38,17 +50,29 @@ def _save(fig, path: Path) -> None:
 def _status_source(arrays):
     """Kinematic status (e, bounds at the kinematic rate) if recorded, else controller status."""
     ks = arrays.get("ks")
-    return (ks, "/uvms/kinematic_status") if ks is not None and len(ks["e"]) else (arrays["cs"], "/uvms/controller_status")
+    return (
+        (ks, topics.KINEMATIC_STATUS)
+        if ks is not None and len(ks["e"])
+        else (arrays["cs"], topics.CONTROLLER_STATUS)
+    )
 
 
 def fig_force(ax, arrays, params, label_prefix="", color=None, bounds=True):
     t0 = t0_ns(arrays)
     c = arrays["contact"]
-    ax.plot(rel_s(c["stamp_ns"], t0), c["f"], color=color, lw=1.2, label=f"{label_prefix}f true (contact_true)")
+    ax.plot(
+        rel_s(c["stamp_ns"], t0), c["f"], color=color, lw=1.2, label=f"{label_prefix}f true (contact_true)"
+    )
     ks = arrays.get("ks")
     if ks is not None and len(ks["f_measured"]):
-        ax.plot(rel_s(ks["stamp_ns"], t0), ks["f_measured"], color=color, lw=0.6, alpha=0.45,
-                label=f"{label_prefix}f measured (kinematic_status)")
+        ax.plot(
+            rel_s(ks["stamp_ns"], t0),
+            ks["f_measured"],
+            color=color,
+            lw=0.6,
+            alpha=0.45,
+            label=f"{label_prefix}f measured (kinematic_status)",
+        )
     if not bounds:
         return
     src, _ = _status_source(arrays)
@@ -87,8 +111,8 @@ def plot_errors(path, arrays, params, title):
     for i, ax in enumerate(axes.ravel()):
         lab, unit = ERROR_LABELS[i]
         ax.plot(t, src["e"][:, i], lw=1.0, label=lab)
-        ax.plot(t, -src["e_lower"][:, i], "r:", lw=1.0, label=f"-Mlo")
-        ax.plot(t, src["e_upper"][:, i], "r-.", lw=1.0, label=f"+Mhi")
+        ax.plot(t, -src["e_lower"][:, i], "r:", lw=1.0, label="-Mlo")
+        ax.plot(t, src["e_upper"][:, i], "r-.", lw=1.0, label="+Mhi")
         ax.axhline(0.0, color="k", lw=0.4)
         ax.set_ylabel(f"{lab} ({unit})")
         ax.grid(True, alpha=0.3)
@@ -128,7 +152,11 @@ def plot_velocity_errors(path, arrays, params, title):
             ax.legend(fontsize=7, loc="upper right")
     for ax in axes[-1]:
         ax.set_xlabel("time t (s, sim)")
-    what = "zeta - zeta_r with +-rho" if scaled else "xi = rho^-1 (zeta - zeta_r) with +-1 (no rho in scenario.yaml)"
+    what = (
+        "zeta - zeta_r with +-rho"
+        if scaled
+        else "xi = rho^-1 (zeta - zeta_r) with +-1 (no rho in scenario.yaml)"
+    )
     fig.suptitle(f"Second-level velocity errors {what} (Fig. 4) - {title}")
     _save(fig, path)
 
@@ -193,7 +221,7 @@ def plot_tau_period_hist(path, arrays, report, title):
     ax.set_xlabel("period between consecutive /uvms/tau (ms)")
     ax.set_ylabel("count")
     ax.set_yscale("log")
-    ax.set_title(f"/uvms/tau period - {title}")
+    ax.set_title(f"{topics.TAU} period - {title}")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     _save(fig, path)
@@ -203,9 +231,14 @@ def write_run_figures(out_dir, arrays, params, report) -> list:
     """Write the six figures of one run into out_dir; returns their paths."""
     out_dir = Path(out_dir)
     title = str(report.get("scenario"))
-    jobs = (("fig2_force.png", plot_force, params), ("fig3_errors.png", plot_errors, params),
-            ("fig4_velocity_errors.png", plot_velocity_errors, params), ("barriers.png", plot_barriers, params),
-            ("qp_solve_time_hist.png", plot_qp_hist, report), ("tau_period_hist.png", plot_tau_period_hist, report))
+    jobs = (
+        ("fig2_force.png", plot_force, params),
+        ("fig3_errors.png", plot_errors, params),
+        ("fig4_velocity_errors.png", plot_velocity_errors, params),
+        ("barriers.png", plot_barriers, params),
+        ("qp_solve_time_hist.png", plot_qp_hist, report),
+        ("tau_period_hist.png", plot_tau_period_hist, report),
+    )
     paths = []
     for name, fn, extra in jobs:
         fn(out_dir / name, arrays, extra, title)
@@ -223,8 +256,11 @@ def write_compare_figures(out_dir, runs) -> list:
     p0 = runs[0][2]
     ax.set_xlabel("time t (s, sim)")
     ax.set_ylabel("normal force f (N)")
-    ax.set_title("Contact force, " + " vs ".join(r[0] for r in runs) + f" (bounds of {runs[0][0]})"
-                 if p0 is not None else "Contact force")
+    ax.set_title(
+        "Contact force, " + " vs ".join(r[0] for r in runs) + f" (bounds of {runs[0][0]})"
+        if p0 is not None
+        else "Contact force"
+    )
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
     _save(fig, out_dir / "compare_force.png")
@@ -254,6 +290,7 @@ def write_compare_figures(out_dir, runs) -> list:
     for k, (label, arrays, params) in enumerate(runs):
         src, _ = _status_source(arrays)
         from .analyze import effective_bounds, error_ratio
+
         lo, hi = effective_bounds(src["e_lower"], src["e_upper"], params.get("M_lo"), params.get("M_hi"))
         r = np.max(error_ratio(src["e"], lo, hi), axis=1)
         ax.plot(rel_s(src["stamp_ns"], t0_ns(arrays)), r, color=f"C{k}", lw=1.0, label=label)

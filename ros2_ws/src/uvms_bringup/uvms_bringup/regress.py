@@ -2,43 +2,65 @@
 
 Each layer is re-run on exactly the inputs it used, in recorded order (the core has state: force
 filter, zeta_r_dot filter, velocity-error integral, warm-started QP), with one ControllerCore built as
-the nodes build it (uvms_cbf_control.closed_loop.build_system on the bag's scenario.yaml, ablation
-switches from the first /uvms/controller_status). The nodes name their inputs in their status
-messages, so nothing is guessed:
+the nodes build it (uvms_cbf_control.core.ControllerCore on the assembly of the bag's scenario.yaml,
+ablation switches and stale_timeout from the first /uvms/controller_status). The nodes name their
+inputs in their status messages, so nothing is guessed:
 
   kinematic layer, one call per /uvms/kinematic_status (one per published zeta_r, same header.stamp):
       t = header.stamp (the tick); /uvms/odom, /uvms/joint_states, /uvms/wrench = the samples whose
-      header.stamp equals odom_stamp / joints_stamp / wrench_stamp; a 'stale input' status replays the
-      node's hold path (wrench NaN). Compared: recomputed vs recorded zeta_r.
+      header.stamp equals odom_stamp / joints_stamp / wrench_stamp; the state age is t minus the oldest
+      of those stamps, and the core decides freshness from it as the node's core did. Compared:
+      recomputed vs recorded zeta_r, and the recomputed decision (status) vs the recorded one.
   torque layer, one call per /uvms/controller_status (one per published tau, same header.stamp):
       t = header.stamp; odom / joint_states / wrench by their stamps as above; the RECORDED zeta_r whose
       header.stamp equals reference_stamp (so a kinematic difference does not propagate into the tau
-      comparison); 'stale zeta_r' / 'stale input' flags replayed. Compared: recomputed vs recorded tau.
+      comparison), its age t - reference_stamp. Compared: recomputed vs recorded tau and status.
 """
+
 from __future__ import annotations
 
 import argparse
 import json
 import sys
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
+from uvms_cbf_control.core import DEFAULT_STALE_TIMEOUT_S, ControllerCore, Switches
+from uvms_ros_common import msg_conversions as mc
+from uvms_ros_common import topics
+from uvms_scenario.assembly import assemble
+from uvms_scenario.scenario import load_scenario
+from uvms_scenario.schema import ScenarioError
+
 from .bagio import BagError, open_bag, time_to_ns
 
-REQUIRED_TOPICS = ("/uvms/odom", "/uvms/joint_states", "/uvms/wrench", "/uvms/tau", "/uvms/zeta_r",
-                   "/uvms/controller_status", "/uvms/kinematic_status")
+REQUIRED_TOPICS = (
+    topics.ODOM,
+    topics.JOINT_STATES,
+    topics.WRENCH,
+    topics.TAU,
+    topics.ZETA_R,
+    topics.CONTROLLER_STATUS,
+    topics.KINEMATIC_STATUS,
+)
 
 
 # ------------------------------------------------------------------------------ pure helpers
+
 
 def diff_summary(recomputed, recorded, t_s, names=None) -> dict:
     """Largest |recomputed - recorded| overall, per column, and where (pure)."""
     a, b = np.asarray(recomputed, float), np.asarray(recorded, float)
     if a.size == 0:
-        return {"cycles": 0, "max_abs_diff": None, "max_abs_diff_per_dof": {}, "worst_cycle": None,
-                "worst_t_s": None, "nonfinite_cycles": 0}
+        return {
+            "cycles": 0,
+            "max_abs_diff": None,
+            "max_abs_diff_per_dof": {},
+            "worst_cycle": None,
+            "worst_t_s": None,
+            "nonfinite_cycles": 0,
+        }
     d = np.abs(a - b)
     both_nan = np.isnan(a) & np.isnan(b)
     d = np.where(both_nan, 0.0, d)
@@ -46,35 +68,37 @@ def diff_summary(recomputed, recorded, t_s, names=None) -> dict:
     d_f = np.where(bad, 0.0, d)
     worst = int(np.argmax(np.max(d_f, axis=1)))
     names = names or [str(i) for i in range(a.shape[1])]
-    return {"cycles": int(a.shape[0]), "max_abs_diff": float(np.max(d_f)),
-            "max_abs_diff_per_dof": {n: float(v) for n, v in zip(names, np.max(d_f, axis=0))},
-            "worst_cycle": worst, "worst_t_s": float(t_s[worst]),
-            "nonfinite_cycles": int(np.count_nonzero(np.any(bad, axis=1)))}
+    return {
+        "cycles": int(a.shape[0]),
+        "max_abs_diff": float(np.max(d_f)),
+        "max_abs_diff_per_dof": {n: float(v) for n, v in zip(names, np.max(d_f, axis=0))},
+        "worst_cycle": worst,
+        "worst_t_s": float(t_s[worst]),
+        "nonfinite_cycles": int(np.count_nonzero(np.any(bad, axis=1))),
+    }
 
 
 # ------------------------------------------------------------------------------------- core
 
-def build_core(scenario_path, switches):
+
+def build_core(scenario_path, switches, stale_timeout_s=DEFAULT_STALE_TIMEOUT_S):
     """ControllerCore as the nodes build it. Raises BagError if the core or scenario is unusable."""
     try:
-        from uvms_cbf_control.closed_loop import build_system
-        from uvms_cbf_control.scenario import load_scenario
-    except ImportError as exc:
-        raise BagError(f"controller core not importable (uvms_cbf_control): {exc}") from exc
-    try:
         sc = load_scenario(str(scenario_path))
-    except Exception as exc:  # ScenarioError, OSError, YAML errors
-        raise BagError(f"{scenario_path}: cannot load scenario ({type(exc).__name__}: {exc})") from exc
+        asm = assemble(sc)
+    except ScenarioError as exc:
+        raise BagError(f"{scenario_path}: cannot load scenario ({exc})") from exc
     try:
-        return build_system(sc, switches).core
+        return ControllerCore(asm, Switches.of(switches), stale_timeout_s=stale_timeout_s)
     except Exception as exc:
-        raise BagError(f"{scenario_path}: cannot build the controller core ({type(exc).__name__}: {exc})") from exc
+        raise BagError(
+            f"{scenario_path}: cannot build the controller core ({type(exc).__name__}: {exc})"
+        ) from exc
 
 
 def _index_by_stamp(td, convert):
     """{header stamp ns: converted value} using, per stamp, the first message that converts (a bag of
     a fault test also holds injected invalid messages, which convert() rejects)."""
-    from uvms_cbf_control import msg_conversions as mc
     out = {}
     for stamp_ns, msg in zip(td.stamp_ns.tolist(), td.msgs):
         if stamp_ns in out:
@@ -87,11 +111,10 @@ def _index_by_stamp(td, convert):
 
 
 def _inputs(data):
-    """Function (odom_stamp, joints_stamp, wrench_stamp) -> (q, zeta, wrench_S) or None."""
-    from uvms_cbf_control import msg_conversions as mc
-    odom = _index_by_stamp(data["/uvms/odom"], mc.vehicle_from_odometry)
-    joints = _index_by_stamp(data["/uvms/joint_states"], mc.arm_from_joint_state)
-    wrench = _index_by_stamp(data["/uvms/wrench"], mc.wrench_from_msg)
+    """Function status -> (q, zeta, wrench_S, state_age_s) or None (inputs named by the status' stamps)."""
+    odom = _index_by_stamp(data[topics.ODOM], mc.vehicle_from_odometry)
+    joints = _index_by_stamp(data[topics.JOINT_STATES], mc.arm_from_joint_state)
+    wrench = _index_by_stamp(data[topics.WRENCH], mc.wrench_from_msg)
 
     def at(status):
         v = odom.get(time_to_ns(status.odom_stamp))
@@ -101,7 +124,13 @@ def _inputs(data):
             return None
         p_I, quat_IB, nu_B = v
         q_m, qdot_m = a
-        return np.concatenate([p_I, quat_IB, q_m]), np.concatenate([nu_B, qdot_m]), w
+        oldest = min(
+            mc.stamp_to_ns(status.odom_stamp),
+            mc.stamp_to_ns(status.joints_stamp),
+            mc.stamp_to_ns(status.wrench_stamp),
+        )
+        age = mc.age_s(mc.stamp_to_ns(status.header.stamp), oldest)
+        return np.concatenate([p_I, quat_IB, q_m]), np.concatenate([nu_B, qdot_m]), w, age
 
     return at
 
@@ -109,17 +138,23 @@ def _inputs(data):
 def run_regression(bag, scenario_path=None, max_cycles=None, core=None) -> dict:
     """Re-run both layers (see module doc); returns the regression report dict."""
     data = bag.read(REQUIRED_TOPICS)
-    cs = data["/uvms/controller_status"]
+    cs = data[topics.CONTROLLER_STATUS]
     m0 = cs.msgs[0]
-    switches = {"kinematic_cbf": bool(m0.kinematic_cbf_enabled), "velocity_cbf": bool(m0.velocity_cbf_enabled),
-                "energy_cbf": bool(m0.energy_cbf_enabled)}
+    switches = {
+        "kinematic_cbf": bool(m0.kinematic_cbf_enabled),
+        "velocity_cbf": bool(m0.velocity_cbf_enabled),
+        "energy_cbf": bool(m0.energy_cbf_enabled),
+    }
+    stale_timeout = float(getattr(m0, "stale_timeout", DEFAULT_STALE_TIMEOUT_S))  # older bags: default
     scenario_path = Path(scenario_path) if scenario_path else bag.scenario_path
     if not scenario_path.is_file():
-        raise BagError(f"{scenario_path}: scenario file missing (regress needs the scenario the run used; "
-                       "pass --scenario)")
-    core = core or build_core(scenario_path, switches)
+        raise BagError(
+            f"{scenario_path}: scenario file missing (regress needs the scenario the run used; "
+            "pass --scenario)"
+        )
+    core = core or build_core(scenario_path, switches, stale_timeout)
     at = _inputs(data)
-    zr, tau, ks = data["/uvms/zeta_r"], data["/uvms/tau"], data["/uvms/kinematic_status"]
+    zr, tau, ks = data[topics.ZETA_R], data[topics.TAU], data[topics.KINEMATIC_STATUS]
     zr_by_stamp = {s_: i for i, s_ in reversed(list(enumerate(zr.stamp_ns.tolist())))}
     tau_by_stamp = {s_: i for i, s_ in reversed(list(enumerate(tau.stamp_ns.tolist())))}
     n_k = len(ks) if max_cycles is None else min(len(ks), max_cycles)
@@ -127,7 +162,7 @@ def run_regression(bag, scenario_path=None, max_cycles=None, core=None) -> dict:
 
     # ---- kinematic layer: one call per kinematic tick, in order
     zr_rec, zr_dot_rec = zr.field("zeta_r"), zr.field("zeta_r_dot")
-    k_new, k_rec, k_t, k_skipped = [], [], [], 0
+    k_new, k_rec, k_t, k_skipped, k_status_mismatch = [], [], [], 0, 0
     for i in range(n_k):
         m = ks.msgs[i]
         st = at(m)
@@ -135,17 +170,17 @@ def run_regression(bag, scenario_path=None, max_cycles=None, core=None) -> dict:
         if st is None or ir is None:
             k_skipped += 1
             continue
-        q, zeta, w = st
-        if "stale input" in str(m.message):
-            w = w * np.nan
-        out = core.kinematic_step(ks.stamp_ns[i] * 1e-9, q, zeta, w)
+        q, zeta, w, age = st
+        out = core.kinematic_step(ks.stamp_ns[i] * 1e-9, q, zeta, w, age)
+        if int(out.status) != int(getattr(m, "status", out.status)):
+            k_status_mismatch += 1
         k_new.append(np.asarray(out.zeta_r, float))
         k_rec.append(zr_rec[ir])
         k_t.append(ks.stamp_ns[i] * 1e-9)
 
     # ---- torque layer: one call per torque tick, in order
     tau_rec = tau.field("tau")
-    t_new, t_rec, t_t, t_skipped, ok_mismatch = [], [], [], 0, 0
+    t_new, t_rec, t_t, t_skipped, ok_mismatch, t_status_mismatch = [], [], [], 0, 0, 0
     for j in range(n_t):
         m = cs.msgs[j]
         st = at(m)
@@ -154,15 +189,14 @@ def run_regression(bag, scenario_path=None, max_cycles=None, core=None) -> dict:
         if st is None or ir is None or it is None:
             t_skipped += 1
             continue
-        q, zeta, w = st
-        zeta_r, zeta_r_dot = zr_rec[ir], zr_dot_rec[ir]
-        msg = str(m.message)
-        if "stale zeta_r" in msg:
-            zeta_r, zeta_r_dot = np.zeros(10), np.zeros(10)
-        if msg.startswith("stale input"):
-            w = w * np.nan
-        res = core.torque_step(cs.stamp_ns[j] * 1e-9, q, zeta, w,
-                               SimpleNamespace(zeta_r=zeta_r, zeta_r_dot=zeta_r_dot))
+        q, zeta, w, age = st
+        t_s = cs.stamp_ns[j] * 1e-9
+        reference_age = mc.age_s(mc.stamp_to_ns(m.header.stamp), mc.stamp_to_ns(m.reference_stamp))
+        res = core.torque_step(
+            t_s, q, zeta, w, zr_rec[ir], zr_dot_rec[ir], state_age_s=age, reference_age_s=reference_age
+        )
+        if int(res.status) != int(getattr(m, "status", res.status)):
+            t_status_mismatch += 1
         t_new.append(np.asarray(res.tau, float))
         t_rec.append(tau_rec[it])
         t_t.append(cs.stamp_ns[j] * 1e-9)
@@ -174,24 +208,41 @@ def run_regression(bag, scenario_path=None, max_cycles=None, core=None) -> dict:
     for label, td in (("kinematic_status", ks), ("controller_status", cs)):
         cyc = [int(getattr(m, "cycle", -1)) for m in td.msgs]
         if cyc and cyc[0] > 0:
-            warnings.append(f"{label}: the recording starts at the node's cycle {cyc[0]}, not 0: its "
-                            "internal state (filters, integral, warm start) was not recorded")
+            warnings.append(
+                f"{label}: the recording starts at the node's cycle {cyc[0]}, not 0: its "
+                "internal state (filters, integral, warm start) was not recorded"
+            )
         gaps = sum(1 for a, b in zip(cyc, cyc[1:]) if b != a + 1)
         if gaps:
             warnings.append(f"{label}: {gaps} gap(s) in the cycle count (messages missing)")
-    from uvms_cbf_control.msg_conversions import TAU_NAMES, ZETA_NAMES
     t_first = (min(int(zr.stamp_ns[0]), int(tau.stamp_ns[0]))) * 1e-9
-    zeta_r_rep = diff_summary(np.array(k_new).reshape(-1, 10), np.array(k_rec).reshape(-1, 10),
-                              np.array(k_t) - t_first, list(ZETA_NAMES))
+    zeta_r_rep = diff_summary(
+        np.array(k_new).reshape(-1, 10),
+        np.array(k_rec).reshape(-1, 10),
+        np.array(k_t) - t_first,
+        list(mc.ZETA_NAMES),
+    )
     zeta_r_rep["skipped"] = k_skipped
-    tau_rep = diff_summary(np.array(t_new).reshape(-1, 10), np.array(t_rec).reshape(-1, 10),
-                           np.array(t_t) - t_first, list(TAU_NAMES))
+    zeta_r_rep["status_mismatch"] = k_status_mismatch
+    tau_rep = diff_summary(
+        np.array(t_new).reshape(-1, 10),
+        np.array(t_rec).reshape(-1, 10),
+        np.array(t_t) - t_first,
+        list(mc.TAU_NAMES),
+    )
     tau_rep["skipped"] = t_skipped
+    tau_rep["status_mismatch"] = t_status_mismatch
     tau_rep["qp_ok_mismatch"] = ok_mismatch
-    return {"bag": str(bag.path), "scenario_file": str(scenario_path), "switches": switches,
-            "warnings": warnings,
-            "tau": tau_rep, "zeta_r": zeta_r_rep,
-            "max_abs_tau_diff": tau_rep["max_abs_diff"], "max_abs_zeta_r_diff": zeta_r_rep["max_abs_diff"]}
+    return {
+        "bag": str(bag.path),
+        "scenario_file": str(scenario_path),
+        "switches": switches,
+        "warnings": warnings,
+        "tau": tau_rep,
+        "zeta_r": zeta_r_rep,
+        "max_abs_tau_diff": tau_rep["max_abs_diff"],
+        "max_abs_zeta_r_diff": zeta_r_rep["max_abs_diff"],
+    }
 
 
 def summary_text(rep: dict, tol_tau: float, tol_zr: float) -> str:
@@ -201,39 +252,65 @@ def summary_text(rep: dict, tol_tau: float, tol_zr: float) -> str:
         r = rep[key]
         mx = r["max_abs_diff"]
         verdict = "n/a" if mx is None else ("OK" if mx <= tol else "DIFFERS")
-        lines.append(f"{key:<7} cycles {r['cycles']:>6}  skipped {r['skipped']:>4}  max |recomputed - recorded| = "
-                     f"{'n/a' if mx is None else f'{mx:.3e}'} ({unit}), tol {tol:g}: {verdict}")
+        lines.append(
+            f"{key:<7} cycles {r['cycles']:>6}  skipped {r['skipped']:>4}  max |recomputed - recorded| = "
+            f"{'n/a' if mx is None else f'{mx:.3e}'} ({unit}), tol {tol:g}: {verdict}"
+        )
         if mx is not None and mx > 0:
             worst = max(r["max_abs_diff_per_dof"].items(), key=lambda kv: kv[1])
-            lines.append(f"        worst dof {worst[0]} at cycle {r['worst_cycle']} (t = {r['worst_t_s']:.3f} s)")
+            lines.append(
+                f"        worst dof {worst[0]} at cycle {r['worst_cycle']} (t = {r['worst_t_s']:.3f} s)"
+            )
     if rep["tau"].get("qp_ok_mismatch"):
         lines.append(f"qp_ok differs in {rep['tau']['qp_ok_mismatch']} cycles")
+    for key in ("zeta_r", "tau"):
+        if rep[key].get("status_mismatch"):
+            lines.append(
+                f"{key}: the recomputed decision (status) differs in {rep[key]['status_mismatch']} cycles"
+            )
     return "\n".join(lines)
 
 
 def within_tolerance(rep, tol_tau, tol_zr) -> bool:
     vals = ((rep["max_abs_tau_diff"], tol_tau), (rep["max_abs_zeta_r_diff"], tol_zr))
-    return all(v is not None and v <= t for v, t in vals) and not rep["tau"]["nonfinite_cycles"] \
+    return (
+        all(v is not None and v <= t for v, t in vals)
+        and not rep["tau"]["nonfinite_cycles"]
         and not rep["zeta_r"]["nonfinite_cycles"]
+        and not rep["tau"].get("status_mismatch")
+        and not rep["zeta_r"].get("status_mismatch")
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="regress",
         description="Re-run the controller core (uvms_cbf_control ControllerCore) offline over the inputs "
-                    "recorded in a bag (odom, joint_states, wrench, zeta_r) and report the largest difference "
-                    "between recomputed and recorded zeta_r and tau.",
+        "recorded in a bag (odom, joint_states, wrench, zeta_r) and report the largest difference "
+        "between recomputed and recorded zeta_r and tau.",
         epilog="examples:\n  regress bags/20250101-120000_paper\n"
-               "  regress bags/run --max-cycles 500 --tol-tau 1e-6 --json /tmp/regress.json\n"
-               "exit codes: 0 within tolerance, 3 differences above tolerance, 1 unreadable bag / core or "
-               "scenario unusable, 2 bad usage",
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+        "  regress bags/run --max-cycles 500 --tol-tau 1e-6 --json /tmp/regress.json\n"
+        "exit codes: 0 within tolerance, 3 differences above tolerance, 1 unreadable bag / core or "
+        "scenario unusable, 2 bad usage",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("bag", metavar="BAG", help="rosbag2 directory recorded from the node graph")
-    p.add_argument("--scenario", metavar="YAML", default=None, help="scenario file (default: BAG/scenario.yaml)")
-    p.add_argument("--max-cycles", type=int, default=None, metavar="N", help="only the first N cycles of each layer")
-    p.add_argument("--tol-tau", type=float, default=1e-6, metavar="X", help="tolerance on |tau diff| (default 1e-6)")
-    p.add_argument("--tol-zeta-r", type=float, default=1e-9, metavar="X",
-                   help="tolerance on |zeta_r diff| (default 1e-9)")
+    p.add_argument(
+        "--scenario", metavar="YAML", default=None, help="scenario file (default: BAG/scenario.yaml)"
+    )
+    p.add_argument(
+        "--max-cycles", type=int, default=None, metavar="N", help="only the first N cycles of each layer"
+    )
+    p.add_argument(
+        "--tol-tau", type=float, default=1e-6, metavar="X", help="tolerance on |tau diff| (default 1e-6)"
+    )
+    p.add_argument(
+        "--tol-zeta-r",
+        type=float,
+        default=1e-9,
+        metavar="X",
+        help="tolerance on |zeta_r diff| (default 1e-9)",
+    )
     p.add_argument("--json", metavar="PATH", default=None, help="also write the result as JSON")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     return p

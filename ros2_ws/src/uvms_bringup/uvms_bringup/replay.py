@@ -7,6 +7,7 @@ recorder received it). /clock is republished like any other topic, so nodes star
 use_sim_time:=true follow the recorded sim time. QoS: reliable, keep-last 100 (as the controllers).
 Ctrl-C / SIGTERM stop it cleanly (exit 0, no traceback).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,8 +38,10 @@ def message_class(msgtype: str):
         pkg, kind, name = msgtype.split("/")
         return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
     except (ValueError, ImportError, AttributeError) as exc:
-        raise BagError(f"message type {msgtype} is not available in this ROS environment ({exc}); "
-                       "source the workspace (tools/with_env)") from exc
+        raise BagError(
+            f"message type {msgtype} is not available in this ROS environment ({exc}); "
+            "source the workspace (tools/with_env)"
+        ) from exc
 
 
 def parse_topics(values, available) -> list:
@@ -55,22 +58,39 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="replay",
         description="Republish the recorded plant topics of a bag (/clock, /uvms/odom, /uvms/joint_states, "
-                    "/uvms/wrench, /uvms/contact_true by default) into the live graph with their original "
-                    "timing, scaled by --rate, as the recorded raw CDR messages.",
+        "/uvms/wrench, /uvms/contact_true by default) into the live graph with their original "
+        "timing, scaled by --rate, as the recorded raw CDR messages.",
         epilog="examples:\n  replay bags/20250101-120000_paper\n  replay bags/run --rate 0.5\n"
-               "  replay bags/run --topics /clock /uvms/wrench --start 10 --wait 5\n"
-               "exit codes: 0 done or interrupted (Ctrl-C), 1 unreadable bag / topic not in the bag, 2 bad usage",
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+        "  replay bags/run --topics /clock /uvms/wrench --start 10 --wait 5\n"
+        "exit codes: 0 done or interrupted (Ctrl-C), 1 unreadable bag / topic not in the bag, 2 bad usage",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("bag", metavar="BAG", help="rosbag2 directory")
-    p.add_argument("--rate", type=float, default=1.0, metavar="FACTOR",
-                   help="playback speed factor (2 = twice as fast; default 1)")
-    p.add_argument("--topics", nargs="+", metavar="TOPIC", default=None,
-                   help="topics to republish (default: the plant topics present in the bag)")
-    p.add_argument("--start", type=float, default=0.0, metavar="S",
-                   help="skip the first S seconds of the bag (log time)")
-    p.add_argument("--wait", type=float, default=1.0, metavar="S",
-                   help="discovery wait before the first message: start after S seconds, or as soon as every "
-                        "selected topic has a matched subscriber (default 1)")
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=1.0,
+        metavar="FACTOR",
+        help="playback speed factor (2 = twice as fast; default 1)",
+    )
+    p.add_argument(
+        "--topics",
+        nargs="+",
+        metavar="TOPIC",
+        default=None,
+        help="topics to republish (default: the plant topics present in the bag)",
+    )
+    p.add_argument(
+        "--start", type=float, default=0.0, metavar="S", help="skip the first S seconds of the bag (log time)"
+    )
+    p.add_argument(
+        "--wait",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="discovery wait before the first message: start after S seconds, or as soon as every "
+        "selected topic has a matched subscriber (default 1)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress output")
     return p
 
@@ -82,7 +102,7 @@ class _Stop(Exception):
 def main(argv=None) -> int:
     try:
         return _main(argv)
-    except (KeyboardInterrupt, _Stop):   # Ctrl-C before playback started (imports, rclpy.init, discovery)
+    except (KeyboardInterrupt, _Stop):  # Ctrl-C before playback started (imports, rclpy.init, discovery)
         print("replay: interrupted before playback")
         return 0
 
@@ -105,8 +125,12 @@ def _main(argv=None) -> int:
         topics = parse_topics(args.topics, bag.topic_types)
         missing = [t for t in topics if not bag.has(t)]
         if missing or not topics:
-            print(f"replay: error: {bag.path}: topic(s) not in the bag: {', '.join(missing) or '(none selected)'}; "
-                  f"present: {', '.join(sorted(bag.topic_types))}", file=sys.stderr)
+            print(
+                f"replay: error: {bag.path}: topic(s) not in the bag: "
+                f"{', '.join(missing) or '(none selected)'}; "
+                f"present: {', '.join(sorted(bag.topic_types))}",
+                file=sys.stderr,
+            )
             return 1
         try:
             classes = {t: message_class(bag.topic_types[t]) for t in topics}
@@ -132,8 +156,10 @@ def _run(bag, topics, classes, args) -> int:
         node = rclpy.create_node("uvms_replay")
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         pubs = {t: node.create_publisher(classes[t], t, qos) for t in topics}
-        wait_until = time.monotonic() + args.wait    # let discovery match subscribers first
-        while time.monotonic() < wait_until and not all(p.get_subscription_count() > 0 for p in pubs.values()):
+        wait_until = time.monotonic() + args.wait  # let discovery match subscribers first
+        while time.monotonic() < wait_until and not all(
+            p.get_subscription_count() > 0 for p in pubs.values()
+        ):
             time.sleep(0.05)
         t_start = time.monotonic()
         last_report = t_start
@@ -153,7 +179,7 @@ def _run(bag, topics, classes, args) -> int:
             if not args.quiet and time.monotonic() - last_report > 2.0:
                 last_report = time.monotonic()
                 print(f"replay: {n_pub} messages, bag time {(log_ns - first_log) * 1e-9:.1f} s", flush=True)
-        time.sleep(0.2)   # let the last messages leave
+        time.sleep(0.2)  # let the last messages leave
         if not args.quiet:
             print(f"replay: done, {n_pub} messages on {len(topics)} topics")
     except (KeyboardInterrupt, _Stop):

@@ -1,12 +1,13 @@
 """Analytic derivatives vs finite differences; closed-form kinematic filter vs a general QP (OSQP)."""
+
 import numpy as np
 import osqp
 import scipy.sparse as sp
 from scipy.spatial.transform import Rotation
 
-from uvms_cbf_control.errors import (L_matrix, Plane, barrier_grads, barriers, orientation_error,
-                                     soft_min_barrier, task_error_rates, task_errors)
+from uvms_cbf_control.errors import L_matrix, barrier_grads, barriers, soft_min_barrier, task_error_rates
 from uvms_cbf_control.kinematic_cbf import kinematic_filter, weighted_damped_pinv
+from uvms_scenario.task import Plane, orientation_error, task_errors
 
 RNG = np.random.default_rng(1234)
 M_LO = np.array([0.7, 0.1, 0.1, 0.3, 0.2, 0.2])
@@ -23,7 +24,7 @@ def _rot_near_identity(max_angle=1.0):
 
 
 def test_L_matrix_vs_finite_differences():
-    """e_o_dot = L^T w_d - L w_e (design.md 3.1), central differences, tol 1e-7 abs (h = 1e-5)."""
+    """e_o_dot = L^T w_d - L w_e (derivation note D4), central differences, tol 1e-7 abs (h = 1e-5)."""
     h = 1e-5
     worst = 0.0
     for _ in range(200):
@@ -37,13 +38,16 @@ def test_L_matrix_vs_finite_differences():
 
 
 def test_paper_L_is_wrong():
-    """The paper's printed L (eq. L_defin, e_o_dot = L w_e - L w_d) does NOT match (design.md 3.1)."""
+    """The paper's printed L (eq. (10), e_o_dot = L w_e - L w_d) does NOT match (derivation note D4)."""
     h = 1e-6
     Re, Rd = _rot_near_identity(0.8), _rot_near_identity(0.8)
     we = RNG.normal(size=3)
     from uvms_cbf_control.errors import skew
+
     Lp = 0.5 * sum(skew(Re[:, k]) @ skew(Rd[:, k]) for k in range(3))
-    fd = (orientation_error(_expm_so3(we, h) @ Re, Rd) - orientation_error(_expm_so3(we, -h) @ Re, Rd)) / (2 * h)
+    fd = (orientation_error(_expm_so3(we, h) @ Re, Rd) - orientation_error(_expm_so3(we, -h) @ Re, Rd)) / (
+        2 * h
+    )
     assert np.max(np.abs(fd - Lp @ we)) > 1e-2
 
 
@@ -66,8 +70,15 @@ def test_error_rate_map_vs_finite_differences():
         def e_at(s):
             p = p0 + v * s
             chi = plane.deformation(p)
-            return task_errors(k * chi ** 2, p, _expm_so3(w, s) @ Re0, f_d0 + f_d_dot * s, pd0 + pd_dot * s,
-                               _expm_so3(wd, s) @ Rd, plane)
+            return task_errors(
+                k * chi**2,
+                p,
+                _expm_so3(w, s) @ Re0,
+                f_d0 + f_d_dot * s,
+                pd0 + pd_dot * s,
+                _expm_so3(wd, s) @ Rd,
+                plane,
+            )
 
         fd = (e_at(h) - e_at(-h)) / (2 * h)
         chi0 = plane.deformation(p0)
@@ -77,14 +88,22 @@ def test_error_rate_map_vs_finite_differences():
 
 
 def test_soft_min_gradient_vs_finite_differences():
-    """grad_e b_k (scaled barriers, design.md 3.8) vs central differences; tol 1e-6 abs, h = 1e-7."""
+    """grad_e b_k (scaled barriers, derivation note D10) vs central differences; tol 1e-6 abs, h = 1e-7."""
     h = 1e-7
     worst = 0.0
     for _ in range(300):
         e = RNG.uniform(-M_LO, M_HI) * 0.95
         bk, g = soft_min_barrier(e, M_LO, M_HI, 50.0)
-        fd = np.array([(soft_min_barrier(e + h * np.eye(6)[i], M_LO, M_HI, 50.0)[0]
-                        - soft_min_barrier(e - h * np.eye(6)[i], M_LO, M_HI, 50.0)[0]) / (2 * h) for i in range(6)])
+        fd = np.array(
+            [
+                (
+                    soft_min_barrier(e + h * np.eye(6)[i], M_LO, M_HI, 50.0)[0]
+                    - soft_min_barrier(e - h * np.eye(6)[i], M_LO, M_HI, 50.0)[0]
+                )
+                / (2 * h)
+                for i in range(6)
+            ]
+        )
         worst = max(worst, np.max(np.abs(fd - g)))
         s = barriers(e, M_LO, M_HI) / ((M_LO + M_HI) / 2) ** 2
         assert s.min() - np.log(6) / 50 - 1e-12 <= bk <= s.min() + 1e-12  # soft-min bounds
@@ -99,7 +118,8 @@ def test_barrier_gradient():
 
 
 def test_closed_form_filter_equals_osqp_1000_instances():
-    """Closed form (design.md 3.2) vs OSQP (eps 1e-9, polishing) on 1,000 random instances; tol 1e-6 abs."""
+    """Closed form (derivation note D5) vs OSQP (eps 1e-9, polishing) on 1,000 random instances;
+    tol 1e-6 abs."""
     worst, n_active = 0.0, 0
     for _ in range(1000):
         e = RNG.uniform(-M_LO, M_HI) * RNG.uniform(0.0, 1.0)
@@ -111,8 +131,18 @@ def test_closed_form_filter_equals_osqp_1000_instances():
         A = sp.csc_matrix(np.diag(db))
         lo = -alpha * barriers(e, M_LO, M_HI)
         prob = osqp.OSQP()
-        prob.setup(sp.csc_matrix(2 * np.eye(6)), -2 * e_dot_c, A, lo, np.full(6, np.inf), verbose=False,
-                   eps_abs=1e-9, eps_rel=1e-9, polishing=True, max_iter=100000)
+        prob.setup(
+            sp.csc_matrix(2 * np.eye(6)),
+            -2 * e_dot_c,
+            A,
+            lo,
+            np.full(6, np.inf),
+            verbose=False,
+            eps_abs=1e-9,
+            eps_rel=1e-9,
+            polishing=True,
+            max_iter=100000,
+        )
         r = prob.solve(raise_error=False)
         assert r.info.status == "solved"
         worst = max(worst, np.max(np.abs(r.x - cf)))
@@ -137,10 +167,13 @@ def test_weighted_damped_pinv_realises_task_and_nullspace():
 
 
 def test_closed_form_orientation_error_and_L_match_literal_definitions():
-    """The loop-free forms used in the 100 Hz path equal the literal paper/design.md definitions."""
+    """The loop-free forms used in the 100 Hz path equal the literal definitions (paper eq. (8c),
+    derivation note D4)."""
     from scipy.spatial.transform import Rotation
-    from uvms_cbf_control.errors import (L_matrix, L_matrix_reference, cross3, orientation_error,
-                                         orientation_error_reference)
+
+    from uvms_cbf_control.errors import L_matrix, L_matrix_reference, cross3
+    from uvms_scenario.task import orientation_error, orientation_error_reference
+
     rng = np.random.default_rng(11)
     for _ in range(200):
         Re = Rotation.random(random_state=rng.integers(1e9)).as_matrix()

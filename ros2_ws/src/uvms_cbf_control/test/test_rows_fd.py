@@ -5,40 +5,35 @@ For the energy row Phi' is known exactly in the test (dPhi_lo = dPhi_hi = Phi'(c
 the row must predict b_d_dot exactly. Central differences with h = 1e-6 s; tolerance 1e-5 relative to
 the size of the terms (stated, not widened).
 """
-import os
 
 import numpy as np
-import pytest
 
-import uvms_model.model  # noqa: E402,F401  (required)
-from uvms_cbf_control.scenario import default_scenario_dir  # noqa: E402
-SCEN_DIR = default_scenario_dir()
-
-from uvms_cbf_control.errors import barriers, soft_min_barrier, task_errors  # noqa: E402
-from uvms_cbf_control.kinematic_cbf import KinematicOutput  # noqa: E402
-from uvms_cbf_control.scenario import load_scenario  # noqa: E402
+from uvms_cbf_control.errors import soft_min_barrier
+from uvms_scenario.assembly import resolve_plane
+from uvms_scenario.reference import Reference
+from uvms_scenario.scenario import load_scenario
+from uvms_scenario.task import task_errors
 
 
 def _setup():
+    from uvms_cbf_control.dynamic_cbf import DynamicCBF
     from uvms_model.contact import ContactModel
     from uvms_model.initial import solve_initial_contact
     from uvms_model.model import UVMSModel
     from uvms_model.params import load_model_params
-    from uvms_cbf_control.closed_loop import resolve_plane
-    from uvms_cbf_control.dynamic_cbf import DynamicCBF
-    sc = load_scenario(os.path.join(SCEN_DIR, "paper.yaml"))
-    sc = sc.copy(**{"dynamic.delta_bar": [0.0] * 10, "trajectory.ramp": 0.0})
+
+    sc = load_scenario("paper")
+    sc = sc.with_overrides({"dynamic.delta_bar": [0.0] * 10, "trajectory.ramp": 0.0})
     m = UVMSModel(load_model_params())
     plane = resolve_plane(sc, m)
-    contact = ContactModel(plane.p_s_I, plane.n_s_I, "quadratic", sc.contact["k"])
-    q0 = solve_initial_contact(m, contact, 0.8, sc.R_d_IE, np.array(sc.raw["plant"]["q_guess"]))
-    sc.plane = plane
-    sc.p_t0 = plane.tangential(m.forward_kinematics(q0)[0]) + 0.01
-    return sc, m, contact, q0, DynamicCBF
+    contact = ContactModel(plane.p_s_I, plane.n_s_I, "quadratic", sc.contact.k)
+    q0 = solve_initial_contact(m, contact, 0.8, sc.trajectory.R_d_IE, np.array(sc.plant.q_guess))
+    reference = Reference.of(sc, plane.tangential(m.forward_kinematics(q0)[0]) + 0.01)
+    return sc, m, contact, q0, DynamicCBF, plane, reference
 
 
 def test_velocity_and_energy_rows_vs_fd():
-    sc, m, contact, q0, DynamicCBF = _setup()
+    sc, m, contact, q0, DynamicCBF, plane, reference = _setup()
     rng = np.random.default_rng(5)
     h = 1e-6
     for trial in range(20):
@@ -47,20 +42,15 @@ def test_velocity_and_energy_rows_vs_fd():
         tau = rng.normal(size=10) * 2.0
         t = rng.uniform(0, 30)
         zr, zr_dot = rng.normal(size=10) * 0.05, rng.normal(size=10) * 0.1
-        kin = KinematicOutput(t=t, zeta_r=zr, zeta_r_dot=zr_dot, x_dot_star_I=np.zeros(6), e=np.zeros(6),
-                              e_lo=-sc.M_lo, e_hi=sc.M_hi, b=np.zeros(6), active=np.zeros(6, bool),
-                              e_dot_c=np.zeros(6), e_dot_star=np.zeros(6), residual=0.0, f_used=0.0,
-                              dphi_hat=0.0, L_cond=1.0)
         p_e, _ = m.forward_kinematics(q)
         chi = contact.deformation(p_e)
         dphi = contact.dforce(chi)
-        sc2 = sc.copy(**{"contact.dphi_lo": dphi, "contact.dphi_hi": dphi})
-        sc2.plane, sc2.p_t0 = sc.plane, sc.p_t0
-        dyn = DynamicCBF(sc2, m, sc.plane, actuator_limits=False)
+        sc2 = sc.with_overrides({"contact.dphi_lo": dphi, "contact.dphi_hi": dphi})
+        dyn = DynamicCBF(sc2, m, plane, reference, actuator_limits=False)
         J = m.jacobian(q)
         lam = contact.wrench_I(p_e, J @ zeta)
         terms = m.terms(q, zeta, np.zeros(3))
-        R = dyn.rows(t, q, zeta, lam, kin, terms)
+        R = dyn.rows(t, zeta, lam, zr, zr_dot, terms)
 
         def barrier_values(s):
             qd = m.forward_dynamics(q, zeta, tau, lam, np.zeros(3))
@@ -68,8 +58,8 @@ def test_velocity_and_energy_rows_vs_fd():
             zs = zeta + s * qd
             p, Rm = m.forward_kinematics(qs)
             f = contact.force(contact.deformation(p))
-            f_d, _, p_d, _, R_d, _ = sc2.reference(t + s)
-            e = task_errors(f, p, Rm, f_d, p_d, R_d, sc.plane)
+            f_d, _, p_d, _, R_d, _ = reference.at(t + s)
+            e = task_errors(f, p, Rm, f_d, p_d, R_d, plane)
             bk, _ = soft_min_barrier(e, sc.M_lo, sc.M_hi, dyn.eta)
             Ms = m.terms(qs, zs, np.zeros(3)).M
             xi = (zs - (zr + s * zr_dot)) / dyn.rho

@@ -1,5 +1,7 @@
-"""What the kinematic_cbf and dynamic_cbf nodes share: scenario loading, the controller core, the
-plant-input subscriptions and their validation, a sim-time control timer. Shell code only."""
+"""What the kinematic_cbf and dynamic_cbf nodes share: their common parameters, the controller core
+built from the scenario parameter, the plant-input subscriptions and a sim-time control timer.
+Shell code only: the core takes every decision."""
+
 import time
 
 from geometry_msgs.msg import WrenchStamped
@@ -8,19 +10,54 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from uvms_cbf_control.closed_loop import build_system
-from uvms_cbf_control.node_runtime import NODE_OPTIONS, ParameterValueError, Throttle, declare
-from uvms_cbf_control.plant_inputs import PlantInputs
-from uvms_cbf_control.scenario import ScenarioError, load_scenario
+from uvms_cbf_control.core import DEFAULT_STALE_TIMEOUT_S, ControllerCore, Switches
+from uvms_ros_common import topics
+from uvms_ros_common.node_runtime import NODE_OPTIONS, Throttle, assemble_scenario_parameter
+from uvms_ros_common.params import Param, declare_all
+from uvms_ros_common.plant_inputs import PlantInputs
 
+# Outputs keep a deep history so that a recorder that falls behind for a moment loses nothing.
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+# Inputs keep only the newest sample: a controller that was descheduled for a moment must compute from
+# the latest state, not work through a backlog of old samples one callback at a time (seen on the
+# 2-core machine: the state used grew 10 ms older every two ticks until it went stale).
+LATEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
-COMMON_PARAMETERS_HELP = """  scenario (string, "paper")      scenario name (uvms_bringup/scenarios) or path to a YAML file
-  kinematic_cbf (bool, scenario)  ablation switches; each defaults to the scenario's value
-  velocity_cbf (bool, scenario)
-  energy_cbf (bool, scenario)
-  stale_timeout (double, 0.1)     s of sim time after which an input sample is stale (not used)
-  use_sim_time (bool, false)      run the control timer on /clock (set true in the graph)"""
+SCENARIO_PARAM = Param(
+    "scenario", "paper", "scenario name (uvms_scenario share/scenarios) or path to a YAML file"
+)
+COMMON_PARAMETERS = (
+    Param(
+        "kinematic_cbf",
+        True,
+        "kinematic CBF filter on (ablation switch)",
+        default_from="scenario kinematic.cbf_enabled",
+    ),
+    Param(
+        "velocity_cbf",
+        True,
+        "velocity CBF row on (ablation switch)",
+        default_from="scenario dynamic.velocity_cbf.enabled",
+    ),
+    Param(
+        "energy_cbf",
+        True,
+        "energy CBF row on (ablation switch)",
+        default_from="scenario dynamic.energy_cbf.enabled",
+    ),
+    Param(
+        "stale_timeout",
+        DEFAULT_STALE_TIMEOUT_S,
+        "an input sample older than this (s of sim time) is stale: the core holds its output",
+        low=1e-3,
+        high=10.0,
+    ),
+)
+PARAMETERS = (SCENARIO_PARAM,) + COMMON_PARAMETERS
+USE_SIM_TIME_NOTE = (
+    "use_sim_time (bool, false) is the standard ROS parameter: set it true in the graph "
+    "so that the control timer runs on /clock."
+)
 
 
 class ControllerNode(Node):
@@ -28,62 +65,65 @@ class ControllerNode(Node):
 
     def __init__(self, name, rate_key):
         super().__init__(name, **NODE_OPTIONS)
-        scenario_arg = declare(self, 'scenario', 'paper', 'scenario name or YAML path')
-        try:
-            scenario = load_scenario(scenario_arg)
-        except (ScenarioError, ValueError, OSError) as exc:
-            raise ParameterValueError(f'scenario {scenario_arg!r}: {exc}') from None
-        switches = {
-            'kinematic_cbf': declare(self, 'kinematic_cbf', bool(scenario.kin['cbf_enabled']),
-                                     'kinematic CBF filter on (ablation switch)'),
-            'velocity_cbf': declare(self, 'velocity_cbf', bool(scenario.dyn['velocity_cbf']['enabled']),
-                                    'velocity CBF row on (ablation switch)'),
-            'energy_cbf': declare(self, 'energy_cbf', bool(scenario.dyn['energy_cbf']['enabled']),
-                                  'energy CBF row on (ablation switch)'),
-        }
-        self.stale_timeout = declare(self, 'stale_timeout', 0.1, 'input staleness limit (sim s)',
-                                     low=1e-3, high=10.0)
-        try:
-            self.system = build_system(scenario, switches)
-        except (ScenarioError, ValueError) as exc:
-            raise ParameterValueError(f'scenario {scenario_arg!r}: {exc}') from None
+        scenario_arg = declare_all(self, (SCENARIO_PARAM,))["scenario"]
+        scenario, assembly = assemble_scenario_parameter(scenario_arg)
+        values = declare_all(
+            self,
+            COMMON_PARAMETERS,
+            defaults={
+                "kinematic_cbf": bool(scenario.kinematic.cbf_enabled),
+                "velocity_cbf": bool(scenario.dynamic.velocity_cbf.enabled),
+                "energy_cbf": bool(scenario.dynamic.energy_cbf.enabled),
+            },
+        )
+        self.stale_timeout = values["stale_timeout"]
         self.scenario = scenario
-        self.switches = switches
-        self.core = self.system.core
-        self.inputs = PlantInputs(self.stale_timeout)
+        self.core = ControllerCore(
+            assembly,
+            Switches(
+                kinematic_cbf=values["kinematic_cbf"],
+                velocity_cbf=values["velocity_cbf"],
+                energy_cbf=values["energy_cbf"],
+            ),
+            stale_timeout_s=self.stale_timeout,
+        )
+        self.switches = self.core.switches
+        self.inputs = PlantInputs()
         self.throttle = Throttle(2.0)
-        self.create_subscription(Odometry, '/uvms/odom', self._guard(self.inputs.on_odometry),
-                                 RELIABLE)
-        self.create_subscription(JointState, '/uvms/joint_states',
-                                 self._guard(self.inputs.on_joint_state), RELIABLE)
-        self.create_subscription(WrenchStamped, '/uvms/wrench', self._guard(self.inputs.on_wrench),
-                                 RELIABLE)
-        self.rate_hz = float(scenario.rates[rate_key])
+        self.create_subscription(Odometry, topics.ODOM, self._guard(self.inputs.on_odometry), LATEST)
+        self.create_subscription(
+            JointState, topics.JOINT_STATES, self._guard(self.inputs.on_joint_state), LATEST
+        )
+        self.create_subscription(WrenchStamped, topics.WRENCH, self._guard(self.inputs.on_wrench), LATEST)
+        self.rate_hz = float(getattr(scenario.rates, rate_key))
         self.last_tick = None
-        self.cycle = 0               # computed (published) cycles so far
+        self.cycle = 0  # computed (published) cycles so far
         self.period = 0.0
         self.create_timer(1.0 / self.rate_hz, self._on_timer)
 
     def _guard(self, handler):
         def callback(msg):
             problem = handler(msg)
-            if problem and self.throttle.ready(problem.split(':')[0]):
-                self.get_logger().warn(f'rejected input {problem} (counts {self.inputs.rejected})')
+            if problem and self.throttle.ready(problem.split(":")[0]):
+                self.get_logger().warn(f"rejected input {problem} (counts {self.inputs.rejected})")
+
         return callback
 
     def rejected_total(self):
         """Plant-input messages rejected since start (all topics)."""
         return int(sum(self.inputs.rejected.values()))
 
-    def now_s(self):
-        return self.get_clock().now().nanoseconds * 1e-9
+    def wait_message(self, missing):
+        if self.throttle.ready("waiting"):
+            self.get_logger().info(f"waiting for {', '.join(missing)}")
 
     def _on_timer(self):
-        now = self.now_s()
-        self.period = 0.0 if self.last_tick is None else now - self.last_tick
-        self.last_tick = now
+        now_ns = self.get_clock().now().nanoseconds
+        self.period = 0.0 if self.last_tick is None else (now_ns - self.last_tick) * 1e-9
+        self.last_tick = now_ns
         wall0 = time.perf_counter()
-        self.control_step(now, wall0)
+        self.control_step(now_ns, wall0)
 
-    def control_step(self, now_s, wall0):
+    def control_step(self, now_ns, wall0):
+        """One tick at sim time now_ns (int ns): snapshot the inputs, call the core, publish."""
         raise NotImplementedError

@@ -1,6 +1,6 @@
 """Dynamic safety layer: torque QP with velocity and energy CBF rows (paper Theorem 1), pure numpy + OSQP.
 
-Dynamics (paper eq. eq4):  M zeta_dot + c + d + g + J^T lambda_I + delta = tau,  h := c + d + g.
+Dynamics (paper eq. (7)):  M zeta_dot + c + d + g + J^T lambda_I + delta = tau,  h := c + d + g.
 
 tau_des (stabilising tracking law for zeta_r, computed torque on the NOMINAL model, measured lambda):
   tau_des = M (zeta_r_dot - K_v (zeta - zeta_r) - K_i sigma) + h + J^T lambda_I,
@@ -8,24 +8,25 @@ tau_des (stabilising tracking law for zeta_r, computed torque on the NOMINAL mod
   [ours] The integral term rejects the unmodelled, slowly varying current drag and the nominal/true
   parameter mismatch (buoyancy); without it the steady velocity error M^-1 delta / K_v drifts the task.
 
-Velocity CBF (paper eq. vel_barrier, bar_dyn_1level; design.md 3.4 keeps zeta_r_dot):
+Velocity CBF (paper eqs. (24), (32b); derivation note D7 keeps zeta_r_dot):
   xi = rho^-1 (zeta - zeta_r), b_v = 1/2 (1 - ||xi||^2), w = M^-1 rho^-1 xi
   b_v_dot = -w^T tau + w^T (h + J^T lambda) + w^T delta + (rho^-1 xi)^T zeta_r_dot
   row:  -w^T tau >= -a_v b_v - w^T (h + J^T lambda) + delta_bar^T |w| - (rho^-1 xi)^T zeta_r_dot
   Robust term: per-DOF bound |delta_i| <= delta_bar_i, worst case w^T delta >= -delta_bar^T |w| [ours;
-  deviation from paper eq. SetKnew's scalar delta_bar ||w||]: a scalar bound sized for the vehicle
+  deviation from paper eq. (26)'s scalar delta_bar ||w||]: a scalar bound sized for the vehicle
   (N) applied to the arm joints (inertia ~1e-2 kg m^2, where M^-1 is large) makes the row demand
   N m-level corrective torques on the arm at ANY velocity error, which at 100 Hz destabilises the arm.
 
-Energy CBF (paper eq. dynamic_barrier, cont_dyn; design.md 3.5, 3.8, 3.9):
+Energy CBF (paper eqs. (30), (32a); derivation note D9, D10, D12):
   b_k = soft-min over SCALED b_i (errors.soft_min_barrier, eta >= 50), b_d = -1/2 zeta^T M zeta + gamma_d b_k
   b_d_dot = -zeta^T tau + zeta^T d + g^T zeta + lambda^T J zeta + zeta^T delta + gamma_d b_k_dot
             (zeta^T (1/2 M_dot - C) zeta = 0; d = D zeta from the model, contact and dissipation kept)
-  row:  -zeta^T tau >= -a_d b_d - zeta^T d - g^T zeta - lambda^T J zeta + delta_bar^T |zeta| - gamma_d b_k_dot_worst
+  row:  -zeta^T tau >= -a_d b_d - zeta^T d - g^T zeta - lambda^T J zeta + delta_bar^T |zeta| -
+      gamma_d b_k_dot_worst
   b_k_dot = grad_e b_k . e_dot(q, zeta, t), same error-rate map as the kinematic layer; the unknown
-  Phi' enters as the worst case over [dPhi_lo, dPhi_hi] (design.md 3.10).
+  Phi' enters as the worst case over [dPhi_lo, dPhi_hi] (derivation note D11).
 
-QP (paper Theorem 1, design.md 3.6, 3.11): decision z, tau = G z
+QP (paper Theorem 1, derivation note D13, D17): decision z, tau = G z
   * actuator limits off: z = tau (10,), G = I
   * actuator limits on : z = [tau (10,), y (2,)], thrust f = B^+ tau_B + N_B y (N_B spans null(B)),
     f_min <= f <= f_max, |tau_m| <= joint_effort_max: the vehicle wrench limits are exact (tau_B = B f
@@ -38,13 +39,13 @@ QP (paper Theorem 1, design.md 3.6, 3.11): decision z, tau = G z
   row is to move the low-inertia joints, which at 100 Hz zero-order hold produces accelerations of
   1e4 rad/s^2 (observed: divergence). Weighting by 1/M_ii penalises acceleration deviations instead;
   the rows, hence the safe set, are unchanged (any positive-definite weight keeps the guarantee).
-  W is frozen at the first call so that P stays constant (design.md 3.11).
+  W is frozen at the first call so that P stays constant (derivation note D17).
   s.t. (a_j^T G z)/|a_j| + s_j >= l_j/|a_j|, s_j >= 0          (j in {velocity, energy})
   eps_y = 1e-6 regularises the 2-dimensional null space of B (8 thrusters, 6 DOF); the linear slack
   weight makes the penalty exact (s = 0 whenever the rows are feasible, up to solver accuracy).
   CBF rows are normalised to unit tau-norm because OSQP's equilibration is computed once at setup.
   ONE persistent osqp.OSQP object, fixed sparsity (CBF rows dense), only q, Ax, l updated (u is
-  constant and set once at setup), warm started. Two-pass accuracy (design.md 3.11): a fast pass at
+  constant and set once at setup), warm started. Two-pass accuracy (derivation note D17): a fast pass at
   eps_fast (1e-5) + polishing (polishing solves the reduced KKT system of the identified active set,
   so a successful polish is exact to ~1e-12); if polishing did not succeed, the status is not solved
   or a row check fails, the same problem is re-solved at eps_abs/eps_rel (1e-8) and checked again.
@@ -58,6 +59,7 @@ compensation on the nominal model, i.e. zero commanded acceleration), clipped to
 (joints clipped, vehicle wrench through ThrusterAllocation.allocate if available); if inputs are
 non-finite (model cannot be evaluated): the previous accepted tau, or zero. Both flagged ok=False.
 """
+
 from __future__ import annotations
 
 import math
@@ -65,244 +67,181 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import osqp
-import scipy.sparse as sp
 
-from .errors import error_rate_ff, error_rate_matrix, soft_min_barrier, task_errors, barrier_scales
+from uvms_scenario.reference import Reference
+from uvms_scenario.scenario import QPWeighting, Scenario
+from uvms_scenario.schema import N_DOF, N_TASK
+from uvms_scenario.task import Plane, task_errors
 
+from .errors import barrier_scales, error_rate_ff, error_rate_matrix, soft_min_barrier
+from .status import ControlStatus
+from .torque_qp import TorqueQP
+
+N_VEHICLE = 6  # vehicle body DOFs at the front of zeta and tau
 ROW_NAMES = ("velocity_cbf", "energy_cbf")
+N_ROWS = len(ROW_NAMES)
 
 
 @dataclass
 class TorqueResult:
     tau: np.ndarray
-    status: str
-    ok: bool
-    slack: np.ndarray                 # (2,) [velocity, energy], in row units (unnormalised)
+    status: ControlStatus  # the decision that produced tau (see uvms_cbf_control.status)
+    qp_status: str  # solver detail for people (OSQP status or the fallback's reason)
+    ok: bool  # tau is the QP's checked solution
+    slack: np.ndarray  # (2,) [velocity, energy], in row units (unnormalised)
     iterations: int
-    solve_time_s: float               # wall time of the QP only: OSQP update + solve (+ re-solve) + row checks
+    solve_time_s: float  # wall time of the QP only: OSQP update + solve (+ re-solve) + row checks
     active: list
     b_v: float
     b_d: float
     b_k: float
     xi: np.ndarray
     residual: float
-    tau_des: np.ndarray = field(default_factory=lambda: np.zeros(10))
+    tau_des: np.ndarray = field(default_factory=lambda: np.zeros(N_DOF))
     thrust: np.ndarray | None = None
-    row_margin: np.ndarray = field(default_factory=lambda: np.zeros(2))  # a^T tau - l (>=0 satisfied)
+    row_margin: np.ndarray = field(default_factory=lambda: np.zeros(N_ROWS))  # a^T tau - l (>=0 satisfied)
     b_k_dot: float = 0.0
-    e: np.ndarray = field(default_factory=lambda: np.zeros(6))
-    step_time_s: float = 0.0          # wall time of the whole DynamicCBF.step (model terms, rows, QP, checks)
-    resolved: bool = False            # True if the fast pass was not accepted and the QP was re-solved tight
+    e: np.ndarray = field(default_factory=lambda: np.zeros(N_TASK))
+    step_time_s: float = 0.0  # wall time of the whole DynamicCBF.step (model terms, rows, QP, checks)
+    resolved: bool = False  # True if the fast pass was not accepted and the QP was re-solved tight
 
 
-class TorqueQP:
-    """Persistent OSQP problem with fixed sparsity: CBF rows dense in z, box rows identity."""
-
-    def __init__(self, G, C_box, z_lo, z_hi, reg_diag, slack_lin, slack_quad, eps_abs, eps_rel, max_iter,
-                 polishing, W_diag=None, eps_fast=None, check_termination=25):
-        self.G = np.asarray(G, float)
-        self.W = np.ones(self.G.shape[0]) if W_diag is None else np.asarray(W_diag, float)
-        self.nz = self.G.shape[1]
-        self.nx = self.nz + 2
-        nz = self.nz
-        Pd = np.zeros(self.nx)
-        GtG = (self.G.T * self.W) @ self.G + np.diag(reg_diag)
-        P = np.zeros((self.nx, self.nx))
-        P[:nz, :nz] = GtG
-        P[nz:, nz:] = np.eye(2) * slack_quad
-        P *= 2.0
-        self.P = sp.csc_matrix(np.triu(P))
-        self.q_slack = np.array([slack_lin, slack_lin])
-        self.has_box = z_lo is not None
-        self.C_box = None if C_box is None else np.asarray(C_box, float)
-        m = 4 + (self.C_box.shape[0] if self.has_box else 0)
-        self.m = m
-        mask = np.zeros((m, self.nx), bool)
-        mask[0, :nz] = True
-        mask[0, nz] = True
-        mask[1, :nz] = True
-        mask[1, nz + 1] = True
-        mask[2, nz] = True
-        mask[3, nz + 1] = True
-        if self.has_box:
-            mask[4:, :nz] = np.abs(self.C_box) > 0
-        rows, cols = np.nonzero(mask)
-        A = sp.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, self.nx))
-        A.sort_indices()
-        self.A = A
-        # positions in A.data of the dense CBF-row tau coefficients
-        self._pos = np.full((2, nz), -1, int)
-        for c in range(self.nx):
-            for k in range(A.indptr[c], A.indptr[c + 1]):
-                r = A.indices[k]
-                if r < 2 and c < nz:
-                    self._pos[r, c] = k
-        if self.has_box:
-            Cfull = np.zeros((m, self.nx))
-            Cfull[4:, :nz] = self.C_box
-            for c in range(self.nx):
-                for k in range(A.indptr[c], A.indptr[c + 1]):
-                    if A.indices[k] >= 4:
-                        A.data[k] = Cfull[A.indices[k], c]
-        self.Ax = A.data.copy()
-        self.Ax[self._pos[self._pos >= 0]] = 0.0   # CBF-row coefficients are written every solve
-        ng = self.G.shape[0]
-        self._g_eye = (ng <= nz and np.array_equal(self.G[:, :ng], np.eye(ng))
-                       and not np.any(self.G[:, ng:]))   # G = [I 0]: a G = [a, 0]
-        self.l = np.zeros(m)
-        self.u = np.full(m, np.inf)
-        self.l[2:4] = 0.0
-        if self.has_box:
-            self.l[4:] = z_lo
-            self.u[4:] = z_hi
-        self.eps_tight = (float(eps_abs), float(eps_rel))
-        self.eps_fast = float(eps_fast) if eps_fast is not None else None
-        e0 = (self.eps_fast, self.eps_fast) if self.eps_fast is not None else self.eps_tight
-        self.settings = dict(verbose=False, eps_abs=e0[0], eps_rel=e0[1], max_iter=max_iter,
-                             polishing=polishing, warm_starting=True, eps_prim_inf=1e-9, eps_dual_inf=1e-9,
-                             polish_refine_iter=5, check_termination=int(check_termination))
-        self.n_resolves = 0
-        self._qv = np.empty(self.nx)
-        self._qv[self.nz:] = self.q_slack
-        self._GtW = self.G.T * self.W
-        self.solver = None
-        self.n_setups = 0
-
-    def solve(self, tau_des, a_rows, l_rows):
-        """a_rows (2, 10) tau-coefficients (normalised), l_rows (2,) lower bounds (-inf: row off)."""
-        qv = self._qv
-        qv[:self.nz] = -2.0 * (self._GtW @ tau_des)
-        if self._g_eye:                              # only the tau columns change (the rest stay 0)
-            ng = a_rows.shape[1]
-            self.Ax[self._pos[0, :ng]] = a_rows[0]
-            self.Ax[self._pos[1, :ng]] = a_rows[1]
-        else:
-            aG = a_rows @ self.G
-            self.Ax[self._pos[0]] = aG[0]
-            self.Ax[self._pos[1]] = aG[1]
-        self.l[:2] = l_rows
-        if self.solver is None:
-            self.A.data[:] = self.Ax
-            self.solver = osqp.OSQP()
-            self.solver.setup(self.P, qv, self.A, self.l, self.u, **self.settings)
-            self.n_setups += 1
-        else:
-            self.solver.update(q=qv, Ax=self.Ax, l=self.l)   # u is constant (set at setup)
-        return self.solver.solve(raise_error=False)
-
-    def fast_pass_accepted(self, sol):
-        """Fast pass accepted only if solved and polished (polish status 1), or if there is no fast pass."""
-        if self.eps_fast is None:
-            return True
-        return str(sol.info.status) == "solved" and int(sol.info.status_polish) == 1
-
-    def resolve_tight(self):
-        """Re-solve the CURRENT data (warm started) at the tight tolerances, then restore the fast ones."""
-        self.n_resolves += 1
-        self.solver.update_settings(eps_abs=self.eps_tight[0], eps_rel=self.eps_tight[1])
-        try:
-            return self.solver.solve(raise_error=False)
-        finally:
-            self.solver.update_settings(eps_abs=self.eps_fast, eps_rel=self.eps_fast)
+def _unsolved(tau, status, qp_status, iterations=0, slack=None, residual=math.inf, **values) -> TorqueResult:
+    """A TorqueResult whose tau is not a checked QP solution (ok = False)."""
+    values.setdefault("b_v", math.nan)
+    values.setdefault("b_d", math.nan)
+    values.setdefault("b_k", math.nan)
+    values.setdefault("xi", np.full(N_DOF, np.nan))
+    return TorqueResult(
+        tau=tau,
+        status=status,
+        qp_status=qp_status,
+        ok=False,
+        slack=np.full(N_ROWS, np.nan) if slack is None else slack,
+        iterations=iterations,
+        solve_time_s=0.0,
+        active=[],
+        residual=residual,
+        **values,
+    )
 
 
 class DynamicCBF:
-    """100 Hz torque layer. step(t, q, zeta, lambda_I, kin) -> TorqueResult; never raises."""
+    """100 Hz torque layer. step(t, q, zeta, lambda_I, zeta_r, zeta_r_dot) -> TorqueResult; never raises."""
 
-    def __init__(self, scenario, model, plane=None, thrusters=None, velocity_cbf=None, energy_cbf=None,
-                 actuator_limits=None, current=None):
-        self.sc = scenario
+    def __init__(
+        self,
+        scenario: Scenario,
+        model,
+        plane: Plane,
+        reference: Reference,
+        thrusters=None,
+        velocity_cbf=None,
+        energy_cbf=None,
+        actuator_limits=None,
+        current=None,
+    ):
         self.model = model
-        self.plane = plane if plane is not None else scenario.plane
-        dy = scenario.dyn
+        self.plane = plane
+        self.reference = reference
+        self.M_lo, self.M_hi = scenario.M_lo, scenario.M_hi
+        dy = scenario.dynamic
         c = scenario.contact
-        self.vel_on = dy["velocity_cbf"]["enabled"] if velocity_cbf is None else bool(velocity_cbf)
-        self.en_on = dy["energy_cbf"]["enabled"] if energy_cbf is None else bool(energy_cbf)
-        act = dy["actuator_limits"] if actuator_limits is None else bool(actuator_limits)
+        self.vel_on = dy.velocity_cbf.enabled if velocity_cbf is None else bool(velocity_cbf)
+        self.en_on = dy.energy_cbf.enabled if energy_cbf is None else bool(energy_cbf)
+        act = dy.actuator_limits if actuator_limits is None else bool(actuator_limits)
         if act and thrusters is None:
             raise ValueError("actuator_limits requires a ThrusterAllocation (uvms_model.thrusters)")
         self.thr = thrusters
-        self.K_v = np.array(dy["K_v"], float)
-        self.K_i = np.array(dy["K_i"], float)
-        self.sigma_max = float(dy["sigma_max"])
-        self.sigma = np.zeros(10)
-        self._t_last = None
-        self.rho = np.array(dy["rho"], float)
-        self.delta_bar = np.array(dy["delta_bar"], float)   # per-DOF bounds |delta_i| <= delta_bar_i
-        self.a_v = float(dy["velocity_cbf"]["alpha"])
-        self.a_d = float(dy["energy_cbf"]["alpha"])
-        self.gamma_d = float(dy["energy_cbf"]["gamma_d"])
-        self.eta = float(dy["energy_cbf"]["eta"])
-        self.scales = barrier_scales(scenario.M_lo, scenario.M_hi)
-        self.dphi_lo, self.dphi_hi = float(c["dphi_lo"]), float(c["dphi_hi"])
-        self.tau_m_max = float(dy["joint_effort_max"])
-        self.res_tol = float(dy["residual_tol"])
-        self.current = current if (current is not None and dy["controller_knows_current"]) else None
-        o = dy["osqp"]
+        self.K_v = np.array(dy.K_v, float)
+        self.K_i = np.array(dy.K_i, float)
+        self.sigma_max = float(dy.sigma_max)
+        self.sigma = np.zeros(N_DOF)
+        self.t_last = None
+        self.rho = np.array(dy.rho, float)
+        self.delta_bar = np.array(dy.delta_bar, float)  # per-DOF bounds |delta_i| <= delta_bar_i
+        self.a_v = float(dy.velocity_cbf.alpha)
+        self.a_d = float(dy.energy_cbf.alpha)
+        self.gamma_d = float(dy.energy_cbf.gamma_d)
+        self.eta = float(dy.energy_cbf.eta)
+        self.scales = barrier_scales(self.M_lo, self.M_hi)
+        self.dphi_lo, self.dphi_hi = float(c.dphi_lo), float(c.dphi_hi)
+        self.tau_m_max = float(dy.joint_effort_max)
+        self.res_tol = float(dy.residual_tol)
+        self.current = current if (current is not None and dy.controller_knows_current) else None
+        o = dy.osqp
+        n_vehicle, n_arm = N_VEHICLE, N_DOF - N_VEHICLE
         if act:
             # z = [tau (10), y (2)], thrust f = B^+ tau_B + N_B y (N_B: null space of B, 8 thrusters, 6 DOF)
             B = np.asarray(thrusters.B, float)
+            n_thr = B.shape[1]
             Bp = np.linalg.pinv(B)
             _, sv, Vt = np.linalg.svd(B)
-            NB = Vt[np.sum(sv > 1e-9 * sv[0]):].T              # (8, 8 - rank)
+            NB = Vt[np.sum(sv > 1e-9 * sv[0]) :].T  # (8, 8 - rank)
             ny = NB.shape[1]
-            G = np.hstack([np.eye(10), np.zeros((10, ny))])
-            C = np.zeros((12, 10 + ny))
-            C[:8, :6] = Bp
-            C[:8, 10:] = NB
-            C[8:, 6:10] = np.eye(4)
-            self._thr_map = (Bp, NB)
-            z_lo = np.concatenate([np.asarray(thrusters.f_min, float), -self.tau_m_max * np.ones(4)])
-            z_hi = np.concatenate([np.asarray(thrusters.f_max, float), self.tau_m_max * np.ones(4)])
-            reg = np.concatenate([np.zeros(10), 1e-6 * np.ones(ny)])
+            G = np.hstack([np.eye(N_DOF), np.zeros((N_DOF, ny))])
+            C = np.zeros((n_thr + n_arm, N_DOF + ny))
+            C[:n_thr, :n_vehicle] = Bp
+            C[:n_thr, N_DOF:] = NB
+            C[n_thr:, n_vehicle:N_DOF] = np.eye(n_arm)
+            z_lo = np.concatenate([np.asarray(thrusters.f_min, float), -self.tau_m_max * np.ones(n_arm)])
+            z_hi = np.concatenate([np.asarray(thrusters.f_max, float), self.tau_m_max * np.ones(n_arm)])
+            reg = np.concatenate([np.zeros(N_DOF), 1e-6 * np.ones(ny)])
+            self.n_thrusters = n_thr
         else:
-            G, C, z_lo, z_hi, reg = np.eye(10), None, None, None, np.zeros(10)
+            G, C, z_lo, z_hi, reg = np.eye(N_DOF), None, None, None, np.zeros(N_DOF)
+            self.n_thrusters = 0
         self.act = act
         self.qp = None
-        self._qp_args = (G, C, z_lo, z_hi, reg)
-        self._qp_kw = dict( slack_lin=float(dy["slack_weight_linear"]),
-                           slack_quad=float(dy["slack_weight"]), eps_abs=o["eps_abs"], eps_rel=o["eps_rel"],
-                           max_iter=o["max_iter"], polishing=o["polishing"], eps_fast=o["eps_fast"],
-                           check_termination=o["check_termination"])
-        self.weighting = dy["qp_weighting"]
+        self.qp_args = (G, C, z_lo, z_hi, reg)
+        self.qp_kw = dict(
+            slack_lin=float(dy.slack_weight_linear),
+            slack_quad=float(dy.slack_weight),
+            eps_abs=o.eps_abs,
+            eps_rel=o.eps_rel,
+            max_iter=o.max_iter,
+            polishing=o.polishing,
+            eps_fast=o.eps_fast,
+            check_termination=o.check_termination,
+        )
+        self.weighting = dy.qp_weighting
         self.z_lo, self.z_hi = z_lo, z_hi
-        self.tau_prev = np.zeros(10)
-        self._on = (bool(self.vel_on), bool(self.en_on))
-        self._on_arr = np.array(self._on)
+        self.tau_prev = np.zeros(N_DOF)
+        self.rows_on = (bool(self.vel_on), bool(self.en_on))
+        self.rows_on_arr = np.array(self.rows_on)
 
     def reset(self):
-        self.sigma = np.zeros(10)
-        self._t_last = None
-        self.tau_prev = np.zeros(10)
+        self.sigma = np.zeros(N_DOF)
+        self.t_last = None
+        self.tau_prev = np.zeros(N_DOF)
 
     # ------------------------------------------------------------ row construction (pure, testable)
-    def rows(self, t, q, zeta, lambda_I, kin, terms):
-        """Return dict with tau_des, a (2,10) raw tau-coefficients, l (2,) raw lower bounds and barrier values.
+    def rows(self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms):
+        """Return dict with tau_des, a (2,10) raw tau-coefficients, l (2,) raw lower bounds and the
+        barrier values.
 
         Row j is satisfied iff a[j] @ tau >= l[j].
         """
-        sc = self.sc
         M, cvec, dvec, g, J = terms.M, terms.c, terms.d, terms.g, terms.J
         h = cvec + dvec + g
         JtL = J.T @ lambda_I
-        zr, zr_dot = kin.zeta_r, kin.zeta_r_dot
+        zr, zr_dot = zeta_r, zeta_r_dot
         tau_des = M @ (zr_dot - self.K_v * (zeta - zr) - self.K_i * self.sigma) + h + JtL
-        # velocity CBF  # paper eq. vel_barrier, bar_dyn_1level (+ zeta_r_dot, design.md 3.4)
+        # velocity CBF  # paper eqs. (24), (32b) (+ zeta_r_dot, derivation note D7)
         xi = (zeta - zr) / self.rho
         b_v = 0.5 * (1.0 - xi @ xi)
         xr = xi / self.rho
         w = np.linalg.solve(M, xr)
         a_v = -w
         l_v = -self.a_v * b_v - w @ (h + JtL) + self.delta_bar @ np.abs(w) - xr @ zr_dot
-        # energy CBF  # paper eq. dynamic_barrier, cont_dyn (+ contact, dissipation, design.md 3.5)
+        # energy CBF  # paper eqs. (30), (32a) (+ contact, dissipation, derivation note D9)
         f = float(self.plane.n_s_I @ lambda_I[:3])
-        f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = sc.reference(t)
-        e = task_errors(f, terms.p_e_I, terms.R_IE, f_d, p_d_t, R_d_IE, self.plane)   # paper eq. eq8
-        b_k, grad_e = soft_min_barrier(e, sc.M_lo, sc.M_hi, self.eta, self.scales)   # design.md 3.8
+        f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = self.reference.at(t)
+        e = task_errors(f, terms.p_e_I, terms.R_IE, f_d, p_d_t, R_d_IE, self.plane)  # paper eq. (8)
+        b_k, grad_e = soft_min_barrier(e, self.M_lo, self.M_hi, self.eta, self.scales)  # derivation note D10
         x_dot_I = J @ zeta
         vn = float(self.plane.n_s_I @ x_dot_I[:3])
-        # worst-case Phi' in [dPhi_lo, dPhi_hi] for the force term (design.md 3.10)
+        # worst-case Phi' in [dPhi_lo, dPhi_hi] for the force term (derivation note D11)
         dphi_w = self.dphi_lo if grad_e[0] * vn > 0.0 else self.dphi_hi
         E = error_rate_matrix(terms.R_IE, R_d_IE, self.plane, dphi_w)
         e_dot = E @ x_dot_I + error_rate_ff(terms.R_IE, R_d_IE, f_d_dot, p_d_dot_t, omega_d_I)
@@ -310,74 +249,104 @@ class DynamicCBF:
         KE = 0.5 * zeta @ M @ zeta
         b_d = -KE + self.gamma_d * b_k
         a_d = -zeta
-        l_d = (-self.a_d * b_d - zeta @ dvec - g @ zeta - lambda_I @ x_dot_I
-               + self.delta_bar @ np.abs(zeta) - self.gamma_d * b_k_dot)
-        return dict(tau_des=tau_des, a=np.vstack([a_v, a_d]), l=np.array([l_v, l_d]), xi=xi, b_v=b_v,
-                    b_d=b_d, b_k=b_k, b_k_dot=b_k_dot, e=e, h=h, JtL=JtL)
+        l_d = (
+            -self.a_d * b_d
+            - zeta @ dvec
+            - g @ zeta
+            - lambda_I @ x_dot_I
+            + self.delta_bar @ np.abs(zeta)
+            - self.gamma_d * b_k_dot
+        )
+        return dict(
+            tau_des=tau_des,
+            a=np.vstack([a_v, a_d]),
+            l=np.array([l_v, l_d]),
+            xi=xi,
+            b_v=b_v,
+            b_d=b_d,
+            b_k=b_k,
+            b_k_dot=b_k_dot,
+            e=e,
+            h=h,
+            JtL=JtL,
+        )
 
-    def _terms(self, t, q, zeta):
+    def terms(self, t, q, zeta):
         vc = self.current(t) if self.current is not None else np.zeros(3)
         return self.model.terms(q, zeta, vc)
 
-    def _fallback_tau(self, h, JtL):
+    def fallback_tau(self, h, JtL):
+        """tau = h + J^T lambda (zero commanded acceleration on the nominal model), in the actuator box."""
         tau = h + JtL
-        tau[6:] = np.clip(tau[6:], -self.tau_m_max, self.tau_m_max)
+        tau[N_VEHICLE:] = np.clip(tau[N_VEHICLE:], -self.tau_m_max, self.tau_m_max)
         if self.act and self.thr is not None:
             try:
-                _, wrench_B, _ = self.thr.allocate(tau[:6])
-                tau[:6] = wrench_B
+                _, wrench_B, _ = self.thr.allocate(tau[:N_VEHICLE])
+                tau[:N_VEHICLE] = wrench_B
             except Exception:  # noqa: BLE001 - fallback must not raise
                 pass
         return tau
 
-    def step(self, t, q, zeta, lambda_I, kin) -> TorqueResult:
+    def hold(self, status: ControlStatus, qp_status: str) -> TorqueResult:
+        """The previous accepted tau (or zero), flagged: inputs unusable, the model is not evaluated."""
+        return _unsolved(self.tau_prev.copy(), status, qp_status)
+
+    def step(self, t, q, zeta, lambda_I, zeta_r, zeta_r_dot) -> TorqueResult:
         t0 = time.perf_counter()
         q = np.asarray(q, float)
         zeta = np.asarray(zeta, float)
         lambda_I = np.asarray(lambda_I, float)
-        finite = (np.isfinite(t) and np.all(np.isfinite(q)) and np.all(np.isfinite(zeta))
-                  and np.all(np.isfinite(lambda_I)) and np.all(np.isfinite(kin.zeta_r))
-                  and np.all(np.isfinite(kin.zeta_r_dot)) and q.shape == (11,) and zeta.shape == (10,)
-                  and lambda_I.shape == (6,))
-        nan2 = np.full(2, np.nan)
+        zeta_r = np.asarray(zeta_r, float)
+        zeta_r_dot = np.asarray(zeta_r_dot, float)
+        finite = (
+            np.isfinite(t)
+            and np.all(np.isfinite(q))
+            and np.all(np.isfinite(zeta))
+            and np.all(np.isfinite(lambda_I))
+            and np.all(np.isfinite(zeta_r))
+            and np.all(np.isfinite(zeta_r_dot))
+            and q.shape == (N_DOF + 1,)
+            and zeta.shape == (N_DOF,)
+            and lambda_I.shape == (6,)
+        )
         if not finite:
-            return TorqueResult(tau=self.tau_prev.copy(), status="rejected:nonfinite_input", ok=False,
-                                slack=nan2, iterations=0, solve_time_s=0.0, active=[],
-                                step_time_s=time.perf_counter() - t0, b_v=np.nan, b_d=np.nan, b_k=np.nan, xi=np.full(10, np.nan), residual=np.inf)
+            res = self.hold(ControlStatus.NONFINITE_INPUT, "rejected:nonfinite_input")
+            res.step_time_s = time.perf_counter() - t0
+            return res
         # integral of the velocity error (rectangle rule over the controller period)
-        if self._t_last is not None and t > self._t_last:
-            self.sigma = np.clip(self.sigma + (t - self._t_last) * (zeta - kin.zeta_r), -self.sigma_max,
-                                 self.sigma_max)
-        self._t_last = t
+        if self.t_last is not None and t > self.t_last:
+            self.sigma = np.clip(
+                self.sigma + (t - self.t_last) * (zeta - zeta_r), -self.sigma_max, self.sigma_max
+            )
+        self.t_last = t
         try:
-            terms = self._terms(t, q, zeta)
-            R = self.rows(t, q, zeta, lambda_I, kin, terms)
+            terms = self.terms(t, q, zeta)
+            R = self.rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms)
         except Exception as ex:  # noqa: BLE001 - never raise in the loop
-            return TorqueResult(tau=self.tau_prev.copy(), status=f"fallback:model_error:{type(ex).__name__}",
-                                ok=False, slack=nan2, iterations=0, solve_time_s=0.0,
-                                step_time_s=time.perf_counter() - t0, active=[], b_v=np.nan, b_d=np.nan, b_k=np.nan, xi=np.full(10, np.nan),
-                                residual=np.inf)
-        if self.qp is None:   # built once; the weights are frozen at the first configuration
-            W = 1.0 / np.diag(terms.M) if self.weighting == "inertia" else np.ones(10)
-            self.qp = TorqueQP(*self._qp_args, W_diag=W, **self._qp_kw)
+            res = self.hold(ControlStatus.MODEL_ERROR, f"fallback:model_error:{type(ex).__name__}")
+            res.step_time_s = time.perf_counter() - t0
+            return res
+        if self.qp is None:  # built once; the weights are frozen at the first configuration
+            W = 1.0 / np.diag(terms.M) if self.weighting is QPWeighting.INERTIA else np.ones(N_DOF)
+            self.qp = TorqueQP(*self.qp_args, W_diag=W, **self.qp_kw)
         t1 = time.perf_counter()
-        res = self._solve_rows(R)
+        res = self.solve_rows(R)
         t2 = time.perf_counter()
         res.solve_time_s = t2 - t1
         res.step_time_s = t2 - t0
         return res
 
-    def _check(self, x, an, ln_true, on):
-        """Re-check every row on the returned tau (design.md 3.11). None if x is unusable, else
+    def check(self, x, an, ln_true, on):
+        """Re-check every row on the returned tau (derivation note D17). None if x is unusable, else
         (residual, z, s, tau, normalised margins, C_box z or None)."""
         if x is None or not math.isfinite(float(x.sum())):
             return None
         nz = self.qp.nz
         z, s = x[:nz], np.maximum(x[nz:], 0.0)
-        tau = z[:self.qp.G.shape[0]].copy() if self.qp._g_eye else self.qp.G @ z
-        margin_n = an @ tau - ln_true                  # normalised rows (-inf if off -> +inf margin)
+        tau = z[: self.qp.G.shape[0]].copy() if self.qp.g_is_identity else self.qp.G @ z
+        margin_n = an @ tau - ln_true  # normalised rows (-inf if off -> +inf margin)
         residual = 0.0
-        for j in range(2):
+        for j in range(N_ROWS):
             if on[j]:
                 residual = max(residual, -(float(margin_n[j]) + float(s[j])))
         cz = None
@@ -386,66 +355,104 @@ class DynamicCBF:
             residual = max(residual, float(np.max(np.concatenate([self.z_lo - cz, cz - self.z_hi]))))
         return float(residual), z, s, tau, margin_n, cz
 
-    def _solve_rows(self, R):
+    def solve_rows(self, R):
         tau_des, a, l = R["tau_des"], R["a"], R["l"]
-        on = self._on
+        on = self.rows_on
         # per-row scalar arithmetic (2 rows): numpy calls on 2-element arrays cost more than the maths
-        na = np.ones(2)
+        na = np.ones(N_ROWS)
         an = np.zeros_like(a)
-        ln_true = np.full(2, -np.inf)
-        ln = np.full(2, -np.inf)
+        ln_true = np.full(N_ROWS, -np.inf)
+        ln = np.full(N_ROWS, -np.inf)
         # A row whose bound lies far below anything tau can reach is dropped from THIS solve (l = -inf):
         # huge finite bounds wreck OSQP's relative tolerance. It is still checked on the solution below
         # (if tau violated it the residual check fails -> fallback), so nothing is lost.
         far = -(1e3 + 10.0 * math.sqrt(float(tau_des @ tau_des)))
-        for j in range(2):
+        for j in range(N_ROWS):
             nr = math.sqrt(float(a[j] @ a[j]))
-            if nr >= 1e-9:               # else e.g. energy row at zeta = 0 (design.md 3.9): 0 >= l
+            if nr >= 1e-9:  # else e.g. energy row at zeta = 0 (derivation note D12): 0 >= l
                 na[j] = nr
                 an[j] = a[j] / nr
             if on[j]:
                 ln_true[j] = l[j] / na[j]
                 ln[j] = -np.inf if ln_true[j] < far else ln_true[j]
-        common = dict(b_v=float(R["b_v"]), b_d=float(R["b_d"]), b_k=float(R["b_k"]), xi=R["xi"],
-                      tau_des=tau_des, b_k_dot=R["b_k_dot"], e=R["e"])
-        if not (math.isfinite(float(an.sum() + tau_des.sum())) and not (math.isnan(ln_true[0]) or math.isnan(ln_true[1]))):
-            tau = self._fallback_tau(R["h"], R["JtL"])
-            return TorqueResult(tau=tau, status="fallback:nonfinite_rows", ok=False, slack=np.full(2, np.nan),
-                                iterations=0, solve_time_s=0.0, active=[], residual=np.inf, **common)
+        common = dict(
+            b_v=float(R["b_v"]),
+            b_d=float(R["b_d"]),
+            b_k=float(R["b_k"]),
+            xi=R["xi"],
+            tau_des=tau_des,
+            b_k_dot=R["b_k_dot"],
+            e=R["e"],
+        )
+        if not (
+            math.isfinite(float(an.sum() + tau_des.sum()))
+            and not (math.isnan(ln_true[0]) or math.isnan(ln_true[1]))
+        ):
+            return _unsolved(
+                self.fallback_tau(R["h"], R["JtL"]),
+                ControlStatus.QP_FAILED,
+                "fallback:nonfinite_rows",
+                **common,
+            )
         try:
             sol = self.qp.solve(tau_des, an, ln)
             resolved = False
             if not self.qp.fast_pass_accepted(sol):
                 sol, resolved = self.qp.resolve_tight(), True
             status, it, x = str(sol.info.status), int(sol.info.iter), sol.x
-            chk = self._check(x, an, ln_true, on) if status == "solved" else None
+            chk = self.check(x, an, ln_true, on) if status == "solved" else None
             if chk is not None and chk[0] > self.res_tol and not resolved:
-                sol, resolved = self.qp.resolve_tight(), True      # row check failed: tight re-solve
+                sol, resolved = self.qp.resolve_tight(), True  # row check failed: tight re-solve
                 status, it, x = str(sol.info.status), it + int(sol.info.iter), sol.x
-                chk = self._check(x, an, ln_true, on) if status == "solved" else None
+                chk = self.check(x, an, ln_true, on) if status == "solved" else None
         except Exception as ex:  # noqa: BLE001
             status, it, x, chk, resolved = f"osqp_exception:{type(ex).__name__}", 0, None, None, False
         if chk is None:
-            tau = self._fallback_tau(R["h"], R["JtL"])
-            return TorqueResult(tau=tau, status=f"fallback:{status}", ok=False, slack=np.full(2, np.nan),
-                                iterations=it, solve_time_s=0.0, active=[], residual=np.inf, resolved=resolved,
-                                **common)
+            return _unsolved(
+                self.fallback_tau(R["h"], R["JtL"]),
+                ControlStatus.QP_FAILED,
+                f"fallback:{status}",
+                iterations=it,
+                resolved=resolved,
+                **common,
+            )
         residual, z, s, tau, margin_n, cz = chk
-        slack_phys = np.where(self._on_arr, s * na, 0.0)
-        active = [ROW_NAMES[j] for j in range(2) if on[j] and margin_n[j] + s[j] < 1e-7]
+        slack_phys = np.where(self.rows_on_arr, s * na, 0.0)
+        active = [ROW_NAMES[j] for j in range(N_ROWS) if on[j] and margin_n[j] + s[j] < 1e-7]
         if self.qp.has_box:
             nb = int(np.sum((cz - self.z_lo < 1e-7) | (self.z_hi - cz < 1e-7)))
             if nb:
                 active.append(f"actuator_box:{nb}")
-        row_margin = np.where(self._on_arr, a @ tau - l, np.inf)
+        row_margin = np.where(self.rows_on_arr, a @ tau - l, np.inf)
         if residual > self.res_tol:
-            tau_f = self._fallback_tau(R["h"], R["JtL"])
-            return TorqueResult(tau=tau_f, status=f"fallback:residual {residual:.2e}", ok=False,
-                                slack=slack_phys, iterations=it, solve_time_s=0.0, active=active,
-                                residual=residual, row_margin=row_margin, resolved=resolved, **common)
+            res = _unsolved(
+                self.fallback_tau(R["h"], R["JtL"]),
+                ControlStatus.QP_FAILED,
+                f"fallback:residual {residual:.2e}",
+                iterations=it,
+                slack=slack_phys,
+                residual=residual,
+                row_margin=row_margin,
+                resolved=resolved,
+                **common,
+            )
+            res.active = active
+            return res
         self.tau_prev = tau.copy()
-        thrust = cz[:8] if self.act else None
-        st = "solved" if not np.any(slack_phys > 1e-7) else "solved_with_slack"
-        return TorqueResult(tau=tau, status=st, ok=True, slack=slack_phys, iterations=it, solve_time_s=0.0,
-                            active=active, residual=residual, thrust=thrust, row_margin=row_margin, resolved=resolved,
-                            **common)
+        thrust = cz[: self.n_thrusters] if self.act else None
+        relaxed = bool(np.any(slack_phys > 1e-7))
+        return TorqueResult(
+            tau=tau,
+            status=ControlStatus.QP_RELAXED if relaxed else ControlStatus.OK,
+            qp_status="solved_with_slack" if relaxed else "solved",
+            ok=True,
+            slack=slack_phys,
+            iterations=it,
+            solve_time_s=0.0,
+            active=active,
+            residual=residual,
+            thrust=thrust,
+            row_margin=row_margin,
+            resolved=resolved,
+            **common,
+        )

@@ -1,22 +1,22 @@
 """Kinematic safety layer (paper Section III-B), pure numpy.
 
 Pipeline of KinematicCBF.step(t, q, zeta, f_measured):
-  1. e (paper eq. eq8) from measured f, FK and the references.
-  2. nominal error rate e_dot_c = -gamma e                      # paper eq. traj_cont
+  1. e (paper eq. (8)) from measured f, FK and the references.
+  2. nominal error rate e_dot_c = -gamma e                      # paper eq. (12)
      (kinematic.nominal_feedforward = false: nominal task velocity without the reference rates, i.e.
      e_dot_c = -gamma e - [f_d_dot, p_d_dot, -L^T omega_d]; used by the ablation variant paper_hard,
      where this nominal lags the reference by ~|p_d_dot|/gamma and the filter alone keeps e bounded)
-  3. ZCBFs b_i = (e_i + Mlo_i)(Mhi_i - e_i)                     # paper eq. barrier1
-     filter: min ||e_dot - e_dot_c||^2 s.t. b_i' e_dot_i >= -a_i b_i  (design.md 3.2; replaces the
-     paper's Lemma 1 / eq. closed_form, whose printed expression mixes task velocity and errors).
+  3. ZCBFs b_i = (e_i + Mlo_i)(Mhi_i - e_i)                     # paper eq. (15)
+     filter: min ||e_dot - e_dot_c||^2 s.t. b_i' e_dot_i >= -a_i b_i  (derivation note D5; replaces the
+     paper's Lemma 1 / eqs. (18)-(19), whose printed expression mixes task velocity and errors).
      Separable per coordinate -> exact solution is a one-sided clip (kinematic_filter).
   4. back to the task velocity x_dot_star_I = [v_e_I; omega_e_I]:
-       n_s^T v = (e_f_dot + f_d_dot) / Phi_hat'(chi_hat)        # paper eq. traj_cont (a), design.md 3.2
+       n_s^T v = (e_f_dot + f_d_dot) / Phi_hat'(chi_hat)        # paper eq. (12a), derivation note D5
          Phi_hat' is the ESTIMATE (k_hat) at chi_hat = Phi_hat^-1(f_meas), guarded from below by
-         dPhi_lo (design.md 3.10: estimate only in this nominal velocity);
-       T^T v = e_p_dot + p_d_dot                                  # paper eq. err_dot_2
-       omega = L^-1 (L^T omega_d - e_o_dot)                       # design.md 3.1 (damped if ill-conditioned)
-  5. zeta_r = J^# x_dot_star + (I - J^# J) zeta_0                # paper eq. jointtask, design.md 3.3
+         dPhi_lo (derivation note D11: estimate only in this nominal velocity);
+       T^T v = e_p_dot + p_d_dot                                  # paper eq. (9b)
+       omega = L^-1 (L^T omega_d - e_o_dot)    # derivation note D4 (damped if ill-conditioned)
+  5. zeta_r = J^# x_dot_star + (I - J^# J) zeta_0                # paper eq. (20), derivation note D6
      J^# = W^-1 J^T (J W^-1 J^T + mu^2 I)^-1, W = diag(w_vehicle_lin x3, w_vehicle_ang x3, w_arm x4):
      vehicle motion is penalised more than arm motion (defaults 10, 20, 1).
      zeta_0 (secondary tasks): joint-limit avoidance (gradient of sum ((q-q_mid)/range)^2), optional
@@ -28,6 +28,7 @@ Pipeline of KinematicCBF.step(t, q, zeta, f_measured):
      (time constant zeta_r_dot_tau; 0 = raw difference). The ROS node and the headless loop call the
      same object, so they produce the same zeta_r_dot.
 """
+
 from __future__ import annotations
 
 import math
@@ -35,16 +36,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import (L_matrix, Plane, barrier_grads, barriers, task_errors)
+from uvms_scenario.reference import Reference
+from uvms_scenario.scenario import ContactLaw, Scenario
+from uvms_scenario.schema import N_DOF, N_TASK
+from uvms_scenario.task import Plane, task_errors
+
+from .errors import L_matrix, barrier_grads, barrier_scales, barriers, soft_min_barrier
+from .status import ControlStatus
+
+ARM_Q = slice(7, 11)  # arm joint angles in q = [p_I (3), quat_IB (4), q_m (4)]
+ARM_ZETA = slice(6, N_DOF)  # arm joint rates in zeta = [nu_B (6), qdot_m (4)]
 
 
 # ---------------------------------------------------------------- contact law estimate
 class ContactLawEstimate:
     """Phi_hat(chi) = k_hat chi^p, p = 2 (quadratic), 1.5 (hertz), 1 (linear); inverse and derivative."""
 
-    EXP = {"quadratic": 2.0, "hertz": 1.5, "linear": 1.0}
+    EXP = {ContactLaw.QUADRATIC: 2.0, ContactLaw.HERTZ: 1.5, ContactLaw.LINEAR: 1.0}
 
-    def __init__(self, law, k_hat, dphi_lo, dphi_hi):
+    def __init__(self, law: ContactLaw, k_hat, dphi_lo, dphi_hi):
         self.p = self.EXP[law]
         self.k_hat = float(k_hat)
         self.dphi_lo = float(dphi_lo)
@@ -58,13 +68,13 @@ class ContactLawEstimate:
         return self.p * self.k_hat * max(chi, 0.0) ** (self.p - 1.0)
 
     def dphi_nominal(self, f):
-        """Phi_hat'(chi_hat(f)) guarded from below by dPhi_lo (design.md 3.2, 3.10)."""
+        """Phi_hat'(chi_hat(f)) guarded from below by dPhi_lo (derivation note D5, D11)."""
         return max(self.dforce(self.chi_from_force(f)), self.dphi_lo)
 
 
 # ---------------------------------------------------------------- closed-form filter
 def kinematic_filter(e, e_dot_c, M_lo, M_hi, alpha):
-    """Exact solution of min ||e_dot - e_dot_c||^2 s.t. b_i'(e_i) e_dot_i >= -a_i b_i  (design.md 3.2).
+    """Exact solution of min ||e_dot - e_dot_c||^2 s.t. b_i'(e_i) e_dot_i >= -a_i b_i  (derivation note D5).
 
     b_i' > 0: e_dot_i >= -a_i b_i / b_i'  (lower clip)
     b_i' < 0: e_dot_i <= -a_i b_i / b_i'  (upper clip)
@@ -72,9 +82,9 @@ def kinematic_filter(e, e_dot_c, M_lo, M_hi, alpha):
               e_dot_c_i is returned and the coordinate flagged active).
     Returns (e_dot_star, active (6,) bool).
     """
-    b = barriers(e, M_lo, M_hi)                     # paper eq. barrier1
+    b = barriers(e, M_lo, M_hi)  # paper eq. (15)
     db = barrier_grads(e, M_lo, M_hi)
-    rhs = -np.asarray(alpha) * b                     # alpha_i(b) = a_i b (linear class-K)
+    rhs = -np.asarray(alpha) * b  # alpha_i(b) = a_i b (linear class-K)
     out = np.array(e_dot_c, float, copy=True)
     active = np.zeros(len(out), bool)
     for i in range(len(out)):
@@ -93,12 +103,12 @@ def kinematic_filter(e, e_dot_c, M_lo, M_hi, alpha):
 
 # ---------------------------------------------------------------- pseudo-inverse
 def weighted_damped_pinv(J, w_diag, mu2):
-    """J^# = W^-1 J^T (J W^-1 J^T + mu^2 I)^-1  (design.md 3.3)."""
+    """J^# = W^-1 J^T (J W^-1 J^T + mu^2 I)^-1  (derivation note D6)."""
     Wi = 1.0 / np.asarray(w_diag)
-    JWi = J * Wi                                       # J W^-1
+    JWi = J * Wi  # J W^-1
     A = JWi @ J.T
     A[np.diag_indices_from(A)] += mu2
-    return np.linalg.solve(A, JWi).T                   # (W^-1 J^T A^-1), A symmetric
+    return np.linalg.solve(A, JWi).T  # (W^-1 J^T A^-1), A symmetric
 
 
 def quat_xyzw_to_rpy(qx, qy, qz, qw):
@@ -112,73 +122,85 @@ def quat_xyzw_to_rpy(qx, qy, qz, qw):
 @dataclass
 class KinematicOutput:
     t: float
-    zeta_r: np.ndarray          # (10,)
-    zeta_r_dot: np.ndarray      # (10,)
-    x_dot_star_I: np.ndarray    # (6,) [v_e_I; omega_e_I]
-    e: np.ndarray               # (6,)
-    e_lo: np.ndarray            # (6,) = -Mlo
-    e_hi: np.ndarray            # (6,) = Mhi
-    b: np.ndarray               # (6,) paper eq. barrier1
-    active: np.ndarray          # (6,) bool: CBF clip active
-    e_dot_c: np.ndarray         # (6,) nominal
-    e_dot_star: np.ndarray      # (6,) filtered
-    residual: float             # ||J zeta_r - x_dot_star||
-    f_used: float               # (filtered) measured force used for e_f
-    dphi_hat: float             # Phi_hat'(chi_hat) (guarded)
+    zeta_r: np.ndarray  # (10,)
+    zeta_r_dot: np.ndarray  # (10,)
+    x_dot_star_I: np.ndarray  # (6,) [v_e_I; omega_e_I]
+    e: np.ndarray  # (6,)
+    e_lo: np.ndarray  # (6,) = -Mlo
+    e_hi: np.ndarray  # (6,) = Mhi
+    b: np.ndarray  # (6,) paper eq. (15)
+    active: np.ndarray  # (6,) bool: CBF clip active
+    e_dot_c: np.ndarray  # (6,) nominal
+    e_dot_star: np.ndarray  # (6,) filtered
+    residual: float  # ||J zeta_r - x_dot_star||
+    f_used: float  # (filtered) measured force used for e_f
+    dphi_hat: float  # Phi_hat'(chi_hat) (guarded)
     L_cond: float
-    ok: bool = True
-    status: str = "ok"
+    f_d: float  # desired force at t, N
+    b_scaled: np.ndarray  # (6,) b_i / ((Mlo_i + Mhi_i)/2)^2 (derivation note D10)
+    chi_hat: float  # Phi_hat^-1(f_used), m
+    b_k: float  # soft-min of the scaled barriers (eta of the energy row), as the torque layer sees it
+    status: ControlStatus = ControlStatus.OK
+
+    @property
+    def ok(self) -> bool:
+        return self.status is ControlStatus.OK
 
 
 class KinematicCBF:
-    """One object per controller; the ROS node and closed_loop call step() identically."""
+    """One object per controller; the node and the headless loop call it through ControllerCore."""
 
-    def __init__(self, scenario, model, plane: Plane | None = None, cbf_enabled: bool | None = None):
-        self.sc = scenario
+    def __init__(
+        self, scenario: Scenario, model, plane: Plane, reference: Reference, cbf_enabled: bool | None = None
+    ):
         self.model = model
-        self.plane = plane if plane is not None else scenario.plane
-        if self.plane is None:
-            raise ValueError("scenario plane not resolved (call closed_loop.resolve_plane first)")
-        k = scenario.kin
+        self.plane = plane
+        self.reference = reference
+        self.M_lo, self.M_hi = scenario.M_lo, scenario.M_hi
+        self.eta = float(scenario.dynamic.energy_cbf.eta)
+        self.scales = barrier_scales(self.M_lo, self.M_hi)
+        k = scenario.kinematic
         c = scenario.contact
-        self.cbf_enabled = k["cbf_enabled"] if cbf_enabled is None else bool(cbf_enabled)
-        self.gamma = float(k["gamma"])
-        self.feedforward = bool(k.get("nominal_feedforward", True))
-        self.alpha = np.array(k["alpha"], float)
-        self.law = ContactLawEstimate(c["law"], c["k_hat"], c["dphi_lo"], c["dphi_hi"])
-        self.w_diag = np.array([k["w_vehicle_lin"]] * 3 + [k["w_vehicle_ang"]] * 3 + [k["w_arm"]] * 4, float)
-        self.mu2 = float(k["damping"])
-        self.k_jl, self.k_manip, self.k_level = k["k_joint_limit"], k["k_manip"], k["k_level"]
-        self.q_min = np.array(k["joint_min"], float)
-        self.q_max = np.array(k["joint_max"], float)
-        self.tau_zr = float(k["zeta_r_dot_tau"])
-        self.tau_f = float(k["force_filter_tau"])
-        self.L_cond_max = float(k["L_cond_max"])
+        self.cbf_enabled = k.cbf_enabled if cbf_enabled is None else bool(cbf_enabled)
+        self.gamma = float(k.gamma)
+        self.feedforward = bool(k.nominal_feedforward)
+        self.alpha = np.array(k.alpha, float)
+        self.law = ContactLawEstimate(c.law, c.k_hat, c.dphi_lo, c.dphi_hi)
+        self.w_diag = np.array([k.w_vehicle_lin] * 3 + [k.w_vehicle_ang] * 3 + [k.w_arm] * 4, float)
+        self.mu2 = float(k.damping)
+        self.k_jl, self.k_manip, self.k_level = k.k_joint_limit, k.k_manip, k.k_level
+        self.q_min = np.array(k.joint_min, float)
+        self.q_max = np.array(k.joint_max, float)
+        self.tau_zr = float(k.zeta_r_dot_tau)
+        self.tau_f = float(k.force_filter_tau)
+        self.L_cond_max = float(k.L_cond_max)
         self.reset()
 
     def reset(self):
-        self._t_prev = None
-        self._zr_prev = None
-        self._zr_dot = np.zeros(10)
-        self._f_filt = None
+        self.t_prev = None
+        self.zr_prev = None
+        self.zr_dot = np.zeros(N_DOF)
+        self.f_filt = None
         self.last = None
 
     # -- secondary tasks
     def zeta_0(self, q):
-        z0 = np.zeros(10)
-        qm = q[7:11]
+        z0 = np.zeros(N_DOF)
+        qm = q[ARM_Q]
         if self.k_jl > 0:
             rng = self.q_max - self.q_min
             # gradient of H = 1/2 sum ((q - q_mid)/(range/2))^2, scaled so k_jl is the rate (rad/s) at a limit
-            z0[6:10] += -self.k_jl * (qm - 0.5 * (self.q_max + self.q_min)) / (0.5 * rng)
+            z0[ARM_ZETA] += -self.k_jl * (qm - 0.5 * (self.q_max + self.q_min)) / (0.5 * rng)
         if self.k_level > 0:
             roll, pitch, _ = quat_xyzw_to_rpy(*q[3:7])
             z0[3] += -self.k_level * roll
             z0[4] += -self.k_level * pitch
         if self.k_manip > 0:
+
             def manip(qq):
                 Jm = self.model.jacobian(qq)
                 return math.sqrt(max(np.linalg.det(Jm @ Jm.T), 0.0))
+
             h = 1e-5
             w0 = manip(q)
             for j in range(4):
@@ -189,36 +211,37 @@ class KinematicCBF:
 
     def step(self, t, q, zeta, f_measured) -> KinematicOutput:
         q = np.asarray(q, float)
-        sc = self.sc
         if not (np.all(np.isfinite(q)) and np.isfinite(f_measured) and np.isfinite(t)):
-            return self._hold(t, "nonfinite_input")
+            return self.hold(t, ControlStatus.NONFINITE_INPUT)
         # force (optional first-order filter of the noisy measurement)
-        if self._f_filt is None or self.tau_f <= 0.0 or self._t_prev is None:
+        if self.f_filt is None or self.tau_f <= 0.0 or self.t_prev is None:
             f = float(f_measured)
         else:
-            dt = max(t - self._t_prev, 0.0)
-            f = self._f_filt + dt / (self.tau_f + dt) * (float(f_measured) - self._f_filt)
-        self._f_filt = f
+            dt = max(t - self.t_prev, 0.0)
+            f = self.f_filt + dt / (self.tau_f + dt) * (float(f_measured) - self.f_filt)
+        self.f_filt = f
 
         p_e_I, R_IE = self.model.forward_kinematics(q)
         J = self.model.jacobian(q)
-        f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = sc.reference(t)
-        e = task_errors(f, p_e_I, R_IE, f_d, p_d_t, R_d_IE, self.plane)      # paper eq. eq8
-        b = barriers(e, sc.M_lo, sc.M_hi)                                     # paper eq. barrier1
-        e_dot_c = -self.gamma * e                                             # paper eq. traj_cont
-        L = L_matrix(R_IE, R_d_IE)                                            # design.md 3.1
+        f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = self.reference.at(t)
+        e = task_errors(f, p_e_I, R_IE, f_d, p_d_t, R_d_IE, self.plane)  # paper eq. (8)
+        b = barriers(e, self.M_lo, self.M_hi)  # paper eq. (15)
+        e_dot_c = -self.gamma * e  # paper eq. (12)
+        L = L_matrix(R_IE, R_d_IE)  # derivation note D4
         if not self.feedforward:
             # nominal task velocity WITHOUT the reference rates (pure regulator): v_n = -gamma e_f / Phi',
             # v_t = -gamma e_p, omega = gamma L^-1 e_o; its error rate is
-            # e_dot_c = -gamma e - [f_d_dot, p_d_dot, -L^T omega_d]   (err_dot with these velocities)
+            # e_dot_c = -gamma e - [f_d_dot, p_d_dot, -L^T omega_d]   (eq. (9) with these velocities)
             e_dot_c = e_dot_c - np.concatenate([[f_d_dot], p_d_dot_t, -(L.T @ omega_d_I)])
         if self.cbf_enabled:
-            e_dot_star, active = kinematic_filter(e, e_dot_c, sc.M_lo, sc.M_hi, self.alpha)  # design.md 3.2
+            e_dot_star, active = kinematic_filter(
+                e, e_dot_c, self.M_lo, self.M_hi, self.alpha
+            )  # derivation note D5
         else:
             e_dot_star, active = e_dot_c.copy(), np.zeros(6, bool)
 
         # back to task velocity
-        dphi_hat = self.law.dphi_nominal(f)                                   # design.md 3.10
+        dphi_hat = self.law.dphi_nominal(f)  # derivation note D11
         pl = self.plane
         v_e_I = pl.n_s_I * ((e_dot_star[0] + f_d_dot) / dphi_hat) + pl.T_I @ (e_dot_star[1:3] + p_d_dot_t)
         rhs = L.T @ omega_d_I - e_dot_star[3:6]
@@ -229,37 +252,90 @@ class KinematicCBF:
             omega_e_I = np.linalg.solve(L.T @ L + 1e-3 * np.eye(3), L.T @ rhs)
         x_dot_star_I = np.concatenate([v_e_I, omega_e_I])
 
-        # redundancy resolution  # paper eq. jointtask, design.md 3.3
+        # redundancy resolution  # paper eq. (20), derivation note D6
         Jp = weighted_damped_pinv(J, self.w_diag, self.mu2)
         z0 = self.zeta_0(q)
         zeta_r = Jp @ x_dot_star_I + z0 - Jp @ (J @ z0)
         residual = float(np.linalg.norm(J @ zeta_r - x_dot_star_I))
 
         # zeta_r_dot: filtered backward difference over the kinematic step
-        if self._zr_prev is not None and t > self._t_prev:
-            dt = t - self._t_prev
-            raw = (zeta_r - self._zr_prev) / dt
+        if self.zr_prev is not None and t > self.t_prev:
+            dt = t - self.t_prev
+            raw = (zeta_r - self.zr_prev) / dt
             a = 1.0 if self.tau_zr <= 0 else dt / (self.tau_zr + dt)
-            self._zr_dot = self._zr_dot + a * (raw - self._zr_dot)
-        self._zr_prev, self._t_prev = zeta_r.copy(), t
-        out = KinematicOutput(t=float(t), zeta_r=zeta_r, zeta_r_dot=self._zr_dot.copy(),
-                              x_dot_star_I=x_dot_star_I, e=e, e_lo=-sc.M_lo.copy(), e_hi=sc.M_hi.copy(),
-                              b=b, active=active, e_dot_c=e_dot_c, e_dot_star=e_dot_star, residual=residual,
-                              f_used=f, dphi_hat=dphi_hat, L_cond=float(Lc))
+            self.zr_dot = self.zr_dot + a * (raw - self.zr_dot)
+        self.zr_prev, self.t_prev = zeta_r.copy(), t
+        b_k, _ = soft_min_barrier(e, self.M_lo, self.M_hi, self.eta, self.scales)  # derivation note D10
+        out = KinematicOutput(
+            t=float(t),
+            zeta_r=zeta_r,
+            zeta_r_dot=self.zr_dot.copy(),
+            x_dot_star_I=x_dot_star_I,
+            e=e,
+            e_lo=-self.M_lo,
+            e_hi=self.M_hi,
+            b=b,
+            active=active,
+            e_dot_c=e_dot_c,
+            e_dot_star=e_dot_star,
+            residual=residual,
+            f_used=f,
+            dphi_hat=dphi_hat,
+            L_cond=float(Lc),
+            f_d=float(f_d),
+            b_scaled=b / self.scales,
+            chi_hat=float(self.law.chi_from_force(max(f, 0.0))),
+            b_k=b_k,
+        )
         self.last = out
         return out
 
-    def _hold(self, t, why):
-        """Non-finite input: keep the previous reference (or zero), flagged; never raises."""
-        if self.last is not None:
-            o = self.last
-            return KinematicOutput(t=float(t) if np.isfinite(t) else o.t, zeta_r=o.zeta_r.copy(),
-                                   zeta_r_dot=np.zeros(10), x_dot_star_I=o.x_dot_star_I.copy(), e=o.e.copy(),
-                                   e_lo=o.e_lo, e_hi=o.e_hi, b=o.b.copy(), active=o.active.copy(),
-                                   e_dot_c=o.e_dot_c, e_dot_star=o.e_dot_star, residual=o.residual,
-                                   f_used=o.f_used, dphi_hat=o.dphi_hat, L_cond=o.L_cond, ok=False, status=why)
-        z = np.zeros(6)
-        return KinematicOutput(t=0.0, zeta_r=np.zeros(10), zeta_r_dot=np.zeros(10), x_dot_star_I=z, e=z.copy(),
-                               e_lo=-self.sc.M_lo, e_hi=self.sc.M_hi, b=z.copy(), active=np.zeros(6, bool),
-                               e_dot_c=z, e_dot_star=z, residual=0.0, f_used=0.0, dphi_hat=0.0, L_cond=0.0,
-                               ok=False, status=why)
+    def hold(self, t, status: ControlStatus) -> KinematicOutput:
+        """Inputs unusable: keep the previous reference (or zero before the first), flagged; never raises."""
+        o = self.last
+        if o is not None:
+            return KinematicOutput(
+                t=float(t) if np.isfinite(t) else o.t,
+                zeta_r=o.zeta_r.copy(),
+                zeta_r_dot=np.zeros(N_DOF),
+                x_dot_star_I=o.x_dot_star_I.copy(),
+                e=o.e.copy(),
+                e_lo=o.e_lo,
+                e_hi=o.e_hi,
+                b=o.b.copy(),
+                active=o.active.copy(),
+                e_dot_c=o.e_dot_c,
+                e_dot_star=o.e_dot_star,
+                residual=o.residual,
+                f_used=o.f_used,
+                dphi_hat=o.dphi_hat,
+                L_cond=o.L_cond,
+                f_d=o.f_d,
+                b_scaled=o.b_scaled.copy(),
+                chi_hat=o.chi_hat,
+                b_k=o.b_k,
+                status=status,
+            )
+        z = np.zeros(N_TASK)
+        return KinematicOutput(
+            t=0.0,
+            zeta_r=np.zeros(N_DOF),
+            zeta_r_dot=np.zeros(N_DOF),
+            x_dot_star_I=z,
+            e=z.copy(),
+            e_lo=-self.M_lo,
+            e_hi=self.M_hi,
+            b=z.copy(),
+            active=np.zeros(6, bool),
+            e_dot_c=z,
+            e_dot_star=z,
+            residual=0.0,
+            f_used=0.0,
+            dphi_hat=0.0,
+            L_cond=0.0,
+            f_d=float(self.reference.at(0.0).f_d),
+            b_scaled=z.copy(),
+            chi_hat=0.0,
+            b_k=0.0,
+            status=status,
+        )

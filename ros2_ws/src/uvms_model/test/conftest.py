@@ -9,12 +9,11 @@ from uvms_model.model import UVMSModel  # noqa: E402
 from uvms_model.params import load_model_params  # noqa: E402
 
 
-@pytest.fixture(scope='session')
+@pytest.fixture(scope="session")
 def params():
     return load_model_params()
 
 
-@pytest.fixture(scope='session')
+@pytest.fixture(scope="session")
 def model(params):
     return UVMSModel(params)
-

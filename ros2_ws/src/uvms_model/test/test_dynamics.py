@@ -1,7 +1,8 @@
-"""Dynamics properties (design.md section 5). Tolerances stated per test."""
-import numpy as np
+"""Dynamics properties (derivation note D21). Tolerances stated per test."""
 
+import numpy as np
 from uvms_model_testutil import random_config, random_velocity
+
 from uvms_model.model import UVMSModel
 from uvms_model.reference import RigidBodyOracle
 
@@ -21,7 +22,8 @@ def test_mass_matrix_spd(model):
 def test_coriolis_power(model):
     """Energy identity of the Coriolis term at zero current (added-mass Coriolis included).
 
-    Note (deviation from the wording of design.md sect. 5): for a multibody system zeta^T C zeta = 0 holds
+    Note (derivation note D3: the usual wording "zeta^T C zeta = 0" is too strong): for a multibody system
+    zeta^T C zeta = 0 holds
     only when M is constant along the motion; in general zeta^T C zeta = 1/2 zeta^T M_dot zeta (equivalent
     to zeta^T (M_dot/2 - C) zeta = 0, which is what the energy CBF uses). In body-frame coordinates
     M depends on q_m only, so with qdot_m = 0 the exact statement zeta . c = 0 holds. Checks:
@@ -37,10 +39,12 @@ def test_coriolis_power(model):
         z0[6:] = 0.0
         c0 = model.terms(q, z0, None).c
         assert abs(z0 @ c0) < 1e-10 * (np.linalg.norm(z0) * np.linalg.norm(c0) + 1.0)
-        assert np.linalg.norm(c0) > 1e-3   # non-trivial
+        assert np.linalg.norm(c0) > 1e-3  # non-trivial
         c = model.terms(q, z, None).c
-        Mdot = (model.mass_matrix(model.integrate_configuration(q, z, h))
-                - model.mass_matrix(model.integrate_configuration(q, z, -h))) / (2 * h)
+        Mdot = (
+            model.mass_matrix(model.integrate_configuration(q, z, h))
+            - model.mass_matrix(model.integrate_configuration(q, z, -h))
+        ) / (2 * h)
         assert abs(z @ c - 0.5 * z @ Mdot @ z) < 1e-6
         C = model.coriolis_matrix(q, z)
         assert np.allclose(C @ z, c, atol=1e-10)
@@ -105,8 +109,10 @@ def test_restoring_is_gradient_of_potential(model):
         for k in range(10):
             e = np.zeros(10)
             e[k] = 1.0
-            gfd[k] = (model.potential_energy(model.integrate_configuration(q, e, h))
-                      - model.potential_energy(model.integrate_configuration(q, e, -h))) / (2 * h)
+            gfd[k] = (
+                model.potential_energy(model.integrate_configuration(q, e, h))
+                - model.potential_energy(model.integrate_configuration(q, e, -h))
+            ) / (2 * h)
         assert np.allclose(g, gfd, atol=1e-6)
         assert np.max(np.abs(g)) > 1e-2
 
@@ -116,7 +122,7 @@ def test_net_buoyancy_sign(params, model):
     assert 0.0 < params.net_buoyancy < 1.0
     q = model.neutral()
     g = model.restoring_forces(q)
-    assert abs(g[2] - params.net_buoyancy) < 1e-9   # z down: net upward force appears as +g_z on the LHS
+    assert abs(g[2] - params.net_buoyancy) < 1e-9  # z down: net upward force appears as +g_z on the LHS
 
 
 def test_damping_dissipative_and_current(model):
@@ -152,20 +158,22 @@ def test_forward_dynamics_consistent(model):
 def _integrate_oracle(q, dz):
     """Independent SE(3) x R^4 update for the oracle checks (exp map of a constant body twist, numpy)."""
     from uvms_model.reference import quat_to_R
+
     v, w = dz[:3], dz[3:6]
     th = np.linalg.norm(w)
     S = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
     if th < 1e-12:
         Rexp, V = np.eye(3) + S, np.eye(3) + 0.5 * S
     else:
-        Rexp = np.eye(3) + np.sin(th) / th * S + (1 - np.cos(th)) / th ** 2 * S @ S
-        V = np.eye(3) + (1 - np.cos(th)) / th ** 2 * S + (th - np.sin(th)) / th ** 3 * S @ S
+        Rexp = np.eye(3) + np.sin(th) / th * S + (1 - np.cos(th)) / th**2 * S @ S
+        V = np.eye(3) + (1 - np.cos(th)) / th**2 * S + (th - np.sin(th)) / th**3 * S @ S
     R0 = quat_to_R(q[3:7])
     R1 = R0 @ Rexp
     qn = q.copy()
     qn[:3] = q[:3] + R0 @ (V @ v)
     # rotation matrix -> quaternion (x, y, z, w)
     import pinocchio as pin
+
     qn[3:7] = pin.Quaternion(R1).coeffs()
     qn[7:] = q[7:] + dz[6:]
     return qn
@@ -176,6 +184,7 @@ def test_drag_matches_independent_computation(params, model):
     link, F = -0.5 rho Cd A |v| v (per link axis) at the COB with the COB velocity and the generalized force
     from central finite differences of the numpy-oracle kinematics (h = 1e-6). Tolerance 1e-6 abs."""
     from uvms_model.reference import RigidBodyOracle
+
     oracle = RigidBodyOracle(params)
     rng = np.random.default_rng(8)
     h = 1e-6
@@ -185,6 +194,7 @@ def test_drag_matches_independent_computation(params, model):
         vc = rng.normal(scale=0.2, size=3)
         t = model.terms(q, z, vc)
         from uvms_model.reference import quat_to_R
+
         zc = np.zeros(10)
         zc[:3] = quat_to_R(q[3:7]).T @ vc
         zr = z - zc
@@ -200,7 +210,9 @@ def test_drag_matches_independent_computation(params, model):
         for k in range(1, 5):
             b = params.arm.bodies[k]
             _, R = cob(q, k)
-            v_w = (cob(_integrate_oracle(q, h * zr), k)[0] - cob(_integrate_oracle(q, -h * zr), k)[0]) / (2 * h)
+            v_w = (cob(_integrate_oracle(q, h * zr), k)[0] - cob(_integrate_oracle(q, -h * zr), k)[0]) / (
+                2 * h
+            )
             v_l = R.T @ v_w
             F_w = R @ (-0.5 * rho * b.drag_cd * b.drag_area * np.abs(v_l) * v_l)
             for j in range(10):
@@ -209,4 +221,4 @@ def test_drag_matches_independent_computation(params, model):
                 dp = (cob(_integrate_oracle(q, e), k)[0] - cob(_integrate_oracle(q, -e), k)[0]) / (2 * h)
                 d_ref[j] -= dp @ F_w
         assert np.allclose(t.d, d_ref, atol=1e-6)
-        assert np.max(np.abs(t.d[6:])) > 1e-4   # link drag really present
+        assert np.max(np.abs(t.d[6:])) > 1e-4  # link drag really present

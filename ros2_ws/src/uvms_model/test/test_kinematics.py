@@ -1,6 +1,6 @@
 """Kinematics: J vs finite differences of FK (vehicle DOFs included), SE(3) update, tool frame choice."""
-import numpy as np
 
+import numpy as np
 from uvms_model_testutil import random_config
 
 
@@ -41,8 +41,8 @@ def test_integrate_body_twist(model):
     quaternion unit norm to 1e-12. Checked against a closed form for constant twist with omega || v."""
     q = model.neutral()
     z = np.zeros(10)
-    z[0] = 0.3            # surge
-    z[3] = 0.2            # roll rate about the same axis -> screw motion along x
+    z[0] = 0.3  # surge
+    z[3] = 0.2  # roll rate about the same axis -> screw motion along x
     q1 = model.integrate_configuration(q, z, 2.0)
     assert np.allclose(q1[:3], [0.6, 0.0, 0.0], atol=1e-12)
     ang = 0.4

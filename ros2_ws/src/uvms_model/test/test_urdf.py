@@ -1,16 +1,18 @@
 """Generated URDF: in sync with the YAML, and loads in Pinocchio to the same rigid-body model."""
+
+from importlib import resources
+
 import numpy as np
 import pinocchio as pin
-
 from uvms_model_testutil import random_config
+
 from uvms_model.model import UVMSModel
 from uvms_model.urdf import generate_urdf
-from importlib import resources
 
 
 def test_urdf_file_in_sync(params):
     """The packaged URDF equals a fresh generation from the default YAML (byte-exact)."""
-    path = resources.files('uvms_model').joinpath('data', 'bluerov2_heavy_alpha5.urdf')
+    path = resources.files("uvms_model").joinpath("data", "bluerov2_heavy_alpha5.urdf")
     assert path.read_text() == generate_urdf(params)
 
 
@@ -19,7 +21,7 @@ def test_urdf_model_matches_engine(params):
     mass off, on 20 random configurations."""
     urdf_model = pin.buildModelFromXML(generate_urdf(params), pin.JointModelFreeFlyer())
     data = urdf_model.createData()
-    fid = urdf_model.getFrameId('tool')
+    fid = urdf_model.getFrameId("tool")
     m = UVMSModel(params, added_mass=False)
     rng = np.random.default_rng(50)
     assert urdf_model.nq == 11 and urdf_model.nv == 10

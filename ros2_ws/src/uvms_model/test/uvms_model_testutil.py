@@ -1,4 +1,5 @@
 """Shared helpers for uvms_model tests."""
+
 import numpy as np
 
 

@@ -1,4 +1,5 @@
 """Initial configuration in compliant contact (paper scenario: f(0) = f0, R_e(0) = R_d)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -6,7 +7,7 @@ import pinocchio as pin
 
 
 def _R_to_quat_xyzw(R):
-    return pin.Quaternion(R).coeffs().copy()   # Eigen coeffs order: x, y, z, w
+    return pin.Quaternion(R).coeffs().copy()  # Eigen coeffs order: x, y, z, w
 
 
 def solve_initial_contact(model, contact, f0: float, R_d_IE=None, q_guess=None) -> np.ndarray:

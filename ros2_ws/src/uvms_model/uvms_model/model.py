@@ -1,9 +1,9 @@
-"""UVMS kinematics and dynamics (paper eq. eq4) on top of Pinocchio (rigid body) + numpy (hydrodynamics).
+"""UVMS kinematics and dynamics (paper eq. (7)) on top of Pinocchio (rigid body) + numpy (hydrodynamics).
 
 Conventions (docs/core-api.md): q = [p_I(3), quat_IB xyzw(4), q_m(4)], zeta = [nu_B(6) = (u,v,w,p,q,r);
 qdot_m(4)], tau dual to zeta. {I} z down, gravity +z_I. J(q) maps zeta to [v_e_I; omega_e_I].
 
-Model (all on the left-hand side of paper eq. eq4):
+Model (all on the left-hand side of paper eq. (7)):
   M(q)  = M_RB(q) (rigid bodies, links augmented by an isotropic added mass, see README)
           + diag(M_A) on the vehicle block (Fossen diagonal added mass about the origin of {B}).
   c     = C_RB(q, zeta) zeta + C_A(nu_r) nu_r                    (Fossen relative-velocity form)
@@ -12,6 +12,7 @@ Model (all on the left-hand side of paper eq. eq4):
 with zeta_rel = zeta - zeta_c, zeta_c = [R_IB^T v_current_I; 0; 0] (a uniform irrotational current moves
 every point of the system at v_current_I, so zeta_rel gives every body's velocity relative to the water).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -27,14 +28,15 @@ NV = 10
 
 @dataclass
 class DynamicsTerms:
-    """All terms of paper eq. eq4 at one (q, zeta, v_current_I). Arrays are owned by the caller."""
-    M: np.ndarray      # (10,10) generalized inertia, SPD
-    c: np.ndarray      # (10,) C(q,zeta) zeta (rigid body + added-mass Coriolis on nu_r)
-    d: np.ndarray      # (10,) D(q,zeta_rel) zeta_rel
-    g: np.ndarray      # (10,) weight + buoyancy
-    J: np.ndarray      # (6,10) end-effector geometric Jacobian, [v_e_I; omega_e_I]
+    """All terms of paper eq. (7) at one (q, zeta, v_current_I). Arrays are owned by the caller."""
+
+    M: np.ndarray  # (10,10) generalized inertia, SPD
+    c: np.ndarray  # (10,) C(q,zeta) zeta (rigid body + added-mass Coriolis on nu_r)
+    d: np.ndarray  # (10,) D(q,zeta_rel) zeta_rel
+    g: np.ndarray  # (10,) weight + buoyancy
+    J: np.ndarray  # (6,10) end-effector geometric Jacobian, [v_e_I; omega_e_I]
     p_e_I: np.ndarray  # (3,) tool tip position in {I}, m
-    R_IE: np.ndarray   # (3,3) tool frame attitude
+    R_IE: np.ndarray  # (3,3) tool frame attitude
 
 
 def _rx(a):
@@ -61,7 +63,7 @@ def _dh_tail(d, a, alpha):
     return _rx(alpha), np.array([a, 0.0, d])
 
 
-R_A_VENDOR0 = _ry(-np.pi / 2)   # [ours] vendor base-link frame -> arm base frame {A} (see YAML)
+R_A_VENDOR0 = _ry(-np.pi / 2)  # [ours] vendor base-link frame -> arm base frame {A} (see YAML)
 # tool frame {E} axes expressed in the wrist joint frame (z = wrist axis, jaws along -z):
 # x_E = -z (approach), y_E = +y, z_E = +x  (right-handed)
 R_P3_E = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
@@ -100,9 +102,11 @@ def arm_geometry(params: ModelParams, link_added_mass: bool = True):
     m_0, c_0, I_0 = b0.mass, p_BA + R_B0 @ b0.com, R_B0 @ b0.inertia @ R_B0.T
     m_tot = m_v + m_0
     c_tot = (m_v * c_v + m_0 * c_0) / m_tot
+
     def shift(I, m, c_from, c_to):
         r = c_from - c_to
         return I + m * (r @ r * np.eye(3) - np.outer(r, r))
+
     I_tot = shift(I_v, m_v, c_v, c_tot) + shift(I_0, m_0, c_0, c_tot)
     links = []
     for k in range(1, 5):
@@ -116,31 +120,35 @@ def arm_geometry(params: ModelParams, link_added_mass: bool = True):
             m, c = mt, ct
         links.append((m, c, I))
     return {
-        'joint_placements': placements,
-        'vehicle_inertia': (m_tot, c_tot, I_tot),
-        'link_inertia': links,
-        'tool': tool,
-        'sensor': sensor,
+        "joint_placements": placements,
+        "vehicle_inertia": (m_tot, c_tot, I_tot),
+        "link_inertia": links,
+        "tool": tool,
+        "sensor": sensor,
         # gravity/buoyancy points: body 0 = vehicle + base link, in {B}
-        'weights': [(m_v, c_v), (m_0, c_0)],
-        'buoyancies': [(rho * v.volume, v.r_b_B), (rho * b0.volume, p_BA + R_B0 @ b0.cob)],
-        'link_mass_com': [(arm.bodies[k].mass, arm.bodies[k].com) for k in range(1, 5)],
-        'link_buoy_cob': [(rho * arm.bodies[k].volume, arm.bodies[k].cob) for k in range(1, 5)],
+        "weights": [(m_v, c_v), (m_0, c_0)],
+        "buoyancies": [(rho * v.volume, v.r_b_B), (rho * b0.volume, p_BA + R_B0 @ b0.cob)],
+        "link_mass_com": [(arm.bodies[k].mass, arm.bodies[k].com) for k in range(1, 5)],
+        "link_buoy_cob": [(rho * arm.bodies[k].volume, arm.bodies[k].cob) for k in range(1, 5)],
     }
 
 
 def _build_pin(geo, body_mc, gravity_z):
     """Pinocchio model of the tree; body_mc = [(m, c, I) vehicle, 4 x (m, c, I) links]."""
     model = pin.Model()
-    jid = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), 'vehicle')
+    jid = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "vehicle")
     m, c, I = body_mc[0]
-    model.appendBodyToJoint(jid, pin.Inertia(m, np.asarray(c, float), np.asarray(I, float)), pin.SE3.Identity())
+    model.appendBodyToJoint(
+        jid, pin.Inertia(m, np.asarray(c, float), np.asarray(I, float)), pin.SE3.Identity()
+    )
     parent = jid
     for j in range(4):
-        R, p = geo['joint_placements'][j]
-        jid = model.addJoint(parent, pin.JointModelRZ(), pin.SE3(R, p), f'joint{j}')
+        R, p = geo["joint_placements"][j]
+        jid = model.addJoint(parent, pin.JointModelRZ(), pin.SE3(R, p), f"joint{j}")
         m, c, I = body_mc[j + 1]
-        model.appendBodyToJoint(jid, pin.Inertia(m, np.asarray(c, float), np.asarray(I, float)), pin.SE3.Identity())
+        model.appendBodyToJoint(
+            jid, pin.Inertia(m, np.asarray(c, float), np.asarray(I, float)), pin.SE3.Identity()
+        )
         parent = jid
     model.gravity = pin.Motion(np.array([0.0, 0.0, gravity_z]), np.zeros(3))
     return model
@@ -153,8 +161,9 @@ class UVMSModel:
     drag), restoring (weight and buoyancy).
     """
 
-    def __init__(self, params: ModelParams, added_mass: bool = True, damping: bool = True,
-                 restoring: bool = True):
+    def __init__(
+        self, params: ModelParams, added_mass: bool = True, damping: bool = True, restoring: bool = True
+    ):
         self.params = params
         self.added_mass = added_mass
         self.damping = damping
@@ -164,32 +173,39 @@ class UVMSModel:
         self.geometry = geo
         self.nq, self.nv = NQ, NV
         # inertia model (gravity handled separately): rigid bodies (+ link added mass)
-        self.pmodel = _build_pin(geo, [geo['vehicle_inertia']] + geo['link_inertia'], 0.0)
-        R, p = geo['tool']
+        self.pmodel = _build_pin(geo, [geo["vehicle_inertia"]] + geo["link_inertia"], 0.0)
+        R, p = geo["tool"]
         self.fid_tool = self.pmodel.addFrame(
-            pin.Frame('tool', 4 + 1, 0, pin.SE3(R, p), pin.FrameType.OP_FRAME))
-        R, p = geo['sensor']
+            pin.Frame("tool", 4 + 1, 0, pin.SE3(R, p), pin.FrameType.OP_FRAME)
+        )
+        R, p = geo["sensor"]
         self.fid_sensor = self.pmodel.addFrame(
-            pin.Frame('ft_sensor', 5, 0, pin.SE3(R, p), pin.FrameType.OP_FRAME))
+            pin.Frame("ft_sensor", 5, 0, pin.SE3(R, p), pin.FrameType.OP_FRAME)
+        )
         # link COB frames (drag application points), axes of the link frame
         self.fid_cob = []
         for k in range(4):
             cob = params.arm.bodies[k + 1].cob
-            self.fid_cob.append(self.pmodel.addFrame(
-                pin.Frame(f'cob{k + 1}', k + 2, 0, pin.SE3(np.eye(3), cob), pin.FrameType.OP_FRAME)))
+            self.fid_cob.append(
+                self.pmodel.addFrame(
+                    pin.Frame(f"cob{k + 1}", k + 2, 0, pin.SE3(np.eye(3), cob), pin.FrameType.OP_FRAME)
+                )
+            )
         self.pdata = self.pmodel.createData()
         # weight model: true masses at COGs, gravity +z (down); buoyancy model: rho V at COBs, gravity -z
         zero_I = np.zeros((3, 3))
-        wv = geo['weights']
+        wv = geo["weights"]
         m_w = wv[0][0] + wv[1][0]
         c_w = (wv[0][0] * wv[0][1] + wv[1][0] * wv[1][1]) / m_w
-        self.wmodel = _build_pin(geo, [(m_w, c_w, zero_I)] + [(m, c, zero_I) for m, c in geo['link_mass_com']],
-                                 env.g)
-        bv = geo['buoyancies']
+        self.wmodel = _build_pin(
+            geo, [(m_w, c_w, zero_I)] + [(m, c, zero_I) for m, c in geo["link_mass_com"]], env.g
+        )
+        bv = geo["buoyancies"]
         m_b = bv[0][0] + bv[1][0]
         c_b = (bv[0][0] * bv[0][1] + bv[1][0] * bv[1][1]) / m_b
-        self.bmodel = _build_pin(geo, [(m_b, c_b, zero_I)] + [(m, c, zero_I) for m, c in geo['link_buoy_cob']],
-                                 -env.g)
+        self.bmodel = _build_pin(
+            geo, [(m_b, c_b, zero_I)] + [(m, c, zero_I) for m, c in geo["link_buoy_cob"]], -env.g
+        )
         self.wdata = self.wmodel.createData()
         self.bdata = self.bmodel.createData()
 
@@ -202,13 +218,15 @@ class UVMSModel:
         arm_v[6:] = params.arm.joint_armature
         self.pmodel.armature = arm_v
         self.pdata = self.pmodel.createData()
-        self.adata = self.pmodel.createData()     # separate data for aba (does not clobber pdata.J)
+        self.adata = self.pmodel.createData()  # separate data for aba (does not clobber pdata.J)
         self._il = np.tril_indices(NV, -1)
         self._MA_list = self.M_A_diag.tolist()
         self.D_lin = v.linear_damping.copy() if damping else np.zeros(6)
         self.D_quad = v.quadratic_damping.copy() if damping else np.zeros(6)
         # link drag: per-axis 0.5 rho Cd A, stacked for the 4 moving links (12,)
-        k = [0.5 * env.rho * params.arm.bodies[i].drag_cd * params.arm.bodies[i].drag_area for i in range(1, 5)]
+        k = [
+            0.5 * env.rho * params.arm.bodies[i].drag_cd * params.arm.bodies[i].drag_area for i in range(1, 5)
+        ]
         self.link_drag_k = np.concatenate(k) if damping else np.zeros(12)
         self._Jd = np.zeros((12, NV))
         self._zeros6 = np.zeros(6)
@@ -216,10 +234,11 @@ class UVMSModel:
         self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._LOCAL = pin.ReferenceFrame.LOCAL
 
-    def fork(self) -> 'UVMSModel':
+    def fork(self) -> UVMSModel:
         """Shallow copy sharing the (immutable) Pinocchio models but with private data buffers, so that two
         users (e.g. plant and controller) never clobber each other's cached kinematics."""
         import copy
+
         other = copy.copy(self)
         other.pdata = self.pmodel.createData()
         other.adata = self.pmodel.createData()
@@ -248,11 +267,12 @@ class UVMSModel:
         return oMf.translation.copy(), oMf.rotation.copy()
 
     def jacobian(self, q):
-        """Geometric Jacobian J (6,10): [v_e_I; omega_e_I] = J zeta (paper eq. eq222)."""
+        """Geometric Jacobian J (6,10): [v_e_I; omega_e_I] = J zeta (paper eq. (1))."""
         return pin.computeFrameJacobian(self.pmodel, self.pdata, q, self.fid_tool, self._LWA)
 
     def integrate_configuration(self, q, zeta, dt):
-        """q_next = q (+) dt*zeta on SE(3) x R^4 (exponential map of the body twist); quaternion renormalised."""
+        """q_next = q (+) dt*zeta on SE(3) x R^4 (exponential map of the body twist); quaternion
+        renormalised."""
         qn = pin.integrate(self.pmodel, q, zeta * dt)
         qn[3:7] *= 1.0 / np.sqrt(qn[3:7] @ qn[3:7])
         return qn
@@ -278,13 +298,20 @@ class UVMSModel:
         """C_A(nu) nu for diagonal added mass (Fossen 2011, eq. 6.43); (6,)."""
         a0, a1, a2, a3, a4, a5 = self._MA_list
         u, v, w, p, q, r = nu.tolist()
-        X, Y, Z = a0 * u, a1 * v, a2 * w          # A11 nu_1
-        K, Mm, N = a3 * p, a4 * q, a5 * r         # A22 nu_2
-        # C_A nu = [-S(A11 nu1) nu2 ; -S(A11 nu1) nu1 - S(A22 nu2) nu2] = [nu2 x A11 nu1; nu1 x A11 nu1 + nu2 x A22 nu2]
-        return np.array([q * Z - r * Y, r * X - p * Z, p * Y - q * X,
-                         v * Z - w * Y + q * N - r * Mm,
-                         w * X - u * Z + r * K - p * N,
-                         u * Y - v * X + p * Mm - q * K])
+        X, Y, Z = a0 * u, a1 * v, a2 * w  # A11 nu_1
+        K, Mm, N = a3 * p, a4 * q, a5 * r  # A22 nu_2
+        # C_A nu = [-S(A11 nu1) nu2 ; -S(A11 nu1) nu1 - S(A22 nu2) nu2]
+        #        = [nu2 x A11 nu1; nu1 x A11 nu1 + nu2 x A22 nu2]
+        return np.array(
+            [
+                q * Z - r * Y,
+                r * X - p * Z,
+                p * Y - q * X,
+                v * Z - w * Y + q * N - r * Mm,
+                w * X - u * Z + r * K - p * N,
+                u * Y - v * X + p * Mm - q * K,
+            ]
+        )
 
     def added_mass_coriolis_matrix(self, nu):
         """C_A(nu) (6,6), skew-symmetric (Fossen 2011 eq. 6.43, diagonal M_A)."""
@@ -298,13 +325,14 @@ class UVMSModel:
         return C
 
     def mass_matrix(self, q):
-        """M(q) (10,10), paper eq. eq4, SPD."""
-        M = pin.crba(self.pmodel, self.pdata, q).copy()   # upper triangle, armature (= M_A) included
+        """M(q) (10,10), paper eq. (7), SPD."""
+        M = pin.crba(self.pmodel, self.pdata, q).copy()  # upper triangle, armature (= M_A) included
         M[self._il] = M.T[self._il]
         return M
 
     def coriolis_matrix(self, q, zeta):
-        """C(q, zeta) (10,10) with c = C zeta at zero current: Pinocchio C_RB (M_dot - 2 C_RB skew) + C_A(nu)."""
+        """C(q, zeta) (10,10) with c = C zeta at zero current: Pinocchio C_RB (M_dot - 2 C_RB skew)
+        + C_A(nu)."""
         C = pin.computeCoriolisMatrix(self.pmodel, self.pdata, q, zeta).copy()
         C[:6, :6] += self.added_mass_coriolis_matrix(zeta[:6])
         return C
@@ -314,11 +342,12 @@ class UVMSModel:
         return pin.nonLinearEffects(self.pmodel, self.pdata, q, zeta).copy()
 
     def restoring_forces(self, q):
-        """g(q) (10,): generalized weight + buoyancy (left-hand side of paper eq. eq4)."""
+        """g(q) (10,): generalized weight + buoyancy (left-hand side of paper eq. (7))."""
         if not self.use_restoring:
             return np.zeros(NV)
-        return (pin.computeGeneralizedGravity(self.wmodel, self.wdata, q)
-                + pin.computeGeneralizedGravity(self.bmodel, self.bdata, q))
+        return pin.computeGeneralizedGravity(self.wmodel, self.wdata, q) + pin.computeGeneralizedGravity(
+            self.bmodel, self.bdata, q
+        )
 
     def _drag(self, nu_r, zeta_rel):
         """D(q, zeta_rel) zeta_rel (10,); needs pdata joint Jacobians up to date (computeJointJacobians)."""
@@ -327,34 +356,33 @@ class UVMSModel:
         Jd = self._Jd
         md, dd, LOC = self.pmodel, self.pdata, self._LOCAL
         for k in range(4):
-            Jd[3 * k:3 * k + 3] = pin.getFrameJacobian(md, dd, self.fid_cob[k], LOC)[:3]
-        v_cob = Jd @ zeta_rel                     # link-COB velocities relative to water, link axes
-        d = Jd.T @ (self.link_drag_k * np.abs(v_cob) * v_cob)   # F = -0.5 rho Cd A |v| v  [Kol22]
-        d[:6] += (self.D_lin + self.D_quad * np.abs(nu_r)) * nu_r   # Fossen linear + quadratic, on nu_r
+            Jd[3 * k : 3 * k + 3] = pin.getFrameJacobian(md, dd, self.fid_cob[k], LOC)[:3]
+        v_cob = Jd @ zeta_rel  # link-COB velocities relative to water, link axes
+        d = Jd.T @ (self.link_drag_k * np.abs(v_cob) * v_cob)  # F = -0.5 rho Cd A |v| v  [Kol22]
+        d[:6] += (self.D_lin + self.D_quad * np.abs(nu_r)) * nu_r  # Fossen linear + quadratic, on nu_r
         return d
 
     def terms(self, q, zeta, v_current_I=None) -> DynamicsTerms:
-        """All terms of paper eq. eq4 in one call (controllers at 100 Hz, plant at 1 kHz).
+        """All terms of paper eq. (7) in one call (controllers at 100 Hz, plant at 1 kHz).
 
         v_current_I: (3,) m/s uniform current in {I} (a value, not a callable) or None.
         """
         model, data = self.pmodel, self.pdata
-        pin.computeAllTerms(model, data, q, zeta)       # M (upper), nle (= C_RB zeta, gravity 0), J, oMi
-        M = data.M.copy()                                # upper triangle, armature (= M_A) included
+        pin.computeAllTerms(model, data, q, zeta)  # M (upper), nle (= C_RB zeta, gravity 0), J, oMi
+        M = data.M.copy()  # upper triangle, armature (= M_A) included
         M[self._il] = M.T[self._il]
         zeta_rel = zeta - self._current_twist(q, v_current_I)
         nu_r = zeta_rel[:6]
         c = data.nle.copy()
-        c[:6] += self._added_mass_coriolis(nu_r)       # Fossen relative-velocity form (README, design.md 2)
+        c[:6] += self._added_mass_coriolis(nu_r)  # Fossen relative-velocity form (README, derivation note D1)
         d = self._drag(nu_r, zeta_rel)
         g = self.restoring_forces(q)
         J = pin.getFrameJacobian(model, data, self.fid_tool, self._LWA)
         oMf = pin.updateFramePlacement(model, data, self.fid_tool)
-        return DynamicsTerms(M=M, c=c, d=d, g=g, J=J, p_e_I=oMf.translation.copy(),
-                             R_IE=oMf.rotation.copy())
+        return DynamicsTerms(M=M, c=c, d=d, g=g, J=J, p_e_I=oMf.translation.copy(), R_IE=oMf.rotation.copy())
 
     def forward_dynamics(self, q, zeta, tau, lambda_I=None, v_current_I=None):
-        """zeta_dot (10,) from M zeta_dot = tau - c - d - g - J^T lambda_I  (paper eq. eq4, delta = 0)."""
+        """zeta_dot (10,) from M zeta_dot = tau - c - d - g - J^T lambda_I  (paper eq. (7), delta = 0)."""
         p_e_I, R_IE, J = self.kinematics(q)
         tau_eff = np.asarray(tau, float) - self.hydro_restoring(q, zeta, v_current_I)
         if lambda_I is not None:
@@ -395,14 +423,14 @@ class UVMSModel:
         gz = self.params.environment.g
         geo = self.geometry
         T = self.pdata.oMi[1]
-        for (m, c) in geo['weights']:
+        for m, c in geo["weights"]:
             U -= m * gz * (T.act(np.asarray(c)))[2]
-        for (mb, c) in geo['buoyancies']:
+        for mb, c in geo["buoyancies"]:
             U += mb * gz * (T.act(np.asarray(c)))[2]
         for k in range(4):
             T = self.pdata.oMi[k + 2]
-            m, c = geo['link_mass_com'][k]
+            m, c = geo["link_mass_com"][k]
             U -= m * gz * T.act(c)[2]
-            mb, cb = geo['link_buoy_cob'][k]
+            mb, cb = geo["link_buoy_cob"][k]
             U += mb * gz * T.act(cb)[2]
         return U

@@ -1,4 +1,4 @@
-"""Fixed-step UVMS plant: paper eq. eq4 with compliant contact and sea current, zero-order-hold tau.
+"""Fixed-step UVMS plant: paper eq. (7) with compliant contact and sea current, zero-order-hold tau.
 
 Integrators (see README for the measured cost):
   'euler_si' (default): semi-implicit (symplectic) Lie-group Euler, ONE dynamics evaluation per step:
@@ -7,6 +7,7 @@ Integrators (see README for the measured cost):
   'rk4': classical RK4 on the Lie group (stage configurations by the exponential map, increments combined in
         the tangent space of q_k), four evaluations per step, for accuracy checks.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -15,13 +16,22 @@ from .current import no_current
 
 
 class Plant:
-    def __init__(self, model, contact=None, current=None, dt: float = 1e-3, q0=None, zeta0=None,
-                 method: str = 'euler_si', t0: float = 0.0):
+    def __init__(
+        self,
+        model,
+        contact=None,
+        current=None,
+        dt: float = 1e-3,
+        q0=None,
+        zeta0=None,
+        method: str = "euler_si",
+        t0: float = 0.0,
+    ):
         if dt <= 0.0:
-            raise ValueError('dt must be > 0')
-        if method not in ('euler_si', 'rk4'):
-            raise ValueError(f'method must be euler_si or rk4, got {method!r}')
-        self.model = model.fork()   # private Pinocchio data: the cached kinematics below stay valid
+            raise ValueError("dt must be > 0")
+        if method not in ("euler_si", "rk4"):
+            raise ValueError(f"method must be euler_si or rk4, got {method!r}")
+        self.model = model.fork()  # private Pinocchio data: the cached kinematics below stay valid
         self.contact = contact
         self.current = current if current is not None else no_current
         self.dt = float(dt)
@@ -37,7 +47,7 @@ class Plant:
         self._update_contact_state()
 
     def _accel(self, q, zeta, tau, t, kin=None):
-        """zeta_dot at (q, zeta, t) (paper eq. eq4, delta = 0): ABA on tau - c_A - d - g - J^T lambda.
+        """zeta_dot at (q, zeta, t) (paper eq. (7), delta = 0): ABA on tau - c_A - d - g - J^T lambda.
 
         kin = (p_e_I, R_IE, J, lambda_I) already evaluated at q, zeta (pdata valid), or None."""
         m = self.model
@@ -60,13 +70,6 @@ class Plant:
             self.f = float(self.contact.n_s_I @ self.lambda_I[:3])
         self._kin = (p, R, J, self.lambda_I if self.contact is not None else None)
 
-    def wrench_S(self):
-        """True (noise-free) contact wrench as seen by the F/T sensor frame {S} (6,) [N; N m] at the current
-        state (uvms_model.contact.ContactModel.wrench_in_sensor). Feed it to sensor.FTSensor.measure."""
-        p_S_I, R_IS = self.model.sensor_pose(self.q)
-        return self.contact.wrench_in_sensor(self.lambda_I, self.p_e_I, R_IS, p_S_I) \
-            if self.contact is not None else np.zeros(6)
-
     def hold(self):
         """Advance time by one dt without integrating: the plant is held (e.g. by a launch cradle
         until its controller starts); q, zeta and the contact state are unchanged."""
@@ -78,7 +81,7 @@ class Plant:
         tau = np.asarray(tau, dtype=float)
         dt = self.dt
         m = self.model
-        if self.method == 'euler_si':
+        if self.method == "euler_si":
             a, _ = self._accel(self.q, self.zeta, tau, self.t, self._kin)
             self.zeta = self.zeta + dt * a
             self.q = m.integrate_configuration(self.q, self.zeta, dt)

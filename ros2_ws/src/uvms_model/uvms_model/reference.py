@@ -4,6 +4,7 @@ Shares only the parameter-derived geometry (arm_geometry) with the Pinocchio eng
 kinematics and recursion are written here from scratch. Spatial vectors are [linear; angular] in the
 body frame of each body.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -22,9 +23,13 @@ def _rz(a):
 
 def quat_to_R(qxyzw):
     x, y, z, w = qxyzw / np.linalg.norm(qxyzw)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def spatial_inertia(m, c, I_c):
@@ -40,9 +45,11 @@ def spatial_inertia(m, c, I_c):
 class RigidBodyOracle:
     def __init__(self, params, link_added_mass=False):
         geo = arm_geometry(params, link_added_mass=link_added_mass)
-        self.place = geo['joint_placements']
-        self.I6 = [spatial_inertia(*geo['vehicle_inertia'])] + [spatial_inertia(*x) for x in geo['link_inertia']]
-        self.tool = geo['tool']
+        self.place = geo["joint_placements"]
+        self.I6 = [spatial_inertia(*geo["vehicle_inertia"])] + [
+            spatial_inertia(*x) for x in geo["link_inertia"]
+        ]
+        self.tool = geo["tool"]
 
     def poses(self, q):
         """World poses (R, p) of the vehicle and the 4 joint frames."""
@@ -83,14 +90,16 @@ class RigidBodyOracle:
             vc = np.concatenate([vl, vw + np.array([0.0, 0.0, qd])])
             # a = X a_p + S qdd + v x S qd
             s = np.array([0, 0, 0, 0, 0, 1.0])
-            crs = np.concatenate([np.cross(vc[3:], s[:3] * qd) + np.cross(vc[:3], s[3:] * qd),
-                                  np.cross(vc[3:], s[3:] * qd)])
+            crs = np.concatenate(
+                [np.cross(vc[3:], s[:3] * qd) + np.cross(vc[:3], s[3:] * qd), np.cross(vc[3:], s[3:] * qd)]
+            )
             ac = np.concatenate([al, aw]) + s * qdd + crs
             v[j + 1], a[j + 1] = vc, ac
         for i in range(5):
             h = self.I6[i] @ v[i]
-            fx = np.concatenate([np.cross(v[i][3:], h[:3]),
-                                 np.cross(v[i][3:], h[3:]) + np.cross(v[i][:3], h[:3])])
+            fx = np.concatenate(
+                [np.cross(v[i][3:], h[:3]), np.cross(v[i][3:], h[3:]) + np.cross(v[i][:3], h[:3])]
+            )
             f[i] = self.I6[i] @ a[i] + fx
         tau = np.zeros(10)
         for j in range(3, -1, -1):

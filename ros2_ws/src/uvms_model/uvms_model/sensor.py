@@ -1,4 +1,5 @@
 """Force/torque sensor model: Gaussian noise (paper: 5 % standard deviation) and optional constant bias."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -13,6 +14,7 @@ class FTSensor:
     force_scale default 1.0 N (= the paper's desired force f_d), lever default 0.12 m (tool length, sensor
     to tip); bias (6,) constant added to every measurement.
     """
+
     noise_ratio: float = 0.05
     force_scale: float = 1.0
     lever: float = 0.12
@@ -20,11 +22,11 @@ class FTSensor:
 
     def __post_init__(self):
         if self.noise_ratio < 0.0 or self.force_scale <= 0.0 or self.lever <= 0.0:
-            raise ValueError('FTSensor: need noise_ratio >= 0, force_scale > 0, lever > 0')
+            raise ValueError("FTSensor: need noise_ratio >= 0, force_scale > 0, lever > 0")
         b = np.asarray(self.bias, dtype=float)
         if b.shape != (6,):
-            raise ValueError(f'FTSensor.bias must have shape (6,), got {b.shape}')
-        object.__setattr__(self, 'bias', b)
+            raise ValueError(f"FTSensor.bias must have shape (6,), got {b.shape}")
+        object.__setattr__(self, "bias", b)
 
     @property
     def sigma(self) -> np.ndarray:
@@ -34,3 +36,32 @@ class FTSensor:
     def measure(self, wrench_S, rng: np.random.Generator) -> np.ndarray:
         """Noisy wrench in {S}: wrench_S + bias + N(0, sigma^2). Pure given rng state."""
         return np.asarray(wrench_S, dtype=float) + self.bias + self.sigma * rng.standard_normal(6)
+
+
+def true_wrench_in_sensor(model, contact, q, lambda_I) -> np.ndarray:
+    """The TRUE contact wrench lambda_I (about the tool tip, in {I}) as the F/T sensor sees it:
+    [N; N m] about the sensor origin, in {S} (contact.ContactModel.wrench_in_sensor at the model's
+    tool and sensor poses for configuration q). The one place the noise-free sensor reading is made."""
+    p_e_I, _ = model.forward_kinematics(q)
+    p_S_I, R_IS = model.sensor_pose(q)
+    return contact.wrench_in_sensor(lambda_I, p_e_I, R_IS, p_S_I)
+
+
+class NoisyFTSensor:
+    """The simulated F/T sensor of a run: FTSensor noise (std = noise_ratio * force_scale on forces,
+    times the lever on torques) plus an optional absolute std noise_abs, from one seeded generator.
+
+    __call__(wrench_S) -> measured wrench_S (6,) [N; N m] in {S}; the sequence depends only on the seed
+    and the number of calls (the simulator and the headless loop sample it identically).
+    """
+
+    def __init__(self, noise_ratio: float, noise_abs: float, seed: int, force_scale: float = 1.0):
+        self.sensor = FTSensor(noise_ratio=float(noise_ratio), force_scale=float(force_scale))
+        self.noise_abs = float(noise_abs)
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, wrench_S) -> np.ndarray:
+        w = self.sensor.measure(wrench_S, self.rng)
+        if self.noise_abs > 0:
+            w = w + self.noise_abs * self.rng.standard_normal(6)
+        return w

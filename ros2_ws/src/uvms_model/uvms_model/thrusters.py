@@ -7,6 +7,7 @@ allocate(): regularised box-constrained least squares
 small bounded-variable active-set method (Lawson-Hanson BVLS style). saturated = the requested wrench is
 not achievable within limits (residual > 1e-6 (1 + |w|)).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -16,7 +17,7 @@ class ThrusterAllocation:
     def __init__(self, params, eps: float = 1e-12):
         tp = params.thrusters
         r, d = tp.positions_B, tp.directions_B
-        self.B = np.vstack([d.T, np.cross(r, d).T])       # (6,8)
+        self.B = np.vstack([d.T, np.cross(r, d).T])  # (6,8)
         self.f_min = np.full(8, tp.f_min)
         self.f_max = np.full(8, tp.f_max)
         self.eps = eps

@@ -11,7 +11,7 @@ float64 chi
 # True while chi > 0 (the tool touches the surface).
 bool in_contact
 # Full contact wrench lambda exerted by the end-effector on the environment, in {I}, about the tool tip
-# (force N, torque N m), paper eq. eq4.
+# (force N, torque N m), paper eq. (7).
 float64[6] wrench_world
 # Tool-tip position in {I} (m).
 float64[3] tool_position_world

@@ -1,4 +1,4 @@
-# Per-cycle status of the 100 Hz dynamic CBF torque layer (paper Theorem 1, design.md 3.4-3.6).
+# Per-cycle status of the 100 Hz dynamic CBF torque layer (paper Theorem 1, derivation note D7, D9, D13).
 # Published by uvms_cbf_control/dynamic_cbf on /uvms/controller_status, one per control cycle.
 #
 # header.stamp: control time of the cycle (sim time when use_sim_time); header.frame_id: "base_link_frd".
@@ -11,14 +11,14 @@ builtin_interfaces/Time joints_stamp
 builtin_interfaces/Time wrench_stamp
 builtin_interfaces/Time reference_stamp
 
-# Errors e (paper eq. eq8, order f, y, z, o1, o2, o3) and their bounds -e_lower < e < e_upper,
+# Errors e (paper eq. (8), order f, y, z, o1, o2, o3) and their bounds -e_lower < e < e_upper,
 # as seen by this cycle (copied from the kinematic layer's latest output). Units as in KinematicStatus.
 float64[6] e
 float64[6] e_lower
 float64[6] e_upper
 
-# Barrier values: b (raw b_i, paper eq. barrier1), b_k (soft-min of scaled b_i), b_d (energy barrier,
-# paper eq. dynamic_barrier, J), b_v (velocity barrier 1/2 (1 - ||xi||^2), paper eq. vel_barrier).
+# Barrier values: b (raw b_i, paper eq. (15)), b_k (soft-min of scaled b_i), b_d (energy barrier,
+# paper eq. (30), J), b_v (velocity barrier 1/2 (1 - ||xi||^2), paper eq. (24)).
 float64[6] b
 float64 b_k
 float64 b_d
@@ -53,6 +53,28 @@ uint64 cycle
 # Input messages rejected since start (NaN/Inf, wrong size, wrong frame, non-unit quaternion):
 # they are never stored or used; the node also logs each kind (throttled).
 uint64 rejected_inputs
+# Decision of this cycle (uvms_cbf_control.status.ControlStatus; values equal, checked by a test):
+#   STATUS_OK=0: computed from fresh inputs; every CBF row held without slack
+uint8 STATUS_OK=0
+#   STATUS_QP_RELAXED=1: QP solved, a CBF row needed slack (its guarantee is not kept)
+uint8 STATUS_QP_RELAXED=1
+#   STATUS_STALE_STATE=2: a state sample older than stale_timeout: previous output held
+uint8 STATUS_STALE_STATE=2
+#   STATUS_STALE_REFERENCE=3: zeta_r older than stale_timeout + one kinematic period: tracking zeta_r = 0
+uint8 STATUS_STALE_REFERENCE=3
+#   STATUS_NONFINITE_INPUT=4: a non-finite input reached the core: previous output held
+uint8 STATUS_NONFINITE_INPUT=4
+#   STATUS_QP_FAILED=5: no checked QP solution: documented fallback tau
+uint8 STATUS_QP_FAILED=5
+#   STATUS_MODEL_ERROR=6: the model could not be evaluated: previous tau held
+uint8 STATUS_MODEL_ERROR=6
+uint8 status
+# Age (s of sim time, at header.stamp) of the oldest of the odom / joint_states / wrench samples used,
+# and the node's stale_timeout parameter the core compared it with.
+float64 state_age
+float64 stale_timeout
+# Age of the /uvms/zeta_r sample used (s of sim time, at header.stamp).
+float64 reference_age
 # True if all inputs of this cycle were finite, well-sized and fresh; otherwise message says which.
 bool inputs_ok
 string message

@@ -1,4 +1,4 @@
-# Generalized force tau (paper eq. eq4), dual to the generalized velocity zeta.
+# Generalized force tau (paper eq. (7)), dual to the generalized velocity zeta.
 # Published by uvms_cbf_control/dynamic_cbf on /uvms/tau at 100 Hz; consumed by uvms_sim/simulator.
 #
 # header.stamp: control time of the cycle that computed tau (sim time when use_sim_time).

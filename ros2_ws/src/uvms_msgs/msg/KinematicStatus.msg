@@ -10,20 +10,20 @@ builtin_interfaces/Time odom_stamp
 builtin_interfaces/Time joints_stamp
 builtin_interfaces/Time wrench_stamp
 
-# Error coordinates, in order: ["f", "y", "z", "o1", "o2", "o3"] (paper eq. eq8).
+# Error coordinates, in order: ["f", "y", "z", "o1", "o2", "o3"] (paper eq. (8)).
 string[] error_names
 # e: [e_f (N); e_y, e_z (m, along the plane's tangent directions in {I}); e_o (3, dimensionless, {I})].
 float64[6] e
 # e_dot: error rates after the CBF filter (units of e per second).
 float64[6] e_dot
-# Bounds: -e_lower < e_i < e_upper (paper eq. eq:11; Mlo_i and Mhi_i).
+# Bounds: -e_lower < e_i < e_upper (paper eq. (11); Mlo_i and Mhi_i).
 float64[6] e_lower
 float64[6] e_upper
-# Barrier values b_i = (e_i + Mlo_i)(Mhi_i - e_i) (paper eq. barrier1), raw units (N^2, m^2, 1).
+# Barrier values b_i = (e_i + Mlo_i)(Mhi_i - e_i) (paper eq. (15)), raw units (N^2, m^2, 1).
 float64[6] b
-# Scaled barriers b_i / ((Mlo_i + Mhi_i)/2)^2 in (0, 1] inside the safe set (design.md 3.8).
+# Scaled barriers b_i / ((Mlo_i + Mhi_i)/2)^2 in (0, 1] inside the safe set (derivation note D10).
 float64[6] b_scaled
-# b_k: log-sum-exp soft minimum of the scaled barriers (paper eq. under approximation).
+# b_k: log-sum-exp soft minimum of the scaled barriers (paper eq. (28)).
 float64 b_k
 # True where the CBF filter changed the nominal error rate of that coordinate (constraint active).
 bool[6] active
@@ -34,7 +34,7 @@ float64 f_desired
 # Estimated deformation chi_hat (m) and the guarded stiffness slope Phi_hat'(chi_hat) (N/m) used.
 float64 chi_hat
 float64 dphi_hat
-# Redundancy-resolution residual || J zeta_r - x_dot_star || (m/s and rad/s mixed, design.md 3.3).
+# Redundancy-resolution residual || J zeta_r - x_dot_star || (m/s and rad/s mixed, derivation note D6).
 float64 task_residual
 
 # Number of this node's computed cycles before this one (0 = its first): a recording that starts
@@ -43,6 +43,26 @@ uint64 cycle
 # Input messages rejected since start (NaN/Inf, wrong size, wrong frame, non-unit quaternion):
 # they are never stored or used; the node also logs each kind (throttled).
 uint64 rejected_inputs
+# Decision of this cycle (uvms_cbf_control.status.ControlStatus; values equal, checked by a test):
+#   STATUS_OK=0: computed from fresh inputs; every CBF row held without slack
+uint8 STATUS_OK=0
+#   STATUS_QP_RELAXED=1: QP solved, a CBF row needed slack (its guarantee is not kept)
+uint8 STATUS_QP_RELAXED=1
+#   STATUS_STALE_STATE=2: a state sample older than stale_timeout: previous output held
+uint8 STATUS_STALE_STATE=2
+#   STATUS_STALE_REFERENCE=3: zeta_r older than stale_timeout + one kinematic period: tracking zeta_r = 0
+uint8 STATUS_STALE_REFERENCE=3
+#   STATUS_NONFINITE_INPUT=4: a non-finite input reached the core: previous output held
+uint8 STATUS_NONFINITE_INPUT=4
+#   STATUS_QP_FAILED=5: no checked QP solution: documented fallback tau
+uint8 STATUS_QP_FAILED=5
+#   STATUS_MODEL_ERROR=6: the model could not be evaluated: previous tau held
+uint8 STATUS_MODEL_ERROR=6
+uint8 status
+# Age (s of sim time, at header.stamp) of the oldest of the odom / joint_states / wrench samples used,
+# and the node's stale_timeout parameter the core compared it with.
+float64 state_age
+float64 stale_timeout
 # True if the inputs of this cycle were finite and fresh; false -> zeta_r held at zero, see message.
 bool inputs_ok
 string message

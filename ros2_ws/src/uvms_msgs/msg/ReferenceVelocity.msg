@@ -1,4 +1,4 @@
-# Safe reference velocity from the kinematic CBF layer (paper eq. jointtask and Lemma 1).
+# Safe reference velocity from the kinematic CBF layer (paper eq. (20) and Lemma 1).
 # Published by uvms_cbf_control/kinematic_cbf on /uvms/zeta_r.
 #
 # header.stamp: control time of the kinematic tick that computed it (sim time when use_sim_time);
@@ -13,9 +13,9 @@ string[] dof_names
 
 # zeta_r: configuration-space reference velocity [nu_r_B (6); qdot_r (4)], units as in dof_names.
 float64[] zeta_r
-# zeta_r_dot: time derivative of zeta_r (m/s^2, rad/s^2), used by the velocity CBF (design.md 3.4).
+# zeta_r_dot: time derivative of zeta_r (m/s^2, rad/s^2), used by the velocity CBF (derivation note D7).
 float64[] zeta_r_dot
 
 # x_dot_star: safe task-space velocity of the end-effector in the inertial frame {I} ("world_ned"):
-# [linear m/s (3); angular rad/s (3)], output of the kinematic CBF filter (paper eq. closed_form).
+# [linear m/s (3); angular rad/s (3)], output of the kinematic CBF filter (paper eqs. (18)-(19)).
 float64[6] x_dot_star

@@ -15,4 +15,6 @@ float64 tau_age
 bool safe_command_active
 # Count of tau messages rejected (NaN/Inf or wrong size) since start.
 uint64 rejected_tau
+# True in the last status of a run: the duration parameter was reached and the simulator stops.
+bool finished
 string message

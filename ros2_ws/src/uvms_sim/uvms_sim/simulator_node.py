@@ -2,9 +2,11 @@
 and publish sim time, joint states, vehicle odometry, a noisy F/T wrench and the contact ground truth.
 
 Thin shell: the plant, the contact, the current, the initial state and the sensor noise are the same
-objects the headless closed loop uses (uvms_cbf_control.closed_loop.build_system), so a node-graph run
-and a headless run of one scenario integrate the same plant from the same initial state.
+objects the headless closed loop uses (uvms_scenario.assembly), so a node-graph run and a headless
+run of one scenario integrate the same plant from the same initial state. The simulator knows no
+controller: it depends on the model, the scenario and the messages only.
 """
+
 import time
 
 import numpy as np
@@ -14,58 +16,100 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+
+from uvms_model.sensor import true_wrench_in_sensor
 from uvms_msgs.msg import ContactState, GeneralizedForce, SimStatus
+from uvms_ros_common import msg_conversions as mc
+from uvms_ros_common import topics
+from uvms_ros_common.node_runtime import (
+    NODE_OPTIONS,
+    Throttle,
+    assemble_scenario_parameter,
+    request_stop,
+    run_node,
+)
+from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
+from uvms_scenario.assembly import build_plant, build_sensor
 
-from uvms_cbf_control import msg_conversions as mc
-from uvms_cbf_control.closed_loop import build_system, scenario_sensor, true_wrench_in_sensor
-from uvms_cbf_control.node_runtime import (NODE_OPTIONS, ParameterValueError, Throttle, declare,
-                                          request_stop, run_node)
-from uvms_cbf_control.scenario import ScenarioError, load_scenario
+PARAMETERS = (
+    Param("scenario", "paper", "scenario name (uvms_scenario share/scenarios) or path to a YAML file"),
+    Param(
+        "real_time_factor",
+        1.0,
+        "sim seconds per wall second; 0 = as fast as possible (unpaced)",
+        low=0.0,
+        high=1000.0,
+    ),
+    Param("clock_rate_hz", 100.0, "/clock publish rate (sim time), Hz", low=1.0, high=1e4),
+    Param("state_rate_hz", 100.0, f"{topics.ODOM}, {topics.JOINT_STATES} rate, Hz", low=1.0, high=1e4),
+    Param("sensor_rate_hz", 100.0, f"{topics.WRENCH} (F/T sensor) rate, Hz", low=1.0, high=1e4),
+    Param(
+        "truth_rate_hz",
+        200.0,
+        f"{topics.CONTACT_TRUE} (ground truth, for analysis) rate, Hz",
+        low=1.0,
+        high=1e4,
+    ),
+    Param(
+        "noise_ratio",
+        -1.0,
+        "F/T noise std as a fraction of f_d (torques: x lever); -1 = scenario value",
+        low=-1.0,
+        high=1.0,
+    ),
+    Param("noise_abs", -1.0, "F/T absolute noise std (N, N m); -1 = scenario value", low=-1.0, high=100.0),
+    Param("sensor_bias", [0.0] * 6, "constant F/T bias [N, N, N, N m, N m, N m] in ft_sensor"),
+    Param("seed", -1, "noise seed; -1 = scenario seed", low=-1, high=2**31 - 1),
+    Param(
+        "tau_timeout", 0.5, "s of sim time without a valid tau before the safe command", low=1e-3, high=1e3
+    ),
+    Param(
+        "wait_for_nodes",
+        ["kinematic_cbf", "dynamic_cbf"],
+        f"sim time starts once these nodes are discovered, {topics.TAU} and {topics.ZETA_R} have publishers, "
+        "and 2 s passed for endpoint matching (run_graph adds the recorder, so the bag holds every message "
+        "from the first tick)",
+    ),
+    Param(
+        "start_timeout", 30.0, "wall s after which time starts anyway (0: do not wait)", low=0.0, high=3600.0
+    ),
+    Param(
+        "duration", 0.0, "sim s after which the simulator stops (0 = run until stopped)", low=0.0, high=1e6
+    ),
+    Param(
+        "hold_until_first_tau",
+        True,
+        "plant held at its initial state (sim time runs, as if held by a launch "
+        "cradle) until the first valid tau arrives",
+    ),
+)
 
-HELP = """usage: simulator [--help] [--ros-args -p NAME:=VALUE ...]
-
-Integrate the UVMS plant of a scenario (true parameters, compliant plane, sea current) at a fixed
-physics step, paced to wall time; publish /clock (sim time) and the plant's outputs; apply /uvms/tau
-with a zero-order hold.
-
-publishes: /clock (rosgraph_msgs/Clock), /uvms/joint_states (sensor_msgs/JointState),
-  /uvms/odom (nav_msgs/Odometry, world_ned -> base_link_frd, body twist),
-  /uvms/wrench (geometry_msgs/WrenchStamped, frame ft_sensor, noisy),
-  /uvms/contact_true (uvms_msgs/ContactState, noise-free), /uvms/sim_status (uvms_msgs/SimStatus)
-subscribes: /uvms/tau (uvms_msgs/GeneralizedForce)
-
-parameters:
-  scenario (string, "paper")          scenario name (in uvms_bringup/scenarios) or path to a YAML file
-  real_time_factor (double, 1.0)      sim seconds per wall second; 0 = as fast as possible
-  clock_rate_hz (double, 100.0)       /clock publish rate (sim time)
-  state_rate_hz (double, 100.0)       /uvms/odom, /uvms/joint_states rate
-  sensor_rate_hz (double, 100.0)      /uvms/wrench (F/T sensor) rate
-  truth_rate_hz (double, 200.0)       /uvms/contact_true (ground truth, for analysis) rate
-  (rates are decimations of the physics step; the defaults keep four Python nodes and the
-   recorder within two cores; the state of a step is published before its /clock tick, so a
-   controller tick at time t sees the state of time t)
-  noise_ratio (double, -1.0)          F/T noise std as a fraction of f_d (torques: x lever); -1 = scenario
-  noise_abs (double, -1.0)            F/T absolute noise std (N, N m); -1 = scenario value
-  sensor_bias (double[6], zeros)      constant F/T bias [N, N, N, N m, N m, N m] in ft_sensor
-  seed (int, -1)                      noise seed; -1 = scenario seed
-  tau_timeout (double, 0.5)           s of sim time without a valid tau before the safe command
-  wait_for_nodes (string[], [kinematic_cbf, dynamic_cbf])  sim time starts once these nodes are
-                                      discovered, /uvms/tau and /uvms/zeta_r have publishers, and 2 s
-                                      passed for endpoint matching (run_graph adds the recorder, so
-                                      the bag holds every message from the first tick)
-  start_timeout (double, 30.0)        wall s after which time starts anyway (0: do not wait)
-  duration (double, 0.0)              sim s after which the simulator stops (0 = run until stopped)
-  hold_until_first_tau (bool, true)   plant held at its initial state (sim time runs, as if held
-                                      by a launch cradle) until the first valid tau arrives
-
-Pacing: sim time follows wall time x real_time_factor; when the machine is too busy to keep up,
-sim time slips (the real-time factor dips, /uvms/sim_status says so) rather than racing to catch up,
-so controllers running on /clock never skip a tick.
-
-Safe command: when no valid tau arrived for tau_timeout (and, with hold_until_first_tau false,
-before the first one), the simulator applies tau = 0 (thrusters and joint motors off, as a thruster watchdog would), logs it once per
-episode and sets safe_command_active in /uvms/sim_status.
-"""
+HELP = render_help(
+    "simulator",
+    "Integrate the UVMS plant of a scenario (true parameters, compliant plane, sea current) at a fixed\n"
+    "physics step, paced to wall time; publish /clock (sim time) and the plant's outputs; apply "
+    f"{topics.TAU}\n"
+    "with a zero-order hold.",
+    PARAMETERS,
+    subscribes=(f"{topics.TAU} (uvms_msgs/GeneralizedForce)",),
+    publishes=(
+        f"{topics.CLOCK} (rosgraph_msgs/Clock)",
+        f"{topics.JOINT_STATES} (sensor_msgs/JointState)",
+        f"{topics.ODOM} (nav_msgs/Odometry, world_ned -> base_link_frd, body twist)",
+        f"{topics.WRENCH} (geometry_msgs/WrenchStamped, frame ft_sensor, noisy)",
+        f"{topics.CONTACT_TRUE} (uvms_msgs/ContactState, noise-free)",
+        f"{topics.SIM_STATUS} (uvms_msgs/SimStatus; finished = true in the last one of a run)",
+    ),
+    notes="Rates are decimations of the physics step; the defaults keep four Python nodes and the recorder\n"
+    "within two cores; the state of a step is published before its /clock tick, so a controller tick at\n"
+    "time t sees the state of time t.\n\n"
+    "Pacing: sim time follows wall time x real_time_factor; when the machine is too busy to keep up,\n"
+    "sim time slips (the real-time factor dips, the sim status says so) rather than racing to catch up,\n"
+    "so controllers running on /clock never skip a tick.\n\n"
+    "Safe command: when no valid tau arrived for tau_timeout (and, with hold_until_first_tau false,\n"
+    "before the first one), the simulator applies tau = 0 (thrusters and joint motors off, as a thruster\n"
+    "watchdog would), logs it once per episode and sets safe_command_active in the sim status.",
+)
 
 # Deep history: a recorder that falls behind for a moment must not lose samples.
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -83,66 +127,51 @@ class Simulator(Node):
     """Plant stepping in a 2 ms wall timer, catching up with several steps when behind."""
 
     def __init__(self):
-        super().__init__('simulator', **NODE_OPTIONS)
+        super().__init__("simulator", **NODE_OPTIONS)
         log = self.get_logger()
-        scenario_arg = declare(self, 'scenario', 'paper', 'scenario name or YAML path')
-        self.rtf_target = declare(self, 'real_time_factor', 1.0, 'sim s per wall s; 0 = unpaced',
-                                  low=0.0, high=1000.0)
-        clock_hz = declare(self, 'clock_rate_hz', 100.0, '/clock rate (Hz)', low=1.0, high=1e4)
-        state_hz = declare(self, 'state_rate_hz', 100.0, 'odom / joint_states rate (Hz)', low=1.0,
-                           high=1e4)
-        truth_hz = declare(self, 'truth_rate_hz', 200.0, 'contact_true rate (Hz)', low=1.0, high=1e4)
-        sensor_hz = declare(self, 'sensor_rate_hz', 100.0, 'F/T rate (Hz)', low=1.0, high=1e4)
-        noise_ratio = declare(self, 'noise_ratio', -1.0, 'F/T relative noise std (-1: scenario)',
-                              low=-1.0, high=1.0)
-        noise_abs = declare(self, 'noise_abs', -1.0, 'F/T absolute noise std (-1: scenario)',
-                            low=-1.0, high=100.0)
-        bias = declare(self, 'sensor_bias', [0.0] * 6, 'F/T constant bias (6)')
-        seed = declare(self, 'seed', -1, 'noise seed (-1: scenario)', low=-1, high=2**31 - 1)
-        self.tau_timeout = declare(self, 'tau_timeout', 0.5, 'sim s without tau before safe command',
-                                   low=1e-3, high=1e3)
-        self.start_timeout = declare(self, 'start_timeout', 30.0,
-                                     'wall s to wait for wait_for_nodes before starting time',
-                                     low=0.0, high=3600.0)
-        self.wait_for_nodes = declare(self, 'wait_for_nodes', ['kinematic_cbf', 'dynamic_cbf'],
-                                      'nodes that must be up (and settled 2 s) before time starts')
-        self.duration = declare(self, 'duration', 0.0, 'sim s to run (0 = until stopped)',
-                                low=0.0, high=1e6)
-        self.hold_until_first_tau = declare(
-            self, 'hold_until_first_tau', True,
-            'keep the plant at its initial state (time runs) until the first valid tau arrives')
+        p = declare_all(self, PARAMETERS)
+        self.rtf_target = p["real_time_factor"]
+        clock_hz, state_hz = p["clock_rate_hz"], p["state_rate_hz"]
+        truth_hz, sensor_hz = p["truth_rate_hz"], p["sensor_rate_hz"]
+        self.tau_timeout = p["tau_timeout"]
+        self.start_timeout = p["start_timeout"]
+        self.wait_for_nodes = p["wait_for_nodes"]
+        self.duration = p["duration"]
+        self.hold_until_first_tau = p["hold_until_first_tau"]
         try:
-            self.sensor_bias = mc.checked_vector(bias, 6, 'sensor_bias')
+            self.sensor_bias = mc.checked_vector(p["sensor_bias"], 6, "sensor_bias")
         except mc.InputError as exc:
             raise ParameterValueError(str(exc)) from None
-        try:
-            scenario = load_scenario(scenario_arg)
-            self.system = build_system(scenario)
-        except (ScenarioError, ValueError, OSError) as exc:
-            raise ParameterValueError(f'scenario {scenario_arg!r}: {exc}') from None
+        scenario, self.assembly = assemble_scenario_parameter(p["scenario"])
         self.scenario = scenario
-        self.plant = self.system.plant
+        self.plant = build_plant(self.assembly)
         self.dt = float(self.plant.dt)
         self.dt_ns = int(round(self.dt * 1e9))
         if abs(self.dt_ns - self.dt * 1e9) > 1e-3:
-            raise ParameterValueError(f'physics_dt {self.dt} s is not a whole number of nanoseconds')
-        self.noise = scenario_sensor(scenario, None if noise_ratio < 0 else noise_ratio,
-                                     None if noise_abs < 0 else noise_abs, None if seed < 0 else seed)
+            raise ParameterValueError(f"physics_dt {self.dt} s is not a whole number of nanoseconds")
+        noise_ratio, noise_abs, seed = p["noise_ratio"], p["noise_abs"], p["seed"]
+        self.noise = build_sensor(
+            scenario,
+            None if noise_ratio < 0 else noise_ratio,
+            None if noise_abs < 0 else noise_abs,
+            None if seed < 0 else seed,
+        )
         self.every_clock = max(1, int(round(1.0 / (clock_hz * self.dt))))
         self.every_state = max(1, int(round(1.0 / (state_hz * self.dt))))
         self.every_sensor = max(1, int(round(1.0 / (sensor_hz * self.dt))))
         self.every_truth = max(1, int(round(1.0 / (truth_hz * self.dt))))
 
-        self.pub_clock = self.create_publisher(Clock, '/clock', RELIABLE)
-        self.pub_joints = self.create_publisher(JointState, '/uvms/joint_states', RELIABLE)
-        self.pub_odom = self.create_publisher(Odometry, '/uvms/odom', RELIABLE)
-        self.pub_wrench = self.create_publisher(WrenchStamped, '/uvms/wrench', RELIABLE)
-        self.pub_contact = self.create_publisher(ContactState, '/uvms/contact_true', RELIABLE)
-        self.pub_status = self.create_publisher(SimStatus, '/uvms/sim_status', RELIABLE)
-        self.create_subscription(GeneralizedForce, '/uvms/tau', self._on_tau, RELIABLE)
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, RELIABLE)
+        self.pub_joints = self.create_publisher(JointState, topics.JOINT_STATES, RELIABLE)
+        self.pub_odom = self.create_publisher(Odometry, topics.ODOM, RELIABLE)
+        self.pub_wrench = self.create_publisher(WrenchStamped, topics.WRENCH, RELIABLE)
+        self.pub_contact = self.create_publisher(ContactState, topics.CONTACT_TRUE, RELIABLE)
+        self.pub_status = self.create_publisher(SimStatus, topics.SIM_STATUS, RELIABLE)
+        self.create_subscription(GeneralizedForce, topics.TAU, self._on_tau, RELIABLE)
 
         self.tau = np.zeros(mc.N_DOF)
-        self.tau_time = None           # sim time of the last accepted tau
+        self.exit_code = 0
+        self.tau_time = None  # sim time of the last accepted tau
         self.safe_active = True
         self.rejected = 0
         self.slips = 0
@@ -160,23 +189,25 @@ class Simulator(Node):
         # 2 ms wall ticks (about two physics steps each): half the executor overhead of a 1 ms timer;
         # a new tau is applied at most 2 ms after it arrives.
         self.timer = self.create_timer(0.002, self._tick)
-        log.info(f'scenario {scenario.name!r} ({scenario.path}); physics dt {self.dt} s, '
-                 f'RTF target {self.rtf_target}, tau timeout {self.tau_timeout} s; '
-                 f'f(0) = {self.plant.f:.3f} N')
+        log.info(
+            f"scenario {scenario.name!r} ({scenario.path}); physics dt {self.dt} s, "
+            f"RTF target {self.rtf_target}, tau timeout {self.tau_timeout} s; "
+            f"f(0) = {self.plant.f:.3f} N"
+        )
 
     # ------------------------------------------------------------------ inputs
     def _on_tau(self, msg):
         try:
-            tau = mc.checked_vector(list(msg.tau), mc.N_DOF, 'tau')
+            tau = mc.checked_vector(list(msg.tau), mc.N_DOF, "tau")
         except mc.InputError as exc:
             self.rejected += 1
-            if self.throttle.ready('bad_tau'):
-                self.get_logger().warn(f'rejected /uvms/tau ({exc}); {self.rejected} rejected so far')
+            if self.throttle.ready("bad_tau"):
+                self.get_logger().warn(f"rejected {topics.TAU} ({exc}); {self.rejected} rejected so far")
             return
         self.tau = tau
         self.tau_time = self.plant.t
         if self.safe_active and self.started:
-            self.get_logger().info(f't = {self.plant.t:.3f} s: valid tau received, safe command off')
+            self.get_logger().info(f"t = {self.plant.t:.3f} s: valid tau received, safe command off")
         self.safe_active = False
 
     # ------------------------------------------------------------------ stepping
@@ -192,14 +223,15 @@ class Simulator(Node):
                 self._peers_ready_at = None
             elif self._peers_ready_at is None:
                 self._peers_ready_at = now
-            settled = (self._peers_ready_at is not None
-                       and now - self._peers_ready_at >= START_SETTLE_S)
+            settled = self._peers_ready_at is not None and now - self._peers_ready_at >= START_SETTLE_S
             if settled or now - self.wall_created > self.start_timeout:
                 self.started = True
                 self.wall_start = now
                 self._rtf_mark = (now, self.plant.t)
-                self.get_logger().info('starting sim time' + (
-                    '' if settled else f' after {self.start_timeout:.0f} s without {missing}'))
+                self.get_logger().info(
+                    "starting sim time"
+                    + ("" if settled else f" after {self.start_timeout:.0f} s without {missing}")
+                )
             else:
                 self._publish_clock()
                 return
@@ -229,24 +261,27 @@ class Simulator(Node):
         """What must exist before sim time starts: the wait_for_nodes and the controller outputs."""
         names = set(self.get_node_names())
         missing = [n for n in self.wait_for_nodes if n not in names]
-        missing += [t for t in ('/uvms/tau', '/uvms/zeta_r')
-                    if self.wait_for_nodes and self.count_publishers(t) == 0]
+        missing += [
+            t for t in (topics.TAU, topics.ZETA_R) if self.wait_for_nodes and self.count_publishers(t) == 0
+        ]
         return missing
 
     def _step_once(self):
         age = None if self.tau_time is None else self.plant.t - self.tau_time
         if age is not None and age > self.tau_timeout and not self.safe_active:
             self.safe_active = True
-            self.get_logger().warn(f't = {self.plant.t:.3f} s: no valid tau for {age:.3f} s '
-                                   f'(> tau_timeout {self.tau_timeout} s): applying safe command tau = 0')
+            self.get_logger().warn(
+                f"t = {self.plant.t:.3f} s: no valid tau for {age:.3f} s "
+                f"(> tau_timeout {self.tau_timeout} s): applying safe command tau = 0"
+            )
         tau = np.zeros(mc.N_DOF) if self.safe_active else self.tau
         if self.tau_time is None and self.hold_until_first_tau:
-            self.plant.hold()                # time runs, the state stays at q0, zeta = 0
+            self.plant.hold()  # time runs, the state stays at q0, zeta = 0
         else:
             self.plant.step(tau)
         self.steps += 1
         if not (np.all(np.isfinite(self.plant.q)) and np.all(np.isfinite(self.plant.zeta))):
-            self.get_logger().error(f't = {self.plant.t:.3f} s: plant state is not finite; stopping')
+            self.get_logger().error(f"t = {self.plant.t:.3f} s: plant state is not finite; stopping")
             self.finished = True
             self.exit_code = 1
             request_stop(self)
@@ -255,8 +290,8 @@ class Simulator(Node):
         self._publish_all()
         if self.duration > 0.0 and self.plant.t >= self.duration - 0.5 * self.dt:
             self.finished = True
-            self._publish_status('duration reached')
-            self.get_logger().info(f'duration {self.duration} s reached after {self.steps} steps')
+            self._publish_status()
+            self.get_logger().info(f"duration {self.duration} s reached after {self.steps} steps")
             request_stop(self)
 
     # ------------------------------------------------------------------ outputs
@@ -286,7 +321,7 @@ class Simulator(Node):
         if k % self.every_clock == 0:
             self._publish_clock()
         if k % self.status_every == 0:
-            self._publish_status('')
+            self._publish_status()
 
     def _publish_state(self):
         q, zeta = self.plant.q, self.plant.zeta
@@ -306,28 +341,29 @@ class Simulator(Node):
         js.name = list(mc.JOINT_NAMES)
         js.position = [float(v) for v in q[7:11]]
         js.velocity = [float(v) for v in zeta[6:10]]
-        applied = getattr(self, '_applied_tau', np.zeros(mc.N_DOF))
+        applied = getattr(self, "_applied_tau", np.zeros(mc.N_DOF))
         js.effort = [float(v) for v in applied[6:10]]
         self.pub_joints.publish(js)
 
     def _publish_truth(self):
         cs = ContactState()
         self._stamp(cs.header, mc.FRAME_WORLD)
-        chi = float(self.system.contact.deformation(self.plant.p_e_I))
+        chi = float(self.assembly.contact.deformation(self.plant.p_e_I))
         cs.f, cs.chi, cs.in_contact = float(self.plant.f), chi, bool(chi > 0.0)
         cs.wrench_world = [float(v) for v in self.plant.lambda_I]
         cs.tool_position_world = [float(v) for v in self.plant.p_e_I]
         self.pub_contact.publish(cs)
 
     def _publish_wrench(self):
-        true_S = true_wrench_in_sensor(self.system, self.plant.q, self.plant.lambda_I)
+        a = self.assembly
+        true_S = true_wrench_in_sensor(a.model_true, a.contact, self.plant.q, self.plant.lambda_I)
         measured_S = self.noise(true_S) + self.sensor_bias
         msg = WrenchStamped()
         self._stamp(msg.header, mc.FRAME_SENSOR)
         mc.fill_wrench(msg, measured_S)
         self.pub_wrench.publish(msg)
 
-    def _publish_status(self, message):
+    def _publish_status(self):
         msg = SimStatus()
         self._stamp(msg.header, mc.FRAME_WORLD)
         now = time.monotonic()
@@ -337,12 +373,15 @@ class Simulator(Node):
         msg.real_time_factor_target = float(self.rtf_target)
         msg.steps = int(self.steps)
         msg.physics_dt = self.dt
-        msg.tau_age = float('inf') if self.tau_time is None else float(self.plant.t - self.tau_time)
+        msg.tau_age = float("inf") if self.tau_time is None else float(self.plant.t - self.tau_time)
         msg.safe_command_active = bool(self.safe_active)
         msg.rejected_tau = int(self.rejected)
-        msg.message = message or ('safe command (tau = 0)' if self.safe_active else 'ok')
-        if self.slips and not message:
-            msg.message += f'; sim time slipped {self.slips} time(s) (machine busy)'
+        msg.finished = bool(self.finished)
+        msg.message = (
+            "duration reached" if self.finished else ("safe command (tau = 0)" if self.safe_active else "ok")
+        )
+        if self.slips and not self.finished:
+            msg.message += f"; sim time slipped {self.slips} time(s) (machine busy)"
         self.pub_status.publish(msg)
 
 
@@ -350,5 +389,5 @@ def main(args=None):
     return run_node(Simulator, HELP, args)
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     raise SystemExit(main())

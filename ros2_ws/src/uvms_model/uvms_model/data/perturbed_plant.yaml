@@ -1,4 +1,4 @@
-# "True plant" used by the simulator: nominal file + overrides (robustness exercise, design.md sect. 1).
+# "True plant" used by the simulator: nominal file + overrides (robustness exercise, derivation note D2).
 # [ours] perturbations: +5 % vehicle mass, +20 % damping, +10 % added mass, displaced volume re-trimmed
 # for the heavier vehicle but 0.034 kg short (true UVMS -0.33 N net, nominal +0.21 N), CB shifted 2 mm.
 base: bluerov2_heavy_alpha5.yaml

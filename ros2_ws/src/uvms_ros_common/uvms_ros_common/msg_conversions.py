@@ -8,18 +8,19 @@ nodes turn that into a throttled log and a flag in their status, never into a cr
 Conventions (docs/core-api.md): q = [p_I (3); quat_IB x,y,z,w (4); q_m (4)],
 zeta = [nu_B (6); qdot_m (4)], tau = [F_B (3); M_B (3); tau_m (4)].
 """
+
 import math
 
 import numpy as np
 
-FRAME_WORLD = 'world_ned'       # inertial frame {I}, z down (Fossen / NED)
-FRAME_BODY = 'base_link_frd'    # vehicle body frame {B}: x forward, y right, z down
-FRAME_SENSOR = 'ft_sensor'      # force/torque sensor frame {S}
-FRAME_TOOL = 'tool'             # end-effector frame {E}
-JOINT_NAMES = ('joint_1', 'joint_2', 'joint_3', 'joint_4')
-VEHICLE_DOF_NAMES = ('surge', 'sway', 'heave', 'roll_rate', 'pitch_rate', 'yaw_rate')
+FRAME_WORLD = "world_ned"  # inertial frame {I}, z down (Fossen / NED)
+FRAME_BODY = "base_link_frd"  # vehicle body frame {B}: x forward, y right, z down
+FRAME_SENSOR = "ft_sensor"  # force/torque sensor frame {S}
+FRAME_TOOL = "tool"  # end-effector frame {E}
+JOINT_NAMES = ("joint_1", "joint_2", "joint_3", "joint_4")
+VEHICLE_DOF_NAMES = ("surge", "sway", "heave", "roll_rate", "pitch_rate", "yaw_rate")
 ZETA_NAMES = VEHICLE_DOF_NAMES + JOINT_NAMES
-TAU_NAMES = ('force_x', 'force_y', 'force_z', 'torque_x', 'torque_y', 'torque_z') + JOINT_NAMES
+TAU_NAMES = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z") + JOINT_NAMES
 N_DOF = 10
 
 
@@ -32,12 +33,23 @@ def checked_vector(values, size, name):
     try:
         arr = np.asarray(values, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exc:
-        raise InputError(f'{name}: not a numeric array ({exc})') from None
+        raise InputError(f"{name}: not a numeric array ({exc})") from None
     if arr.shape != (size,):
-        raise InputError(f'{name}: expected {size} values, got {arr.size}')
+        raise InputError(f"{name}: expected {size} values, got {arr.size}")
     if not np.all(np.isfinite(arr)):
-        raise InputError(f'{name}: contains NaN or Inf')
+        raise InputError(f"{name}: contains NaN or Inf")
     return arr
+
+
+def stamp_to_ns(stamp):
+    """builtin_interfaces/Time -> int nanoseconds (exact)."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def age_s(now_ns, stamp_ns):
+    """Age in s of a sample stamped stamp_ns at time now_ns, both int ns: computed from the integer
+    difference, so a node and an offline replay of its recording get the same float."""
+    return (int(now_ns) - int(stamp_ns)) * 1e-9
 
 
 def stamp_to_sec(stamp):
@@ -48,7 +60,7 @@ def stamp_to_sec(stamp):
 def sec_to_stamp_fields(t):
     """float seconds (>= 0) -> (sec, nanosec) for builtin_interfaces/Time."""
     if not math.isfinite(t) or t < 0.0:
-        raise InputError(f'time {t} is not a finite non-negative number')
+        raise InputError(f"time {t} is not a finite non-negative number")
     sec = int(math.floor(t))
     nanosec = int(round((t - sec) * 1e9))
     if nanosec >= 1_000_000_000:
@@ -62,12 +74,12 @@ def vehicle_from_odometry(odom):
     o = odom.pose.pose.orientation
     lin = odom.twist.twist.linear
     ang = odom.twist.twist.angular
-    p_I = checked_vector([p.x, p.y, p.z], 3, 'odometry.pose.position')
-    quat_IB = checked_vector([o.x, o.y, o.z, o.w], 4, 'odometry.pose.orientation')
+    p_I = checked_vector([p.x, p.y, p.z], 3, "odometry.pose.position")
+    quat_IB = checked_vector([o.x, o.y, o.z, o.w], 4, "odometry.pose.orientation")
     norm = float(np.linalg.norm(quat_IB))
     if abs(norm - 1.0) > 1e-3:
-        raise InputError(f'odometry.pose.orientation: not a unit quaternion (norm {norm:.6f})')
-    nu_B = checked_vector([lin.x, lin.y, lin.z, ang.x, ang.y, ang.z], 6, 'odometry.twist')
+        raise InputError(f"odometry.pose.orientation: not a unit quaternion (norm {norm:.6f})")
+    nu_B = checked_vector([lin.x, lin.y, lin.z, ang.x, ang.y, ang.z], 6, "odometry.twist")
     return p_I, quat_IB / norm, nu_B
 
 
@@ -76,15 +88,16 @@ def arm_from_joint_state(joint_state, joint_names=JOINT_NAMES):
     names = list(joint_state.name)
     missing = [n for n in joint_names if n not in names]
     if missing:
-        raise InputError(f'joint_states: missing joints {missing} (got {names})')
+        raise InputError(f"joint_states: missing joints {missing} (got {names})")
     position = list(joint_state.position)
     velocity = list(joint_state.velocity)
     if len(position) != len(names) or len(velocity) != len(names):
-        raise InputError(f'joint_states: {len(names)} names but {len(position)} positions and '
-                         f'{len(velocity)} velocities')
+        raise InputError(
+            f"joint_states: {len(names)} names but {len(position)} positions and {len(velocity)} velocities"
+        )
     idx = [names.index(n) for n in joint_names]
-    q_m = checked_vector([position[i] for i in idx], len(joint_names), 'joint_states.position')
-    qdot_m = checked_vector([velocity[i] for i in idx], len(joint_names), 'joint_states.velocity')
+    q_m = checked_vector([position[i] for i in idx], len(joint_names), "joint_states.position")
+    qdot_m = checked_vector([velocity[i] for i in idx], len(joint_names), "joint_states.velocity")
     return q_m, qdot_m
 
 
@@ -99,7 +112,7 @@ def wrench_from_msg(wrench_stamped):
     """geometry_msgs/WrenchStamped -> wrench (6,) = [force N; torque N m] in the message's frame."""
     f = wrench_stamped.wrench.force
     m = wrench_stamped.wrench.torque
-    return checked_vector([f.x, f.y, f.z, m.x, m.y, m.z], 6, 'wrench')
+    return checked_vector([f.x, f.y, f.z, m.x, m.y, m.z], 6, "wrench")
 
 
 def fill_wrench(wrench_stamped, wrench):

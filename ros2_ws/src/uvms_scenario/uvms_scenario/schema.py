@@ -1,35 +1,31 @@
-"""Scenario files: schema (type, range, description), validation, references.
+"""Scenario file schema: every key with its type, range, default and description, and the validation
+of a raw (YAML) mapping against it, including the paper's conditions that a file alone decides.
 
-load_scenario(path) -> Scenario, validated BEFORE anything runs; raises ScenarioError naming the
-failed condition. check_initial_errors(scenario, e0) is the check that needs the initial state.
+validate_dict(raw) -> completed copy (defaults filled) or ScenarioError naming the failed condition.
 
-Validated conditions (paper Section III-A, design.md 3.7):
+Validated conditions (paper Section III-A, derivation note D18):
   * every gain/bound positive, rates consistent (physics_dt divides the controller periods);
   * force: f_d - Mlo_f > f_min > 0   ("contact loss is excluded")
            f_d + Mhi_f < f_max       ("excessive force is excluded")
   * 0 < dPhi_lo <= dPhi_hi (Section III-A), f_min < f_max;
-  * initial errors strictly inside the bounds: -Mlo_i < e_i(0) < Mhi_i  (paper eq. eq:11 at t=0).
-    The force part e_f(0) = f0 - f_d is known from the file and is checked at load time; the full
-    vector is checked by check_initial_errors once the initial state is known.
+  * initial errors strictly inside the bounds: -Mlo_i < e_i(0) < Mhi_i  (paper eq. (11) at t=0).
+    The force part e_f(0) = f0 - f_d is known from the file and is checked here; the full vector is
+    checked by uvms_scenario.assembly once the initial state is known.
 """
+
 from __future__ import annotations
 
 import copy
 import math
-import os
-from dataclasses import dataclass, field
 
 import numpy as np
-import yaml
-
-from .errors import Plane
 
 
 class ScenarioError(ValueError):
     """Invalid scenario; the message names the failed condition."""
 
 
-POS = (0.0, math.inf, False)        # open lower bound at 0
+POS = (0.0, math.inf, False)  # open lower bound at 0
 NONNEG = (0.0, math.inf, True)
 ANY = (-math.inf, math.inf, True)
 
@@ -57,8 +53,8 @@ SCHEMA = {
     "force.f_d": (float, POS, REQUIRED, "desired normal force f_d, N (constant)"),
     "force.f_min": (float, POS, REQUIRED, "lower force limit f_min (paper f*_lo), N"),
     "force.f_max": (float, POS, REQUIRED, "upper force limit f_max (paper f*_hi), N"),
-    "bounds.M_lo": (list, POS, REQUIRED, "lower error bounds Mlo for [f,y,z,o1,o2,o3] (paper eq. eq:11)"),
-    "bounds.M_hi": (list, POS, REQUIRED, "upper error bounds Mhi for [f,y,z,o1,o2,o3] (paper eq. eq:11)"),
+    "bounds.M_lo": (list, POS, REQUIRED, "lower error bounds Mlo for [f,y,z,o1,o2,o3] (paper eq. (11))"),
+    "bounds.M_hi": (list, POS, REQUIRED, "upper error bounds Mhi for [f,y,z,o1,o2,o3] (paper eq. (11))"),
     "trajectory.type": (str, ("hold", "circle", "figure8"), "figure8", "in-plane reference shape"),
     "trajectory.amplitude": (list, NONNEG, [0.03, 0.02], "in-plane amplitudes along (t1, t2), m"),
     "trajectory.period": (float, POS, 40.0, "period of the in-plane reference, s"),
@@ -69,11 +65,15 @@ SCHEMA = {
     "sensor.noise_rel": (float, (0.0, 1.0, True), 0.05, "F/T noise std, fraction of the signal"),
     "sensor.noise_abs": (float, NONNEG, 0.0, "additional absolute F/T noise std, N"),
     "kinematic.cbf_enabled": (bool, None, True, "switch: kinematic CBF (ablation)"),
-    "kinematic.gamma": (float, POS, REQUIRED, "nominal e_dot_c = -gamma e (paper eq. traj_cont)"),
-    "kinematic.nominal_feedforward": (bool, None, True,
-                                      "nominal task velocity includes the reference rates f_d_dot, p_d_dot, "
-                                      "omega_d (paper eq. traj_cont); false = pure regulator -gamma e "
-                                      "(harder variant: tracking lag ~ |p_d_dot|/gamma)"),
+    "kinematic.gamma": (float, POS, REQUIRED, "nominal e_dot_c = -gamma e (paper eq. (12))"),
+    "kinematic.nominal_feedforward": (
+        bool,
+        None,
+        True,
+        "nominal task velocity includes the reference rates f_d_dot, p_d_dot, "
+        "omega_d (paper eq. (12)); false = pure regulator -gamma e "
+        "(harder variant: tracking lag ~ |p_d_dot|/gamma)",
+    ),
     "kinematic.alpha": (list, POS, REQUIRED, "class-K gains a_i: alpha_i(b) = a_i b"),
     "kinematic.force_filter_tau": (float, NONNEG, 0.0, "1st-order filter on measured f, s (0: off)"),
     "kinematic.w_vehicle_lin": (float, POS, 10.0, "pseudo-inverse weight, vehicle linear DOFs"),
@@ -84,48 +84,105 @@ SCHEMA = {
     "kinematic.k_manip": (float, NONNEG, 0.0, "null-space gain, manipulability gradient"),
     "kinematic.k_level": (float, NONNEG, 0.5, "null-space gain, vehicle roll/pitch levelling"),
     "kinematic.zeta_r_dot_tau": (float, NONNEG, 0.05, "filter time constant of d/dt zeta_r, s"),
-    "kinematic.joint_min": (list, ANY, [0.0, 0.0, 0.0, 0.0], "arm joint lower limits, rad (Reach Alpha 5 SDK)"),
-    "kinematic.joint_max": (list, ANY, [6.3, 3.8, 3.5, 6.2], "arm joint upper limits, rad (Reach Alpha 5 SDK)"),
+    "kinematic.joint_min": (
+        list,
+        ANY,
+        [0.0, 0.0, 0.0, 0.0],
+        "arm joint lower limits, rad (Reach Alpha 5 SDK)",
+    ),
+    "kinematic.joint_max": (
+        list,
+        ANY,
+        [6.3, 3.8, 3.5, 6.2],
+        "arm joint upper limits, rad (Reach Alpha 5 SDK)",
+    ),
     "kinematic.L_cond_max": (float, POS, 1e3, "guard: damped solve with L if cond(L) exceeds this"),
     "dynamic.K_v": (list, POS, REQUIRED, "velocity-error gain of tau_des (10,), 1/s"),
     "dynamic.K_i": (list, NONNEG, [0.0] * 10, "integral gain on the velocity error (10,), 1/s^2"),
     "dynamic.sigma_max": (float, POS, 0.2, "clamp of the velocity-error integral (m, rad)"),
-    "dynamic.rho": (list, POS, REQUIRED, "velocity bounds rho (10,) (paper eq. eq:111)"),
-    "dynamic.delta_bar": (list, NONNEG, REQUIRED, "per-DOF disturbance bounds (10,) (paper eq. SetKnew, per DOF)"),
+    "dynamic.rho": (list, POS, REQUIRED, "velocity bounds rho (10,) (paper eq. (22))"),
+    "dynamic.delta_bar": (
+        list,
+        NONNEG,
+        REQUIRED,
+        "per-DOF disturbance bounds (10,) (paper eq. (26), per DOF)",
+    ),
     "dynamic.velocity_cbf.enabled": (bool, None, True, "switch: velocity CBF row"),
     "dynamic.velocity_cbf.alpha": (float, POS, REQUIRED, "alpha_v(b) = a_v b"),
     "dynamic.energy_cbf.enabled": (bool, None, True, "switch: energy CBF row"),
     "dynamic.energy_cbf.alpha": (float, POS, REQUIRED, "alpha_d(b) = a_d b"),
-    "dynamic.energy_cbf.gamma_d": (float, POS, REQUIRED, "gamma of b_d (paper eq. dynamic_barrier)"),
-    "dynamic.energy_cbf.eta": (float, (50.0, math.inf, True), 50.0, "soft-min sharpness (design.md 3.8: >= 50)"),
+    "dynamic.energy_cbf.gamma_d": (float, POS, REQUIRED, "gamma of b_d (paper eq. (30))"),
+    "dynamic.energy_cbf.eta": (
+        float,
+        (50.0, math.inf, True),
+        50.0,
+        "soft-min sharpness (derivation note D10: >= 50)",
+    ),
     "dynamic.slack_weight": (float, POS, 1.0, "quadratic weight of CBF-row slacks"),
     "dynamic.slack_weight_linear": (float, POS, 1e3, "linear (exact-penalty) weight of CBF-row slacks"),
     "dynamic.actuator_limits": (bool, None, True, "thrust box (via B f) and joint effort rows"),
     "dynamic.joint_effort_max": (float, POS, 9.0, "joint effort limit, N m"),
     "dynamic.contact_wrench": (str, ("normal", "full"), "normal", "lambda_I used by the torque layer"),
-    "dynamic.qp_weighting": (str, ("inertia", "identity"), "inertia", "QP objective weight W (see dynamic_cbf)"),
+    "dynamic.qp_weighting": (
+        str,
+        ("inertia", "identity"),
+        "inertia",
+        "QP objective weight W (see dynamic_cbf)",
+    ),
     "dynamic.controller_knows_current": (bool, None, False, "nominal d uses the true current (else 0)"),
-    "dynamic.osqp.eps_abs": (float, POS, 1e-8, "OSQP eps_abs (design.md 3.11)"),
-    "dynamic.osqp.eps_rel": (float, POS, 1e-8, "OSQP eps_rel (design.md 3.11)"),
+    "dynamic.osqp.eps_abs": (float, POS, 1e-8, "OSQP eps_abs (derivation note D17)"),
+    "dynamic.osqp.eps_rel": (float, POS, 1e-8, "OSQP eps_rel (derivation note D17)"),
     "dynamic.osqp.max_iter": (int, POS, 10000, "OSQP iteration cap"),
-    "dynamic.osqp.polishing": (bool, None, True, "OSQP polishing (design.md 3.11)"),
-    "dynamic.osqp.eps_fast": (float, POS, 1e-5, "first-pass OSQP eps_abs = eps_rel (with polishing); re-solved at "
-                              "eps_abs/eps_rel if polishing fails or a row check fails (design.md 3.11)"),
+    "dynamic.osqp.polishing": (bool, None, True, "OSQP polishing (derivation note D17)"),
+    "dynamic.osqp.eps_fast": (
+        float,
+        POS,
+        1e-5,
+        "first-pass OSQP eps_abs = eps_rel (with polishing); re-solved at "
+        "eps_abs/eps_rel if polishing fails or a row check fails (derivation note D17)",
+    ),
     "dynamic.osqp.check_termination": (int, POS, 10, "OSQP check_termination interval (iterations)"),
     "dynamic.residual_tol": (float, POS, 1e-6, "max accepted row violation after solve (else fallback)"),
     "plant.q_guess": (list, None, REQUIRED, "initial configuration guess (11,) for solve_initial_contact"),
     "plant.nominal_overrides": (dict, None, {}, "ModelParams overrides for the controller's model"),
     "plant.true_overrides": (dict, None, {}, "ModelParams overrides for the simulated (true) plant"),
-    "plant.nominal_params_file": (str, None, "default", "controller model YAML: 'default', 'perturbed' or a path"),
-    "plant.true_params_file": (str, None, "perturbed", "simulated plant YAML: 'default', 'perturbed' or a path"),
+    "plant.nominal_params_file": (
+        str,
+        None,
+        "default",
+        "controller model YAML: 'default', 'perturbed' or a path",
+    ),
+    "plant.true_params_file": (
+        str,
+        None,
+        "perturbed",
+        "simulated plant YAML: 'default', 'perturbed' or a path",
+    ),
 }
 
-LIST_LEN = {"kinematic.joint_min": 4, "kinematic.joint_max": 4, "bounds.M_lo": 6, "bounds.M_hi": 6, "kinematic.alpha": 6, "dynamic.K_v": 10, "dynamic.K_i": 10, "dynamic.delta_bar": 10,
-    "dynamic.rho": 10, "plant.q_guess": 11, "trajectory.amplitude": 2, "current.amplitude": 3,
-            "contact.plane.n_s_I": 3, "contact.plane.t1_I": 3, "contact.plane.t2_I": 3}
+N_DOF = 10  # generalized velocity zeta: 6 vehicle + 4 arm
+N_TASK = 6  # task errors e = [e_f, e_y, e_z, e_o (3)]
+N_JOINTS = 4
+LIST_LEN = {
+    "kinematic.joint_min": N_JOINTS,
+    "kinematic.joint_max": N_JOINTS,
+    "bounds.M_lo": N_TASK,
+    "bounds.M_hi": N_TASK,
+    "kinematic.alpha": N_TASK,
+    "dynamic.K_v": N_DOF,
+    "dynamic.K_i": N_DOF,
+    "dynamic.delta_bar": N_DOF,
+    "dynamic.rho": N_DOF,
+    "plant.q_guess": N_DOF + 1,
+    "trajectory.amplitude": 2,
+    "current.amplitude": 3,
+    "contact.plane.n_s_I": 3,
+    "contact.plane.t1_I": 3,
+    "contact.plane.t2_I": 3,
+}
 
 
-def _get(d, dotted):
+def get_dotted(d, dotted):
     cur = d
     for k in dotted.split("."):
         if not isinstance(cur, dict) or k not in cur:
@@ -134,7 +191,7 @@ def _get(d, dotted):
     return cur, True
 
 
-def _set(d, dotted, v):
+def set_dotted(d, dotted, v):
     ks = dotted.split(".")
     cur = d
     for k in ks[:-1]:
@@ -142,19 +199,13 @@ def _set(d, dotted, v):
     cur[ks[-1]] = v
 
 
-def _known_prefixes():
-    s = set()
-    for key in SCHEMA:
-        parts = key.split(".")
-        for i in range(1, len(parts)):
-            s.add(".".join(parts[:i]))
-    return s
+SECTIONS = frozenset(".".join(key.split(".")[:i]) for key in SCHEMA for i in range(1, key.count(".") + 1))
 
 
 def _walk(d, prefix=""):
     for k, v in d.items():
         key = f"{prefix}{k}"
-        if isinstance(v, dict) and key in _known_prefixes():
+        if isinstance(v, dict) and key in SECTIONS:
             yield from _walk(v, key + ".")
         else:
             yield key, v
@@ -169,19 +220,19 @@ def validate_dict(raw: dict) -> dict:
             raise ScenarioError(f"unknown parameter '{key}'")
     out = copy.deepcopy(raw)
     for key, (typ, rng, default, desc) in SCHEMA.items():
-        v, present = _get(raw, key)
+        v, present = get_dotted(raw, key)
         if not present:
             if default is REQUIRED:
                 raise ScenarioError(f"missing required parameter '{key}' ({desc})")
-            _set(out, key, copy.deepcopy(default))
+            set_dotted(out, key, copy.deepcopy(default))
             continue
         if typ is float and isinstance(v, int) and not isinstance(v, bool):
             v = float(v)
-            _set(out, key, v)
+            set_dotted(out, key, v)
         if typ is float and isinstance(v, str):
             try:
                 v = float(v)
-                _set(out, key, v)
+                set_dotted(out, key, v)
             except ValueError:
                 pass
         types = typ if isinstance(typ, tuple) else (typ,)
@@ -197,7 +248,7 @@ def validate_dict(raw: dict) -> dict:
                     x = float(x)
                 except (TypeError, ValueError):
                     raise ScenarioError(f"parameter '{key}' entries must be numbers")
-                if not math.isfinite(x) and not (math.isinf(hi) and x == math.inf and False):
+                if not math.isfinite(x):
                     raise ScenarioError(f"parameter '{key}' must be finite")
                 if (x < lo or (x == lo and not lo_inc)) or x > hi:
                     cond = f"{'>=' if lo_inc else '>'} {lo}" + (f" and <= {hi}" if math.isfinite(hi) else "")
@@ -218,22 +269,27 @@ def _check_conditions(d):
         raise ScenarioError(f"condition f_min < f_max fails: f_min={f_min}, f_max={f_max}")
     if not f_d - M_lo[0] > f_min:
         raise ScenarioError(
-            f"condition f_d - Mlo_f > f_min fails: f_d - Mlo_f = {f_d - M_lo[0]:.6g} is not > f_min = {f_min} "
-            "(contact loss not excluded; paper Section III-A, design.md 3.7)")
+            f"condition f_d - Mlo_f > f_min fails: f_d - Mlo_f = {f_d - M_lo[0]:.6g} is not > f_min = "
+            f"{f_min} "
+            "(contact loss not excluded; paper Section III-A, derivation note D18)"
+        )
     if not f_d + M_hi[0] < f_max:
         raise ScenarioError(
-            f"condition f_d + Mhi_f < f_max fails: f_d + Mhi_f = {f_d + M_hi[0]:.6g} is not < f_max = {f_max} "
-            "(excessive force not excluded; paper Section III-A)")
+            f"condition f_d + Mhi_f < f_max fails: f_d + Mhi_f = {f_d + M_hi[0]:.6g} "
+            f"is not < f_max = {f_max} "
+            "(excessive force not excluded; paper Section III-A)"
+        )
     e_f0 = f0 - f_d
     if not -M_lo[0] < e_f0 < M_hi[0]:
         raise ScenarioError(
             f"condition -Mlo_f < e_f(0) < Mhi_f fails: e_f(0) = f0 - f_d = {e_f0:.6g}, bounds "
-            f"(-{M_lo[0]}, {M_hi[0]}) (paper eq. eq:11 at t=0, design.md 3.7)")
+            f"(-{M_lo[0]}, {M_hi[0]}) (paper eq. (11) at t=0, derivation note D18)"
+        )
     c = d["contact"]
     if not c["dphi_lo"] <= c["dphi_hi"]:
         raise ScenarioError(f"condition dPhi_lo <= dPhi_hi fails: {c['dphi_lo']} > {c['dphi_hi']}")
     for key in ("rates.controller_hz", "rates.kinematic_hz"):
-        hz = _get(d, key)[0]
+        hz = get_dotted(d, key)[0]
         ratio = 1.0 / (hz * d["rates"]["physics_dt"])
         if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
             raise ScenarioError(f"condition '{key}' period is a multiple of physics_dt fails (ratio {ratio})")
@@ -241,120 +297,8 @@ def _check_conditions(d):
     if R.shape != (3, 3) or np.linalg.norm(R.T @ R - np.eye(3)) > 1e-6 or np.linalg.det(R) < 0:
         raise ScenarioError("condition trajectory.R_d_IE is a rotation matrix fails")
     amp = np.abs(np.array(d["trajectory"]["amplitude"]))
-    # The reference itself must lie inside the position bounds around the initial point? No: the
-    # errors are relative to the reference; but a reference amplitude is bounded for the vehicle.
-    if np.any(amp > 1.0):
+    if np.any(amp > 1.0):  # a reference beyond 1 m leaves the arm's workspace around the contact point
         raise ScenarioError("condition trajectory amplitude <= 1 m fails")
     n = np.array(d["contact"]["plane"]["n_s_I"], float)
     if np.linalg.norm(n) < 1e-9:
         raise ScenarioError("condition contact.plane.n_s_I non-zero fails")
-
-
-@dataclass
-class Scenario:
-    raw: dict
-    path: str = ""
-    plane: Plane | None = None          # resolved once the model is known (p_s_I may be 'auto')
-    p_t0: np.ndarray = field(default_factory=lambda: np.zeros(2))  # in-plane start point of the reference
-
-    # --- convenient typed views
-    def __post_init__(self):
-        d = self.raw
-        self.name = d["name"]
-        self.duration = float(d["duration"])
-        self.M_lo = np.array(d["bounds"]["M_lo"], float)
-        self.M_hi = np.array(d["bounds"]["M_hi"], float)
-        self.f_d = float(d["force"]["f_d"])
-        self.f0 = float(d["force"]["f0"])
-        self.f_min = float(d["force"]["f_min"])
-        self.f_max = float(d["force"]["f_max"])
-        self.R_d_IE = np.array(d["trajectory"]["R_d_IE"], float)
-        self.kin = d["kinematic"]
-        self.dyn = d["dynamic"]
-        self.rates = d["rates"]
-        self.contact = d["contact"]
-
-    def copy(self, **section_overrides) -> "Scenario":
-        """Deep copy with dotted-key overrides, re-validated, e.g. copy(**{'kinematic.gamma': 2.0})."""
-        raw = copy.deepcopy(self.raw)
-        for k, v in section_overrides.items():
-            _set(raw, k, v)
-        s = Scenario(validate_dict(raw), self.path)
-        s.plane, s.p_t0 = self.plane, self.p_t0.copy()
-        return s
-
-    # --- references (documented choice: the paper leaves the in-plane trajectory unspecified)
-    def reference(self, t):
-        """(f_d, f_d_dot, p_d_t (2,), p_d_dot_t (2,), R_d_IE, omega_d_I).
-
-        In-plane reference (tangent coordinates): p_d(t) = p_t0 + s(t) * shape(t), with
-          figure8: shape = [A1 sin(w t), A2 sin(2 w t)]  (lemniscate of Gerono)
-          circle : shape = [A1 sin(w t), A2 (1 - cos(w t))]
-        w = 2 pi / period, s(t) a C1 smoothstep ramp 0 -> 1 over 'ramp' seconds so that p_d_dot(0) = 0.
-        f_d constant (paper Section IV), R_d constant, omega_d = 0.
-        """
-        tr = self.raw["trajectory"]
-        A = np.array(tr["amplitude"], float)
-        w = 2.0 * math.pi / tr["period"]
-        T = tr["ramp"]
-        if T > 0 and t < T:
-            x = t / T
-            s, sd = 3 * x * x - 2 * x ** 3, (6 * x - 6 * x * x) / T
-        else:
-            s, sd = 1.0, 0.0
-        typ = tr["type"]
-        if typ == "figure8":
-            sh = np.array([A[0] * math.sin(w * t), A[1] * math.sin(2 * w * t)])
-            shd = np.array([A[0] * w * math.cos(w * t), A[1] * 2 * w * math.cos(2 * w * t)])
-        elif typ == "circle":
-            sh = np.array([A[0] * math.sin(w * t), A[1] * (1.0 - math.cos(w * t))])
-            shd = np.array([A[0] * w * math.cos(w * t), A[1] * w * math.sin(w * t)])
-        else:
-            sh, shd = np.zeros(2), np.zeros(2)
-        p = self.p_t0 + s * sh
-        pd = sd * sh + s * shd
-        return self.f_d, 0.0, p, pd, self.R_d_IE, np.zeros(3)
-
-    def current(self, t):
-        """v_current_I(t) = A sin(omega t)  (paper Section IV: 0.1 sin(pi t/25) on x, y, z)."""
-        c = self.raw["current"]
-        return np.array(c["amplitude"], float) * math.sin(c["omega"] * t)
-
-
-def load_scenario(path) -> Scenario:
-    """Load and validate a scenario YAML; raises ScenarioError naming the failed condition."""
-    path = os.fspath(path)
-    if not os.path.exists(path):
-        here = os.path.dirname(os.path.abspath(__file__))
-        cand = os.path.join(default_scenario_dir(), path if path.endswith(".yaml") else path + ".yaml")
-        if os.path.exists(cand):
-            path = cand
-        else:
-            raise ScenarioError(f"scenario file not found: {path}")
-    with open(path) as fh:
-        raw = yaml.safe_load(fh)
-    return Scenario(validate_dict(raw), path)
-
-
-def default_scenario_dir():
-    here = os.path.dirname(os.path.abspath(__file__))
-    # source tree: ros2_ws/src/uvms_cbf_control/uvms_cbf_control -> ros2_ws/src/uvms_bringup/scenarios
-    cand = os.path.normpath(os.path.join(here, "..", "..", "uvms_bringup", "scenarios"))
-    if os.path.isdir(cand):
-        return cand
-    try:  # installed: share/uvms_bringup/scenarios
-        from ament_index_python.packages import get_package_share_directory  # noqa: PLC0415
-        return os.path.join(get_package_share_directory("uvms_bringup"), "scenarios")
-    except Exception:  # pragma: no cover
-        return cand
-
-
-def check_initial_errors(scenario: Scenario, e0):
-    """-Mlo_i < e_i(0) < Mhi_i for every i  (paper eq. eq:11 at t = 0); raises ScenarioError."""
-    names = ["f", "y", "z", "o1", "o2", "o3"]
-    e0 = np.asarray(e0, float)
-    for i, nm in enumerate(names):
-        if not (-scenario.M_lo[i] < e0[i] < scenario.M_hi[i]):
-            raise ScenarioError(
-                f"condition -Mlo_{nm} < e_{nm}(0) < Mhi_{nm} fails: e_{nm}(0) = {e0[i]:.6g}, "
-                f"bounds (-{scenario.M_lo[i]}, {scenario.M_hi[i]}) (paper eq. eq:11 at t=0)")

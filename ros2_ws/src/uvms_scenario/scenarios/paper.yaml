@@ -1,11 +1,9 @@
-# Default scenario: the paper's simulation (Section IV) with the corrections of design.md section 3/4.
+# Default scenario: the paper's simulation (Section IV) with the corrections and choices of derivation note D18, D20.
 # Units SI. Every choice the paper leaves open is marked [ours].
-name: paper_printed
+name: paper
 description: >
-  The paper's PRINTED bounds (Mlo_f = 1.0): must be rejected (f_d - Mlo_f = 0 is not > f_min).
- 
-  Paper scenario (design.md section 4): quadratic contact k=300 N/m^2, f(0)=0.45 N, f_d=1 N,
-  f in [0.2, 1.8] N, Mlo_f = 0.7 (design.md 3.7), rho = 0.5, R_d = I, current 0.1 sin(pi t/25) m/s
+  Paper scenario (derivation note D20): quadratic contact k=300 N/m^2, f(0)=0.45 N, f_d=1 N,
+  f in [0.2, 1.8] N, Mlo_f = 0.7 (derivation note D18), rho = 0.5, R_d = I, current 0.1 sin(pi t/25) m/s
   on x, y, z of {I}, 5 % F/T noise, 60 s. In-plane reference: slow figure-8 [ours].
 duration: 60.0
 seed: 7
@@ -16,7 +14,7 @@ rates:
 contact:
   law: quadratic
   k: 300.0                   # true stiffness (paper), N/m^2
-  k_hat: 270.0               # controller's estimate, 10 % low [ours] (design.md 3.10: estimate in nominal only)
+  k_hat: 270.0               # controller's estimate, 10 % low [ours] (derivation note D11: estimate in nominal only)
   dphi_lo: 13.0              # Phi' = 2 sqrt(k f) >= 2 sqrt(240*0.2) = 13.9 for k in [240,360], f >= 0.2
   dphi_hi: 52.0              # Phi' <= 2 sqrt(360*1.8) = 50.9
   friction: 0.0
@@ -31,7 +29,7 @@ force:
   f_min: 0.2
   f_max: 1.8
 bounds:                      # [f, y, z, o1, o2, o3]
-  M_lo: [1.0, 0.1, 0.1, 0.3, 0.2, 0.2]
+  M_lo: [0.7, 0.1, 0.1, 0.3, 0.2, 0.2]
   M_hi: [0.5, 0.1, 0.1, 0.3, 0.2, 0.2]
 trajectory:                  # [ours] figure-8 (Gerono) around the initial contact point
   type: figure8
@@ -43,7 +41,10 @@ current:
   amplitude: [0.1, 0.1, 0.1] # m/s (paper)
   omega: 0.12566370614359174 # pi/25 rad/s (paper)
 sensor:
-  noise_rel: 0.05            # 5 % std Gaussian (paper) on every F/T component
+  noise_rel: 0.05            # paper "5 % standard deviation", read as: std = 5 % of a FIXED scale
+                             # (uvms_model.sensor.FTSensor: force_scale = f_d = 1 N -> 0.05 N on each force
+                             # component, 0.05 N x 0.12 m lever on each torque), NOT 5 % of each component
+                             # (that would vanish on the ~0 tangential components and at contact loss)
   noise_abs: 0.0
 kinematic:
   cbf_enabled: true

@@ -1,23 +1,13 @@
-# ABLATION variant of paper.yaml ("proof the checks can fail"). Identical to paper.yaml except the
-# lines marked [ablation]:
-#   * fast, large in-plane reference along t1 (0.16 m amplitude, 11 s period: peak |p_d_dot| ~ 91 mm/s);
-#   * the NOMINAL kinematic law is a pure regulator x_dot_c = -gamma e (nominal_feedforward: false, no
-#     p_d_dot feed-forward) with a small gamma = 0.2, so its tracking lag ~ |p_d_dot|/gamma >> 0.1 m = Mlo_y;
-#   * gamma_d = 5 (energy CBF): with e_y held near its bound the scaled b_y, hence b_k, is ~0.03, while the
-#     kinetic energy of the vehicle at ~9 cm/s is ~0.1 J; with gamma_d = 1 b_d = -KE + gamma_d b_k < 0 and
-#     the energy row would brake the vehicle against the reference (observed: slack, divergence).
-# With all three CBF layers off (test_closed_loop.py, OFF switches) e_y leaves its bound; with them on
-# the kinematic filter alone supplies the missing reference velocity near the bound and every check holds.
-# Measured outcome: see test_closed_loop.py (test_ablation_*) and the report in the commit message.
-name: paper_hard
+# Default scenario: the paper's simulation (Section IV) with the corrections and choices of derivation note D18, D20.
+# Units SI. Every choice the paper leaves open is marked [ours].
+name: paper_printed
 description: >
-  ABLATION (harder variant of paper.yaml): fast 0.16 m / 11 s in-plane reference, nominal kinematic law
-  without reference feed-forward and gamma = 0.2, gamma_d = 5. CBF layers off: e_y leaves its bound.
-  CBF layers on: safe. Base:
-  Paper scenario (design.md section 4): quadratic contact k=300 N/m^2, f(0)=0.45 N, f_d=1 N,
-  f in [0.2, 1.8] N, Mlo_f = 0.7 (design.md 3.7), rho = 0.5, R_d = I, current 0.1 sin(pi t/25) m/s
+  The paper's PRINTED bounds (Mlo_f = 1.0): must be rejected (f_d - Mlo_f = 0 is not > f_min).
+ 
+  Paper scenario (derivation note D20): quadratic contact k=300 N/m^2, f(0)=0.45 N, f_d=1 N,
+  f in [0.2, 1.8] N, Mlo_f = 0.7 (derivation note D18), rho = 0.5, R_d = I, current 0.1 sin(pi t/25) m/s
   on x, y, z of {I}, 5 % F/T noise, 60 s. In-plane reference: slow figure-8 [ours].
-duration: 30.0
+duration: 60.0
 seed: 7
 rates:
   physics_dt: 0.001          # plant integration step, s
@@ -26,7 +16,7 @@ rates:
 contact:
   law: quadratic
   k: 300.0                   # true stiffness (paper), N/m^2
-  k_hat: 270.0               # controller's estimate, 10 % low [ours] (design.md 3.10: estimate in nominal only)
+  k_hat: 270.0               # controller's estimate, 10 % low [ours] (derivation note D11: estimate in nominal only)
   dphi_lo: 13.0              # Phi' = 2 sqrt(k f) >= 2 sqrt(240*0.2) = 13.9 for k in [240,360], f >= 0.2
   dphi_hi: 52.0              # Phi' <= 2 sqrt(360*1.8) = 50.9
   friction: 0.0
@@ -41,27 +31,23 @@ force:
   f_min: 0.2
   f_max: 1.8
 bounds:                      # [f, y, z, o1, o2, o3]
-  M_lo: [0.7, 0.1, 0.1, 0.3, 0.2, 0.2]
+  M_lo: [1.0, 0.1, 0.1, 0.3, 0.2, 0.2]
   M_hi: [0.5, 0.1, 0.1, 0.3, 0.2, 0.2]
 trajectory:                  # [ours] figure-8 (Gerono) around the initial contact point
   type: figure8
-  amplitude: [0.16, 0.01]    # m along (t1, t2) [ablation: fast, large, mostly along t1]
-  period: 11.0               # s  -> peak |y_d_dot| = 0.16 * 2 pi / 11 = 91 mm/s [ablation]
+  amplitude: [0.03, 0.02]    # m along (t1, t2): well inside the 0.1 m position bounds
+  period: 40.0               # s  -> peak in-plane speed ~ 5 mm/s
   ramp: 5.0                  # s, C1 amplitude ramp so that p_d_dot(0) = 0
   R_d_IE: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
 current:
   amplitude: [0.1, 0.1, 0.1] # m/s (paper)
   omega: 0.12566370614359174 # pi/25 rad/s (paper)
 sensor:
-  noise_rel: 0.05            # paper "5 % standard deviation", read as: std = 5 % of a FIXED scale
-                             # (uvms_model.sensor.FTSensor: force_scale = f_d = 1 N -> 0.05 N on each force
-                             # component, 0.05 N x 0.12 m lever on each torque), NOT 5 % of each component
-                             # (that would vanish on the ~0 tangential components and at contact loss)
+  noise_rel: 0.05            # 5 % std Gaussian (paper) on every F/T component
   noise_abs: 0.0
 kinematic:
   cbf_enabled: true
-  gamma: 0.2                 # [ablation] small gain: lag |p_d_dot|/gamma up to ~0.45 m >> 0.1 m bound
-  nominal_feedforward: false # [ablation] nominal = pure regulator -gamma e (no p_d_dot feed-forward)
+  gamma: 0.5                 # [ours] e_dot_c = -gamma e
   alpha: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]   # [ours] linear class-K gains
   force_filter_tau: 0.0      # raw measured force
   w_vehicle_lin: 10.0        # [ours] pseudo-inverse weights: vehicle motion costs more than arm motion
@@ -81,7 +67,7 @@ dynamic:
   rho: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]    # paper
   delta_bar: [3.0, 3.0, 3.0, 0.5, 0.5, 0.5, 0.005, 0.005, 0.002, 0.0001]  # [ours] per-DOF |delta_i|: current drag ~2.8 N on the vehicle; link drag moments ~5e-3 N m (shoulder), ~0 (wrist roll, inertia 6e-5 kg m^2)
   velocity_cbf: {enabled: true, alpha: 5.0}
-  energy_cbf: {enabled: true, alpha: 5.0, gamma_d: 5.0, eta: 50.0}   # gamma_d [ablation], see header
+  energy_cbf: {enabled: true, alpha: 5.0, gamma_d: 1.0, eta: 50.0}
   slack_weight: 1.0            # quadratic slack weight
   slack_weight_linear: 1.0e+3  # linear (exact-penalty) slack weight; tuned for OSQP convergence
   actuator_limits: true

@@ -2,53 +2,41 @@
 
 - ``run_node``: ``main()`` body with ``--help``, clean exit on Ctrl-C and SIGTERM (no traceback),
   and an exit code of 2 with a one-line message when a parameter is invalid.
-- ``declare``: declare a parameter with a typed descriptor (description, range) and read it back.
+- ``assemble_scenario_parameter``: the scenario a node was given, loaded and assembled, or a one-line
+  ParameterValueError.
 - ``Throttle``: at most one log line per key and period, with a count of what was suppressed.
 """
+
 import gc
 import sys
 import time
 
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.task import Future
 
+from uvms_scenario.assembly import assemble
+from uvms_scenario.scenario import load_scenario
+from uvms_scenario.schema import ScenarioError
+
+from .params import ParameterValueError
 
 # Every parameter of the project's nodes is read-only and fixed at start-up (declared with
-# ``declare``), so the six parameter services per node only cost executor time: rclpy rebuilds its
+# ``params.declare_all``), so the six parameter services per node only cost executor time: rclpy rebuilds its
 # wait set from every entity on every spin, and on this 2-core machine the services roughly doubled
 # a controller node's idle overhead. Parameters are still set with --ros-args -p NAME:=VALUE.
 NODE_OPTIONS = dict(start_parameter_services=False)
 
 
-class ParameterValueError(ValueError):
-    """A node parameter has a value outside its documented range or meaning."""
-
-
-def declare(node, name, default, description, *, low=None, high=None, read_only=True):
-    """Declare ``name`` with a descriptor and return its value, validated against [low, high]."""
-    descriptor = ParameterDescriptor(description=description, read_only=read_only)
-    if isinstance(default, bool):
-        pass
-    elif isinstance(default, int) and (low is not None or high is not None):
-        descriptor.integer_range = [IntegerRange(
-            from_value=int(low if low is not None else -2**31),
-            to_value=int(high if high is not None else 2**31 - 1), step=0)]
-    elif isinstance(default, float) and (low is not None or high is not None):
-        descriptor.floating_point_range = [FloatingPointRange(
-            from_value=float(low if low is not None else -1e300),
-            to_value=float(high if high is not None else 1e300), step=0.0)]
+def assemble_scenario_parameter(value):
+    """(Scenario, Assembly) of a node's ``scenario`` parameter (a name or a YAML path)."""
     try:
-        value = node.declare_parameter(name, default, descriptor).value
-    except Exception as exc:  # rclpy raises several types for out-of-range / wrong-type overrides
-        raise ParameterValueError(f'parameter {name!r}: {exc}') from None
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        if (low is not None and value < low) or (high is not None and value > high):
-            raise ParameterValueError(f'parameter {name!r} = {value} outside [{low}, {high}]')
-    return value
+        scenario = load_scenario(value)
+        return scenario, assemble(scenario)
+    except (ScenarioError, ValueError, OSError) as exc:
+        raise ParameterValueError(f"scenario {value!r}: {exc}") from None
 
 
 class Throttle:
@@ -71,13 +59,13 @@ class Throttle:
 def wants_help(argv):
     """True if -h/--help appears before any --ros-args section."""
     args = list(argv[1:])
-    if '--ros-args' in args:
-        args = args[:args.index('--ros-args')]
-    return '-h' in args or '--help' in args
+    if "--ros-args" in args:
+        args = args[: args.index("--ros-args")]
+    return "-h" in args or "--help" in args
 
 
 def _stop_future(node):
-    if not hasattr(node, '_uvms_stop_future'):
+    if not hasattr(node, "_uvms_stop_future"):
         node._uvms_stop_future = Future()
     return node._uvms_stop_future
 
@@ -120,17 +108,17 @@ def run_node(node_factory, help_text, args=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RCLError:
-        if rclpy.ok():      # a real error, not the context shut down by SIGTERM mid-spin
+        if rclpy.ok():  # a real error, not the context shut down by SIGTERM mid-spin
             raise
     except ParameterValueError as exc:
-        print(f'error: {exc}', file=sys.stderr)
+        print(f"error: {exc}", file=sys.stderr)
         code = 2
     finally:
         if node is not None:
-            close = getattr(node, 'close', None)
+            close = getattr(node, "close", None)
             if close is not None:
                 close()
-            code = code or getattr(node, 'exit_code', 0)
+            code = code or getattr(node, "exit_code", 0)
             node.destroy_node()
         rclpy.try_shutdown()
     return code

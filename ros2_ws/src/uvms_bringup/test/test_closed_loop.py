@@ -5,16 +5,15 @@ sample (force also at every 1 kHz plant step), on the TRUE errors (true force), 
 contact never lost (f > 0), f in [f_min, f_max], every e_i strictly inside (-Mlo_i, Mhi_i), |xi| < 1,
 b_i >= 0, b_k >= 0, b_d >= 0, b_v >= 0, slack == 0 (< 1e-9), every QP solve ok.
 """
-import os
 
 import numpy as np
 import pytest
 
-import uvms_model.plant  # noqa: E402,F401  (required)
-from uvms_cbf_control.closed_loop import ControllerCore, build_system, run_headless  # noqa: E402
-from uvms_cbf_control.scenario import default_scenario_dir, load_scenario  # noqa: E402
+from uvms_bringup.headless import run_headless
+from uvms_cbf_control.core import ControllerCore
+from uvms_scenario.assembly import assemble, build_plant, current_model
+from uvms_scenario.scenario import load_scenario
 
-D = default_scenario_dir()
 OFF = dict(kinematic_cbf=False, velocity_cbf=False, energy_cbf=False)
 
 
@@ -22,7 +21,7 @@ def _violations(ts, sc):
     v = {}
     if ts.f_phys.min() <= 0.0:
         v["contact_lost"] = float(ts.f_phys.min())
-    if ts.f_phys.min() < sc.f_min or ts.f_phys.max() > sc.f_max:
+    if ts.f_phys.min() < sc.force.f_min or ts.f_phys.max() > sc.force.f_max:
         v["force_range"] = (float(ts.f_phys.min()), float(ts.f_phys.max()))
     if np.any(ts.e_true <= ts.e_lo) or np.any(ts.e_true >= ts.e_hi):
         v["error_bounds"] = True
@@ -36,7 +35,7 @@ def _violations(ts, sc):
 
 @pytest.fixture(scope="module")
 def paper_run():
-    sc = load_scenario(os.path.join(D, "paper.yaml"))
+    sc = load_scenario("paper")
     return sc, run_headless(sc)
 
 
@@ -47,33 +46,37 @@ def test_paper_scenario_safe(paper_run):
     assert np.all(ts.qp_ok), [s for s in ts.qp_status if s != "solved"][:5]
     assert np.nanmax(ts.slack) < 1e-9
     assert np.max(ts.residual) <= 1e-6
-    assert np.max(ts.kin_residual) < 1e-3          # J zeta_r realises x_dot_star (m/s, rad/s)
+    assert np.max(ts.kin_residual) < 1e-3  # J zeta_r realises x_dot_star (m/s, rad/s)
     print(ts.summary())
 
 
 def test_paper_noise_and_current_are_on(paper_run):
     sc, ts = paper_run
-    assert np.std(ts.f_meas - ts.f_true) > 0.03     # 5 % of f_d = 0.05 N std
-    assert sc.current(12.5)[0] == pytest.approx(0.1)
+    assert np.std(ts.f_meas - ts.f_true) > 0.03  # 5 % of f_d = 0.05 N std
+    assert current_model(sc)(12.5)[0] == pytest.approx(0.1)
 
 
 def test_nodes_and_loop_share_the_core():
     """ControllerCore methods reproduce the loop's numbers for the same inputs (determinism)."""
-    sc = load_scenario(os.path.join(D, "paper.yaml"))
-    s1, s2 = build_system(sc), build_system(load_scenario(os.path.join(D, "paper.yaml")))
-    assert isinstance(s1.core, ControllerCore)
-    q, z = s1.plant.q, s1.plant.zeta
+    sc = load_scenario("paper")
+    a1, a2 = assemble(sc), assemble(load_scenario("paper"))
+    c1, c2 = ControllerCore(a1), ControllerCore(a2)
+    plant = build_plant(a1)
+    q, z = plant.q, plant.zeta
     w_S = np.array([0.45, 0.01, -0.02, 0.0, 0.001, 0.0])
-    k1, k2 = s1.core.kinematic_step(0.0, q, z, w_S), s2.core.kinematic_step(0.0, q, z, w_S)
-    t1, t2 = s1.core.torque_step(0.0, q, z, w_S, k1), s2.core.torque_step(0.0, q, z, w_S, k2)
+    k1, k2 = c1.kinematic_step(0.0, q, z, w_S), c2.kinematic_step(0.0, q, z, w_S)
+    t1 = c1.torque_step(0.0, q, z, w_S, k1.zeta_r, k1.zeta_r_dot)
+    t2 = c2.torque_step(0.0, q, z, w_S, k2.zeta_r, k2.zeta_r_dot)
     assert np.array_equal(k1.zeta_r, k2.zeta_r) and np.allclose(t1.tau, t2.tau, atol=1e-9)
 
 
 def test_sensor_frame_round_trip():
+    from uvms_cbf_control.core import lambda_I_from_sensor
     from uvms_model.contact import ContactModel
-    from uvms_cbf_control.closed_loop import lambda_I_from_sensor
+
     rng = np.random.default_rng(3)
     from scipy.spatial.transform import Rotation
+
     for _ in range(50):
         lam = rng.normal(size=6)
         p_e, p_S = rng.normal(size=3), rng.normal(size=3)
@@ -86,9 +89,9 @@ def test_sensor_frame_round_trip():
 def hard_runs():
     """paper_hard.yaml (ablation variant, header of the file): fast 0.16 m / 11 s reference, nominal
     kinematic law without reference feed-forward, gamma = 0.2. Full duration (30 s) ON and OFF."""
-    sc = load_scenario(os.path.join(D, "paper_hard.yaml"))
+    sc = load_scenario("paper_hard")
     ts_on = run_headless(sc)
-    ts_off = run_headless(load_scenario(os.path.join(D, "paper_hard.yaml")), switches=OFF)
+    ts_off = run_headless(load_scenario("paper_hard"), switches=OFF)
     for tag, ts in (("ON", ts_on), ("OFF", ts_off)):
         print(tag, ts.summary())
     return sc, ts_on, ts_off
@@ -102,8 +105,8 @@ def test_ablation_cbf_off_violates(hard_runs):
     v = _violations(ts_off, sc)
     assert "error_bounds" in v and "b_i" in v, v
     ratio = np.where(ts_off.e_true >= 0, ts_off.e_true / ts_off.e_hi, ts_off.e_true / ts_off.e_lo)
-    assert np.max(ratio[:, 1]) > 1.2          # e_y beyond its bound by > 20 % (measured 1.53)
-    assert not np.any(ts_off.kin_active)       # the filter really was off
+    assert np.max(ratio[:, 1]) > 1.2  # e_y beyond its bound by > 20 % (measured 1.53)
+    assert not np.any(ts_off.kin_active)  # the filter really was off
 
 
 def test_ablation_full_controller_safe(hard_runs):
@@ -114,7 +117,7 @@ def test_ablation_full_controller_safe(hard_runs):
     assert _violations(ts_on, sc) == {}, _violations(ts_on, sc)
     assert ts_on.f_phys.min() > 0.0
     assert np.all(ts_on.qp_ok), [s for s in ts_on.qp_status if s != "solved"][:5]
-    assert np.nanmax(ts_on.slack) < 1e-9          # neither row needed slack on this run (reported)
+    assert np.nanmax(ts_on.slack) < 1e-9  # neither row needed slack on this run (reported)
     assert np.max(ts_on.residual) <= 1e-6
     assert np.max(ts_on.kin_residual) < 1e-3
-    assert np.mean(ts_on.kin_active[:, 1]) > 0.1   # e_y clip active (measured ~46 % of the samples)
+    assert np.mean(ts_on.kin_active[:, 1]) > 0.1  # e_y clip active (measured ~46 % of the samples)

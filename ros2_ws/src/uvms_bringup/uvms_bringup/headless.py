@@ -1,0 +1,139 @@
+"""The closed loop without DDS: the true plant and F/T sensor (uvms_scenario.assembly) and the
+controller core (uvms_cbf_control.core), stepped exactly as the node graph steps them.
+
+Rates: plant at 1/physics_dt (1 kHz), kinematic layer at kinematic_hz, torque layer at controller_hz,
+each output held (zero-order hold) until its next update. The F/T sensor is sampled when a controller
+layer runs; the measured wrench arrives in {S} and is converted to lambda_I in the core, so the nodes
+compute exactly what this loop computes. Inputs are always fresh here (ages 0).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uvms_cbf_control.core import ControllerCore, Switches
+from uvms_cbf_control.errors import barriers, soft_min_barrier
+from uvms_model.sensor import true_wrench_in_sensor
+from uvms_scenario.assembly import Assembly, assemble, build_plant, build_sensor
+from uvms_scenario.scenario import Scenario
+from uvms_scenario.schema import N_DOF
+from uvms_scenario.task import task_errors
+
+from .time_series import TimeSeries
+
+ROW_KEYS = (
+    "t",
+    "f_true",
+    "f_meas",
+    "e",
+    "e_true",
+    "b_i",
+    "b_k",
+    "b_k_ctrl",
+    "b_d",
+    "b_v",
+    "xi",
+    "tau",
+    "tau_des",
+    "zeta",
+    "zeta_r",
+    "zeta_r_dot",
+    "slack",
+    "qp_ok",
+    "qp_status",
+    "iterations",
+    "solve_time_s",
+    "step_time_s",
+    "resolved",
+    "residual",
+    "kin_residual",
+    "kin_active",
+)
+
+
+def run_headless(
+    scenario: Scenario, duration=None, switches=None, assembly: Assembly | None = None
+) -> TimeSeries:
+    """Run the closed loop without DDS; returns a TimeSeries. switches: a uvms_cbf_control.core.Switches
+    or a mapping {'kinematic_cbf', 'velocity_cbf', 'energy_cbf', 'actuator_limits'} -> bool (missing or
+    None entries keep the scenario's value)."""
+    asm = assembly or assemble(scenario)
+    sc = asm.scenario
+    sw = switches if isinstance(switches, Switches) else Switches.of(switches)
+    core = ControllerCore(asm, sw)
+    plant = build_plant(asm)
+    sensor = build_sensor(sc)
+    dt = sc.rates.physics_dt
+    T = sc.duration if duration is None else float(duration)
+    n = int(round(T / dt))
+    r_c = int(round(1.0 / (sc.rates.controller_hz * dt)))
+    r_k = int(round(1.0 / (sc.rates.kinematic_hz * dt)))
+    M_lo, M_hi = sc.M_lo, sc.M_hi
+    eta = core.dyn.eta
+    rows = {k: [] for k in ROW_KEYS}
+    f_phys = np.empty(n + 1)
+    tau = np.zeros(N_DOF)
+    kin = None
+    wrench_meas = None
+    k = 0
+    for k in range(n + 1):
+        t = k * dt
+        q, zeta = plant.q.copy(), plant.zeta.copy()
+        lam_true = np.asarray(plant.lambda_I, float)
+        f_phys[k] = float(plant.f)
+        if k == n:
+            break
+        if k % r_k == 0 or k % r_c == 0:
+            wrench_meas = sensor(true_wrench_in_sensor(asm.model_true, asm.contact, q, lam_true))
+        if k % r_k == 0:
+            kin = core.kinematic_step(t, q, zeta, wrench_meas)
+        if k % r_c == 0:
+            res = core.torque_step(t, q, zeta, wrench_meas, kin.zeta_r, kin.zeta_r_dot)
+            tau = res.tau
+            p_e_I, R_IE = asm.model_true.forward_kinematics(q)
+            f_d, _, p_d, _, R_d, _ = asm.reference.at(t)
+            e_true = task_errors(float(plant.f), p_e_I, R_IE, f_d, p_d, R_d, asm.plane)
+            bk_true, _ = soft_min_barrier(e_true, M_lo, M_hi, eta)
+            sample = dict(
+                t=t,
+                f_true=float(plant.f),
+                f_meas=kin.f_used,
+                e=kin.e,
+                e_true=e_true,
+                b_i=barriers(e_true, M_lo, M_hi),
+                b_k=bk_true,
+                b_k_ctrl=res.b_k,
+                b_d=res.b_d,
+                b_v=res.b_v,
+                xi=res.xi,
+                tau=res.tau,
+                tau_des=res.tau_des,
+                zeta=zeta,
+                zeta_r=kin.zeta_r,
+                zeta_r_dot=kin.zeta_r_dot,
+                slack=res.slack,
+                qp_ok=res.ok,
+                qp_status=res.qp_status,
+                iterations=res.iterations,
+                solve_time_s=res.solve_time_s,
+                step_time_s=res.step_time_s,
+                resolved=res.resolved,
+                residual=res.residual,
+                kin_residual=kin.residual,
+                kin_active=kin.active,
+            )
+            for key, value in sample.items():
+                rows[key].append(value)
+        plant.step(tau)
+        if not np.all(np.isfinite(plant.q)):
+            break
+    arr = {key: (v if key == "qp_status" else np.array(v)) for key, v in rows.items()}
+    m = len(arr["t"])
+    return TimeSeries(
+        e_lo=np.tile(-M_lo, (m, 1)),
+        e_hi=np.tile(M_hi, (m, 1)),
+        t_phys=np.arange(len(f_phys[: k + 1])) * dt,
+        f_phys=f_phys[: k + 1],
+        q0=np.array(asm.q0),
+        **arr,
+    )

@@ -1,0 +1,139 @@
+"""The controller core: both CBF layers of one controller, behind the calls the nodes, the headless loop
+and the offline regression make. Every control decision is taken here, from explicit arguments.
+
+  kinematic_step(t, q, zeta, wrench_S, state_age_s)                            -> KinematicOutput
+  torque_step(t, q, zeta, wrench_S, zeta_r, zeta_r_dot, state_age_s, reference_age_s) -> TorqueResult
+
+Freshness (input ages in s of sim time, measured by the caller from the samples' stamps):
+  * state_age_s > stale_timeout_s: STALE_STATE, the layer holds its previous output (the kinematic
+    layer its last zeta_r with zeta_r_dot = 0, the torque layer its last accepted tau);
+  * reference_age_s > stale_timeout_s + one kinematic period: STALE_REFERENCE, the torque layer tracks
+    zeta_r = 0, zeta_r_dot = 0 (stop moving) and still enforces its CBF rows.
+The measured wrench arrives in the sensor frame {S} and is turned into lambda_I (about the tool tip,
+in {I}) here, so the nodes compute exactly what the headless loop computes.
+
+The controller uses the NOMINAL model (plant.nominal_*), the estimate k_hat, and the current only if
+dynamic.controller_knows_current; the plane and the reference come from the scenario's assembly.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from uvms_model.thrusters import ThrusterAllocation
+from uvms_scenario.assembly import Assembly, current_model
+from uvms_scenario.scenario import ContactWrenchMode
+from uvms_scenario.schema import N_DOF
+
+from .dynamic_cbf import DynamicCBF, TorqueResult
+from .errors import cross3
+from .kinematic_cbf import KinematicCBF, KinematicOutput
+from .status import ControlStatus
+
+SWITCH_NAMES = ("kinematic_cbf", "velocity_cbf", "energy_cbf", "actuator_limits")
+DEFAULT_STALE_TIMEOUT_S = 0.1
+
+
+@dataclasses.dataclass(frozen=True)
+class Switches:
+    """Ablation switches; None keeps the scenario's value."""
+
+    kinematic_cbf: bool | None = None
+    velocity_cbf: bool | None = None
+    energy_cbf: bool | None = None
+    actuator_limits: bool | None = None
+
+    @classmethod
+    def of(cls, mapping) -> Switches:
+        """From a mapping {name: bool}; unknown names raise ValueError."""
+        mapping = dict(mapping or {})
+        unknown = sorted(set(mapping) - set(SWITCH_NAMES))
+        if unknown:
+            raise ValueError(f"unknown switch(es) {unknown}; known: {list(SWITCH_NAMES)}")
+        return cls(**{k: (None if v is None else bool(v)) for k, v in mapping.items()})
+
+
+def lambda_I_from_sensor(wrench_S, R_IS, p_S_I, p_e_I):
+    """lambda_I (6,) about the tool tip in {I} from wrench_S (6,) about the sensor origin in {S}.
+
+    f_I = R_IS f_S;  m_e_I = R_IS m_S + (p_S_I - p_e_I) x f_I   (moment transport S -> E).
+    """
+    f_I = R_IS @ wrench_S[:3]
+    m_I = R_IS @ wrench_S[3:] + cross3(p_S_I - p_e_I, f_I)
+    return np.concatenate([f_I, m_I])
+
+
+class ControllerCore:
+    """Both controller layers for one controller instance. Methods are what the ROS nodes call."""
+
+    def __init__(
+        self,
+        assembly: Assembly,
+        switches: Switches = Switches(),
+        stale_timeout_s: float = DEFAULT_STALE_TIMEOUT_S,
+    ):
+        sc = assembly.scenario
+        self.scenario = sc
+        self.model = assembly.model_nominal
+        self.plane = assembly.plane
+        self.reference = assembly.reference
+        self.contact_wrench = sc.dynamic.contact_wrench
+        self.stale_timeout_s = float(stale_timeout_s)
+        self.reference_timeout_s = self.stale_timeout_s + 1.0 / sc.rates.kinematic_hz
+        self.kin = KinematicCBF(
+            sc, self.model, self.plane, self.reference, cbf_enabled=switches.kinematic_cbf
+        )
+        self.dyn = DynamicCBF(
+            sc,
+            self.model,
+            self.plane,
+            self.reference,
+            thrusters=ThrusterAllocation(assembly.params_nominal),
+            velocity_cbf=switches.velocity_cbf,
+            energy_cbf=switches.energy_cbf,
+            actuator_limits=switches.actuator_limits,
+            current=current_model(sc),
+        )
+        self.switches = Switches(self.kin.cbf_enabled, self.dyn.vel_on, self.dyn.en_on, self.dyn.act)
+
+    def measured_lambda_I(self, q, wrench_S):
+        """Full measured wrench at the tool tip in {I}."""
+        p_e_I, _ = self.model.forward_kinematics(q)
+        p_S_I, R_IS = self.model.sensor_pose(q)
+        return lambda_I_from_sensor(np.asarray(wrench_S, float), R_IS, p_S_I, p_e_I)
+
+    def lambda_I_used(self, q, wrench_S):
+        """lambda_I the torque layer uses (dynamic.contact_wrench): NORMAL = f_meas n_s (frictionless
+        plane model: measured tangential forces and moments are noise; a 6e-3 N m torque-noise fed
+        forward into J^T lambda accelerates the wrist roll joint (6e-5 kg m^2) by ~100 rad/s^2), or FULL."""
+        lam = self.measured_lambda_I(q, wrench_S)
+        if self.contact_wrench is ContactWrenchMode.NORMAL:
+            n = self.plane.n_s_I
+            lam = np.concatenate([n * (n @ lam[:3]), np.zeros(3)])
+        return lam
+
+    def kinematic_step(self, t, q, zeta, wrench_S, state_age_s: float = 0.0) -> KinematicOutput:
+        if not state_age_s <= self.stale_timeout_s:
+            return self.kin.hold(t, ControlStatus.STALE_STATE)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(wrench_S))):
+            return self.kin.hold(t, ControlStatus.NONFINITE_INPUT)
+        lam_I = self.measured_lambda_I(q, wrench_S)
+        f = float(self.plane.n_s_I @ lam_I[:3])
+        return self.kin.step(t, q, zeta, f)
+
+    def torque_step(
+        self, t, q, zeta, wrench_S, zeta_r, zeta_r_dot, state_age_s: float = 0.0, reference_age_s: float = 0.0
+    ) -> TorqueResult:
+        if not state_age_s <= self.stale_timeout_s:
+            return self.dyn.hold(ControlStatus.STALE_STATE, "held:stale_state")
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(wrench_S))):
+            return self.dyn.hold(ControlStatus.NONFINITE_INPUT, "rejected:nonfinite_input")
+        reference_stale = not reference_age_s <= self.reference_timeout_s
+        if reference_stale:
+            zeta_r, zeta_r_dot = np.zeros(N_DOF), np.zeros(N_DOF)
+        res = self.dyn.step(t, q, zeta, self.lambda_I_used(q, wrench_S), zeta_r, zeta_r_dot)
+        if reference_stale and res.ok:
+            res.status = ControlStatus.STALE_REFERENCE
+        return res

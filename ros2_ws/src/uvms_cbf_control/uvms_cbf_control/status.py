@@ -1,0 +1,18 @@
+"""What a controller cycle decided, as an enum carried in results and status messages.
+
+The values equal the STATUS_* constants of uvms_msgs/KinematicStatus and uvms_msgs/ControllerStatus
+(a test checks it). Every decision is taken in the core from explicit arguments (input ages, solver
+outcome); nothing anywhere decides by reading a human-readable message.
+"""
+
+import enum
+
+
+class ControlStatus(enum.IntEnum):
+    OK = 0  # computed from fresh inputs; every CBF row held without slack
+    QP_RELAXED = 1  # QP solved, but a CBF row needed slack: that row's guarantee is not kept
+    STALE_STATE = 2  # a state sample (odom, joints, wrench) older than stale_timeout: output held
+    STALE_REFERENCE = 3  # zeta_r older than stale_timeout + one kinematic period: tracking zeta_r = 0
+    NONFINITE_INPUT = 4  # a non-finite input reached the core: output held
+    QP_FAILED = 5  # no checked QP solution: documented fallback tau
+    MODEL_ERROR = 6  # the model could not be evaluated: previous tau held

@@ -1,0 +1,148 @@
+"""The torque QP of the dynamic layer as one persistent OSQP problem (paper Theorem 1; the
+formulation and the two-pass accuracy scheme are documented in uvms_cbf_control.dynamic_cbf).
+
+Decision x = [z (nz), s (2)]: z the QP variable (tau = G z), s the slacks of the two CBF rows.
+Fixed sparsity: CBF rows dense in z, box rows C_box z; only q, the CBF-row coefficients and their lower
+bounds change between solves (u is constant and set once at setup), warm started.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+
+class TorqueQP:
+    """Persistent OSQP problem with fixed sparsity: CBF rows dense in z, box rows identity."""
+
+    def __init__(
+        self,
+        G,
+        C_box,
+        z_lo,
+        z_hi,
+        reg_diag,
+        slack_lin,
+        slack_quad,
+        eps_abs,
+        eps_rel,
+        max_iter,
+        polishing,
+        W_diag=None,
+        eps_fast=None,
+        check_termination=25,
+    ):
+        self.G = np.asarray(G, float)
+        self.W = np.ones(self.G.shape[0]) if W_diag is None else np.asarray(W_diag, float)
+        self.nz = self.G.shape[1]
+        self.nx = self.nz + 2
+        nz = self.nz
+        GtG = (self.G.T * self.W) @ self.G + np.diag(reg_diag)
+        P = np.zeros((self.nx, self.nx))
+        P[:nz, :nz] = GtG
+        P[nz:, nz:] = np.eye(2) * slack_quad
+        P *= 2.0
+        self.P = sp.csc_matrix(np.triu(P))
+        self.q_slack = np.array([slack_lin, slack_lin])
+        self.has_box = z_lo is not None
+        self.C_box = None if C_box is None else np.asarray(C_box, float)
+        m = 4 + (self.C_box.shape[0] if self.has_box else 0)
+        self.m = m
+        mask = np.zeros((m, self.nx), bool)
+        mask[0, :nz] = True
+        mask[0, nz] = True
+        mask[1, :nz] = True
+        mask[1, nz + 1] = True
+        mask[2, nz] = True
+        mask[3, nz + 1] = True
+        if self.has_box:
+            mask[4:, :nz] = np.abs(self.C_box) > 0
+        rows, cols = np.nonzero(mask)
+        A = sp.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, self.nx))
+        A.sort_indices()
+        self.A = A
+        # positions in A.data of the dense CBF-row tau coefficients
+        self._pos = np.full((2, nz), -1, int)
+        for c in range(self.nx):
+            for k in range(A.indptr[c], A.indptr[c + 1]):
+                r = A.indices[k]
+                if r < 2 and c < nz:
+                    self._pos[r, c] = k
+        if self.has_box:
+            Cfull = np.zeros((m, self.nx))
+            Cfull[4:, :nz] = self.C_box
+            for c in range(self.nx):
+                for k in range(A.indptr[c], A.indptr[c + 1]):
+                    if A.indices[k] >= 4:
+                        A.data[k] = Cfull[A.indices[k], c]
+        self.Ax = A.data.copy()
+        self.Ax[self._pos[self._pos >= 0]] = 0.0  # CBF-row coefficients are written every solve
+        ng = self.G.shape[0]
+        self.g_is_identity = (
+            ng <= nz and np.array_equal(self.G[:, :ng], np.eye(ng)) and not np.any(self.G[:, ng:])
+        )  # G = [I 0]: a G = [a, 0]
+        self.l = np.zeros(m)
+        self.u = np.full(m, np.inf)
+        self.l[2:4] = 0.0
+        if self.has_box:
+            self.l[4:] = z_lo
+            self.u[4:] = z_hi
+        self.eps_tight = (float(eps_abs), float(eps_rel))
+        self.eps_fast = float(eps_fast) if eps_fast is not None else None
+        e0 = (self.eps_fast, self.eps_fast) if self.eps_fast is not None else self.eps_tight
+        self.settings = dict(
+            verbose=False,
+            eps_abs=e0[0],
+            eps_rel=e0[1],
+            max_iter=max_iter,
+            polishing=polishing,
+            warm_starting=True,
+            eps_prim_inf=1e-9,
+            eps_dual_inf=1e-9,
+            polish_refine_iter=5,
+            check_termination=int(check_termination),
+        )
+        self.n_resolves = 0
+        self._qv = np.empty(self.nx)
+        self._qv[self.nz :] = self.q_slack
+        self._GtW = self.G.T * self.W
+        self.solver = None
+        self.n_setups = 0
+
+    def solve(self, tau_des, a_rows, l_rows):
+        """a_rows (2, 10) tau-coefficients (normalised), l_rows (2,) lower bounds (-inf: row off)."""
+        qv = self._qv
+        qv[: self.nz] = -2.0 * (self._GtW @ tau_des)
+        if self.g_is_identity:  # only the tau columns change (the rest stay 0)
+            ng = a_rows.shape[1]
+            self.Ax[self._pos[0, :ng]] = a_rows[0]
+            self.Ax[self._pos[1, :ng]] = a_rows[1]
+        else:
+            aG = a_rows @ self.G
+            self.Ax[self._pos[0]] = aG[0]
+            self.Ax[self._pos[1]] = aG[1]
+        self.l[:2] = l_rows
+        if self.solver is None:
+            self.A.data[:] = self.Ax
+            self.solver = osqp.OSQP()
+            self.solver.setup(self.P, qv, self.A, self.l, self.u, **self.settings)
+            self.n_setups += 1
+        else:
+            self.solver.update(q=qv, Ax=self.Ax, l=self.l)  # u is constant (set at setup)
+        return self.solver.solve(raise_error=False)
+
+    def fast_pass_accepted(self, sol):
+        """Fast pass accepted only if solved and polished (polish status 1), or if there is no fast pass."""
+        if self.eps_fast is None:
+            return True
+        return str(sol.info.status) == "solved" and int(sol.info.status_polish) == 1
+
+    def resolve_tight(self):
+        """Re-solve the CURRENT data (warm started) at the tight tolerances, then restore the fast ones."""
+        self.n_resolves += 1
+        self.solver.update_settings(eps_abs=self.eps_tight[0], eps_rel=self.eps_tight[1])
+        try:
+            return self.solver.solve(raise_error=False)
+        finally:
+            self.solver.update_settings(eps_abs=self.eps_fast, eps_rel=self.eps_fast)

@@ -1,0 +1,38 @@
+"""The project's topics and their types: the one table every node, the recorder, replay, the analysis
+and the tests take names from. Semantics are documented in docs/core-api.md and README.md ('Topics')."""
+
+import importlib
+
+CLOCK = "/clock"
+JOINT_STATES = "/uvms/joint_states"
+ODOM = "/uvms/odom"
+WRENCH = "/uvms/wrench"
+CONTACT_TRUE = "/uvms/contact_true"
+SIM_STATUS = "/uvms/sim_status"
+ZETA_R = "/uvms/zeta_r"
+KINEMATIC_STATUS = "/uvms/kinematic_status"
+TAU = "/uvms/tau"
+CONTROLLER_STATUS = "/uvms/controller_status"
+
+# topic -> ROS 2 type name (package/msg/Type)
+PROJECT_TOPICS = {
+    CLOCK: "rosgraph_msgs/msg/Clock",
+    JOINT_STATES: "sensor_msgs/msg/JointState",
+    ODOM: "nav_msgs/msg/Odometry",
+    WRENCH: "geometry_msgs/msg/WrenchStamped",
+    CONTACT_TRUE: "uvms_msgs/msg/ContactState",
+    SIM_STATUS: "uvms_msgs/msg/SimStatus",
+    ZETA_R: "uvms_msgs/msg/ReferenceVelocity",
+    KINEMATIC_STATUS: "uvms_msgs/msg/KinematicStatus",
+    TAU: "uvms_msgs/msg/GeneralizedForce",
+    CONTROLLER_STATUS: "uvms_msgs/msg/ControllerStatus",
+}
+
+# Topics the simulator publishes (what `replay` republishes into a live graph).
+PLANT_TOPICS = (CLOCK, JOINT_STATES, ODOM, WRENCH, CONTACT_TRUE)
+
+
+def message_class(type_name):
+    """'pkg/msg/Type' -> the rclpy message class (imports the generated Python module)."""
+    pkg, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)

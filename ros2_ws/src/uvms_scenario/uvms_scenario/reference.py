@@ -1,0 +1,77 @@
+"""Desired force, in-plane path and orientation of a scenario as functions of time (pure numpy).
+
+The paper leaves the in-plane trajectory unspecified (Section IV shows one run); this is the project's
+documented choice. In tangent coordinates of the contact plane,
+  p_d(t) = p_t0 + s(t) * shape(t), with
+    figure8: shape = [A1 sin(w t), A2 sin(2 w t)]  (lemniscate of Gerono)
+    circle : shape = [A1 sin(w t), A2 (1 - cos(w t))]
+    hold   : shape = 0
+  w = 2 pi / period, s(t) a C1 smoothstep ramp 0 -> 1 over `ramp` seconds so that p_d_dot(0) = 0.
+f_d constant (paper Section IV), R_d constant, omega_d = 0. p_t0 is the in-plane start point, known
+only once the initial state is solved (uvms_scenario.assembly).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .scenario import Scenario, TrajectoryShape
+
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)
+
+
+class ReferenceSample(NamedTuple):
+    f_d: float  # desired normal force, N
+    f_d_dot: float  # N/s
+    p_d_t: np.ndarray  # (2,) desired in-plane position along (t1_I, t2_I), m
+    p_d_dot_t: np.ndarray  # (2,) m/s
+    R_d_IE: np.ndarray  # (3, 3) desired end-effector orientation
+    omega_d_I: np.ndarray  # (3,) desired angular velocity in {I}, rad/s
+
+
+@dataclass(frozen=True)
+class Reference:
+    """The references of one scenario run. at(t) -> ReferenceSample."""
+
+    shape: TrajectoryShape
+    amplitude: np.ndarray  # (2,) m
+    period: float  # s
+    ramp: float  # s
+    f_d: float  # N
+    R_d_IE: np.ndarray  # (3, 3)
+    p_t0: np.ndarray  # (2,) in-plane start point, m
+
+    @classmethod
+    def of(cls, scenario: Scenario, p_t0) -> Reference:
+        tr = scenario.trajectory
+        p = np.array(p_t0, dtype=float)
+        p.setflags(write=False)
+        return cls(
+            tr.type, tr.amplitude, float(tr.period), float(tr.ramp), float(scenario.force.f_d), tr.R_d_IE, p
+        )
+
+    def at(self, t) -> ReferenceSample:
+        A = self.amplitude
+        w = 2.0 * math.pi / self.period
+        T = self.ramp
+        if T > 0 and t < T:
+            x = t / T
+            s, sd = 3 * x * x - 2 * x**3, (6 * x - 6 * x * x) / T
+        else:
+            s, sd = 1.0, 0.0
+        if self.shape is TrajectoryShape.FIGURE8:
+            sh = np.array([A[0] * math.sin(w * t), A[1] * math.sin(2 * w * t)])
+            shd = np.array([A[0] * w * math.cos(w * t), A[1] * 2 * w * math.cos(2 * w * t)])
+        elif self.shape is TrajectoryShape.CIRCLE:
+            sh = np.array([A[0] * math.sin(w * t), A[1] * (1.0 - math.cos(w * t))])
+            shd = np.array([A[0] * w * math.cos(w * t), A[1] * w * math.sin(w * t)])
+        else:
+            sh, shd = np.zeros(2), np.zeros(2)
+        p = self.p_t0 + s * sh
+        pd = sd * sh + s * shd
+        return ReferenceSample(self.f_d, 0.0, p, pd, self.R_d_IE, _ZERO3)
