@@ -75,3 +75,9 @@ class Reference:
         p = self.p_t0 + s * sh
         pd = sd * sh + s * shd
         return ReferenceSample(self.f_d, 0.0, p, pd, self.R_d_IE, _ZERO3)
+
+
+def desired_force(scenario: Scenario, t) -> np.ndarray:
+    """f_d(t) of a scenario at the times t (s, array-like) -> array of N, for the analysis (judging the
+    true force against the desired one at the analysed samples)."""
+    return np.full(np.shape(t), float(scenario.force.f_d))
