@@ -6,9 +6,15 @@ Plane: point p_s_I, inward unit normal n_s_I (into the material). chi = n_s . (p
 lambda_I (6,) = wrench exerted BY the end-effector ON the environment, about the tool tip, in {I}:
   force f n_s + tangential friction mu f v_t / sqrt(|v_t|^2 + eps^2) (regularised Coulomb; the tool drags
   the surface along its tangential velocity v_t), zero torque (point contact).
+Stiffness that changes during the run (a softer or harder patch of the wall): k_schedule = ((t_1, k_1), ...),
+t strictly increasing, k > 0: stiffness(t) = k for t < t_1 and k_i for t_i <= t < t_{i+1} (piecewise
+constant). force / dforce / inverse_force / wrench_I take an optional time t; t=None means the base k.
 """
 
 from __future__ import annotations
+
+import math
+from bisect import bisect_right
 
 import numpy as np
 
@@ -24,9 +30,10 @@ class ContactModel:
         k: float = 300.0,
         friction: float = 0.0,
         friction_eps: float = 1e-3,
+        k_schedule=None,
     ):
         """k in N/m^p (p = 2, 1.5, 1); friction: Coulomb coefficient mu >= 0; friction_eps: m/s
-        regularisation."""
+        regularisation; k_schedule: None or a sequence of (t s, k N/m^p) pairs (module docstring)."""
         if law not in _EXP:
             raise ValueError(f"contact law must be one of {sorted(_EXP)}, got {law!r}")
         n = np.asarray(n_s_I, dtype=float).reshape(3)
@@ -44,6 +51,16 @@ class ContactModel:
         self.p = _EXP[law]
         self.friction = float(friction)
         self.friction_eps = float(friction_eps)
+        self.k_schedule = _check_schedule(k_schedule)
+        self._sched_t = [t for t, _ in self.k_schedule] if self.k_schedule else None
+        self._sched_k = [k for _, k in self.k_schedule] if self.k_schedule else None
+
+    def stiffness(self, t=None) -> float:
+        """k at time t (s): the base k before the first scheduled time (and for t=None), k_i from t_i on."""
+        if t is None or self._sched_t is None:
+            return self.k
+        i = bisect_right(self._sched_t, t)
+        return self.k if i == 0 else self._sched_k[i - 1]
 
     def deformation(self, p_e_I) -> float:
         """chi = n_s . (p_e_I - p_s_I), m (paper eq. (2))."""
@@ -54,34 +71,37 @@ class ContactModel:
             + n[2] * (p_e_I[2] - self.p_s_I[2])
         )
 
-    def force(self, chi: float) -> float:
-        """f = Phi(chi) N for chi >= 0, else 0 (paper eq. (4))."""
+    def force(self, chi: float, t=None) -> float:
+        """f = Phi(chi) N for chi >= 0, else 0 (paper eq. (4)), with the stiffness at time t."""
         if chi <= 0.0:
             return 0.0
+        k = self.k if t is None or self._sched_t is None else self.stiffness(t)
         if self.p == 2.0:
-            return self.k * chi * chi
+            return k * chi * chi
         if self.p == 1.0:
-            return self.k * chi
-        return self.k * chi**self.p
+            return k * chi
+        return k * chi**self.p
 
-    def dforce(self, chi: float) -> float:
-        """Phi'(chi) N/m (paper eq. (5)), 0 for chi < 0."""
+    def dforce(self, chi: float, t=None) -> float:
+        """Phi'(chi) N/m (paper eq. (5)), 0 for chi < 0, with the stiffness at time t."""
         if chi <= 0.0:
             return 0.0
+        k = self.k if t is None or self._sched_t is None else self.stiffness(t)
         if self.p == 1.0:
-            return self.k
-        return self.p * self.k * chi ** (self.p - 1.0)
+            return k
+        return self.p * k * chi ** (self.p - 1.0)
 
-    def inverse_force(self, f: float) -> float:
-        """chi such that Phi(chi) = f (f > 0), m."""
+    def inverse_force(self, f: float, t=None) -> float:
+        """chi such that Phi(chi) = f (f > 0), m, with the stiffness at time t."""
         if not (f > 0.0):
             raise ValueError(f"inverse_force needs f > 0, got {f}")
-        return (f / self.k) ** (1.0 / self.p)
+        return (f / self.stiffness(t)) ** (1.0 / self.p)
 
-    def wrench_I(self, p_e_I, v_e_I=None) -> np.ndarray:
-        """lambda_I (6,) at the tool tip: [force N; torque N m] exerted on the environment, in {I}."""
+    def wrench_I(self, p_e_I, v_e_I=None, t=None) -> np.ndarray:
+        """lambda_I (6,) at the tool tip: [force N; torque N m] exerted on the environment, in {I}; the
+        stiffness is that at time t (s; None: the base k)."""
         lam = np.zeros(6)
-        f = self.force(self.deformation(p_e_I))
+        f = self.force(self.deformation(p_e_I), t)
         if f == 0.0:
             return lam
         n = self.n_s_I
@@ -105,3 +125,28 @@ class ContactModel:
         out[:3] = R_IS.T @ F
         out[3:] = R_IS.T @ (M + np.cross(r, F))
         return out
+
+
+def _check_schedule(k_schedule) -> tuple:
+    """Validated k_schedule as a tuple of (t, k) float pairs (empty for None)."""
+    if k_schedule is None:
+        return ()
+    try:
+        pairs = [tuple(e) for e in k_schedule]
+    except TypeError:
+        raise ValueError(f"k_schedule must be a sequence of (t, k) pairs, got {k_schedule!r}") from None
+    out = []
+    for i, e in enumerate(pairs):
+        if len(e) != 2:
+            raise ValueError(f"k_schedule[{i}] must be a (t, k) pair, got {e!r}")
+        t, k = float(e[0]), float(e[1])
+        if not math.isfinite(t):
+            raise ValueError(f"k_schedule[{i}]: time t must be finite, got {t}")
+        if not (math.isfinite(k) and k > 0.0):
+            raise ValueError(f"k_schedule[{i}]: stiffness k must be > 0 and finite, got k = {k} at t = {t}")
+        if out and not (t > out[-1][0]):
+            raise ValueError(
+                f"k_schedule times must be strictly increasing: t[{i}] = {t} after t[{i - 1}] = {out[-1][0]}"
+            )
+        out.append((t, k))
+    return tuple(out)

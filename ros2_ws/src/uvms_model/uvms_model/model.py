@@ -11,6 +11,12 @@ Model (all on the left-hand side of paper eq. (7)):
   g(q)  = generalized weight (at every COG) + buoyancy (at every COB)
 with zeta_rel = zeta - zeta_c, zeta_c = [R_IB^T v_current_I; 0; 0] (a uniform irrotational current moves
 every point of the system at v_current_I, so zeta_rel gives every body's velocity relative to the water).
+Added mass on the relative acceleration (Fossen 2011, relative-velocity form), when the current's
+acceleration a_current_I = d/dt v_current_I is supplied (a_current_I=None: the term is not modelled):
+  M_A nu_r_dot = M_A nu_dot - M_A nu_c_dot,  nu_c_dot = [R_IB^T a_c - omega_B x (R_IB^T v_c); 0]  (vehicle)
+  link k (isotropic point added mass m_a,k at its COB): -m_a,k (a_cob,k - a_c)
+so the generalized current-inertia force tau_c = [M_A,lin nu_c_dot,lin; 0; 0] + sum_k J_cob,k^T m_a,k a_c
+is moved to the left-hand side as -tau_c (inside c of terms(), subtracted in hydro_restoring()).
 """
 
 from __future__ import annotations
@@ -31,7 +37,7 @@ class DynamicsTerms:
     """All terms of paper eq. (7) at one (q, zeta, v_current_I). Arrays are owned by the caller."""
 
     M: np.ndarray  # (10,10) generalized inertia, SPD
-    c: np.ndarray  # (10,) C(q,zeta) zeta (rigid body + added-mass Coriolis on nu_r)
+    c: np.ndarray  # (10,) C_RB(zeta) zeta + C_A(nu_r) nu_r [- tau_c if a_current_I given] (module doc)
     d: np.ndarray  # (10,) D(q,zeta_rel) zeta_rel
     g: np.ndarray  # (10,) weight + buoyancy
     J: np.ndarray  # (6,10) end-effector geometric Jacobian, [v_e_I; omega_e_I]
@@ -56,6 +62,40 @@ def _ry(a):
 
 def skew(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _floats3(v):
+    """A 3-vector as 3 Python floats (fast for ndarrays: hot path)."""
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    return [float(v[0]), float(v[1]), float(v[2])]
+
+
+def _rot_T_rows(q):
+    """R_IB^T as 9 floats (row-major) from the unit quaternion q[3:7] = (x, y, z, w) (hot path)."""
+    x, y, z, w = q[3:7].tolist()
+    return (
+        1 - 2 * (y * y + z * z),
+        2 * (x * y + z * w),
+        2 * (x * z - y * w),
+        2 * (x * y - z * w),
+        1 - 2 * (x * x + z * z),
+        2 * (y * z + x * w),
+        2 * (x * z + y * w),
+        2 * (y * z - x * w),
+        1 - 2 * (x * x + y * y),
+    )
+
+
+def _mat3_vec(r, v):
+    """(r00 .. r22 row-major) @ v as 3 floats, same operation order as _current_twist."""
+    a, b, c = v
+    return (r[0] * a + r[1] * b + r[2] * c, r[3] * a + r[4] * b + r[5] * c, r[6] * a + r[7] * b + r[8] * c)
+
+
+def _any3(v) -> bool:
+    """True if 3 floats have a nonzero entry."""
+    return v[0] != 0.0 or v[1] != 0.0 or v[2] != 0.0
 
 
 def _dh_tail(d, a, alpha):
@@ -208,6 +248,20 @@ class UVMSModel:
         )
         self.wdata = self.wmodel.createData()
         self.bdata = self.bmodel.createData()
+        # current-inertia model: the isotropic link added masses m_a,k as point masses at the link COBs (no
+        # vehicle mass, no gravity). rnea(q, 0, [R_IB^T a_c; 0]) = sum_k J_cob,k^T m_a,k a_c: the generalized
+        # force of the water's acceleration on the link added mass (the same points as in pmodel).
+        ca = params.arm.link_added_mass_coeff if added_mass else 0.0
+        self.link_added_mass = np.array([ca * env.rho * params.arm.bodies[k].volume for k in range(1, 5)])
+        self._link_ma = bool(np.any(self.link_added_mass > 0.0))
+        self.cmodel = _build_pin(
+            geo,
+            [(0.0, np.zeros(3), zero_I)]
+            + [(self.link_added_mass[k], params.arm.bodies[k + 1].cob, zero_I) for k in range(4)],
+            0.0,
+        )
+        self.cdata = self.cmodel.createData()
+        self._cacc = np.zeros(NV)
 
         v = params.vehicle
         self.M_A_diag = v.added_mass.copy() if added_mass else np.zeros(6)
@@ -244,7 +298,9 @@ class UVMSModel:
         other.adata = self.pmodel.createData()
         other.wdata = self.wmodel.createData()
         other.bdata = self.bmodel.createData()
+        other.cdata = self.cmodel.createData()
         other._Jd = np.zeros_like(self._Jd)
+        other._cacc = np.zeros(NV)
         return other
 
     # ------------------------------------------------------------------ kinematics
@@ -293,6 +349,46 @@ class UVMSModel:
             zc[1] = 2 * (x * y - z * w) * a + (1 - 2 * (x * x + z * z)) * b + 2 * (y * z + x * w) * c
             zc[2] = 2 * (x * z + y * w) * a + 2 * (y * z - x * w) * b + (1 - 2 * (x * x + y * y)) * c
         return zc
+
+    def current_inertia_force(self, q, zeta, v_current_I, a_current_I) -> np.ndarray:
+        """tau_c (10,): generalized force of the water's acceleration on the added mass (right-hand side).
+
+        Vehicle (relative-velocity form, irrotational uniform current, Fossen 2011): the body-frame current
+        twist nu_c = [R_IB^T v_c; 0] has nu_c_dot = [R_IB^T a_c - omega_B x (R_IB^T v_c); 0], and
+        M_A nu_r_dot = M_A nu_dot - M_A nu_c_dot, so tau_c[:6] = M_A nu_c_dot (diagonal M_A: only the
+        linear block acts). Links: isotropic point added mass m_a,k at the COB, force -m_a,k (a_cob - a_c),
+        so tau_c += sum_k J_cob,k^T m_a,k a_c. v_current_I None = zero; a_current_I (3,) m/s^2 in {I}.
+        Not included (README): the Froude-Krylov pressure-gradient force rho V a_c on the displaced water.
+        """
+        rows = _rot_T_rows(q)
+        vb = None if v_current_I is None else _mat3_vec(rows, _floats3(v_current_I))
+        return self._current_inertia(rows, q, zeta, vb, a_current_I)
+
+    def _current_inertia(self, rows, q, zeta, vb, a_current_I) -> np.ndarray:
+        """current_inertia_force with rows = R_IB^T (9 floats) and vb = R_IB^T v_c (3 floats or None)."""
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rows
+        a0, a1, a2 = a_current_I if isinstance(a_current_I, (list, tuple)) else _floats3(a_current_I)
+        ab0 = r00 * a0 + r01 * a1 + r02 * a2  # R_IB^T a_c
+        ab1 = r10 * a0 + r11 * a1 + r12 * a2
+        ab2 = r20 * a0 + r21 * a1 + r22 * a2
+        if self._link_ma and (a0 != 0.0 or a1 != 0.0 or a2 != 0.0):
+            # links: base linear acceleration R_IB^T a_c, no rotation, joints still: every point at a_c
+            acc = self._cacc
+            acc[0], acc[1], acc[2] = ab0, ab1, ab2
+            tau_c = pin.rnea(self.cmodel, self.cdata, q, self._zeros10, acc).copy()
+        else:
+            tau_c = np.zeros(NV)
+        if vb is not None:
+            vb0, vb1, vb2 = vb
+            p, qq, r = zeta[3:6].tolist()
+            ab0 -= qq * vb2 - r * vb1  # - omega_B x v_c^B
+            ab1 -= r * vb0 - p * vb2
+            ab2 -= p * vb1 - qq * vb0
+        m = self._MA_list
+        tau_c[0] += m[0] * ab0
+        tau_c[1] += m[1] * ab1
+        tau_c[2] += m[2] * ab2
+        return tau_c
 
     def _added_mass_coriolis(self, nu):
         """C_A(nu) nu for diagonal added mass (Fossen 2011, eq. 6.43); (6,)."""
@@ -362,10 +458,14 @@ class UVMSModel:
         d[:6] += (self.D_lin + self.D_quad * np.abs(nu_r)) * nu_r  # Fossen linear + quadratic, on nu_r
         return d
 
-    def terms(self, q, zeta, v_current_I=None) -> DynamicsTerms:
+    def terms(self, q, zeta, v_current_I=None, a_current_I=None) -> DynamicsTerms:
         """All terms of paper eq. (7) in one call (controllers at 100 Hz, plant at 1 kHz).
 
         v_current_I: (3,) m/s uniform current in {I} (a value, not a callable) or None.
+        a_current_I: (3,) m/s^2, its time derivative at the same time, or None (default: the current-inertia
+        term is not modelled, the previous model, bit-identical). Given, c includes -tau_c
+        (current_inertia_force; zeros(3) = a steady current, whose body-frame twist still turns with the
+        vehicle).
         """
         model, data = self.pmodel, self.pdata
         pin.computeAllTerms(model, data, q, zeta)  # M (upper), nle (= C_RB zeta, gravity 0), J, oMi
@@ -376,15 +476,18 @@ class UVMSModel:
         c = data.nle.copy()
         c[:6] += self._added_mass_coriolis(nu_r)  # Fossen relative-velocity form (README, derivation note D1)
         d = self._drag(nu_r, zeta_rel)
+        if a_current_I is not None:
+            c -= self.current_inertia_force(q, zeta, v_current_I, a_current_I)
         g = self.restoring_forces(q)
         J = pin.getFrameJacobian(model, data, self.fid_tool, self._LWA)
         oMf = pin.updateFramePlacement(model, data, self.fid_tool)
         return DynamicsTerms(M=M, c=c, d=d, g=g, J=J, p_e_I=oMf.translation.copy(), R_IE=oMf.rotation.copy())
 
-    def forward_dynamics(self, q, zeta, tau, lambda_I=None, v_current_I=None):
-        """zeta_dot (10,) from M zeta_dot = tau - c - d - g - J^T lambda_I  (paper eq. (7), delta = 0)."""
+    def forward_dynamics(self, q, zeta, tau, lambda_I=None, v_current_I=None, a_current_I=None):
+        """zeta_dot (10,) from M zeta_dot = tau - c - d - g - J^T lambda_I  (paper eq. (7), delta = 0);
+        a_current_I as in terms()."""
         p_e_I, R_IE, J = self.kinematics(q)
-        tau_eff = np.asarray(tau, float) - self.hydro_restoring(q, zeta, v_current_I)
+        tau_eff = np.asarray(tau, float) - self.hydro_restoring(q, zeta, v_current_I, a_current_I)
         if lambda_I is not None:
             tau_eff -= J.T @ lambda_I
         return self.aba(q, zeta, tau_eff)
@@ -399,13 +502,33 @@ class UVMSModel:
         J = pin.getFrameJacobian(md, dd, self.fid_tool, self._LWA)
         return oMf.translation.copy(), oMf.rotation.copy(), J
 
-    def hydro_restoring(self, q, zeta, v_current_I):
-        """C_A(nu_r) nu_r + D(q, zeta_rel) zeta_rel + g(q) (10,); uses pdata from kinematics(q)."""
-        zeta_rel = zeta - self._current_twist(q, v_current_I) if v_current_I is not None else zeta
+    def hydro_restoring(self, q, zeta, v_current_I, a_current_I=None):
+        """C_A(nu_r) nu_r + D(q, zeta_rel) zeta_rel + g(q) [- tau_c(q, zeta, v_c, a_c) if a_current_I is
+        given] (10,); uses pdata from kinematics(q)."""
+        tau_c = None
+        if a_current_I is not None:
+            a3 = _floats3(a_current_I)
+            v3 = None if v_current_I is None else _floats3(v_current_I)
+            if not _any3(a3) and (v3 is None or not _any3(v3)):
+                a_current_I = None  # no current at all: nothing to add (bitwise the former model)
+        if a_current_I is not None:
+            rows = _rot_T_rows(q)  # shared by zeta_c and tau_c
+            vb = None
+            zeta_rel = zeta
+            if v3 is not None:
+                vb = _mat3_vec(rows, v3)  # = _current_twist(q, v_c)[:3] bitwise
+                zc = np.zeros(NV)
+                zc[0], zc[1], zc[2] = vb
+                zeta_rel = zeta - zc
+            tau_c = self._current_inertia(rows, q, zeta, vb, a3)
+        else:
+            zeta_rel = zeta - self._current_twist(q, v_current_I) if v_current_I is not None else zeta
         nu_r = zeta_rel[:6]
         h = self._drag(nu_r, zeta_rel)
         h[:6] += self._added_mass_coriolis(nu_r)
         h += self.restoring_forces(q)
+        if tau_c is not None:
+            h -= tau_c
         return h
 
     def aba(self, q, zeta, tau_eff):

@@ -6,13 +6,17 @@ Integrators (see README for the measured cost):
         q_{k+1}    = q_k (+) dt * zeta_{k+1}   (exponential map on SE(3) x R^4)
   'rk4': classical RK4 on the Lie group (stage configurations by the exponential map, increments combined in
         the tangent space of q_k), four evaluations per step, for accuracy checks.
+Every evaluation at time t (the step time, or the RK4 stage time) uses v_c = current(t), a_c =
+current.acceleration(t) (the added mass on the relative acceleration, model.current_inertia_force) and the
+contact stiffness at t (ContactModel.k_schedule). `current` is a current object of uvms_model.current, or
+any callable t -> (3,) (wrapped once, at construction, in FunctionCurrent: finite-difference acceleration).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .current import no_current
+from .current import as_current
 
 
 class Plant:
@@ -33,7 +37,7 @@ class Plant:
             raise ValueError(f"method must be euler_si or rk4, got {method!r}")
         self.model = model.fork()  # private Pinocchio data: the cached kinematics below stay valid
         self.contact = contact
-        self.current = current if current is not None else no_current
+        self.current = as_current(current)  # None -> no_current; has .acceleration(t)
         self.dt = float(dt)
         self.method = method
         self.q = model.neutral() if q0 is None else np.array(q0, dtype=float)
@@ -49,31 +53,35 @@ class Plant:
     def _accel(self, q, zeta, tau, t, kin=None):
         """zeta_dot at (q, zeta, t) (paper eq. (7), delta = 0): ABA on tau - c_A - d - g - J^T lambda.
 
-        kin = (p_e_I, R_IE, J, lambda_I) already evaluated at q, zeta (pdata valid), or None."""
+        kin = (p_e_I, R_IE, J, lambda_I) already evaluated at q, zeta, t (pdata valid), or None."""
         m = self.model
         if kin is None:
             p, R, J = m.kinematics(q)
-            lam = self.contact.wrench_I(p, J @ zeta) if self.contact is not None else None
+            lam = self.contact.wrench_I(p, J @ zeta, t) if self.contact is not None else None
         else:
             p, R, J, lam = kin
-        tau_eff = tau - m.hydro_restoring(q, zeta, self.current(t))
+        cur = self.current
+        tau_eff = tau - m.hydro_restoring(q, zeta, cur(t), cur.acceleration(t))
         if lam is not None and (lam[0] != 0.0 or lam[1] != 0.0 or lam[2] != 0.0):
             tau_eff -= J.T @ lam
         return m.aba(q, zeta, tau_eff), lam
 
     def _update_contact_state(self):
-        """Kinematics and contact wrench at the current state; cached for the next step."""
+        """Kinematics and contact wrench at the current state and time t; cached for the next step."""
         p, R, J = self.model.kinematics(self.q)
         self.p_e_I, self.R_IE = p, R
         if self.contact is not None:
-            self.lambda_I = self.contact.wrench_I(p, J @ self.zeta)
+            self.lambda_I = self.contact.wrench_I(p, J @ self.zeta, self.t)
             self.f = float(self.contact.n_s_I @ self.lambda_I[:3])
         self._kin = (p, R, J, self.lambda_I if self.contact is not None else None)
 
     def hold(self):
         """Advance time by one dt without integrating: the plant is held (e.g. by a launch cradle
-        until its controller starts); q, zeta and the contact state are unchanged."""
+        until its controller starts); q and zeta are unchanged, the contact wrench is re-evaluated at the new
+        time (it changes only if the wall's stiffness is scheduled to change, ContactModel.k_schedule)."""
         self.t += self.dt
+        if self.contact is not None and self.contact.k_schedule:
+            self._update_contact_state()
 
     def step(self, tau):
         """Advance one dt with tau (10,) held constant. After the call, q, zeta, t, and lambda_I / f

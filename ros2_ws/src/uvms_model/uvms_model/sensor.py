@@ -55,8 +55,12 @@ class NoisyFTSensor:
     and the number of calls (the simulator and the headless loop sample it identically).
     """
 
-    def __init__(self, noise_ratio: float, noise_abs: float, seed: int, force_scale: float = 1.0):
-        self.sensor = FTSensor(noise_ratio=float(noise_ratio), force_scale=float(force_scale))
+    def __init__(self, noise_ratio: float, noise_abs: float, seed: int, force_scale: float = 1.0, bias=None):
+        self.sensor = FTSensor(
+            noise_ratio=float(noise_ratio),
+            force_scale=float(force_scale),
+            bias=np.zeros(6) if bias is None else np.asarray(bias, dtype=float),
+        )
         self.noise_abs = float(noise_abs)
         self.rng = np.random.default_rng(seed)
 
