@@ -59,7 +59,8 @@ def _scenario():
 
 
 def _dyn(sc, model, reference=None, **kw):
-    return DynamicCBF(sc, model, PLANE, reference or Reference.of(sc, np.zeros(2)), **kw)
+    ref = reference or Reference.of(sc, np.zeros(2))
+    return DynamicCBF(sc, model, PLANE, ref, sc.dynamic.delta_bar, sc.dphi_bounds(), **kw)
 
 
 def _kin(zr, zrd):

@@ -82,14 +82,17 @@ class ControllerCore:
         self.contact_wrench = sc.dynamic.contact_wrench
         self.stale_timeout_s = float(stale_timeout_s)
         self.reference_timeout_s = self.stale_timeout_s + 1.0 / sc.rates.kinematic_hz
+        dphi_bounds = (assembly.dphi_lo, assembly.dphi_hi)
         self.kin = KinematicCBF(
-            sc, self.model, self.plane, self.reference, cbf_enabled=switches.kinematic_cbf
+            sc, self.model, self.plane, self.reference, dphi_bounds, cbf_enabled=switches.kinematic_cbf
         )
         self.dyn = DynamicCBF(
             sc,
             self.model,
             self.plane,
             self.reference,
+            assembly.delta_bar,
+            dphi_bounds,
             thrusters=ThrusterAllocation(assembly.params_nominal),
             velocity_cbf=switches.velocity_cbf,
             energy_cbf=switches.energy_cbf,

@@ -135,6 +135,8 @@ class DynamicCBF:
         model,
         plane: Plane,
         reference: Reference,
+        delta_bar,
+        dphi_bounds: tuple[float, float],
         thrusters=None,
         velocity_cbf=None,
         energy_cbf=None,
@@ -146,7 +148,6 @@ class DynamicCBF:
         self.reference = reference
         self.M_lo, self.M_hi = scenario.M_lo, scenario.M_hi
         dy = scenario.dynamic
-        c = scenario.contact
         self.vel_on = dy.velocity_cbf.enabled if velocity_cbf is None else bool(velocity_cbf)
         self.en_on = dy.energy_cbf.enabled if energy_cbf is None else bool(energy_cbf)
         act = dy.actuator_limits if actuator_limits is None else bool(actuator_limits)
@@ -159,13 +160,13 @@ class DynamicCBF:
         self.sigma = np.zeros(N_DOF)
         self.t_last = None
         self.rho = np.array(dy.rho, float)
-        self.delta_bar = np.array(dy.delta_bar, float)  # per-DOF bounds |delta_i| <= delta_bar_i
+        self.delta_bar = np.array(delta_bar, float)  # per-DOF bounds |delta_i| <= delta_bar_i
         self.a_v = float(dy.velocity_cbf.alpha)
         self.a_d = float(dy.energy_cbf.alpha)
         self.gamma_d = float(dy.energy_cbf.gamma_d)
         self.eta = float(dy.energy_cbf.eta)
         self.scales = barrier_scales(self.M_lo, self.M_hi)
-        self.dphi_lo, self.dphi_hi = float(c.dphi_lo), float(c.dphi_hi)
+        self.dphi_lo, self.dphi_hi = float(dphi_bounds[0]), float(dphi_bounds[1])
         self.tau_m_max = float(dy.joint_effort_max)
         self.res_tol = float(dy.residual_tol)
         self.current = current if (current is not None and dy.controller_knows_current) else None

@@ -73,18 +73,25 @@ class ContactLawEstimate:
 
 
 # ---------------------------------------------------------------- closed-form filter
-def kinematic_filter(e, e_dot_c, M_lo, M_hi, alpha):
+def kinematic_filter(e, e_dot_c, M_lo, M_hi, alpha, f_d_dot=0.0, r_range=(1.0, 1.0)):
     """Exact solution of min ||e_dot - e_dot_c||^2 s.t. b_i'(e_i) e_dot_i >= -a_i b_i  (derivation note D5).
 
     b_i' > 0: e_dot_i >= -a_i b_i / b_i'  (lower clip)
     b_i' < 0: e_dot_i <= -a_i b_i / b_i'  (upper clip)
     b_i' = 0: row independent of e_dot_i (satisfied iff b_i >= 0; if not, it is infeasible and
               e_dot_c_i is returned and the coordinate flagged active).
+    Force row robust over the stiffness (derivation note D22): the commanded normal velocity realises
+    the true rate e_f_dot = r e_dot_f + (r - 1) f_d_dot with r = Phi'/Phi_hat' in r_range = [r_lo, r_hi];
+    the row b_f' (e_dot_f + f_d_dot (1 - 1/r*)) >= -a_f b_f, r* = r_lo if b_f' f_d_dot > 0 else r_hi,
+    makes b_f_dot >= -r a_f b_f hold for every r in the range (r = 1, or f_d_dot = 0: the plain row).
     Returns (e_dot_star, active (6,) bool).
     """
     b = barriers(e, M_lo, M_hi)  # paper eq. (15)
     db = barrier_grads(e, M_lo, M_hi)
     rhs = -np.asarray(alpha) * b  # alpha_i(b) = a_i b (linear class-K)
+    if f_d_dot != 0.0:
+        r_worst = r_range[0] if db[0] * f_d_dot > 0.0 else r_range[1]
+        rhs[0] += db[0] * f_d_dot * (1.0 / r_worst - 1.0)
     out = np.array(e_dot_c, float, copy=True)
     active = np.zeros(len(out), bool)
     for i in range(len(out)):
@@ -151,7 +158,13 @@ class KinematicCBF:
     """One object per controller; the node and the headless loop call it through ControllerCore."""
 
     def __init__(
-        self, scenario: Scenario, model, plane: Plane, reference: Reference, cbf_enabled: bool | None = None
+        self,
+        scenario: Scenario,
+        model,
+        plane: Plane,
+        reference: Reference,
+        dphi_bounds: tuple[float, float],
+        cbf_enabled: bool | None = None,
     ):
         self.model = model
         self.plane = plane
@@ -165,7 +178,8 @@ class KinematicCBF:
         self.gamma = float(k.gamma)
         self.feedforward = bool(k.nominal_feedforward)
         self.alpha = np.array(k.alpha, float)
-        self.law = ContactLawEstimate(c.law, c.k_hat, c.dphi_lo, c.dphi_hi)
+        self.law = ContactLawEstimate(c.law, c.k_hat, dphi_bounds[0], dphi_bounds[1])
+        self.robust_force = bool(k.robust_force_channel)
         self.w_diag = np.array([k.w_vehicle_lin] * 3 + [k.w_vehicle_ang] * 3 + [k.w_arm] * 4, float)
         self.mu2 = float(k.damping)
         self.k_jl, self.k_manip, self.k_level = k.k_joint_limit, k.k_manip, k.k_level
@@ -233,15 +247,20 @@ class KinematicCBF:
             # v_t = -gamma e_p, omega = gamma L^-1 e_o; its error rate is
             # e_dot_c = -gamma e - [f_d_dot, p_d_dot, -L^T omega_d]   (eq. (9) with these velocities)
             e_dot_c = e_dot_c - np.concatenate([[f_d_dot], p_d_dot_t, -(L.T @ omega_d_I)])
+        dphi_hat = self.law.dphi_nominal(f)  # derivation note D11
         if self.cbf_enabled:
+            r_range = (
+                (self.law.dphi_lo / dphi_hat, self.law.dphi_hi / dphi_hat)
+                if self.robust_force
+                else (1.0, 1.0)
+            )
             e_dot_star, active = kinematic_filter(
-                e, e_dot_c, self.M_lo, self.M_hi, self.alpha
-            )  # derivation note D5
+                e, e_dot_c, self.M_lo, self.M_hi, self.alpha, f_d_dot, r_range
+            )  # derivation note D5, D22
         else:
             e_dot_star, active = e_dot_c.copy(), np.zeros(6, bool)
 
         # back to task velocity
-        dphi_hat = self.law.dphi_nominal(f)  # derivation note D11
         pl = self.plane
         v_e_I = pl.n_s_I * ((e_dot_star[0] + f_d_dot) / dphi_hat) + pl.T_I @ (e_dot_star[1:3] + p_d_dot_t)
         rhs = L.T @ omega_d_I - e_dot_star[3:6]

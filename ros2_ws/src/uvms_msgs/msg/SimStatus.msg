@@ -17,4 +17,7 @@ bool safe_command_active
 uint64 rejected_tau
 # True in the last status of a run: the duration parameter was reached and the simulator stops.
 bool finished
+# True when the scenario's true wall stiffness (contact.k or a scheduled k) lies outside the interval
+# contact.k_range the controller is designed for (allowed only with contact.allow_k_outside_range).
+bool k_outside_range
 string message

@@ -27,6 +27,7 @@ contact:
   law: quadratic
   k: 300.0                   # true stiffness (paper), N/m^2
   k_hat: 270.0               # controller's estimate, 10 % low [ours] (derivation note D11: estimate in nominal only)
+  k_range: [240.0, 360.0]    # as paper.yaml
   dphi_lo: 13.0              # Phi' = 2 sqrt(k f) >= 2 sqrt(240*0.2) = 13.9 for k in [240,360], f >= 0.2
   dphi_hi: 52.0              # Phi' <= 2 sqrt(360*1.8) = 50.9
   friction: 0.0
@@ -79,7 +80,7 @@ dynamic:
   K_i: [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]   # [ours] 1/s^2 (critically damped with K_v)
   sigma_max: 0.2
   rho: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5]    # paper
-  delta_bar: [3.0, 3.0, 3.0, 0.5, 0.5, 0.5, 0.005, 0.005, 0.002, 0.0001]  # [ours] per-DOF |delta_i|: current drag ~2.8 N on the vehicle; link drag moments ~5e-3 N m (shoulder), ~0 (wrist roll, inertia 6e-5 kg m^2)
+  delta_bar: [3.8, 3.0, 7.4, 0.5, 0.5, 0.5, 0.015, 0.01, 0.008, 0.0001]  # as paper.yaml (derivation note D8)
   velocity_cbf: {enabled: true, alpha: 5.0}
   energy_cbf: {enabled: true, alpha: 5.0, gamma_d: 5.0, eta: 50.0}   # gamma_d [ablation], see header
   slack_weight: 1.0            # quadratic slack weight

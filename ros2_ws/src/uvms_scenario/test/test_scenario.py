@@ -100,6 +100,7 @@ def test_positive_gains_and_ranges(key, val, frag):
 
 def test_dphi_bounds_ordered():
     r = _raw()
+    r["contact"]["k_range"] = None  # the old form: explicit bounds only
     r["contact"]["dphi_lo"] = 60.0
     _expect(r, "dPhi_lo <= dPhi_hi")
 

@@ -29,8 +29,8 @@ def test_every_schema_key_is_a_typed_field():
         raw = sc.source
         for part in key.split("."):
             raw = raw[part]
-        if isinstance(obj, np.ndarray):
-            assert np.array_equal(obj, np.array(raw, float)), key
+        if isinstance(obj, np.ndarray):  # (current.omega: a scalar is broadcast to the three axes)
+            assert np.array_equal(obj, np.broadcast_to(np.array(raw, float), obj.shape)), key
         elif hasattr(obj, "value") and not isinstance(obj, (bool, int, float)):
             assert obj.value == raw, key
         elif key == "contact.plane.p_s_I":

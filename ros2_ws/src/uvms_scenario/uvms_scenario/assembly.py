@@ -2,9 +2,11 @@
 
 assemble(scenario) -> Assembly: the nominal (controller's) and true (plant's) models, the contact
 plane (``p_s_I: auto`` resolved on the nominal model at plant.q_guess), the true contact model, the
-initial configuration q0 in contact with f(0) = f0 (solved on the true model), the reference (its
-in-plane start point is the tip's position at q0) and the initial errors e0, checked strictly inside
-their bounds (paper eq. (11) at t = 0).
+initial configuration q0 in contact with f(0) = f0 (solved on the true model, the tool turned by the
+scenario's initial.orientation_error), the reference (its in-plane start point is the tip's position at
+q0 minus initial.position_error), the initial errors e0, checked strictly inside their bounds (paper
+eq. (11) at t = 0), and the per-DOF disturbance bound delta_bar (given, or derived from
+dynamic.disturbance; checked to cover the drag of the scenario's own current, derivation note D8).
 
 build_plant(assembly) and build_sensor(scenario) give the simulated plant and F/T sensor; the
 simulator node and the headless loop both call them, so both integrate the same plant from the same
@@ -19,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uvms_model.contact import ContactModel
-from uvms_model.current import SinusoidalCurrent
+from uvms_model.current import SeaCurrent
 from uvms_model.initial import solve_initial_contact
 from uvms_model.model import UVMSModel
 from uvms_model.params import ModelParams, default_params_path, load_model_params, perturbed_params_path
@@ -27,9 +29,11 @@ from uvms_model.plant import Plant
 from uvms_model.sensor import NoisyFTSensor
 
 from .reference import Reference
-from .scenario import Scenario, thaw
+from .scenario import Scenario, locate_error, thaw
 from .schema import N_DOF, ScenarioError
 from .task import ERROR_NAMES, Plane, task_errors
+
+DOF_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw", "joint_1", "joint_2", "joint_3", "joint_4")
 
 
 @dataclass(frozen=True)
@@ -42,8 +46,12 @@ class Assembly:
     plane: Plane  # task plane (resolved)
     contact: ContactModel  # true contact (stiffness contact.k)
     q0: np.ndarray  # (11,) initial configuration, read-only
+    zeta0: np.ndarray  # (10,) initial generalized velocity (initial.velocity), read-only
     e0: np.ndarray  # (6,) initial task errors (true force), read-only
     reference: Reference
+    delta_bar: np.ndarray  # (10,) per-DOF disturbance bound the controller uses, read-only
+    dphi_lo: float  # Phi' bounds of the robust rows (given or derived from k_range), N/m
+    dphi_hi: float
 
 
 def model_params(file_key: str, overrides) -> ModelParams:
@@ -78,33 +86,127 @@ def _readonly(a) -> np.ndarray:
     return a
 
 
+def rotation_from_vector(phi) -> np.ndarray:
+    """exp(S(phi)) (Rodrigues), phi a rotation vector in rad."""
+    phi = np.asarray(phi, dtype=float)
+    angle = float(np.linalg.norm(phi))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = phi / angle
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+
+
+def current_peak(scenario: Scenario) -> np.ndarray:
+    """Largest |v_current_I| per {I} axis of the scenario's current: |bias| + |amplitude| + 3 gust std."""
+    cur = scenario.current
+    return np.abs(cur.bias) + np.abs(cur.amplitude) + 3.0 * cur.gusts.std
+
+
+def disturbance_bound(model: UVMSModel, q0, current_max, model_error: float) -> np.ndarray:
+    """Per-DOF bound (10,) of the lumped disturbance at the contact posture q0 for a current of at most
+    current_max (3,) m/s per {I} axis: (1 + model_error) |d_i| + model_error |g_i|, with d the nominal
+    drag on the vehicle at rest relative to the corners of the current box (the drag is convex in the
+    relative speed, so the corners carry the largest magnitudes) and g the nominal restoring term at q0
+    (derivation note D8)."""
+    q0 = np.asarray(q0, dtype=float)
+    zeta = np.zeros(N_DOF)
+    drag = np.zeros(N_DOF)
+    g = None
+    cmax = np.asarray(current_max, dtype=float)
+    for sx in (-1.0, 1.0):
+        for sy in (-1.0, 1.0):
+            for sz in (-1.0, 1.0):
+                terms = model.terms(q0, zeta, cmax * np.array([sx, sy, sz]))
+                drag = np.maximum(drag, np.abs(terms.d))
+                g = terms.g
+    return (1.0 + model_error) * drag + model_error * np.abs(g)
+
+
+def resolve_delta_bar(scenario: Scenario, model_nominal: UVMSModel, q0) -> np.ndarray:
+    """dynamic.delta_bar, or the bound derived from dynamic.disturbance; a bound below the drag of the
+    scenario's own current (nominal model, no model error) is rejected naming the DOF and both numbers."""
+    dyn = scenario.dynamic
+    dist = dyn.disturbance
+    own = disturbance_bound(model_nominal, q0, current_peak(scenario), 0.0)
+    if dyn.delta_bar is None:
+        bar = disturbance_bound(model_nominal, q0, dist.current_max, dist.model_error)
+        source = "derived from dynamic.disturbance"
+    else:
+        bar = np.array(dyn.delta_bar, dtype=float)
+        source = "dynamic.delta_bar"
+    for i, name in enumerate(DOF_NAMES):
+        if bar[i] < own[i]:
+            raise ScenarioError(
+                f"condition delta_bar covers the scenario's own current fails for DOF {name}: {source} = "
+                f"{bar[i]:.4g} < {own[i]:.4g} (nominal drag at the current's peak "
+                f"{current_peak(scenario).tolist()} "
+                "m/s)",
+                "dynamic.delta_bar" if dyn.delta_bar is not None else "dynamic.disturbance",
+            )
+    return bar
+
+
 def assemble(scenario: Scenario) -> Assembly:
-    """Models, plane, contact, initial state and reference of a scenario; ScenarioError if e(0) is
-    not strictly inside its bounds."""
+    """Models, plane, contact, initial state, reference and disturbance bound of a scenario;
+    ScenarioError ('FILE:LINE: ...' when the scenario came from a file) if e(0) is not strictly inside
+    its bounds or delta_bar is too small."""
+    try:
+        return _assemble(scenario)
+    except ScenarioError as exc:
+        raise locate_error(scenario.path, exc) from None
+
+
+def _assemble(scenario: Scenario) -> Assembly:
     pc = scenario.plant
     p_nom = model_params(pc.nominal_params_file, pc.nominal_overrides)
     p_true = model_params(pc.true_params_file, pc.true_overrides)
     m_nom, m_true = UVMSModel(p_nom), UVMSModel(p_true)
     plane = resolve_plane(scenario, m_nom)
     c = scenario.contact
-    contact = ContactModel(plane.p_s_I, plane.n_s_I, c.law.value, c.k, friction=c.friction)
-    q0 = solve_initial_contact(
-        m_true, contact, scenario.force.f0, scenario.trajectory.R_d_IE, np.array(pc.q_guess, float)
-    )
+    schedule = {"k_schedule": c.k_schedule} if c.k_schedule else {}  # piecewise-constant true stiffness
+    contact = ContactModel(plane.p_s_I, plane.n_s_I, c.law.value, c.k, friction=c.friction, **schedule)
+    ini = scenario.initial
+    R_e0 = rotation_from_vector(-np.asarray(ini.orientation_error)) @ scenario.trajectory.R_d_IE
+    q0 = solve_initial_contact(m_true, contact, scenario.force.f0, R_e0, np.array(pc.q_guess, float))
     p_e0, R0 = m_true.forward_kinematics(q0)
-    reference = Reference.of(scenario, plane.tangential(p_e0))
+    reference = Reference.of(scenario, plane.tangential(p_e0) - np.asarray(ini.position_error))
     f0 = contact.force(contact.deformation(p_e0))
     ref0 = reference.at(0.0)
     e0 = task_errors(f0, p_e0, R0, ref0.f_d, ref0.p_d_t, ref0.R_d_IE, plane)
     check_initial_errors(scenario, e0)
+    delta_bar = resolve_delta_bar(scenario, m_nom, q0)
+    dphi_lo, dphi_hi = scenario.dphi_bounds()
     return Assembly(
-        scenario, m_nom, m_true, p_nom, p_true, plane, contact, _readonly(q0), _readonly(e0), reference
+        scenario,
+        m_nom,
+        m_true,
+        p_nom,
+        p_true,
+        plane,
+        contact,
+        _readonly(q0),
+        _readonly(ini.velocity),
+        _readonly(e0),
+        reference,
+        _readonly(delta_bar),
+        float(dphi_lo),
+        float(dphi_hi),
     )
 
 
-def current_model(scenario: Scenario) -> SinusoidalCurrent:
-    """The sea current v_current_I(t) of the scenario (paper Section IV: A sin(omega t))."""
-    return SinusoidalCurrent(scenario.current.amplitude, scenario.current.omega)
+def current_model(scenario: Scenario) -> SeaCurrent:
+    """The sea current v_current_I(t) of the scenario: bias + amplitude sin(omega t + phase) + gusts."""
+    cur = scenario.current
+    return SeaCurrent(
+        amplitude=cur.amplitude,
+        omega=cur.omega,
+        phase=cur.phase,
+        bias=cur.bias,
+        gust_std=cur.gusts.std,
+        gust_tau=cur.gusts.tau,
+        gust_seed=cur.gusts.seed,
+    )
 
 
 def build_plant(assembly: Assembly) -> Plant:
@@ -116,16 +218,19 @@ def build_plant(assembly: Assembly) -> Plant:
         current_model(sc),
         dt=sc.rates.physics_dt,
         q0=np.array(assembly.q0),
-        zeta0=np.zeros(N_DOF),
+        zeta0=np.array(assembly.zeta0),
     )
 
 
 def build_sensor(scenario: Scenario, noise_rel=None, noise_abs=None, seed=None) -> NoisyFTSensor:
-    """The F/T sensor of a scenario (std scaled by f_d); None keeps the scenario's value."""
+    """The F/T sensor of a scenario (std scaled by the largest f_d of the run, bias from sensor.bias);
+    None keeps the scenario's value."""
     s = scenario.sensor
+    (_, _), (_, f_d_max) = scenario.force.f_d.extrema(0.0, scenario.duration)
     return NoisyFTSensor(
         s.noise_rel if noise_rel is None else noise_rel,
         s.noise_abs if noise_abs is None else noise_abs,
         scenario.seed if seed is None else seed,
-        force_scale=scenario.force.f_d,
+        force_scale=f_d_max,
+        bias=s.bias,
     )

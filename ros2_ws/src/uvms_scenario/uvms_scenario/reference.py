@@ -7,7 +7,8 @@ documented choice. In tangent coordinates of the contact plane,
     circle : shape = [A1 sin(w t), A2 (1 - cos(w t))]
     hold   : shape = 0
   w = 2 pi / period, s(t) a C1 smoothstep ramp 0 -> 1 over `ramp` seconds so that p_d_dot(0) = 0.
-f_d constant (paper Section IV), R_d constant, omega_d = 0. p_t0 is the in-plane start point, known
+f_d(t) and its exact derivative from the scenario's force profile (uvms_scenario.force_profile; the
+paper's Section IV uses a constant), R_d constant, omega_d = 0. p_t0 is the in-plane start point, known
 only once the initial state is solved (uvms_scenario.assembly).
 """
 
@@ -19,6 +20,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .force_profile import ForceProfile
 from .scenario import Scenario, TrajectoryShape
 
 _ZERO3 = np.zeros(3)
@@ -42,7 +44,7 @@ class Reference:
     amplitude: np.ndarray  # (2,) m
     period: float  # s
     ramp: float  # s
-    f_d: float  # N
+    force: ForceProfile  # f_d(t), N
     R_d_IE: np.ndarray  # (3, 3)
     p_t0: np.ndarray  # (2,) in-plane start point, m
 
@@ -51,9 +53,7 @@ class Reference:
         tr = scenario.trajectory
         p = np.array(p_t0, dtype=float)
         p.setflags(write=False)
-        return cls(
-            tr.type, tr.amplitude, float(tr.period), float(tr.ramp), float(scenario.force.f_d), tr.R_d_IE, p
-        )
+        return cls(tr.type, tr.amplitude, float(tr.period), float(tr.ramp), scenario.force.f_d, tr.R_d_IE, p)
 
     def at(self, t) -> ReferenceSample:
         A = self.amplitude
@@ -74,10 +74,11 @@ class Reference:
             sh, shd = np.zeros(2), np.zeros(2)
         p = self.p_t0 + s * sh
         pd = sd * sh + s * shd
-        return ReferenceSample(self.f_d, 0.0, p, pd, self.R_d_IE, _ZERO3)
+        f_d, f_d_dot = self.force.at(t)
+        return ReferenceSample(f_d, f_d_dot, p, pd, self.R_d_IE, _ZERO3)
 
 
 def desired_force(scenario: Scenario, t) -> np.ndarray:
     """f_d(t) of a scenario at the times t (s, array-like) -> array of N, for the analysis (judging the
     true force against the desired one at the analysed samples)."""
-    return np.full(np.shape(t), float(scenario.force.f_d))
+    return scenario.force.f_d.values(np.asarray(t, dtype=float))[0]

@@ -24,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
-from .schema import SCHEMA, ScenarioError, set_dotted, validate_dict
+from .force_profile import ForceProfile, parse_force_profile
+from .schema import SCHEMA, ScenarioError, dphi_interval, set_dotted, validate_dict
 
 
 class ContactLaw(enum.Enum):
@@ -77,8 +78,11 @@ class ContactConfig:
     law: ContactLaw
     k: float  # true stiffness (plant), N/m^p
     k_hat: float  # controller's estimate, N/m^p
-    dphi_lo: float  # lower bound of Phi'(chi) on the safe set, N/m
-    dphi_hi: float  # upper bound of Phi'(chi) on the safe set, N/m
+    dphi_lo: float | None  # given lower bound of Phi'(chi) on the safe set, N/m (None: derived)
+    dphi_hi: float | None  # given upper bound, N/m (None: derived)
+    k_range: np.ndarray | None  # (2,) [lo, hi] true stiffness the controller is designed for
+    k_schedule: tuple  # ((t, k), ...): the true stiffness is k from t on
+    allow_k_outside_range: bool
     friction: float
     plane: PlaneSpec
 
@@ -86,7 +90,7 @@ class ContactConfig:
 @dataclass(frozen=True)
 class ForceConfig:
     f0: float  # initial normal force, N
-    f_d: float  # desired normal force, N
+    f_d: ForceProfile = dataclasses.field(metadata={"parse": parse_force_profile})  # f_d(t), N
     f_min: float  # lower force limit, N
     f_max: float  # upper force limit, N
 
@@ -106,16 +110,36 @@ class TrajectoryConfig:
     R_d_IE: np.ndarray  # (3, 3) desired end-effector orientation
 
 
+def _omega3(value) -> np.ndarray:
+    """current.omega: a scalar or one per axis -> (3,) read-only."""
+    arr = np.full(3, float(value)) if isinstance(value, (int, float)) else np.array(value, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class GustsConfig:
+    std: np.ndarray  # (3,) stationary std per {I} axis, m/s
+    tau: float  # correlation time, s
+    seed: int
+
+
 @dataclass(frozen=True)
 class CurrentConfig:
-    amplitude: np.ndarray  # (3,) m/s per {I} axis
-    omega: float  # rad/s
+    """v_current_I(t) = bias + amplitude sin(omega t + phase) + gusts(t), per {I} axis."""
+
+    amplitude: np.ndarray  # (3,) m/s
+    omega: np.ndarray = dataclasses.field(metadata={"parse": _omega3})  # (3,) rad/s
+    phase: np.ndarray  # (3,) rad
+    bias: np.ndarray  # (3,) m/s
+    gusts: GustsConfig
 
 
 @dataclass(frozen=True)
 class SensorConfig:
-    noise_rel: float  # F/T noise std as a fraction of f_d
+    noise_rel: float  # F/T noise std as a fraction of the largest f_d of the run
     noise_abs: float  # additional absolute std, N (N m on torques)
+    bias: np.ndarray  # (6,) constant bias in {S}, [N; N m]
 
 
 @dataclass(frozen=True)
@@ -123,6 +147,7 @@ class KinematicConfig:
     cbf_enabled: bool
     gamma: float
     nominal_feedforward: bool
+    robust_force_channel: bool
     alpha: np.ndarray  # (6,)
     force_filter_tau: float
     w_vehicle_lin: float
@@ -163,12 +188,19 @@ class OSQPConfig:
 
 
 @dataclass(frozen=True)
+class DisturbanceConfig:
+    current_max: np.ndarray | None  # (3,) m/s per {I} axis the derived bound covers
+    model_error: float  # relative model error added to the bound
+
+
+@dataclass(frozen=True)
 class DynamicConfig:
     K_v: np.ndarray  # (10,) 1/s
     K_i: np.ndarray  # (10,) 1/s^2
     sigma_max: float
     rho: np.ndarray  # (10,)
-    delta_bar: np.ndarray  # (10,) per-DOF disturbance bounds
+    delta_bar: np.ndarray | None  # (10,) per-DOF disturbance bounds (None: derived at assembly)
+    disturbance: DisturbanceConfig
     velocity_cbf: VelocityCBFConfig
     energy_cbf: EnergyCBFConfig
     slack_weight: float
@@ -192,6 +224,13 @@ class PlantConfig:
 
 
 @dataclass(frozen=True)
+class InitialConfig:
+    position_error: np.ndarray  # (2,) [e_y, e_z](0), m
+    orientation_error: np.ndarray  # (3,) rotation vector phi in {I}, rad: R_IE(0) = exp(-S(phi)) R_d
+    velocity: np.ndarray  # (10,) zeta(0)
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario file. ``source`` is the completed (defaults filled) mapping, read-only."""
 
@@ -209,6 +248,7 @@ class Scenario:
     kinematic: KinematicConfig
     dynamic: DynamicConfig
     plant: PlantConfig
+    initial: InitialConfig
     path: str = ""
     source: Mapping = dataclasses.field(default_factory=lambda: types.MappingProxyType({}))
 
@@ -219,6 +259,25 @@ class Scenario:
     @property
     def M_hi(self) -> np.ndarray:
         return self.bounds.M_hi
+
+    def dphi_bounds(self) -> tuple[float, float]:
+        """[dPhi_lo, dPhi_hi] the controller's robust terms use: given, else derived from contact.k_range,
+        the contact law and [f_min, f_max] (derivation note D11)."""
+        c, f = self.contact, self.force
+        if c.k_range is not None:
+            lo, hi = dphi_interval(c.law.value, float(c.k_range[0]), float(c.k_range[1]), f.f_min, f.f_max)
+        else:
+            lo = hi = None
+        return (c.dphi_lo if c.dphi_lo is not None else lo, c.dphi_hi if c.dphi_hi is not None else hi)
+
+    @property
+    def k_outside_range(self) -> bool:
+        """True when the true stiffness (or a scheduled one) lies outside contact.k_range."""
+        c = self.contact
+        if c.k_range is None:
+            return False
+        ks = [c.k] + [k for _, k in c.k_schedule]
+        return any(not c.k_range[0] <= k <= c.k_range[1] for k in ks)
 
     def with_overrides(self, overrides: Mapping[str, object]) -> Scenario:
         """A new, re-validated Scenario with dotted-key overrides, e.g. {'kinematic.gamma': 2.0}."""
@@ -260,16 +319,20 @@ def _build(cls, section: Mapping):
         if fld.name in ("path", "source"):
             continue
         hint, value = hints[fld.name], section[fld.name]
-        if dataclasses.is_dataclass(hint):
+        if "parse" in fld.metadata:
+            kwargs[fld.name] = fld.metadata["parse"](value)
+        elif dataclasses.is_dataclass(hint):
             kwargs[fld.name] = _build(hint, value)
         elif isinstance(hint, type) and issubclass(hint, enum.Enum):
             kwargs[fld.name] = hint(value)
         elif hint is np.ndarray or hint == (np.ndarray | None):
-            kwargs[fld.name] = None if isinstance(value, str) else _readonly_array(value)
-        elif hint is Mapping:
+            kwargs[fld.name] = None if value is None or isinstance(value, str) else _readonly_array(value)
+        elif hint is Mapping or hint is tuple:
             kwargs[fld.name] = freeze(value)
         elif hint in (float, int, bool, str):
             kwargs[fld.name] = hint(value)
+        elif hint == (float | None):
+            kwargs[fld.name] = None if value is None else float(value)
         else:  # pragma: no cover - a field type this builder does not know is a programming error
             raise TypeError(f"{cls.__name__}.{fld.name}: unsupported field type {hint}")
     return cls(**kwargs)
@@ -329,16 +392,58 @@ def resolve_scenario_path(path_or_name) -> str:
     return candidate
 
 
+def key_lines(text: str) -> dict:
+    """{dotted key: 1-based line} of every mapping key in a YAML text (for error messages)."""
+    lines = {}
+
+    def visit(node, prefix):
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                key = f"{prefix}{k.value}"
+                lines[key] = k.start_mark.line + 1
+                visit(v, key + ".")
+
+    visit(yaml.compose(text), "")
+    return lines
+
+
+def _line_of(key, lines) -> int | None:
+    while key:
+        if key in lines:
+            return lines[key]
+        key = key.rpartition(".")[0]
+    return None
+
+
+def locate_error(path: str, exc: ScenarioError) -> ScenarioError:
+    """The same error as 'FILE:LINE: message' (the line of exc.key in the file; FILE: alone without it)."""
+    if not path or str(exc).startswith(f"{path}:"):
+        return exc
+    try:
+        with open(path) as fh:
+            line = _line_of(exc.key, key_lines(fh.read())) if exc.key else None
+    except (OSError, yaml.YAMLError):
+        line = None
+    return ScenarioError(f"{path}:{line}: {exc}" if line else f"{path}: {exc}", exc.key)
+
+
 def load_scenario(path_or_name) -> Scenario:
-    """Load and validate a scenario YAML; raises ScenarioError naming the failed condition."""
+    """Load and validate a scenario YAML; raises ScenarioError with one line 'FILE:LINE: what is wrong'."""
     path = resolve_scenario_path(path_or_name)
     try:
         with open(path) as fh:
-            raw = yaml.safe_load(fh)
+            text = fh.read()
+        raw = yaml.safe_load(text)
+        lines = key_lines(text) if raw else {}
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"{path}:{mark.line + 1}" if mark is not None else path
-        raise ScenarioError(f"{where}: YAML syntax error ({getattr(exc, 'problem', exc)})") from None
+        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
+        raise ScenarioError(f"{where}: YAML syntax error ({problem})") from None
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read ({exc.strerror})") from None
-    return scenario_from_dict(raw, path)
+    try:
+        return scenario_from_dict(raw, path)
+    except ScenarioError as exc:
+        line = _line_of(exc.key, lines) if exc.key else None
+        raise ScenarioError(f"{path}:{line}: {exc}" if line else f"{path}: {exc}", exc.key) from None

@@ -194,6 +194,11 @@ class Simulator(Node):
             f"RTF target {self.rtf_target}, tau timeout {self.tau_timeout} s; "
             f"f(0) = {self.plant.f:.3f} N"
         )
+        if scenario.k_outside_range:
+            log.warn(
+                f"true wall stiffness outside contact.k_range {scenario.contact.k_range.tolist()}: "
+                "the controller runs outside its design interval (allow_k_outside_range)"
+            )
 
     # ------------------------------------------------------------------ inputs
     def _on_tau(self, msg):
@@ -377,6 +382,7 @@ class Simulator(Node):
         msg.safe_command_active = bool(self.safe_active)
         msg.rejected_tau = int(self.rejected)
         msg.finished = bool(self.finished)
+        msg.k_outside_range = bool(self.scenario.k_outside_range)
         msg.message = (
             "duration reached" if self.finished else ("safe command (tau = 0)" if self.safe_active else "ok")
         )
