@@ -27,6 +27,8 @@ setup(
             "replay = uvms_bringup.replay:main",
             "regress = uvms_bringup.regress:main",
             "compare = uvms_bringup.compare:main",
+            "headless = uvms_bringup.headless_cli:main",
+            "check_scenario = uvms_bringup.check_scenario:main",
         ]
     },
 )

@@ -292,11 +292,13 @@ def pct(values, q):
     return v[lo] + (v[hi] - v[lo]) * (pos - lo)
 
 
-def expected_report(s):
+def expected_report(s, f_d=1.0):
+    """f_d: a number (N) or a function of the absolute sim time t (s) of a sample (= scenario time)."""
     n = s["n"]
     ratios = []
     for i in range(n):
-        e_f_true = s["f"][i] - 1.0  # e_f from the ground-truth force, f_d = 1 N
+        f_d_i = f_d(int(s["stamp"][i]) / 1e9) if callable(f_d) else f_d
+        e_f_true = s["f"][i] - f_d_i  # e_f from the ground-truth force
         ratios.append(e_f_true / M_HI[0] if e_f_true >= 0 else -e_f_true / M_LO[0])
         for j in range(1, 6):
             e = s["e"][i][j]
@@ -362,6 +364,9 @@ def test_report_values_match_independent_computation(good_bag, capsys):
     assert rep["e2e_latency_matched"] == s["n"] and rep["e2e_latency_unmatched"] == 0
     assert rep["scenario"] == "synthetic"
     assert rep["safe"] is True and rep["unsafe_reasons"] == []
+    # SCENARIO is not a complete scenario file: its force.f_d is taken as a constant, with a warning
+    assert rep["f_d_N"] == rep["f_d_min_N"] == rep["f_d_max_N"] == 1.0
+    assert any("does not validate" in w for w in rep["warnings"]), rep["warnings"]
     assert rep["message_counts"]["/uvms/tau"] == s["n"]
     assert rep["message_counts"]["/uvms/wrench"] == s["n"]
     for fig in analyze.FIGURES:
@@ -416,6 +421,74 @@ def test_missing_scenario_force_limits_is_not_safe(tmp_path):
     assert rep["safe"] is False and any("f_min" in r for r in rep["unsafe_reasons"])
     assert rep["max_error_ratio"] == pytest.approx(0.9)  # bounds from the status messages
     assert any("scenario.yaml" in w for w in rep["warnings"])
+    assert rep["f_d_N"] is None and rep["f_d_min_N"] is None and rep["f_d_max_N"] is None
+    assert any("f_d unknown" in w for w in rep["warnings"])
+
+
+def paper_scenario_copy(**force):
+    """The installed paper.yaml as a mapping, with force.* replaced (a complete, valid scenario file)."""
+    from uvms_scenario.scenario import resolve_scenario_path, scenario_from_dict
+
+    raw = yaml.safe_load(Path(resolve_scenario_path("paper")).read_text())
+    raw["force"].update(force)
+    scenario_from_dict(raw)  # validates, or the test set-up is wrong
+    return raw
+
+
+@pytest.mark.parametrize("f_d,f0,safe", [(1.0, 0.45, True), (1.2, 0.6, False)])
+def test_report_judges_against_the_scenario_f_d(tmp_path, f_d, f0, safe):
+    """Same recorded run, scenario.yaml = paper.yaml with another constant f_d: the true-force error is
+    judged against the file's f_d. With f_d = 1.2 N the sample f = 0.40 N is 0.8 N below it, beyond
+    Mlo_f = 0.7 N (ratio 8/7): UNSAFE; with f_d = 1 N the run is SAFE (largest ratio 0.9, from e_y)."""
+    p = tmp_path / "bag"
+    s = write_synthetic_bag(p, scenario=paper_scenario_copy(f_d=f_d, f0=f0))
+    assert analyze.main([str(p), "--no-plots", "--quiet"]) == 0
+    rep = json.loads((p / "report.json").read_text())
+    exp = expected_report(s, f_d=f_d)
+    assert rep["max_error_ratio"] == pytest.approx(exp["max_error_ratio"], rel=1e-12)
+    assert rep["max_error_ratio"] == pytest.approx(0.9 if safe else 0.8 / 0.7, rel=1e-12)
+    assert rep["f_d_N"] == rep["f_d_min_N"] == rep["f_d_max_N"] == f_d
+    assert rep["scenario"] == "paper" and rep["safe"] is safe
+    assert any("max_error_ratio" in r for r in rep["unsafe_reasons"]) is not safe
+    assert not any("does not validate" in w for w in rep["warnings"]), rep["warnings"]
+
+
+def test_time_varying_f_d_at_absolute_sim_time(tmp_path, monkeypatch):
+    """f_d(t) of the scenario (uvms_scenario.reference.desired_force, here a ramp patched in) is evaluated
+    at the samples' absolute sim-time stamps: the synthetic run's stamps start at 100 s, and the ramp
+    starts at 100.5 s, so reading the stamps relative to the first one would see f_d = 1 N throughout."""
+    from uvms_bringup import plots
+    from uvms_scenario import reference
+
+    def ramp_t(t):
+        return 1.0 + 0.4 * max(t - 100.5, 0.0)
+
+    def ramp(scenario, t):
+        return 1.0 + 0.4 * np.clip(np.asarray(t, dtype=float) - 100.5, 0.0, None)
+
+    monkeypatch.setattr(reference, "desired_force", ramp)
+    p = tmp_path / "bag"
+    s = write_synthetic_bag(p, scenario=paper_scenario_copy())
+    assert analyze.main([str(p), "--quiet"]) == 0
+    rep = json.loads((p / "report.json").read_text())
+    exp = expected_report(s, f_d=ramp_t)
+    assert exp["max_error_ratio"] > 1.0  # by construction (late samples far below the ramped f_d)
+    assert rep["max_error_ratio"] == pytest.approx(exp["max_error_ratio"], rel=1e-12)
+    assert rep["safe"] is False and any("max_error_ratio" in r for r in rep["unsafe_reasons"])
+    assert rep["f_d_N"] == 1.0  # at the scenario's t = 0
+    assert rep["f_d_min_N"] == 1.0
+    assert rep["f_d_max_N"] == pytest.approx(ramp_t(int(s["stamp"][-1]) / 1e9), rel=1e-12)
+    # fig2_force draws f_d(t) and f_d(t) - Mlo_f, f_d(t) + Mhi_f at the status stamps
+    arrays, params, _ = analyze.load_run(p)
+    fig, ax = plots.plt.subplots()
+    plots.fig_force(ax, arrays, params)
+    lines = {ln.get_label(): np.asarray(ln.get_ydata(), dtype=float) for ln in ax.get_lines()}
+    plots.plt.close(fig)
+    want = np.array([ramp_t(int(x) / 1e9) for x in s["stamp"]])  # ks stamps = the synthetic stamps
+    assert np.allclose(lines["f_d(t)"], want, rtol=0, atol=1e-12)
+    assert np.allclose(lines["f_d(t) - Mlo_f"], want - M_LO[0], rtol=0, atol=1e-12)
+    assert np.allclose(lines["f_d(t) + Mhi_f"], want + M_HI[0], rtol=0, atol=1e-12)
+    assert (p / "fig2_force.png").stat().st_size > 1000
 
 
 def test_out_dir_and_no_plots(good_bag, tmp_path):

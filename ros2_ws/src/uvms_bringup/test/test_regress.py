@@ -300,3 +300,12 @@ def test_pure_helpers():
         and d["worst_cycle"] == 1
         and d["max_abs_diff_per_dof"] == {"a": 0.0, "b": 0.5}
     )
+
+
+def test_invalid_scenario_is_one_line_and_exit_2(tmp_path, capsys):
+    p = tmp_path / "run"
+    record_closed_loop(p, n_cycles=5)
+    (p / "scenario.yaml").write_text((p / "scenario.yaml").read_text().replace("  gamma: 0.5", "  gama: 0.5"))
+    assert regress.main([str(p)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "scenario.yaml:" in err and "did you mean 'kinematic.gamma'" in err

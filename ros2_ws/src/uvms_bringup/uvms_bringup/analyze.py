@@ -5,13 +5,20 @@ Definitions (all computed from the recording; no control math beyond these):
                     duration_wall_s is the bag log-time span.
   force_min_N/max_N ground-truth normal force f of /uvms/contact_true.
   contact_lost      true if any /uvms/contact_true sample has in_contact false.
+  k_outside_range   true when the scenario's true stiffness (contact.k or a scheduled k) lies outside
+                    contact.k_range (null without a valid scenario.yaml); a warning says so.
+  f_d_N             desired force f_d(t) at the scenario's t = 0; f_d_min_N / f_d_max_N: its range over
+                    the /uvms/contact_true sample times. f_d(t) is uvms_scenario.reference.desired_force of
+                    the bag's scenario.yaml (loaded and validated with uvms_scenario.scenario.load_scenario).
+                    scenario.yaml present but not valid: its force.f_d taken as a constant (with a
+                    warning); missing: f_d unknown (null), the e_f ratio falls back to the statuses' e.
   max_error_ratio   max over coordinates i and samples of e_i / e_upper_i (e_i >= 0) or -e_i / e_lower_i
                     (e_i < 0), with -e_lower < e < e_upper the bounds carried by the status messages
                     (primary source; where a status bound is not > 0 the scenario's bounds.M_lo / M_hi).
-                    e_f = f_true - f_d from /uvms/contact_true (the statuses' e_f carries the F/T noise;
-                    that view is max_error_ratio_measured); e_y .. e_o3 from /uvms/controller_status and,
-                    when recorded, /uvms/kinematic_status (computed from the noise-free state).
-                    < 1 means strictly inside.
+                    e_f = f_true - f_d(t) at each /uvms/contact_true sample (the statuses' e_f carries the
+                    F/T noise; that view is max_error_ratio_measured); e_y .. e_o3 from
+                    /uvms/controller_status and, when recorded, /uvms/kinematic_status (computed from the
+                    noise-free state). < 1 means strictly inside.
   max_xi            max |xi_i| of /uvms/controller_status (normalised velocity error, < 1 inside).
   min_barrier       smallest raw b_i of the status messages.
   qp_solves         number of /uvms/controller_status cycles; qp_infeasible: cycles with qp_ok false.
@@ -24,6 +31,13 @@ Definitions (all computed from the recording; no control math beyond these):
                     AND max_xi < 1 AND min_barrier >= 0 AND slack_max <= SLACK_TOL AND qp_infeasible == 0.
                     An unknown quantity (no scenario f_min/f_max, NaN values) makes the run NOT safe;
                     unsafe_reasons says why.
+
+Time origin: header stamps are sim time, and a stamp of s ns is the scenario's time t = s / 1e9 with no
+offset: the simulator stamps every message with step_count * physics_dt, counting from 0 when the run
+starts (uvms_sim/simulator_node.py, _sim_time_fields; /clock is 0 until sim time starts), and the
+controllers evaluate their references at that /clock time. The headless loop runs t = k * physics_dt from
+0 as well. f_d(t) is therefore evaluated at the absolute stamps; figures plot against seconds from the
+run's first stamp.
 """
 
 from __future__ import annotations
@@ -39,6 +53,7 @@ from pathlib import Path
 import numpy as np
 
 from uvms_ros_common import topics
+from uvms_scenario import reference as scenario_reference
 from uvms_scenario.task import ERROR_NAMES
 
 from .bagio import BagError, open_bag, read_scenario
@@ -111,6 +126,65 @@ def scenario_params(sc: dict) -> dict:
         "M_hi": vec(scenario_get(sc, "bounds.M_hi", "bounds.Mhi", "M_hi", "Mhi"), 6),
         "rho": vec(scenario_get(sc, "dynamic.rho", "rho"), 10),
     }
+
+
+def bag_scenario(bag_dir) -> tuple[object | None, str | None]:
+    """(Scenario, None) when the bag's scenario.yaml loads and validates, else (None, warning or None).
+
+    A missing file gives (None, None): read_scenario already warns about it."""
+    p = Path(bag_dir) / "scenario.yaml"
+    if not p.is_file():
+        return None, None
+    from uvms_scenario.scenario import load_scenario
+
+    try:
+        return load_scenario(str(p)), None
+    except Exception as exc:  # ScenarioError (one line) or anything a malformed file provokes
+        return None, (
+            f"{p} does not validate ({exc}); f_d(t) unknown: the file's force.f_d is used as a constant "
+            "where it is a number"
+        )
+
+
+def run_params(raw: dict, scenario=None) -> dict:
+    """scenario_params plus f_d_of_t: t (s, scenario time, array) -> f_d (N), or None when unknown.
+
+    With a validated Scenario every value comes from it (defaults filled) and f_d(t) is
+    uvms_scenario.reference.desired_force; without one, the raw mapping's force.f_d (when a number) is
+    taken as a constant, as before time-varying profiles existed."""
+    if scenario is not None:
+        from uvms_scenario.scenario import thaw
+
+        params = scenario_params(thaw(scenario.source))
+        params["name"] = scenario.name
+
+        def f_d_of_t(t):
+            return np.asarray(scenario_reference.desired_force(scenario, t), dtype=float)
+
+        params["f_d_of_t"] = f_d_of_t
+        params["f_d"] = float(f_d_of_t(np.zeros(1))[0])
+        params["k_outside_range"] = bool(scenario.k_outside_range)
+        return params
+    params = scenario_params(raw)
+    f_d = params.get("f_d")
+    params["f_d_of_t"] = None if f_d is None else (lambda t: np.full(np.shape(t), f_d, dtype=float))
+    return params
+
+
+def stamps_to_scenario_s(stamp_ns) -> np.ndarray:
+    """Sim-time stamps (int ns) -> scenario time t (s): the same origin, see the module docstring."""
+    return np.asarray(stamp_ns, dtype=np.int64) / 1e9
+
+
+def desired_force_at(params: dict, stamp_ns):
+    """f_d at sample stamps (int ns of sim time), or None when the scenario's f_d is unknown."""
+    fn = params.get("f_d_of_t")
+    if fn is None and params.get("f_d") is not None:
+        f_d = float(params["f_d"])
+        return np.full(np.shape(stamp_ns), f_d)
+    if fn is None:
+        return None
+    return np.asarray(fn(stamps_to_scenario_s(stamp_ns)), dtype=float).reshape(np.shape(stamp_ns))
 
 
 # ------------------------------------------------------------------------- pure computations
@@ -240,7 +314,13 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
     rep["force_max_N"] = float(np.max(f))
     rep["contact_lost"] = bool(not np.all(c["in_contact"]))
     rep["contact_lost_samples"] = int(np.count_nonzero(~c["in_contact"]))
-    rep["f_d_N"] = params.get("f_d")
+    f_d_t = desired_force_at(params, c["stamp_ns"])  # f_d(t) at the contact_true samples
+    f_d_0 = desired_force_at(params, np.zeros(1, dtype=np.int64))
+    rep["f_d_N"] = None if f_d_0 is None else float(f_d_0[0])  # at the scenario's t = 0
+    rep["f_d_min_N"] = None if f_d_t is None or not f_d_t.size else float(np.min(f_d_t))
+    # the true wall stiffness left the controller's design interval contact.k_range (robustness study)
+    rep["k_outside_range"] = params.get("k_outside_range")
+    rep["f_d_max_N"] = None if f_d_t is None or not f_d_t.size else float(np.max(f_d_t))
     rep["f_min_N"] = params.get("f_min")
     rep["f_max_N"] = params.get("f_max")
     if ks is not None and len(ks["f_measured"]):
@@ -259,11 +339,11 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
     rep["max_error_ratio_measured"] = float(np.max(r))  # the controller's view (noisy e_f)
     # Safety is judged on the plant: e_f from the ground-truth force (the statuses' e_f carries the
     # F/T noise), e_y .. e_o3 from the statuses (computed from the noise-free state).
-    if params.get("f_d") is not None:
+    if f_d_t is not None:
         lo_f, hi_f = effective_bounds(
             cs["e_lower"][:1], cs["e_upper"][:1], params.get("M_lo"), params.get("M_hi")
         )
-        r_f_true = error_ratio(f - params["f_d"], lo_f[0, 0], hi_f[0, 0])
+        r_f_true = error_ratio(f - f_d_t, lo_f[0, 0], hi_f[0, 0])
         r = np.hstack([np.full((r.shape[0], 1), float(np.max(r_f_true))), r[:, 1:]])
     else:
         notes.append("f_d unknown: e_f ratio from the measured force")
@@ -290,8 +370,10 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
     rep["qp_solve_us_p99"] = percentile(solve_us, 99)
     rep["qp_solve_us_max"] = float(np.max(solve_us)) if solve_us.size else None
 
+    # Graph-only quantities (bag log times, wrench -> tau latency) are null when the arrays have no log
+    # times (a headless run: uvms_bringup.headless_cli).
     sim = period_stats(tau["stamp_ns"])
-    wall = period_stats(tau["log_ns"])
+    wall = period_stats(tau["log_ns"] if tau.get("log_ns") is not None else [])
     rep["tau_rate_hz"] = sim["rate_hz"]
     rep["tau_period_ms_p50"] = sim["period_ms_p50"]
     rep["tau_period_ms_p99"] = sim["period_ms_p99"]
@@ -301,19 +383,27 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
     rep["tau_period_ms_p99_wall"] = wall["period_ms_p99"]
     rep["tau_max_gap_ms_wall"] = wall["max_gap_ms"]
 
-    lat, unmatched = e2e_latencies_ms(tau["source_ns"], tau["log_ns"], w["stamp_ns"], w["log_ns"])
-    rep["e2e_latency_ms_p50"] = percentile(lat, 50)
-    rep["e2e_latency_ms_p99"] = percentile(lat, 99)
-    rep["e2e_latency_ms_max"] = float(np.max(lat)) if lat.size else None
-    rep["e2e_latency_matched"] = int(lat.size)
-    rep["e2e_latency_unmatched"] = int(unmatched)
+    if w is not None and w.get("log_ns") is not None and tau.get("log_ns") is not None:
+        lat, unmatched = e2e_latencies_ms(tau["source_ns"], tau["log_ns"], w["stamp_ns"], w["log_ns"])
+        rep["e2e_latency_ms_p50"] = percentile(lat, 50)
+        rep["e2e_latency_ms_p99"] = percentile(lat, 99)
+        rep["e2e_latency_ms_max"] = float(np.max(lat)) if lat.size else None
+        rep["e2e_latency_matched"] = int(lat.size)
+        rep["e2e_latency_unmatched"] = int(unmatched)
+    else:
+        for k in ("p50", "p99", "max"):
+            rep[f"e2e_latency_ms_{k}"] = None
+        rep["e2e_latency_matched"] = rep["e2e_latency_unmatched"] = None
 
-    rep["message_counts"] = dict(sorted(meta.get("message_counts", {}).items()))
+    counts = meta.get("message_counts", {})
+    rep["message_counts"] = None if counts is None else dict(sorted(counts.items()))
     for k in list(rep):
         if k != "message_counts" and not isinstance(rep[k], (dict, str, type(None))):
             rep[k] = finite_or_none(rep[k])
     rep["safe"], rep["unsafe_reasons"] = safety_verdict(rep)
     rep["slack_tolerance"] = SLACK_TOL
+    if rep.get("k_outside_range"):
+        notes.append("the true wall stiffness is outside contact.k_range: the run is outside the guarantee")
     rep["warnings"] = list(meta.get("warnings", [])) + notes
     return rep
 
@@ -391,14 +481,15 @@ def load_run(bag_path):
     with open_bag(bag_path, required=REQUIRED_TOPICS) as bag:
         arrays = extract(bag)
         sc, warn = read_scenario(bag_path)
+        scenario, warn_sc = bag_scenario(bag_path) if not warn else (None, None)
         meta = {
             "bag_name": bag_path.resolve().name,
             "bag_path": str(bag_path.resolve()),
             "duration_wall_s": bag.duration_wall_s,
             "message_counts": dict(bag.topic_counts),
-            "warnings": [warn] if warn else [],
+            "warnings": [x for x in (warn, warn_sc) if x],
         }
-    params = scenario_params(sc)
+    params = run_params(sc, scenario)
     report = compute_report(arrays, params, meta)
     return arrays, params, report
 
@@ -436,6 +527,8 @@ SUMMARY_ROWS = (
     ("duration_s", "s", None),
     ("force_min_N", "N", "f_min"),
     ("force_max_N", "N", "f_max"),
+    ("f_d_min_N", "N", None),
+    ("f_d_max_N", "N", None),
     ("contact_lost", "", "== false"),
     ("max_error_ratio", "", "< 1"),
     ("max_xi", "", "< 1"),
@@ -467,7 +560,7 @@ def fmt_value(v) -> str:
 
 
 def summary_text(rep: dict) -> str:
-    lines = [f"scenario: {rep.get('scenario')}   bag: {rep.get('bag')}"]
+    lines = [f"scenario: {rep.get('scenario')}   bag: {fmt_value(rep.get('bag'))}"]
     w = max(len(k) for k, _, _ in SUMMARY_ROWS)
     lines.append(f"{'key':<{w}}  {'value':>14}  {'unit':<4}  criterion")
     lines.append("-" * (w + 40))

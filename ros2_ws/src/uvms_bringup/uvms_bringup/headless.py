@@ -27,6 +27,8 @@ ROW_KEYS = (
     "f_meas",
     "e",
     "e_true",
+    "e_ctrl",
+    "status",
     "b_i",
     "b_k",
     "b_k_ctrl",
@@ -51,12 +53,24 @@ ROW_KEYS = (
 )
 
 
+# What the kinematic layer published at each of its ticks (KinematicStatus in the graph).
+KIN_ROW_KEYS = ("kin_t", "kin_e", "kin_b", "kin_b_scaled", "kin_b_k", "kin_f_used", "kin_f_d", "kin_status")
+
+
 def run_headless(
-    scenario: Scenario, duration=None, switches=None, assembly: Assembly | None = None
+    scenario: Scenario,
+    duration=None,
+    switches=None,
+    assembly: Assembly | None = None,
+    progress=None,
+    progress_every: int = 1000,
 ) -> TimeSeries:
     """Run the closed loop without DDS; returns a TimeSeries. switches: a uvms_cbf_control.core.Switches
     or a mapping {'kinematic_cbf', 'velocity_cbf', 'energy_cbf', 'actuator_limits'} -> bool (missing or
-    None entries keep the scenario's value)."""
+    None entries keep the scenario's value).
+
+    progress: optional callable progress(t, t_end) (sim seconds), called every progress_every plant
+    steps (before the step at t); it only observes, the loop's numbers do not depend on it."""
     asm = assembly or assemble(scenario)
     sc = asm.scenario
     sw = switches if isinstance(switches, Switches) else Switches.of(switches)
@@ -71,6 +85,8 @@ def run_headless(
     M_lo, M_hi = sc.M_lo, sc.M_hi
     eta = core.dyn.eta
     rows = {k: [] for k in ROW_KEYS}
+    kin_rows = {k: [] for k in KIN_ROW_KEYS}
+    every = max(1, int(progress_every))
     f_phys = np.empty(n + 1)
     tau = np.zeros(N_DOF)
     kin = None
@@ -83,10 +99,18 @@ def run_headless(
         f_phys[k] = float(plant.f)
         if k == n:
             break
+        if progress is not None and k % every == 0:
+            progress(t, n * dt)
         if k % r_k == 0 or k % r_c == 0:
             wrench_meas = sensor(true_wrench_in_sensor(asm.model_true, asm.contact, q, lam_true))
         if k % r_k == 0:
             kin = core.kinematic_step(t, q, zeta, wrench_meas)
+            for key, value in zip(
+                KIN_ROW_KEYS,
+                (t, kin.e, kin.b, kin.b_scaled, kin.b_k, kin.f_used, kin.f_d, kin.status),
+                strict=True,
+            ):
+                kin_rows[key].append(value)
         if k % r_c == 0:
             res = core.torque_step(t, q, zeta, wrench_meas, kin.zeta_r, kin.zeta_r_dot)
             tau = res.tau
@@ -99,6 +123,8 @@ def run_headless(
                 f_true=float(plant.f),
                 f_meas=kin.f_used,
                 e=kin.e,
+                e_ctrl=res.e,
+                status=res.status,
                 e_true=e_true,
                 b_i=barriers(e_true, M_lo, M_hi),
                 b_k=bk_true,
@@ -127,7 +153,8 @@ def run_headless(
         plant.step(tau)
         if not np.all(np.isfinite(plant.q)):
             break
-    arr = {key: (v if key == "qp_status" else np.array(v)) for key, v in rows.items()}
+    arr = {key: (v if key in ("qp_status", "status") else np.array(v)) for key, v in rows.items()}
+    arr.update({key: (v if key == "kin_status" else np.array(v)) for key, v in kin_rows.items()})
     m = len(arr["t"])
     return TimeSeries(
         e_lo=np.tile(-M_lo, (m, 1)),

@@ -1,7 +1,8 @@
 """Figures of recorded runs (matplotlib, Agg backend; no display needed).
 
 Time axes are sim time (header stamps) in seconds from the first stamp of the run.
-Paper figures: Fig. 2 force vs desired with bounds, Fig. 3 first-level errors e with bounds,
+Paper figures: Fig. 2 force vs the desired f_d(t) with the time-varying bounds f_d(t) - Mlo_f and
+f_d(t) + Mhi_f and the limits f_min, f_max; Fig. 3 first-level errors e with their (constant) bounds;
 Fig. 4 second-level velocity errors zeta - zeta_r (= rho * xi) with +-rho.
 """
 
@@ -57,11 +58,45 @@ def _status_source(arrays):
     )
 
 
+def desired_force_band(arrays, params):
+    """(f_d, t, Mlo_f, Mhi_f) at the status samples (t: s from the run's first stamp), f_d None if unknown.
+
+    f_d(t): the scenario's profile at the samples' absolute sim-time stamps (= scenario time, see
+    uvms_bringup.analyze), else the kinematic status's f_desired (what the controller used), else None.
+    Mlo_f / Mhi_f: the status bounds of e_f, the scenario's where a status bound is not > 0."""
+    from .analyze import desired_force_at, effective_bounds
+
+    src, _ = _status_source(arrays)
+    t = rel_s(src["stamp_ns"], t0_ns(arrays))
+    ks = arrays.get("ks")
+    f_d = desired_force_at(params, src["stamp_ns"]) if params else None
+    if f_d is None and ks is not None and len(ks["f_desired"]):
+        f_d = (
+            ks["f_desired"]
+            if src is ks
+            else np.interp(t, rel_s(ks["stamp_ns"], t0_ns(arrays)), ks["f_desired"])
+        )
+    lo, hi = effective_bounds(
+        src["e_lower"][:, :1], src["e_upper"][:, :1], *(_first(params, k) for k in ("M_lo", "M_hi"))
+    )
+    return f_d, t, lo[:, 0], hi[:, 0]
+
+
+def _first(params, key):
+    v = (params or {}).get(key)
+    return None if v is None else float(np.asarray(v, dtype=float).ravel()[0])
+
+
 def fig_force(ax, arrays, params, label_prefix="", color=None, bounds=True):
     t0 = t0_ns(arrays)
     c = arrays["contact"]
     ax.plot(
-        rel_s(c["stamp_ns"], t0), c["f"], color=color, lw=1.2, label=f"{label_prefix}f true (contact_true)"
+        rel_s(c["stamp_ns"], t0),
+        c["f"],
+        color=color,
+        lw=1.2,
+        zorder=3,  # above the noisy measured force
+        label=f"{label_prefix}f true (contact_true)",
     )
     ks = arrays.get("ks")
     if ks is not None and len(ks["f_measured"]):
@@ -75,18 +110,11 @@ def fig_force(ax, arrays, params, label_prefix="", color=None, bounds=True):
         )
     if not bounds:
         return
-    src, _ = _status_source(arrays)
-    t = rel_s(src["stamp_ns"], t0)
-    if ks is not None and len(ks["f_desired"]):
-        f_d = ks["f_desired"] if src is ks else np.interp(t, rel_s(ks["stamp_ns"], t0), ks["f_desired"])
-    elif params.get("f_d") is not None:
-        f_d = np.full(t.shape, params["f_d"])
-    else:
-        f_d = None
+    f_d, t, lo_f, hi_f = desired_force_band(arrays, params)
     if f_d is not None:
-        ax.plot(t, f_d, "k--", lw=1.0, label="f_d")
-        ax.plot(t, f_d - src["e_lower"][:, 0], "r:", lw=1.0, label="f_d - Mlo_f")
-        ax.plot(t, f_d + src["e_upper"][:, 0], "r-.", lw=1.0, label="f_d + Mhi_f")
+        ax.plot(t, f_d, "k--", lw=1.0, label="f_d(t)")
+        ax.plot(t, f_d - lo_f, "r:", lw=1.0, label="f_d(t) - Mlo_f")
+        ax.plot(t, f_d + hi_f, "r-.", lw=1.0, label="f_d(t) + Mhi_f")
     if params.get("f_min") is not None:
         ax.axhline(params["f_min"], color="m", lw=1.0, label=f"f_min = {params['f_min']:g} N")
     if params.get("f_max") is not None:
@@ -98,7 +126,7 @@ def plot_force(path, arrays, params, title):
     fig_force(ax, arrays, params)
     ax.set_xlabel("time t (s, sim)")
     ax.set_ylabel("normal force f (N)")
-    ax.set_title(f"Contact force vs desired with bounds (Fig. 2) - {title}")
+    ax.set_title(f"Contact force f vs desired f_d(t) with bounds (Fig. 2) - {title}")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="best")
     _save(fig, path)
@@ -215,6 +243,8 @@ def plot_tau_period_hist(path, arrays, report, title):
     tau = arrays["tau"]
     fig, ax = plt.subplots(figsize=(8, 4))
     for key, lab, col in (("stamp_ns", "header stamps (sim)", "C0"), ("log_ns", "bag log time (wall)", "C1")):
+        if tau.get(key) is None:  # no log times: a headless run
+            continue
         d = np.diff(np.asarray(tau[key], dtype=np.int64)).astype(float) * 1e-6
         if d.size:
             ax.hist(d, bins=60, alpha=0.6, color=col, label=f"{lab}: max {d.max():.2f} ms")

@@ -82,12 +82,10 @@ def diff_summary(recomputed, recorded, t_s, names=None) -> dict:
 
 
 def build_core(scenario_path, switches, stale_timeout_s=DEFAULT_STALE_TIMEOUT_S):
-    """ControllerCore as the nodes build it. Raises BagError if the core or scenario is unusable."""
-    try:
-        sc = load_scenario(str(scenario_path))
-        asm = assemble(sc)
-    except ScenarioError as exc:
-        raise BagError(f"{scenario_path}: cannot load scenario ({exc})") from exc
+    """ControllerCore as the nodes build it. Raises ScenarioError (one line) if the scenario is invalid,
+    BagError if the core cannot be built."""
+    sc = load_scenario(str(scenario_path))
+    asm = assemble(sc)
     try:
         return ControllerCore(asm, Switches.of(switches), stale_timeout_s=stale_timeout_s)
     except Exception as exc:
@@ -290,8 +288,8 @@ def build_parser() -> argparse.ArgumentParser:
         "between recomputed and recorded zeta_r and tau.",
         epilog="examples:\n  regress bags/20250101-120000_paper\n"
         "  regress bags/run --max-cycles 500 --tol-tau 1e-6 --json /tmp/regress.json\n"
-        "exit codes: 0 within tolerance, 3 differences above tolerance, 1 unreadable bag / core or "
-        "scenario unusable, 2 bad usage",
+        "exit codes: 0 within tolerance, 3 differences above tolerance, 1 unreadable bag or core not "
+        "buildable, 2 bad usage or an invalid scenario (one line FILE:LINE: ...)",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("bag", metavar="BAG", help="rosbag2 directory recorded from the node graph")
@@ -327,6 +325,9 @@ def main(argv=None) -> int:
     except BagError as exc:
         print(f"regress: error: {exc}", file=sys.stderr)
         return 1
+    except ScenarioError as exc:
+        print(f"regress: error: invalid scenario: {exc}", file=sys.stderr)
+        return 2
     rep["tol_tau"], rep["tol_zeta_r"] = args.tol_tau, args.tol_zeta_r
     rep["within_tolerance"] = within_tolerance(rep, args.tol_tau, args.tol_zeta_r)
     if args.json:

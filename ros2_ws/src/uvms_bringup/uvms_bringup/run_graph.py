@@ -171,11 +171,13 @@ def progress_node(env_domain):
 
 def run(args):
     from uvms_bringup.domain import exclusive_domain, isolated_env
+    from uvms_scenario.assembly import assemble
     from uvms_scenario.scenario import load_scenario
     from uvms_scenario.schema import ScenarioError
 
-    try:
+    try:  # every check a node would make at start-up, before any process is started
         scenario = load_scenario(args.scenario)
+        assemble(scenario)
     except ScenarioError as exc:
         print(f"run_graph: scenario {args.scenario!r} rejected: {exc}", file=sys.stderr)
         return 2

@@ -9,7 +9,7 @@ import numpy as np
 
 @dataclass
 class TimeSeries:
-    """Controller-rate samples (100 Hz) plus plant-rate force (t_phys, f_phys)."""
+    """Controller-rate samples (100 Hz), kinematic-rate samples (kin_*), plant-rate force (t_phys, f_phys)."""
 
     t: np.ndarray
     f_true: np.ndarray
@@ -42,6 +42,17 @@ class TimeSeries:
     t_phys: np.ndarray
     f_phys: np.ndarray
     q0: np.ndarray = field(default_factory=lambda: np.zeros(11))
+    # What the statuses of the node graph carry (uvms_bringup.headless_cli builds report arrays from them):
+    e_ctrl: np.ndarray | None = None  # torque layer's errors res.e (ControllerStatus.e), controller rate
+    status: list | None = None  # torque layer's ControlStatus per cycle
+    kin_t: np.ndarray | None = None  # kinematic-layer tick times (kinematic_hz), s
+    kin_e: np.ndarray | None = None  # KinematicStatus.e (measured force)
+    kin_b: np.ndarray | None = None  # KinematicStatus.b
+    kin_b_scaled: np.ndarray | None = None  # KinematicStatus.b_scaled
+    kin_b_k: np.ndarray | None = None  # KinematicStatus.b_k
+    kin_f_used: np.ndarray | None = None  # KinematicStatus.f_measured
+    kin_f_d: np.ndarray | None = None  # KinematicStatus.f_desired: f_d(t) the controller used
+    kin_status: list | None = None  # kinematic layer's ControlStatus per tick
 
     def summary(self) -> dict:
         ratio = np.where(self.e_true >= 0, self.e_true / self.e_hi, self.e_true / self.e_lo)  # e_lo = -Mlo
