@@ -29,6 +29,7 @@ def run_graph(tmp_path, name, extra):
         name,
         "--analyze",
         "--quiet",
+        "--lockstep",
     ]
     run = subprocess.run(cmd + extra, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr

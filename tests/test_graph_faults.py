@@ -57,6 +57,7 @@ def test_killed_torque_node_triggers_safe_command_and_bag_stays_readable(tmp_pat
     late = [e for t, e in efforts if t > t_last_tau + TAU_TIMEOUT_S + 0.05]
     assert late and all(e == [0.0, 0.0, 0.0, 0.0] for e in late), "joint efforts not zeroed"
     assert "applying safe command" in log_text(tmp_path, "simulator")
+    assert status[-1].lockstep and status[-1].lockstep_timeouts >= 1  # the missing tau was flagged
 
 
 def test_malformed_inputs_are_rejected_and_never_used(tmp_path):

@@ -47,6 +47,8 @@ def test_tau_rate_is_100_hz_without_gaps(paper_run):
     rate = (len(t) - 1) / (t[-1] - t[0])
     assert abs(rate - 100.0) / 100.0 < 0.02, f"tau rate {rate:.2f} Hz"
     assert np.max(np.diff(t)) <= 0.050, f"largest tau gap {np.max(np.diff(t)) * 1e3:.1f} ms"
+    status = [m for _, m in topics["/uvms/sim_status"]]
+    assert status[-1].lockstep and status[-1].lockstep_timeouts == 0  # every period ran with its own tau
     assert t[-1] - t[0] > DURATION_S - 1.0
 
 

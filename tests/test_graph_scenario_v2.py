@@ -29,6 +29,7 @@ def test_breathing_force_through_the_graph(tmp_path):
         "bag",
         "--analyze",
         "--quiet",
+        "--lockstep",
     ]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr

@@ -16,8 +16,15 @@ from uvms_bringup.bagio import make_typestore
 from uvms_bringup.run_graph import WAIT_FOR_NODES, Graph
 
 
-def start_graph(env, workdir, scenario="paper", duration=10.0, sim_params=(), controller_params=()):
-    """Start recorder, kinematic_cbf, dynamic_cbf and simulator; return (graph, bag_path)."""
+def start_graph(
+    env, workdir, scenario="paper", duration=10.0, sim_params=(), controller_params=(), lockstep=True
+):
+    """Start recorder, kinematic_cbf, dynamic_cbf and simulator; return (graph, bag_path).
+
+    lockstep (default): the simulator runs each control period only once its tau has arrived and the
+    controllers compute on their inputs, paced at real time: what the graph computes does not depend on
+    the machine's load (a period whose tau does not come within lockstep_timeout runs without it and is
+    counted in SimStatus.lockstep_timeouts). lockstep=False: the free-running timers of a live system."""
     workdir = pathlib.Path(workdir)
     log_dir = workdir / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
@@ -39,6 +46,9 @@ def start_graph(env, workdir, scenario="paper", duration=10.0, sim_params=(), co
         ],
     )
     common = ["-p", f"scenario:={scenario_file}", "-p", "use_sim_time:=true"]
+    if lockstep:
+        common += ["-p", "compute_on_inputs:=true"]
+        sim_params = ["lockstep:=true", *sim_params]
     for name in ("kinematic_cbf", "dynamic_cbf"):
         graph.start("uvms_cbf_control", name, common + [a for p in controller_params for a in ("-p", p)])
     graph.start(

@@ -12,6 +12,7 @@
   <exec_depend>uvms_model</exec_depend>
   <exec_depend>uvms_scenario</exec_depend>
   <exec_depend>uvms_ros_common</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

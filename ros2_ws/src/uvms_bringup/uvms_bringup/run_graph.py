@@ -56,7 +56,21 @@ def parse_args(argv):
     )
     p.add_argument("--output-dir", default=None, help="parent directory of the bag (default bags/)")
     p.add_argument("--bag-name", default="", help="bag directory name (default <time>_<scenario>)")
-    p.add_argument("--real-time-factor", type=float, default=1.0, help="simulator pacing (default 1)")
+    p.add_argument(
+        "--real-time-factor",
+        type=float,
+        default=None,
+        help=(
+            "simulator pacing, sim s per wall s (default 1; with --lockstep default 0 = as fast as the "
+            "graph allows)"
+        ),
+    )
+    p.add_argument(
+        "--lockstep",
+        action="store_true",
+        help="deterministic run: the simulator advances each control period only once its tau has arrived "
+        "and the controllers compute on their inputs (the recorded tau equals the headless run's)",
+    )
     p.add_argument(
         "--set",
         action="append",
@@ -195,6 +209,9 @@ def run(args):
         env = isolated_env(domain)
         graph = Graph(env, log_dir)
         common = ["-p", f"scenario:={scenario.path}", "-p", "use_sim_time:=true"]
+        rtf = args.real_time_factor if args.real_time_factor is not None else (0.0 if args.lockstep else 1.0)
+        if args.lockstep:
+            common += ["-p", "compute_on_inputs:=true"]
         print(
             f"[run_graph] scenario {scenario.name!r}, {duration:g} s sim time, ROS_DOMAIN_ID "
             f"{domain} (localhost only), bag {bag}",
@@ -231,7 +248,9 @@ def run(args):
                     "-p",
                     f"wait_for_nodes:={WAIT_FOR_NODES}",
                     "-p",
-                    f"real_time_factor:={args.real_time_factor}",
+                    f"real_time_factor:={float(rtf)}",
+                    "-p",
+                    f"lockstep:={'true' if args.lockstep else 'false'}",
                 ]
                 + sum((["-p", s] for s in args.sim_param), []),
             )

@@ -4,6 +4,7 @@ Shell code only: the core takes every decision."""
 
 import time
 
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -46,6 +47,13 @@ COMMON_PARAMETERS = (
         default_from="scenario dynamic.energy_cbf.enabled",
     ),
     Param(
+        "compute_on_inputs",
+        False,
+        "compute once per new input stamp (odom, joint_states and wrench stamped alike; the torque "
+        "layer also "
+        "waits for the zeta_r of that stamp) instead of on the control timer: the lockstep graph",
+    ),
+    Param(
         "stale_timeout",
         DEFAULT_STALE_TIMEOUT_S,
         "an input sample older than this (s of sim time) is stale: the core holds its output",
@@ -77,6 +85,8 @@ class ControllerNode(Node):
             },
         )
         self.stale_timeout = values["stale_timeout"]
+        self.compute_on_inputs = values["compute_on_inputs"]
+        self.last_computed_ns = -1
         self.scenario = scenario
         self.core = ControllerCore(
             assembly,
@@ -99,13 +109,16 @@ class ControllerNode(Node):
         self.last_tick = None
         self.cycle = 0  # computed (published) cycles so far
         self.period = 0.0
-        self.create_timer(1.0 / self.rate_hz, self._on_timer)
+        if not self.compute_on_inputs:
+            self.create_timer(1.0 / self.rate_hz, self._on_timer)
 
     def _guard(self, handler):
         def callback(msg):
             problem = handler(msg)
             if problem and self.throttle.ready(problem.split(":")[0]):
                 self.get_logger().warn(f"rejected input {problem} (counts {self.inputs.rejected})")
+            elif not problem and self.compute_on_inputs:
+                self.maybe_compute()
 
         return callback
 
@@ -118,11 +131,30 @@ class ControllerNode(Node):
             self.get_logger().info(f"waiting for {', '.join(missing)}")
 
     def _on_timer(self):
-        now_ns = self.get_clock().now().nanoseconds
+        self.run_cycle(self.get_clock().now().nanoseconds)
+
+    def run_cycle(self, now_ns):
         self.period = 0.0 if self.last_tick is None else (now_ns - self.last_tick) * 1e-9
         self.last_tick = now_ns
         wall0 = time.perf_counter()
         self.control_step(now_ns, wall0)
+
+    def ready_stamp_ns(self):
+        """compute_on_inputs: the stamp (int ns) of a complete set of inputs, or None. Here the three plant
+        inputs stamped alike; the torque layer also needs zeta_r of that stamp."""
+        return self.inputs.common_stamp_ns()
+
+    def maybe_compute(self):
+        """compute_on_inputs: one cycle per new complete input stamp, at that stamp's time."""
+        ns = self.ready_stamp_ns()
+        if ns is not None and ns > self.last_computed_ns:
+            self.last_computed_ns = ns
+            self.run_cycle(ns)
+
+    @staticmethod
+    def stamp_msg(ns):
+        """int ns -> builtin_interfaces/Time (the cycle's time: its tick, or its inputs' stamp)."""
+        return Time(sec=int(ns) // 1_000_000_000, nanosec=int(ns) % 1_000_000_000)
 
     def control_step(self, now_ns, wall0):
         """One tick at sim time now_ns (int ns): snapshot the inputs, call the core, publish."""

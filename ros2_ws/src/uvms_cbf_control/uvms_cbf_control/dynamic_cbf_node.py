@@ -75,6 +75,12 @@ class DynamicCBFNode(ControllerNode):
                 )
             return
         self.reference = (mc.stamp_to_ns(msg.header.stamp), zeta_r, zeta_r_dot, msg.header.stamp)
+        if self.compute_on_inputs:
+            self.maybe_compute()
+
+    def ready_stamp_ns(self):
+        ns = self.inputs.common_stamp_ns()
+        return ns if ns is not None and self.reference is not None and self.reference[0] == ns else None
 
     def control_step(self, now_ns, wall0):
         now_s = now_ns * 1e-9
@@ -96,7 +102,7 @@ class DynamicCBFNode(ControllerNode):
         compute_time = time.perf_counter() - wall0
         if res.status not in (ControlStatus.OK, ControlStatus.QP_RELAXED) and self.throttle.ready("degraded"):
             self.get_logger().warn(self.describe(res, snap.state_age_s, reference_age))
-        self.publish(res, snap, reference_age, compute_time)
+        self.publish(res, snap, reference_age, now_ns, compute_time)
 
     @staticmethod
     def describe(res, state_age, reference_age):
@@ -104,8 +110,8 @@ class DynamicCBFNode(ControllerNode):
             f"{res.status.name} ({res.qp_status}); state {state_age:.3f} s, zeta_r {reference_age:.3f} s old"
         )
 
-    def publish(self, res, snap, reference_age, compute_time):
-        stamp = self.get_clock().now().to_msg()
+    def publish(self, res, snap, reference_age, now_ns, compute_time):
+        stamp = self.stamp_msg(now_ns)
         out = GeneralizedForce()
         out.header.stamp = stamp
         out.header.frame_id = mc.FRAME_BODY

@@ -54,10 +54,10 @@ class KinematicCBFNode(ControllerNode):
         out = self.core.kinematic_step(now_s, snap.q, snap.zeta, snap.wrench_S, snap.state_age_s)
         if out.status is not ControlStatus.OK and self.throttle.ready("degraded"):
             self.get_logger().warn(f"{out.status.name}: state {snap.state_age_s:.3f} s old")
-        self.publish(out, snap, time.perf_counter() - wall0)
+        self.publish(out, snap, now_ns, time.perf_counter() - wall0)
 
-    def publish(self, out, snap, compute_time):
-        stamp = self.get_clock().now().to_msg()
+    def publish(self, out, snap, now_ns, compute_time):
+        stamp = self.stamp_msg(now_ns)
         ref = ReferenceVelocity()
         ref.header.stamp = stamp
         ref.header.frame_id = mc.FRAME_BODY

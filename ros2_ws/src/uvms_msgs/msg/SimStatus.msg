@@ -20,4 +20,8 @@ bool finished
 # True when the scenario's true wall stiffness (contact.k or a scheduled k) lies outside the interval
 # contact.k_range the controller is designed for (allowed only with contact.allow_k_outside_range).
 bool k_outside_range
+# Lockstep mode (parameter lockstep): each control period runs only once its tau has arrived.
+# lockstep_timeouts counts the periods that ran without their tau after lockstep_timeout wall s.
+bool lockstep
+uint32 lockstep_timeouts
 string message

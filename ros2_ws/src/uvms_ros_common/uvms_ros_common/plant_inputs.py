@@ -76,6 +76,13 @@ class PlantInputs:
             if v is None
         ]
 
+    def common_stamp_ns(self):
+        """The stamp (int ns) shared by the newest odometry, joint state and wrench, else None."""
+        if self.vehicle is None or self.arm is None or self.wrench is None:
+            return None
+        ns = self.vehicle[0]
+        return ns if self.arm[0] == ns and self.wrench[0] == ns else None
+
     def snapshot(self, now_ns):
         """Snapshot of the newest samples at sim time now_ns (int ns), or None while an input is missing."""
         if self.vehicle is None or self.arm is None or self.wrench is None:

@@ -77,6 +77,21 @@ PARAMETERS = (
         "duration", 0.0, "sim s after which the simulator stops (0 = run until stopped)", low=0.0, high=1e6
     ),
     Param(
+        "lockstep",
+        False,
+        "advance one control period only once the tau stamped for it has arrived (deterministic; with "
+        "real_time_factor 0 as fast as the graph allows; the controllers run with compute_on_inputs)",
+    ),
+    Param(
+        "lockstep_timeout",
+        0.5,
+        "lockstep: wall s to wait for a period's tau; then the period runs without it (flagged, the sim-time "
+        "tau_timeout applies the safe command) and the simulator paces itself at real time until a tau "
+        "for the current period arrives",
+        low=1e-3,
+        high=60.0,
+    ),
+    Param(
         "hold_until_first_tau",
         True,
         "plant held at its initial state (sim time runs, as if held by a launch "
@@ -138,6 +153,9 @@ class Simulator(Node):
         self.wait_for_nodes = p["wait_for_nodes"]
         self.duration = p["duration"]
         self.hold_until_first_tau = p["hold_until_first_tau"]
+        self.lockstep = p["lockstep"]
+        self.lockstep_timeout = p["lockstep_timeout"]
+        self.noise_args = (p["noise_ratio"], p["noise_abs"], p["seed"])
         try:
             self.sensor_bias = mc.checked_vector(p["sensor_bias"], 6, "sensor_bias")
         except mc.InputError as exc:
@@ -149,13 +167,7 @@ class Simulator(Node):
         self.dt_ns = int(round(self.dt * 1e9))
         if abs(self.dt_ns - self.dt * 1e9) > 1e-3:
             raise ParameterValueError(f"physics_dt {self.dt} s is not a whole number of nanoseconds")
-        noise_ratio, noise_abs, seed = p["noise_ratio"], p["noise_abs"], p["seed"]
-        self.noise = build_sensor(
-            scenario,
-            None if noise_ratio < 0 else noise_ratio,
-            None if noise_abs < 0 else noise_abs,
-            None if seed < 0 else seed,
-        )
+        self.noise = self._build_noise()
         self.every_clock = max(1, int(round(1.0 / (clock_hz * self.dt))))
         self.every_state = max(1, int(round(1.0 / (state_hz * self.dt))))
         self.every_sensor = max(1, int(round(1.0 / (sensor_hz * self.dt))))
@@ -170,6 +182,11 @@ class Simulator(Node):
         self.create_subscription(GeneralizedForce, topics.TAU, self._on_tau, RELIABLE)
 
         self.tau = np.zeros(mc.N_DOF)
+        self.tau_stamp_ns = None  # header stamp of the last accepted tau (lockstep matches it to a period)
+        self.tick_steps = max(1, int(round(1.0 / (scenario.rates.controller_hz * self.dt))))
+        self.tick_wait_since = None
+        self.free_run = False  # lockstep: a period ran without its tau; paced until they match again
+        self.lockstep_timeouts = 0
         self.exit_code = 0
         self.tau_time = None  # sim time of the last accepted tau
         self.safe_active = True
@@ -200,6 +217,16 @@ class Simulator(Node):
                 "the controller runs outside its design interval (allow_k_outside_range)"
             )
 
+    def _build_noise(self):
+        """The run's F/T sensor (uvms_scenario.assembly.build_sensor), parameters overriding the scenario."""
+        noise_ratio, noise_abs, seed = self.noise_args
+        return build_sensor(
+            self.scenario,
+            None if noise_ratio < 0 else noise_ratio,
+            None if noise_abs < 0 else noise_abs,
+            None if seed < 0 else seed,
+        )
+
     # ------------------------------------------------------------------ inputs
     def _on_tau(self, msg):
         try:
@@ -211,9 +238,12 @@ class Simulator(Node):
             return
         self.tau = tau
         self.tau_time = self.plant.t
+        self.tau_stamp_ns = mc.stamp_to_ns(msg.header.stamp)
         if self.safe_active and self.started:
             self.get_logger().info(f"t = {self.plant.t:.3f} s: valid tau received, safe command off")
         self.safe_active = False
+        if self.lockstep and self.started and self.rtf_target == 0.0 and not self.finished:
+            self._lockstep_tick(time.monotonic())  # unpaced: advance as soon as the period's tau is in
 
     # ------------------------------------------------------------------ stepping
     def _tick(self):
@@ -233,6 +263,12 @@ class Simulator(Node):
                 self.started = True
                 self.wall_start = now
                 self._rtf_mark = (now, self.plant.t)
+                if self.lockstep:
+                    # the state of t = 0 again, from a fresh sensor: the controllers were not there
+                    # when it was first published, and the noise sequence must start at its first draw
+                    self.noise = self._build_noise()
+                    self._publish_all()
+                    self.tick_wait_since = now
                 self.get_logger().info(
                     "starting sim time"
                     + ("" if settled else f" after {self.start_timeout:.0f} s without {missing}")
@@ -240,6 +276,9 @@ class Simulator(Node):
             else:
                 self._publish_clock()
                 return
+        if self.lockstep:
+            self._lockstep_tick(now)
+            return
         if self.rtf_target > 0.0:
             target_t = (now - self.wall_start) * self.rtf_target
             lag = target_t - self.plant.t
@@ -261,6 +300,38 @@ class Simulator(Node):
             self._step_once()
             if self.finished:
                 break
+
+    def _lockstep_tick(self, now):
+        """Lockstep: run one control period once its tau (stamped with the period's start) is in, or,
+        after lockstep_timeout wall s without it, without it (flagged); paced by real_time_factor."""
+        if self.finished:
+            return
+        if self.rtf_target > 0.0 or self.free_run:
+            rtf = self.rtf_target if self.rtf_target > 0.0 else 1.0
+            target_t = (now - self.wall_start) * rtf
+            if self.plant.t > target_t:
+                return  # ahead of the wall clock
+            if target_t - self.plant.t > MAX_LAG_S:
+                self.wall_start += (target_t - self.plant.t - MAX_LAG_S) / rtf  # behind: slip, never burst
+                self.slips += 1
+        if self.tau_stamp_ns == self.steps * self.dt_ns:
+            if self.free_run:
+                self.get_logger().info(f"t = {self.plant.t:.3f} s: lockstep resumed")
+            self.free_run = False
+        elif not self.free_run:
+            if now - self.tick_wait_since <= self.lockstep_timeout:
+                return  # wait for this period's tau
+            self.free_run = True
+            self.lockstep_timeouts += 1
+            self.get_logger().warn(
+                f"t = {self.plant.t:.3f} s: no tau for this period after {self.lockstep_timeout} s wall: "
+                "running on without it (tau_timeout decides the safe command), paced at real time"
+            )
+        for _ in range(self.tick_steps):
+            self._step_once()
+            if self.finished:
+                return
+        self.tick_wait_since = time.monotonic()
 
     def _missing_peers(self):
         """What must exist before sim time starts: the wait_for_nodes and the controller outputs."""
@@ -382,6 +453,8 @@ class Simulator(Node):
         msg.safe_command_active = bool(self.safe_active)
         msg.rejected_tau = int(self.rejected)
         msg.finished = bool(self.finished)
+        msg.lockstep = bool(self.lockstep)
+        msg.lockstep_timeouts = int(self.lockstep_timeouts)
         msg.k_outside_range = bool(self.scenario.k_outside_range)
         msg.message = (
             "duration reached" if self.finished else ("safe command (tau = 0)" if self.safe_active else "ok")
