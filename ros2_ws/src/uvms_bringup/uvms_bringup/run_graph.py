@@ -97,6 +97,10 @@ def parse_args(argv):
             "false",
         ):
             p.error(f"--set {item!r}: expected kinematic_cbf|velocity_cbf|energy_cbf=true|false")
+    if args.real_time_factor == 0.0 and not args.lockstep:
+        p.error(
+            "--real-time-factor 0 needs --lockstep (unpaced without lockstep races ahead of the controllers)"
+        )
     if args.duration is not None and args.duration <= 0:
         p.error("--duration must be > 0")
     return args

@@ -46,7 +46,10 @@ class Param:
         raise TypeError(f"parameter {self.name}: unsupported default {d!r}")
 
     def descriptor(self) -> ParameterDescriptor:
-        desc = ParameterDescriptor(description=self.description, read_only=True)
+        # A double accepts an integer override (-p real_time_factor:=0): declared with dynamic typing,
+        # then coerced and type-checked in declare_all (rclpy alone rejects the int).
+        is_double = isinstance(self.default, float)
+        desc = ParameterDescriptor(description=self.description, read_only=True, dynamic_typing=is_double)
         if self.low is None and self.high is None or isinstance(self.default, bool):
             return desc
         if isinstance(self.default, int):
@@ -87,6 +90,10 @@ def declare_all(node, params, defaults=None) -> dict:
             value = node.declare_parameter(p.name, default, p.descriptor()).value
         except Exception as exc:  # rclpy raises several types for out-of-range / wrong-type overrides
             raise ParameterValueError(f"parameter {p.name!r}: {exc}") from None
+        if isinstance(p.default, float):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterValueError(f"parameter {p.name!r} must be a number (double), got {value!r}")
+            value = float(value)
         values[p.name] = p.check(value)
     return values
 

@@ -36,7 +36,7 @@ PARAMETERS = (
     Param(
         "real_time_factor",
         1.0,
-        "sim seconds per wall second; 0 = as fast as possible (unpaced)",
+        "sim seconds per wall second; 0 = as fast as the graph allows (requires lockstep)",
         low=0.0,
         high=1000.0,
     ),
@@ -154,6 +154,11 @@ class Simulator(Node):
         self.duration = p["duration"]
         self.hold_until_first_tau = p["hold_until_first_tau"]
         self.lockstep = p["lockstep"]
+        if self.rtf_target == 0.0 and not self.lockstep:
+            raise ParameterValueError(
+                "real_time_factor 0 (unpaced) needs lockstep:=true: an unpaced simulator without lockstep "
+                "races ahead of the controllers, whose timers run on its clock"
+            )
         self.lockstep_timeout = p["lockstep_timeout"]
         self.noise_args = (p["noise_ratio"], p["noise_abs"], p["seed"])
         try:
@@ -333,13 +338,30 @@ class Simulator(Node):
                 return
         self.tick_wait_since = time.monotonic()
 
+    # Endpoints that must be discovered before sim time starts (node names are discovered before their
+    # subscriptions: a recorder seen by name but not yet subscribed missed the first second of a fast
+    # lockstep run): topic -> nodes of wait_for_nodes that subscribe to it.
+    AWAITED_SUBSCRIPTIONS = {
+        topics.ODOM: ("kinematic_cbf", "dynamic_cbf", "recorder"),
+        topics.ZETA_R: ("dynamic_cbf", "recorder"),
+        topics.TAU: ("recorder",),
+        topics.KINEMATIC_STATUS: ("recorder",),
+        topics.CONTROLLER_STATUS: ("recorder",),
+    }
+
     def _missing_peers(self):
-        """What must exist before sim time starts: the wait_for_nodes and the controller outputs."""
+        """What must exist before sim time starts: the wait_for_nodes, the controller outputs, and the
+        awaited nodes' subscriptions."""
         names = set(self.get_node_names())
         missing = [n for n in self.wait_for_nodes if n not in names]
         missing += [
             t for t in (topics.TAU, topics.ZETA_R) if self.wait_for_nodes and self.count_publishers(t) == 0
         ]
+        for topic, nodes in self.AWAITED_SUBSCRIPTIONS.items():
+            awaited = [n for n in nodes if n in self.wait_for_nodes]
+            if awaited:
+                subscribed = {i.node_name for i in self.get_subscriptions_info_by_topic(topic)}
+                missing += [f"{n} on {topic}" for n in awaited if n not in subscribed]
         return missing
 
     def _step_once(self):
