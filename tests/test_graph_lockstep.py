@@ -29,6 +29,8 @@ def test_lockstep_graph_tau_equals_the_headless_run(tmp_path):
         "bag",
         "--quiet",
         "--lockstep",
+        "--sim-param",
+        "lockstep_timeout:=5.0",  # a stall of the machine up to 5 s wall does not change the run
     ]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr
@@ -36,8 +38,11 @@ def test_lockstep_graph_tau_equals_the_headless_run(tmp_path):
     recorded = {int(round(stamp(m.header.stamp) * 100)): np.array(m.tau) for _, m in data[topics.TAU]}
     ts = run_headless(load_scenario("paper"), duration=DURATION_S)
     ticks = [int(round(t * 100)) for t in ts.t]
-    assert set(ticks) <= set(recorded), "a control period has no recorded tau"
-    diff = max(float(np.max(np.abs(recorded[k] - ts.tau[i]))) for i, k in enumerate(ticks))
-    assert diff <= 1e-9, diff  # measured 5e-14 (quaternion normalisation in the message conversion)
     status = [m for _, m in data[topics.SIM_STATUS]]
+    missing = sorted(set(ticks) - set(recorded))
+    assert not missing, (
+        f"no recorded tau for periods {missing[:10]}...; timeouts {status[-1].lockstep_timeouts}"
+    )
+    diff = max(float(np.max(np.abs(recorded[k] - ts.tau[i]))) for i, k in enumerate(ticks))
+    assert diff <= 1e-9, (diff, status[-1].lockstep_timeouts)  # measured 5e-14 (quaternion normalisation)
     assert status[-1].lockstep and status[-1].lockstep_timeouts == 0

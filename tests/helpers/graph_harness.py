@@ -15,6 +15,8 @@ from testenv import SCENARIO_DIR
 from uvms_bringup.bagio import make_typestore
 from uvms_bringup.run_graph import WAIT_FOR_NODES, Graph
 
+LOCKSTEP_TIMEOUT_S = 5.0
+
 
 def start_graph(
     env, workdir, scenario="paper", duration=10.0, sim_params=(), controller_params=(), lockstep=True
@@ -48,7 +50,9 @@ def start_graph(
     common = ["-p", f"scenario:={scenario_file}", "-p", "use_sim_time:=true"]
     if lockstep:
         common += ["-p", "compute_on_inputs:=true"]
-        sim_params = ["lockstep:=true", *sim_params]
+        # a machine stall shorter than this does not change what the graph computes (the timeout is the
+        # safety net for a dead controller, exercised by the killed-node test)
+        sim_params = ["lockstep:=true", f"lockstep_timeout:={LOCKSTEP_TIMEOUT_S}", *sim_params]
     for name in ("kinematic_cbf", "dynamic_cbf"):
         graph.start("uvms_cbf_control", name, common + [a for p in controller_params for a in ("-p", p)])
     graph.start(

@@ -17,7 +17,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from uvms_bringup.bagio import make_typestore
-from uvms_ros_common.node_runtime import NODE_OPTIONS, run_node
+from uvms_ros_common.node_runtime import NODE_OPTIONS, announce_ready_when_matched, run_node
 from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
 from uvms_ros_common.topics import PROJECT_TOPICS, message_class
 
@@ -86,6 +86,7 @@ class Recorder(Node):
                 )
             )
         self._closed = False
+        announce_ready_when_matched(self, self._subs)  # the simulator starts sim time after this
         self.get_logger().info(f"recording {len(topics)} topics to {self.bag_path}")
 
     def _make_callback(self, topic, connection):

@@ -100,11 +100,15 @@ class ControllerNode(Node):
         self.switches = self.core.switches
         self.inputs = PlantInputs()
         self.throttle = Throttle(2.0)
-        self.create_subscription(Odometry, topics.ODOM, self._guard(self.inputs.on_odometry), LATEST)
-        self.create_subscription(
-            JointState, topics.JOINT_STATES, self._guard(self.inputs.on_joint_state), LATEST
-        )
-        self.create_subscription(WrenchStamped, topics.WRENCH, self._guard(self.inputs.on_wrench), LATEST)
+        self.input_subscriptions = [
+            self.create_subscription(Odometry, topics.ODOM, self._guard(self.inputs.on_odometry), LATEST),
+            self.create_subscription(
+                JointState, topics.JOINT_STATES, self._guard(self.inputs.on_joint_state), LATEST
+            ),
+            self.create_subscription(
+                WrenchStamped, topics.WRENCH, self._guard(self.inputs.on_wrench), LATEST
+            ),
+        ]
         self.rate_hz = float(getattr(scenario.rates, rate_key))
         self.last_tick = None
         self.cycle = 0  # computed (published) cycles so far

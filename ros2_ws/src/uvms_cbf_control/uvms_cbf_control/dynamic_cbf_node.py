@@ -21,7 +21,7 @@ from uvms_cbf_control.status import ControlStatus
 from uvms_msgs.msg import ControllerStatus, GeneralizedForce, ReferenceVelocity
 from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
-from uvms_ros_common.node_runtime import run_node
+from uvms_ros_common.node_runtime import announce_ready_when_matched, run_node
 from uvms_ros_common.params import render_help
 
 HELP = render_help(
@@ -53,7 +53,10 @@ class DynamicCBFNode(ControllerNode):
         super().__init__("dynamic_cbf", "controller_hz")
         self.pub_tau = self.create_publisher(GeneralizedForce, topics.TAU, RELIABLE)
         self.pub_status = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, RELIABLE)
-        self.create_subscription(ReferenceVelocity, topics.ZETA_R, self._on_zeta_r, LATEST)
+        self.input_subscriptions.append(
+            self.create_subscription(ReferenceVelocity, topics.ZETA_R, self._on_zeta_r, LATEST)
+        )
+        announce_ready_when_matched(self, self.input_subscriptions)
         self.reference = None  # (stamp_s, zeta_r, zeta_r_dot, stamp_msg)
         self.rejected_reference = 0
         sw = self.switches

@@ -12,7 +12,7 @@ from uvms_cbf_control.status import ControlStatus
 from uvms_msgs.msg import KinematicStatus, ReferenceVelocity
 from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
-from uvms_ros_common.node_runtime import run_node
+from uvms_ros_common.node_runtime import announce_ready_when_matched, run_node
 from uvms_ros_common.params import render_help
 from uvms_scenario.task import ERROR_NAMES
 
@@ -40,6 +40,7 @@ class KinematicCBFNode(ControllerNode):
         super().__init__("kinematic_cbf", "kinematic_hz")
         self.pub_ref = self.create_publisher(ReferenceVelocity, topics.ZETA_R, RELIABLE)
         self.pub_status = self.create_publisher(KinematicStatus, topics.KINEMATIC_STATUS, RELIABLE)
+        announce_ready_when_matched(self, self.input_subscriptions)
         self.get_logger().info(
             f"kinematic CBF {'on' if self.switches.kinematic_cbf else 'OFF'} "
             f"at {self.rate_hz:g} Hz, scenario {self.scenario.name!r}"

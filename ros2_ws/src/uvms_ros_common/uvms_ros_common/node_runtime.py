@@ -15,12 +15,15 @@ import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
+from std_msgs.msg import String
 
 from uvms_scenario.assembly import assemble
 from uvms_scenario.scenario import load_scenario
 from uvms_scenario.schema import ScenarioError
 
+from . import topics
 from .params import ParameterValueError
 
 # Every parameter of the project's nodes is read-only and fixed at start-up (declared with
@@ -28,6 +31,28 @@ from .params import ParameterValueError
 # wait set from every entity on every spin, and on this 2-core machine the services roughly doubled
 # a controller node's idle overhead. Parameters are still set with --ros-args -p NAME:=VALUE.
 NODE_OPTIONS = dict(start_parameter_services=False)
+
+
+# Latched: a node that starts later (the simulator) still gets every earlier announcement.
+READY_QOS = QoSProfile(
+    depth=20, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+
+
+def announce_ready_when_matched(node, subscriptions, period_s=0.1):
+    """Publish the node's name on topics.READY once every subscription has matched a publisher
+    (checked on the steady clock: sim time has not started yet). The simulator starts sim time only
+    when its wait_for_nodes have announced, so no node misses the first period's messages."""
+    publisher = node.create_publisher(String, topics.READY, READY_QOS)
+    timer = None
+
+    def check():
+        if all(s.get_publisher_count() > 0 for s in subscriptions):
+            publisher.publish(String(data=node.get_name()))
+            timer.cancel()
+
+    timer = node.create_timer(period_s, check, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    return publisher
 
 
 def assemble_scenario_parameter(value):

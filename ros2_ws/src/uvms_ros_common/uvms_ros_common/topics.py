@@ -28,6 +28,10 @@ PROJECT_TOPICS = {
     CONTROLLER_STATUS: "uvms_msgs/msg/ControllerStatus",
 }
 
+# Start-up handshake (not recorded): a node publishes its name here, latched, once every one of its
+# subscriptions has matched a publisher; the simulator starts sim time when its wait_for_nodes are ready.
+READY = "/uvms/ready"
+
 # Topics the simulator publishes (what `replay` republishes into a live graph).
 PLANT_TOPICS = (CLOCK, JOINT_STATES, ODOM, WRENCH, CONTACT_TRUE)
 

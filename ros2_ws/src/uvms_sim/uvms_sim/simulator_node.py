@@ -16,6 +16,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 from uvms_model.sensor import true_wrench_in_sensor
 from uvms_msgs.msg import ContactState, GeneralizedForce, SimStatus
@@ -23,6 +24,7 @@ from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
 from uvms_ros_common.node_runtime import (
     NODE_OPTIONS,
+    READY_QOS,
     Throttle,
     assemble_scenario_parameter,
     request_stop,
@@ -185,6 +187,8 @@ class Simulator(Node):
         self.pub_contact = self.create_publisher(ContactState, topics.CONTACT_TRUE, RELIABLE)
         self.pub_status = self.create_publisher(SimStatus, topics.SIM_STATUS, RELIABLE)
         self.create_subscription(GeneralizedForce, topics.TAU, self._on_tau, RELIABLE)
+        self.ready_nodes = set()  # nodes that announced their subscriptions matched (start-up handshake)
+        self.create_subscription(String, topics.READY, lambda m: self.ready_nodes.add(m.data), READY_QOS)
 
         self.tau = np.zeros(mc.N_DOF)
         self.tau_stamp_ns = None  # header stamp of the last accepted tau (lockstep matches it to a period)
@@ -357,6 +361,7 @@ class Simulator(Node):
         missing += [
             t for t in (topics.TAU, topics.ZETA_R) if self.wait_for_nodes and self.count_publishers(t) == 0
         ]
+        missing += [f"{n} ready" for n in self.wait_for_nodes if n in names and n not in self.ready_nodes]
         for topic, nodes in self.AWAITED_SUBSCRIPTIONS.items():
             awaited = [n for n in nodes if n in self.wait_for_nodes]
             if awaited:
