@@ -69,8 +69,8 @@ PARAMETERS = (
         "wait_for_nodes",
         ["kinematic_cbf", "dynamic_cbf"],
         f"sim time starts once these nodes are discovered, {topics.TAU} and {topics.ZETA_R} have publishers, "
-        "and 2 s passed for endpoint matching (run_graph adds the recorder, so the bag holds every message "
-        "from the first tick)",
+        f"each has announced on {topics.READY} that all its subscriptions matched a publisher, and 2 s "
+        "passed (run_graph adds the recorder, so the bag holds every message from the first tick)",
     ),
     Param(
         "start_timeout", 30.0, "wall s after which time starts anyway (0: do not wait)", low=0.0, high=3600.0
