@@ -17,7 +17,7 @@ from uvms_scenario.scenario import load_scenario
 OFF = dict(kinematic_cbf=False, velocity_cbf=False, energy_cbf=False)
 
 
-def _violations(ts, sc):
+def violations(ts, sc):
     v = {}
     if ts.f_phys.min() <= 0.0:
         v["contact_lost"] = float(ts.f_phys.min())
@@ -42,7 +42,7 @@ def paper_run():
 def test_paper_scenario_safe(paper_run):
     sc, ts = paper_run
     assert ts.t[-1] >= sc.duration - 0.011 and len(ts.t) == int(sc.duration * 100)
-    assert _violations(ts, sc) == {}, _violations(ts, sc)
+    assert violations(ts, sc) == {}, violations(ts, sc)
     assert np.all(ts.qp_ok), [s for s in ts.qp_status if s != "solved"][:5]
     assert np.nanmax(ts.slack) < 1e-9
     assert np.max(ts.residual) <= 1e-6
@@ -102,7 +102,7 @@ def test_ablation_cbf_off_violates(hard_runs):
     e_y leaves its bound (TRUE values), so b_y < 0."""
     sc, _, ts_off = hard_runs
     assert ts_off.t[-1] >= sc.duration - 0.011
-    v = _violations(ts_off, sc)
+    v = violations(ts_off, sc)
     assert "error_bounds" in v and "b_i" in v, v
     ratio = np.where(ts_off.e_true >= 0, ts_off.e_true / ts_off.e_hi, ts_off.e_true / ts_off.e_lo)
     assert np.max(ratio[:, 1]) > 1.2  # e_y beyond its bound by > 20 % (measured 1.53)
@@ -114,7 +114,7 @@ def test_ablation_full_controller_safe(hard_runs):
     and the kinematic CBF is what made the difference (its e_y clip was active)."""
     sc, ts_on, _ = hard_runs
     assert ts_on.t[-1] >= sc.duration - 0.011 and len(ts_on.t) == int(sc.duration * 100)
-    assert _violations(ts_on, sc) == {}, _violations(ts_on, sc)
+    assert violations(ts_on, sc) == {}, violations(ts_on, sc)
     assert ts_on.f_phys.min() > 0.0
     assert np.all(ts_on.qp_ok), [s for s in ts_on.qp_status if s != "solved"][:5]
     assert np.nanmax(ts_on.slack) < 1e-9  # neither row needed slack on this run (reported)
