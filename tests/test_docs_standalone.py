@@ -18,15 +18,18 @@ def _tracked_text_files():
     ]
 
 
+# Spelled in parts so that this file, which is scanned too, does not name what it forbids.
+FORBIDDEN = ("../" + "shared", "design" + ".md")  # the material outside the repository
+LABEL = re.compile(r"\beq\.\s+(?!\()[A-Za-z_][\w:]*")  # a LaTeX label instead of a printed number
+
+
 def test_nothing_points_outside_the_repository():
-    label = re.compile(r"\beq\.\s+(?!\()[A-Za-z_][\w:]*")  # a LaTeX label instead of a printed number
-    assert label.search("paper eq. SetKnew") and not label.search("paper eq. (26)")  # the check can fail
+    example = "paper eq" + ". SetKnew"
+    assert LABEL.search(example) and not LABEL.search("paper eq. (26)")  # the check can fail
     hits = []
     for path in _tracked_text_files():
-        if path.name == "test_docs_standalone.py":
-            continue
         for n, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
-            if "../shared" in line or "design.md" in line or label.search(line):
+            if any(word in line for word in FORBIDDEN) or LABEL.search(line):
                 hits.append(f"{path.relative_to(REPO_ROOT)}:{n}: {line.strip()[:100]}")
     assert not hits, "\n".join(hits[:20])
 

@@ -167,13 +167,8 @@ def test_time_varying_f_d_headless():
     """With an f_d(t) profile the headless report judges f_true(t) - f_d(t) at every plant step, f_d
     evaluated at the stamps k * dt (the run's time origin is the scenario's t = 0): the f_d the controller
     used (kinematic status f_desired) equals the analysis's f_d at the same stamps."""
-    from uvms_scenario.schema import ScenarioError
-
     sine = {"type": "sine", "mean": 1.0, "amplitude": 0.05, "omega": 1.5, "phase": 0.0}
-    try:
-        sc = load_scenario("paper").with_overrides({"force.f_d": sine, "duration": 2.0})
-    except ScenarioError as exc:
-        pytest.skip(f"the scenario language has no f_d profiles here ({exc})")
+    sc = load_scenario("paper").with_overrides({"force.f_d": sine, "duration": 2.0})
     ts = run_headless(sc)
     arrays, params, rep = headless_cli.headless_report(ts, sc)
     ks = arrays["ks"]
