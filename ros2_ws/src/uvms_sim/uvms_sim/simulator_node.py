@@ -211,7 +211,11 @@ class Simulator(Node):
         self._rtf_mark = None
         self._last_tick_wall = None
         self._peers_ready_at = None
-        self._publish_all()
+        if not self.lockstep:
+            # Lockstep publishes the state of t = 0 when sim time starts, not before: a controller that
+            # computed its first period from an early copy would not compute it again for the nodes (the
+            # torque layer, the recorder) that matched later, and the run would wait for that period's tau.
+            self._publish_all()
         # 2 ms wall ticks (about two physics steps each): half the executor overhead of a 1 ms timer;
         # a new tau is applied at most 2 ms after it arrives.
         self.timer = self.create_timer(0.002, self._tick)
@@ -273,10 +277,7 @@ class Simulator(Node):
                 self.wall_start = now
                 self._rtf_mark = (now, self.plant.t)
                 if self.lockstep:
-                    # the state of t = 0 again, from a fresh sensor: the controllers were not there
-                    # when it was first published, and the noise sequence must start at its first draw
-                    self.noise = self._build_noise()
-                    self._publish_all()
+                    self._publish_all()  # the state of t = 0: the first draw of the sensor noise
                     self.tick_wait_since = now
                 self.get_logger().info(
                     "starting sim time"
