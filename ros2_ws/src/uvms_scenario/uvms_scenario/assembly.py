@@ -130,7 +130,9 @@ def resolve_delta_bar(scenario: Scenario, model_nominal: UVMSModel, q0) -> np.nd
     dist = dyn.disturbance
     own = disturbance_bound(model_nominal, q0, current_peak(scenario), 0.0)
     if dyn.delta_bar is None:
-        bar = disturbance_bound(model_nominal, q0, dist.current_max, dist.model_error)
+        # current_max None is 'auto' (the validator rejects a missing one when delta_bar is missing too)
+        cmax = current_peak(scenario) if dist.current_max is None else dist.current_max
+        bar = disturbance_bound(model_nominal, q0, cmax, dist.model_error)
         source = "derived from dynamic.disturbance"
     else:
         bar = np.array(dyn.delta_bar, dtype=float)

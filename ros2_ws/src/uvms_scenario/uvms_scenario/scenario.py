@@ -189,7 +189,7 @@ class OSQPConfig:
 
 @dataclass(frozen=True)
 class DisturbanceConfig:
-    current_max: np.ndarray | None  # (3,) m/s per {I} axis the derived bound covers
+    current_max: np.ndarray | None  # (3,) m/s per {I} axis the derived bound covers; None: 'auto' (own peak)
     model_error: float  # relative model error added to the bound
 
 

@@ -192,7 +192,12 @@ SCHEMA = {
         N_DOF,
     ),
     "dynamic.disturbance.current_max": Key(
-        list, NONNEG, OPTIONAL, "largest current speed per {I} axis the disturbance bound covers, m/s", 3
+        (list, str),
+        NONNEG,
+        OPTIONAL,
+        "largest current speed per {I} axis the disturbance bound covers, m/s; 'auto': the scenario's own "
+        "current peak |bias| + |amplitude| + 3 gust std (a controller told this run's current bound)",
+        3,
     ),
     "dynamic.disturbance.model_error": Key(
         float,
@@ -331,6 +336,8 @@ def _check_range(key: str, spec: Key, v):
             raise ScenarioError(
                 f"parameter '{key}' = {v!r} must be one of {', '.join(rng)}{did_you_mean(str(v), rng)}", key
             )
+        return
+    if isinstance(v, str):  # the word of a (list, str) key, e.g. 'auto': checked in check_conditions
         return
     lo, hi, lo_inc = rng
     for x in v if isinstance(v, list) else [v]:
@@ -479,6 +486,12 @@ def check_conditions(d):
     if dyn["delta_bar"] is None and dyn["disturbance"]["current_max"] is None:
         raise ScenarioError(
             "dynamic: give dynamic.delta_bar, or dynamic.disturbance.current_max to derive it from", "dynamic"
+        )
+    current_max = dyn["disturbance"]["current_max"]
+    if isinstance(current_max, str) and current_max != "auto":
+        raise ScenarioError(
+            f"parameter 'dynamic.disturbance.current_max' must be a list [3] or 'auto', got {current_max!r}",
+            "dynamic.disturbance.current_max",
         )
     omega = d["current"]["omega"]
     if isinstance(omega, list):
