@@ -124,7 +124,10 @@ def test_analysis_of_the_recorded_run_matches_an_independent_computation(paper_r
         for e, lo, hi in list(zip(m.e, m.e_lower, m.e_upper))[1:]:
             ratios.append(e / hi if e >= 0 else -e / lo)
     assert rep["max_error_ratio"] == pytest.approx(max(ratios), rel=1e-12)
-    assert rep["min_barrier"] == pytest.approx(min(b for m in cs + ks for b in m.b), rel=1e-12)
+    assert rep["min_barrier_measured"] == pytest.approx(min(b for m in cs + ks for b in m.b), rel=1e-12)
+    b_true = [(x - 1.0 + 0.7) * (0.5 - (x - 1.0)) for x in f]  # paper eq. (15) on the true e_f
+    b_true += [b for m in cs + ks for b in list(m.b)[1:]]
+    assert rep["min_barrier"] == pytest.approx(min(b_true), rel=1e-12)
     xi = [abs(v) for m in cs for v in m.xi if np.isfinite(v)]
     assert rep["max_xi"] == pytest.approx(max(xi), rel=1e-12)
     assert rep["qp_solves"] == len(cs)

@@ -303,7 +303,10 @@ def expected_report(s, f_d=1.0):
         for j in range(1, 6):
             e = s["e"][i][j]
             ratios.append(e / s["e_upper"][i][j] if e >= 0 else -e / s["e_lower"][i][j])
-    barriers = [(s["e"][i][j] + M_LO[j]) * (M_HI[j] - s["e"][i][j]) for i in range(n) for j in range(6)]
+    barriers = [(s["e"][i][j] + M_LO[j]) * (M_HI[j] - s["e"][i][j]) for i in range(n) for j in range(1, 6)]
+    for i in range(n):  # e_f from the ground-truth force, as max_error_ratio
+        e_f_true = s["f"][i] - (f_d(int(s["stamp"][i]) / 1e9) if callable(f_d) else f_d)
+        barriers.append((e_f_true + M_LO[0]) * (M_HI[0] - e_f_true))
     st = [int(x) for x in s["stamp"]]
     wl = [int(x) for x in s["wall"]]
     tau_log = [wl[i] + int(s["latency_ns"][i]) for i in range(n)]

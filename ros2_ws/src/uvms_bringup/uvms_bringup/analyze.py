@@ -20,7 +20,9 @@ Definitions (all computed from the recording; no control math beyond these):
                     /uvms/controller_status and, when recorded, /uvms/kinematic_status (computed from the
                     noise-free state). < 1 means strictly inside.
   max_xi            max |xi_i| of /uvms/controller_status (normalised velocity error, < 1 inside).
-  min_barrier       smallest raw b_i of the status messages.
+  min_barrier       smallest raw b_i = (e_i + e_lower_i)(e_upper_i - e_i) (paper eq. (15)) on the errors
+                    max_error_ratio judges (e_f from the true force, e_y .. e_o3 from the statuses);
+                    min_barrier_measured: the same from the statuses alone (the controller's noisy e_f).
   qp_solves         number of /uvms/controller_status cycles; qp_infeasible: cycles with qp_ok false.
   slack_max         largest |slack| of any CBF row in any cycle (0 when no slack was used).
   qp_solve_us_*     percentiles of controller_status.solve_time in microseconds.
@@ -339,18 +341,23 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
     rep["max_error_ratio_measured"] = float(np.max(r))  # the controller's view (noisy e_f)
     # Safety is judged on the plant: e_f from the ground-truth force (the statuses' e_f carries the
     # F/T noise), e_y .. e_o3 from the statuses (computed from the noise-free state).
+    b_all = np.vstack(barriers)
+    rep["min_barrier_measured"] = float(np.min(b_all))  # the controller's view (noisy e_f)
     if f_d_t is not None:
         lo_f, hi_f = effective_bounds(
             cs["e_lower"][:1], cs["e_upper"][:1], params.get("M_lo"), params.get("M_hi")
         )
-        r_f_true = error_ratio(f - f_d_t, lo_f[0, 0], hi_f[0, 0])
+        e_f_true = f - f_d_t
+        r_f_true = error_ratio(e_f_true, lo_f[0, 0], hi_f[0, 0])
         r = np.hstack([np.full((r.shape[0], 1), float(np.max(r_f_true))), r[:, 1:]])
+        b_f_true = (e_f_true + lo_f[0, 0]) * (hi_f[0, 0] - e_f_true)  # paper eq. (15) on the true e_f
+        rep["min_barrier"] = float(min(np.min(b_f_true), np.min(b_all[:, 1:])))
     else:
-        notes.append("f_d unknown: e_f ratio from the measured force")
+        notes.append("f_d unknown: e_f ratio and barrier from the measured force")
+        rep["min_barrier"] = rep["min_barrier_measured"]
     rep["max_error_ratio"] = float(np.max(r))
     per = np.max(r, axis=0)
     rep["max_error_ratio_per_coord"] = {n: finite_or_none(v) for n, v in zip(ERROR_NAMES, per)}
-    rep["min_barrier"] = float(np.min(np.vstack(barriers)))
 
     xi = cs["xi"]
     rep["max_xi"] = float(np.nanmax(np.abs(xi))) if xi.size and np.any(np.isfinite(xi)) else None
