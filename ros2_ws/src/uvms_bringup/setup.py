@@ -29,6 +29,7 @@ setup(
             "compare = uvms_bringup.compare:main",
             "headless = uvms_bringup.headless_cli:main",
             "check_scenario = uvms_bringup.check_scenario:main",
+            "campaign = uvms_bringup.campaign_cli:main",
         ]
     },
 )

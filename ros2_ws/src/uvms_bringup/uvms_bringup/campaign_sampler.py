@@ -1,0 +1,184 @@
+"""Samples of a campaign and the scenario overrides of each run (pure; numpy RNG only).
+
+Sample ids: sample_id = cell * runs + i, cell the index of the grid cell (cartesian product of the grid
+keys in file order), i = 0 .. runs - 1. Every sample draws from its own generator
+numpy.random.default_rng([spec.seed, sample_id]): first the sample's scenario seed, then each random key in
+file order. A sample's numbers therefore depend only on (seed, sample_id, the vary entries), not on how many
+samples the campaign has or which worker draws them.
+
+The sample seed becomes the scenario's `seed` (F/T noise) and `current.gusts.seed` unless `set` or `vary`
+give them. Every pair label of a sample runs with the same sample seed and values.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import itertools
+import math
+import types
+from collections.abc import Mapping
+
+import numpy as np
+
+from .campaign_spec import CampaignSpec, Distribution, Law
+
+SEED_KEYS = ("seed", "current.gusts.seed")
+
+
+@dataclasses.dataclass(frozen=True)
+class Sample:
+    sample_id: int
+    cell: int  # grid cell index (0 without a grid)
+    seed: int  # the sample's scenario seed
+    draws: Mapping  # dotted key -> recorded draw: a float, a choice index, or a tuple (independent entries)
+    values: Mapping  # dotted key -> the value applied to the scenario (draw broadcast, times applied)
+
+
+def _thaw(v):
+    if isinstance(v, Mapping):
+        return {k: _thaw(x) for k, x in v.items()}
+    if isinstance(v, tuple):
+        return [_thaw(x) for x in v]
+    return v
+
+
+def _scalar_draw(d: Distribution, rng: np.random.Generator):
+    """(recorded draw, value before broadcasting) of one random entry."""
+    if d.law is Law.UNIFORM:
+        x = float(rng.uniform(*d.args))
+    elif d.law is Law.LOGUNIFORM:
+        x = float(math.exp(rng.uniform(math.log(d.args[0]), math.log(d.args[1]))))
+    elif d.law is Law.NORMAL:
+        x = float(rng.normal(*d.args))
+    else:  # CHOICE
+        i = int(rng.integers(len(d.args)))
+        value = _thaw(d.args[i])
+        return (float(value) if d.numeric_options else i), value
+    if d.clip is not None:
+        x = min(max(x, d.clip[0]), d.clip[1])
+    return x, x
+
+
+def _times(value, times):
+    if times is None:
+        return value
+    if isinstance(value, list):
+        return [float(v) * float(times) for v in value]
+    if isinstance(times, tuple):
+        return [float(value) * c for c in times]
+    return float(value) * times
+
+
+def draw(d: Distribution, rng: np.random.Generator) -> tuple[object, object]:
+    """(recorded draw, applied value) of a random (non-grid) distribution."""
+    if d.size is None:
+        rec, value = _scalar_draw(d, rng)
+        return rec, _times(value, d.times)
+    if d.same:
+        rec, value = _scalar_draw(d, rng)
+        return rec, _times([copy.deepcopy(value) for _ in range(d.size)], d.times)
+    pairs = [_scalar_draw(d, rng) for _ in range(d.size)]
+    return tuple(r for r, _ in pairs), _times([v for _, v in pairs], d.times)
+
+
+def grid_cell(spec: CampaignSpec, cell: int) -> dict:
+    """dotted key -> (recorded draw, applied value) of grid cell `cell` (row-major, file order)."""
+    grid = spec.grid
+    combos = itertools.product(*(range(len(d.args)) for d in grid))
+    idx = next(itertools.islice(combos, cell, None))
+    out = {}
+    for d, i in zip(grid, idx, strict=True):
+        value = _thaw(d.args[i])
+        rec = float(value) if d.numeric_options else i
+        if d.size is not None:
+            value = [copy.deepcopy(value) for _ in range(d.size)]
+        out[d.key] = (rec, _times(value, d.times))
+    return out
+
+
+def sample(spec: CampaignSpec, sample_id: int) -> Sample:
+    if not 0 <= sample_id < spec.samples:
+        raise IndexError(f"sample {sample_id} outside 0 .. {spec.samples - 1}")
+    cell = sample_id // spec.runs
+    rng = np.random.default_rng([spec.seed, sample_id])
+    seed = int(rng.integers(0, 2**31 - 1))
+    drawn = dict(grid_cell(spec, cell)) if spec.grid else {}
+    for d in spec.random:
+        drawn[d.key] = draw(d, rng)
+    order = [d.key for d in spec.vary]
+    return Sample(
+        sample_id=sample_id,
+        cell=cell,
+        seed=seed,
+        draws=types.MappingProxyType({k: drawn[k][0] for k in order}),
+        values=types.MappingProxyType({k: drawn[k][1] for k in order}),
+    )
+
+
+def samples(spec: CampaignSpec) -> tuple[Sample, ...]:
+    return tuple(sample(spec, i) for i in range(spec.samples))
+
+
+def run_overrides(spec: CampaignSpec, s: Sample, label: str) -> dict:
+    """Dotted overrides of one run, in the order they apply: set, the sample seed (unless set or varied),
+    the sample's values, the pair's switches."""
+    out = {k: _thaw(v) for k, v in spec.set.items()}
+    for key in SEED_KEYS:
+        if key not in out and key not in s.values:
+            out[key] = s.seed
+    out.update({k: copy.deepcopy(v) for k, v in s.values.items()})
+    out.update({k: _thaw(v) for k, v in spec.pairs[label].items()})
+    return out
+
+
+class OverrideError(ValueError):
+    """A dotted key that cannot be applied to the scenario (e.g. a key through a number)."""
+
+
+def apply_overrides(source: Mapping, overrides: Mapping) -> dict:
+    """A deep copy of a scenario source with dotted overrides applied. `key.N` (N an integer) addresses
+    entry N of a list; None deletes the key (its default applies); missing sections are created."""
+    out = copy.deepcopy(_thaw(source))
+    for key, value in overrides.items():
+        parts = key.split(".")
+        cur = out
+        for i, part in enumerate(parts[:-1]):
+            nxt = _child(cur, part, key, parts[: i + 1])
+            if nxt is None:
+                nxt = {}
+                cur[part] = nxt
+            cur = nxt
+        last = parts[-1]
+        if isinstance(cur, list):
+            j = _index(cur, last, key)
+            if value is None:
+                raise OverrideError(f"{key}: a list entry cannot be deleted")
+            cur[j] = copy.deepcopy(value)
+        elif isinstance(cur, dict):
+            if value is None:
+                cur.pop(last, None)
+            else:
+                cur[last] = copy.deepcopy(value)
+        else:
+            raise OverrideError(f"{key}: {'.'.join(parts[:-1])!r} is a value, not a section or a list")
+    return out
+
+
+def _index(lst: list, part: str, key: str) -> int:
+    if not part.lstrip("-").isdigit():
+        raise OverrideError(f"{key}: {part!r} addresses a list; use an entry number 0 .. {len(lst) - 1}")
+    j = int(part)
+    if not 0 <= j < len(lst):
+        raise OverrideError(f"{key}: entry {j} outside the list of {len(lst)}")
+    return j
+
+
+def _child(cur, part: str, key: str, prefix: list):
+    if isinstance(cur, list):
+        return cur[_index(cur, part, key)]
+    if isinstance(cur, dict):
+        nxt = cur.get(part)
+        if nxt is None or isinstance(nxt, (dict, list)):
+            return nxt
+    raise OverrideError(f"{key}: {'.'.join(prefix)!r} is a value, not a section or a list")

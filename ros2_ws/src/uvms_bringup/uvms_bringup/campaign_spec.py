@@ -1,0 +1,350 @@
+"""Campaign spec: a YAML file that names a base scenario, fixed overrides, distributions and pairs.
+
+    base: ../ros2_ws/src/uvms_scenario/scenarios/paper.yaml   # scenario file, relative to the spec
+    runs: 1000            # random samples (per grid cell when a grid is present)
+    seed: 1
+    set: {duration: 60.0} # fixed overrides of dotted scenario keys (null: drop the key -> its default)
+    vary:                 # dotted scenario key -> distribution
+      current.amplitude: {uniform: [0.0, 0.4], size: 3, same: true}
+      contact.k: {loguniform: [0.5, 2.0], times: 270.0}       # the draw times a constant (or a list)
+      sensor.noise_rel: {normal: [0.05, 0.02], clip: [0.0, 0.1]}
+      force.f_d: {choice: [1.0, {type: sine, mean: 1.1, amplitude: 0.15, omega: 0.3}]}
+      trajectory.period: {grid: [20.0, 40.0]}                 # grid keys form a cartesian product
+    pair:                 # label -> switch set, run on the same sample and seed
+      cbf: {}
+      off: {kinematic_cbf: false, velocity_cbf: false, energy_cbf: false}
+
+A key is any dotted scenario key; `key.N` addresses entry N of a list. Distributions: exactly one of
+uniform [lo, hi], loguniform [lo, hi] (0 < lo), normal [mean, std] (optional clip [lo, hi]), choice [values]
+(any YAML values), grid [values]; modifiers: size N (a list of N entries; same: true broadcasts one draw,
+else N independent draws), times C (the value applied is draw * C, C a number or a list, e.g. a model-error
+factor times the parameter file's values); the draw (before `times`) is what the campaign records.
+A pair entry is a switch name of uvms_cbf_control.core (kinematic_cbf, velocity_cbf, energy_cbf,
+actuator_limits: written as their scenario keys) or any dotted scenario key.
+
+Pure: load_campaign_spec() parses and validates the file (CampaignError: one line 'FILE:LINE: what'),
+nothing runs. The spec is immutable (CampaignSpec); its canonical JSON and hash identify a campaign.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import hashlib
+import json
+import math
+import os
+import re
+import types
+from collections.abc import Mapping
+
+import yaml
+
+# Pair switch name -> the scenario key it stands for (uvms_cbf_control.core.SWITCH_NAMES): a campaign run
+# is then its scenario alone, and `campaign repro` writes a file that replays it exactly.
+SWITCH_KEYS = types.MappingProxyType(
+    {
+        "kinematic_cbf": "kinematic.cbf_enabled",
+        "velocity_cbf": "dynamic.velocity_cbf.enabled",
+        "energy_cbf": "dynamic.energy_cbf.enabled",
+        "actuator_limits": "dynamic.actuator_limits",
+    }
+)
+TOP_KEYS = ("base", "runs", "seed", "set", "vary", "pair")
+MODIFIERS = ("size", "same", "clip", "times")
+
+
+class SpecLoader(yaml.SafeLoader):
+    """YAML 1.2 booleans: only true/false are booleans, so a pair label `off` (or `on`, `yes`, `no`)
+    stays the word it is (PyYAML's YAML 1.1 reads `off:` as False)."""
+
+
+SpecLoader.yaml_implicit_resolvers = {
+    ch: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
+    for ch, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+SpecLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
+
+
+class CampaignError(ValueError):
+    """A spec that cannot be run; the message is one line."""
+
+
+class Law(enum.Enum):
+    UNIFORM = "uniform"
+    LOGUNIFORM = "loguniform"
+    NORMAL = "normal"
+    CHOICE = "choice"
+    GRID = "grid"
+
+
+@dataclasses.dataclass(frozen=True)
+class Distribution:
+    key: str  # dotted scenario key
+    law: Law
+    args: tuple  # (lo, hi) | (mean, std) | choice/grid values (frozen)
+    size: int | None = None  # None: a scalar; N: a list of N entries
+    same: bool = False  # one draw broadcast to the N entries
+    clip: tuple[float, float] | None = None
+    times: object = None  # a float or a tuple of floats, or None
+
+    @property
+    def numeric_options(self) -> bool:
+        """choice/grid values are all numbers (then the draw is the value, else its index)."""
+        return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in self.args)
+
+
+@dataclasses.dataclass(frozen=True)
+class CampaignSpec:
+    path: str  # absolute path of the spec file
+    base: str  # absolute path of the base scenario file
+    runs: int
+    seed: int
+    set: Mapping  # dotted key -> value (frozen; None drops the key)
+    vary: tuple[Distribution, ...]  # in file order
+    pairs: Mapping  # label -> {dotted scenario key: value} (frozen)
+
+    @property
+    def random(self) -> tuple[Distribution, ...]:
+        return tuple(d for d in self.vary if d.law is not Law.GRID)
+
+    @property
+    def grid(self) -> tuple[Distribution, ...]:
+        return tuple(d for d in self.vary if d.law is Law.GRID)
+
+    @property
+    def cells(self) -> int:
+        return math.prod(len(d.args) for d in self.grid)
+
+    @property
+    def samples(self) -> int:
+        return self.runs * self.cells
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        return tuple(self.pairs)
+
+    def canonical(self) -> dict:
+        """JSON-able form (what the store keeps); equal specs give equal canonical forms."""
+        return {
+            "base": self.base,
+            "runs": self.runs,
+            "seed": self.seed,
+            "set": _plain(self.set),
+            "vary": [
+                {
+                    "key": d.key,
+                    "law": d.law.value,
+                    "args": _plain(d.args),
+                    "size": d.size,
+                    "same": d.same,
+                    "clip": _plain(d.clip),
+                    "times": _plain(d.times),
+                }
+                for d in self.vary
+            ],
+            "pair": _plain(self.pairs),
+        }
+
+    def digest(self) -> str:
+        text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _plain(v):
+    if isinstance(v, Mapping):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    return v
+
+
+def _freeze(v):
+    if isinstance(v, Mapping):
+        return types.MappingProxyType({k: _freeze(x) for k, x in v.items()})
+    if isinstance(v, list):
+        return tuple(_freeze(x) for x in v)
+    return v
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _dotted(key, where: str) -> str:
+    if not isinstance(key, str) or not key or any(not part for part in key.split(".")):
+        raise CampaignError(f"{where}: {key!r} is not a dotted scenario key")
+    return key
+
+
+def _pair_numbers(key: str, law: str, v) -> tuple[float, float]:
+    if not (isinstance(v, list) and len(v) == 2 and all(_number(x) for x in v)):
+        raise CampaignError(f"vary.{key}: {law} needs [a, b] (two finite numbers), got {v!r}")
+    return float(v[0]), float(v[1])
+
+
+def parse_distribution(key: str, raw) -> Distribution:
+    """One `vary` entry -> Distribution; CampaignError naming the key on anything malformed."""
+    key = _dotted(key, "vary")
+    if not isinstance(raw, Mapping):
+        raise CampaignError(f"vary.{key}: expected a mapping such as {{uniform: [lo, hi]}}, got {raw!r}")
+    laws = [k for k in raw if k in {law.value for law in Law}]
+    unknown = [k for k in raw if k not in laws and k not in MODIFIERS]
+    if unknown:
+        raise CampaignError(
+            f"vary.{key}: unknown field(s) {unknown}; laws: {[law.value for law in Law]}, "
+            f"modifiers: {list(MODIFIERS)}"
+        )
+    if len(laws) != 1:
+        raise CampaignError(
+            f"vary.{key}: give exactly one of {[law.value for law in Law]}, got {laws or 'none'}"
+        )
+    law = Law(laws[0])
+    v = raw[law.value]
+    if law in (Law.UNIFORM, Law.LOGUNIFORM):
+        lo, hi = _pair_numbers(key, law.value, v)
+        if not lo <= hi or (law is Law.LOGUNIFORM and lo <= 0.0):
+            need = "0 < lo <= hi" if law is Law.LOGUNIFORM else "lo <= hi"
+            raise CampaignError(f"vary.{key}: {law.value} [{lo}, {hi}] needs {need}")
+        args = (lo, hi)
+    elif law is Law.NORMAL:
+        mean, std = _pair_numbers(key, law.value, v)
+        if std < 0.0:
+            raise CampaignError(f"vary.{key}: normal [mean, std] needs std >= 0, got {std}")
+        args = (mean, std)
+    else:
+        if not isinstance(v, list) or not v:
+            raise CampaignError(f"vary.{key}: {law.value} needs a non-empty list of values, got {v!r}")
+        args = _freeze(v)
+    size = raw.get("size")
+    if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 1):
+        raise CampaignError(f"vary.{key}: size must be an integer >= 1, got {size!r}")
+    same = raw.get("same", False)
+    if not isinstance(same, bool):
+        raise CampaignError(f"vary.{key}: same must be true or false, got {same!r}")
+    if same and size is None:
+        raise CampaignError(f"vary.{key}: same: true needs a size")
+    clip = raw.get("clip")
+    if clip is not None:
+        clip = _pair_numbers(key, "clip", clip)
+        if law in (Law.CHOICE, Law.GRID) or not clip[0] <= clip[1]:
+            raise CampaignError(
+                f"vary.{key}: clip [lo <= hi] applies to uniform, loguniform and normal draws"
+            )
+    times = raw.get("times")
+    if times is not None:
+        ok = _number(times) or (isinstance(times, list) and times and all(_number(x) for x in times))
+        if not ok:
+            raise CampaignError(f"vary.{key}: times must be a number or a list of numbers, got {times!r}")
+        if law in (Law.CHOICE, Law.GRID) and not Distribution(key, law, args).numeric_options:
+            raise CampaignError(f"vary.{key}: times needs numeric {law.value} values")
+        if isinstance(times, list) and size is not None:
+            raise CampaignError(f"vary.{key}: give either size or a list for times, not both")
+        times = float(times) if _number(times) else tuple(float(x) for x in times)
+    return Distribution(key, law, args, size, same, clip, times)
+
+
+def _key_lines(text: str) -> dict:
+    """Top-level and `vary`/`pair` keys -> 1-based line numbers (for FILE:LINE: messages)."""
+    lines = {}
+    try:
+        root = yaml.compose(text, Loader=SpecLoader)
+    except yaml.YAMLError:
+        return lines
+    if not isinstance(root, yaml.MappingNode):
+        return lines
+    for k, v in root.value:
+        lines[k.value] = k.start_mark.line + 1
+        if isinstance(v, yaml.MappingNode):
+            for kk, _ in v.value:
+                lines[f"{k.value}.{kk.value}"] = kk.start_mark.line + 1
+    return lines
+
+
+def load_campaign_spec(path, runs: int | None = None, set_overrides: Mapping | None = None) -> CampaignSpec:
+    """Parse and validate a spec file. runs / set_overrides replace `runs` and extend `set` (command line
+    overrides, e.g. the CI's 6-sample version). CampaignError with 'FILE:LINE: what' on any problem."""
+    path = os.path.abspath(os.fspath(path))
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+        raw = yaml.load(text, Loader=SpecLoader)  # noqa: S506 - a SafeLoader subclass
+    except OSError as exc:
+        raise CampaignError(f"{path}: cannot read ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}" if mark is not None else path
+        raise CampaignError(f"{where}: YAML syntax error ({getattr(exc, 'problem', None) or exc})") from None
+    lines = _key_lines(text)
+    try:
+        return _spec_from_dict(raw, path, runs, set_overrides)
+    except CampaignError as exc:
+        msg = str(exc)
+        where = next((lines[k] for k in _candidates(msg) if k in lines), None)
+        raise CampaignError(f"{path}:{where}: {msg}" if where else f"{path}: {msg}") from None
+
+
+def _candidates(msg: str):
+    """Keys a message may be about, most specific first ('vary.contact.k: ...' -> vary.contact.k, vary)."""
+    head = msg.split(":", 1)[0].strip()
+    return [head, head.split(".", 1)[0]]
+
+
+def _spec_from_dict(raw, path: str, runs, set_overrides) -> CampaignSpec:
+    if not isinstance(raw, Mapping):
+        raise CampaignError("top level must be a mapping with base, runs, seed, set, vary, pair")
+    unknown = [k for k in raw if k not in TOP_KEYS]
+    if unknown:
+        raise CampaignError(f"{unknown[0]}: unknown top-level key; known: {', '.join(TOP_KEYS)}")
+    base = raw.get("base")
+    if not isinstance(base, str) or not base:
+        raise CampaignError("base: the base scenario file (relative to the spec) is required")
+    base_path = base if os.path.isabs(base) else os.path.join(os.path.dirname(path), base)
+    base_path = os.path.normpath(base_path)
+    if not os.path.isfile(base_path):
+        raise CampaignError(f"base: scenario file {base_path} does not exist")
+    n = raw.get("runs") if runs is None else runs
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise CampaignError(f"runs: must be an integer >= 1, got {n!r}")
+    seed = raw.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise CampaignError(f"seed: must be an integer >= 0, got {seed!r}")
+    fixed = raw.get("set") or {}
+    if not isinstance(fixed, Mapping):
+        raise CampaignError(f"set: expected a mapping of dotted scenario keys, got {fixed!r}")
+    fixed = {_dotted(k, "set"): v for k, v in fixed.items()}
+    fixed.update({_dotted(k, "--set"): v for k, v in (set_overrides or {}).items()})
+    vary_raw = raw.get("vary") or {}
+    if not isinstance(vary_raw, Mapping):
+        raise CampaignError("vary: expected a mapping 'dotted key: distribution'")
+    vary = tuple(parse_distribution(k, v) for k, v in vary_raw.items())
+    for d in vary:
+        if d.key in fixed:
+            raise CampaignError(f"vary.{d.key}: also fixed in set; give it in one place")
+    pairs_raw = raw.get("pair") or {"run": {}}
+    if not isinstance(pairs_raw, Mapping) or not pairs_raw:
+        raise CampaignError("pair: expected a mapping 'label: {switch: bool, ...}'")
+    pairs = {}
+    for label, switches in pairs_raw.items():
+        if not isinstance(label, str) or not label.replace("_", "").replace("-", "").isalnum():
+            raise CampaignError(f"pair: label {label!r} must be a word (letters, digits, _ and -)")
+        if not isinstance(switches, Mapping):
+            raise CampaignError(f"pair.{label}: expected a mapping of switches, got {switches!r}")
+        entry = {}
+        for name, value in switches.items():
+            key = SWITCH_KEYS.get(name, name)
+            if name in SWITCH_KEYS and not isinstance(value, bool):
+                raise CampaignError(f"pair.{label}: switch {name} must be true or false, got {value!r}")
+            entry[_dotted(key, f"pair.{label}")] = value
+        pairs[label] = entry
+    return CampaignSpec(
+        path=path,
+        base=base_path,
+        runs=int(n),
+        seed=int(seed),
+        set=_freeze(fixed),
+        vary=vary,
+        pairs=_freeze(pairs),
+    )

@@ -1,0 +1,198 @@
+"""One campaign run: the base scenario with the run's overrides, validated, run headless, judged; a row.
+
+execute(task) never raises for a problem of the run itself: a scenario the validator rejects is a row with
+status REJECTED and the validator's one-line reason; an exception inside the closed loop is ERROR with the
+exception's type and message; a state that stops being finite is DIVERGED (judged unsafe). Everything in a
+row is plain JSON-able data (the store writes it as one SQLite row). The same function runs in a local
+process pool and on Dask workers, so it takes and returns only picklable plain values.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import json
+import math
+import time
+from collections.abc import Mapping
+
+from uvms_scenario.scenario import scenario_from_dict
+from uvms_scenario.schema import ScenarioError
+from uvms_scenario.task import ERROR_NAMES
+
+from .campaign_sampler import OverrideError, apply_overrides
+
+
+class RunStatus(enum.Enum):
+    OK = "ok"  # ran to the end (safe or not)
+    REJECTED = "rejected"  # the scenario validator refused the sample (reason recorded)
+    ERROR = "error"  # the run raised (reason: exception type and message)
+    DIVERGED = "diverged"  # the plant state stopped being finite before the end
+
+
+class Bound(enum.Enum):
+    """The physical safety bounds a run can violate (paired comparison: controller internals such as
+    slack or QP failures are not bounds; the safe verdict includes them)."""
+
+    CONTACT = "contact"  # contact kept (f > 0) throughout
+    F_MIN = "f_min"
+    F_MAX = "f_max"
+    E_F = "e_f"  # error bounds -Mlo < e_i < Mhi (paper eq. (11)), e_f from the true force
+    E_Y = "e_y"
+    E_Z = "e_z"
+    E_O1 = "e_o1"
+    E_O2 = "e_o2"
+    E_O3 = "e_o3"
+    XI = "xi"  # velocity error inside rho (paper eq. (22))
+
+
+ERROR_BOUNDS = dict(zip(ERROR_NAMES, (Bound.E_F, Bound.E_Y, Bound.E_Z, Bound.E_O1, Bound.E_O2, Bound.E_O3)))
+METRIC_COLUMNS = (
+    "force_min_N",
+    "force_max_N",
+    "max_error_ratio",
+    *(f"ratio_{n}" for n in ERROR_NAMES),
+    "max_xi",
+    "min_barrier",
+    "slack_max",
+    "slack_cycles",
+    "qp_failures",
+    "contact_lost",
+    "k_outside_range",
+    "safe",
+    "violations",
+    "unsafe_reasons",
+    "sim_s",
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class RunTask:
+    run_id: str  # "<sample_id:05d>-<label>"
+    sample_id: int
+    cell: int
+    label: str
+    seed: int
+    base_source: Mapping  # the base scenario's completed source (plain dicts and lists)
+    base_path: str
+    overrides: Mapping  # dotted key -> value, applied in order (campaign_sampler.run_overrides)
+
+
+def run_id_of(sample_id: int, label: str) -> str:
+    return f"{sample_id:05d}-{label}"
+
+
+def violated_bounds(rep: Mapping) -> frozenset[Bound]:
+    """The Bounds a report (analyze.compute_report) shows violated; unknown values count as violated."""
+    out = set()
+
+    def bad(v, ok):
+        return v is None or not ok(v)
+
+    if bad(rep.get("contact_lost"), lambda v: not v):
+        out.add(Bound.CONTACT)
+    if bad(rep.get("force_min_N"), lambda v: rep.get("f_min_N") is not None and v >= rep["f_min_N"]):
+        out.add(Bound.F_MIN)
+    if bad(rep.get("force_max_N"), lambda v: rep.get("f_max_N") is not None and v <= rep["f_max_N"]):
+        out.add(Bound.F_MAX)
+    per = rep.get("max_error_ratio_per_coord") or {}
+    for name, bound in ERROR_BOUNDS.items():
+        if bad(per.get(name), lambda v: v < 1.0):
+            out.add(bound)
+    if bad(rep.get("max_xi"), lambda v: v < 1.0):
+        out.add(Bound.XI)
+    return frozenset(out)
+
+
+def _finite(v):
+    if isinstance(v, bool) or v is None:
+        return v
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def metrics_row(rep: Mapping, sim_s: float) -> dict:
+    """The metric columns of a row from a report dict."""
+    per = rep.get("max_error_ratio_per_coord") or {}
+    row = {
+        "force_min_N": _finite(rep.get("force_min_N")),
+        "force_max_N": _finite(rep.get("force_max_N")),
+        "max_error_ratio": _finite(rep.get("max_error_ratio")),
+        **{f"ratio_{n}": _finite(per.get(n)) for n in ERROR_NAMES},
+        "max_xi": _finite(rep.get("max_xi")),
+        "min_barrier": _finite(rep.get("min_barrier")),
+        "slack_max": _finite(rep.get("slack_max")),
+        "slack_cycles": rep.get("slack_cycles"),
+        "qp_failures": rep.get("qp_infeasible"),
+        "contact_lost": bool(rep.get("contact_lost")),
+        "k_outside_range": bool(rep.get("k_outside_range")),
+        "safe": bool(rep.get("safe")),
+        "violations": json.dumps(sorted(b.value for b in violated_bounds(rep))),
+        "unsafe_reasons": json.dumps(list(rep.get("unsafe_reasons") or [])),
+        "sim_s": float(sim_s),
+    }
+    return row
+
+
+def _empty_metrics() -> dict:
+    return dict.fromkeys(METRIC_COLUMNS)
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if not isinstance(exc, (ScenarioError, OverrideError)) else text
+
+
+def execute(task: RunTask) -> dict:
+    """Run one task; the row (plain values): run_id, sample_id, cell, label, seed, status, reason, the
+    METRIC_COLUMNS and wall_s (this run's wall time)."""
+    from .headless import run_headless  # noqa: PLC0415 - keeps `campaign report` free of the control stack
+    from .headless_cli import headless_report  # noqa: PLC0415
+
+    t0 = time.perf_counter()
+    row = {
+        "run_id": task.run_id,
+        "sample_id": task.sample_id,
+        "cell": task.cell,
+        "label": task.label,
+        "seed": task.seed,
+        "status": RunStatus.OK.value,
+        "reason": None,
+        **_empty_metrics(),
+    }
+    try:
+        raw = apply_overrides(task.base_source, task.overrides)
+        scenario = scenario_from_dict(raw, task.base_path)
+        from uvms_scenario.assembly import assemble  # noqa: PLC0415
+
+        assembly = assemble(scenario)
+    except (ScenarioError, OverrideError) as exc:
+        row.update(status=RunStatus.REJECTED.value, reason=_one_line(exc), wall_s=time.perf_counter() - t0)
+        return row
+    except Exception as exc:  # noqa: BLE001 - e.g. a model-parameter override the parameter file lacks
+        row.update(status=RunStatus.ERROR.value, reason=_one_line(exc), safe=False)
+        row["wall_s"] = time.perf_counter() - t0
+        return row
+    try:
+        ts = run_headless(scenario, assembly=assembly)
+    except Exception as exc:  # noqa: BLE001 - a failed run is a row with its error, never a crashed campaign
+        row.update(status=RunStatus.ERROR.value, reason=_one_line(exc), safe=False)
+        row["wall_s"] = time.perf_counter() - t0
+        return row
+    sim_s = float(ts.t_phys[-1]) if len(ts.t_phys) else 0.0
+    n = int(round(scenario.duration / scenario.rates.physics_dt))
+    if len(ts.t_phys) < n + 1:
+        row.update(
+            status=RunStatus.DIVERGED.value,
+            reason=f"state not finite after {sim_s:.3f} s of {scenario.duration:g} s",
+        )
+    try:
+        _, _, rep = headless_report(ts, scenario)
+        row.update(metrics_row(rep, sim_s))
+    except Exception as exc:  # noqa: BLE001 - a report that cannot be computed is the row's error
+        if row["status"] == RunStatus.OK.value:
+            row.update(status=RunStatus.ERROR.value, reason=f"report: {_one_line(exc)}")
+    if row["status"] != RunStatus.OK.value:
+        row["safe"] = False
+    row["wall_s"] = time.perf_counter() - t0
+    return row
