@@ -11,18 +11,22 @@ BUILD_STAMP := $(WS)/install/.uvms-built
 WS_SOURCES := $(shell find $(WS)/src -type f -not -name '*.pyc' -not -path '*/__pycache__/*' 2>/dev/null)
 ENV := tools/with_env
 SCENARIO ?= paper
+CAMPAIGN ?= campaigns/envelope.yaml
+CAMPAIGN_OUT ?= bags/campaigns/$(basename $(notdir $(CAMPAIGN)))
+CAMPAIGN_ARGS ?=
 PYTEST_ARGS ?=
 
-.PHONY: all venv build demo test bench clean help
+.PHONY: all venv build demo test bench campaign clean help
 all: build
 
 help:
 	@echo "make demo   - run the paper scenario as a node graph, record it to bags/, analyse the bag"
 	@echo "make test   - run all tests (unit, headless closed loop, node-graph integration)"
 	@echo "make bench  - run the model and controller benchmarks, write bench/results.json"
+	@echo "make campaign - run (or resume) CAMPAIGN=$(CAMPAIGN) into $(CAMPAIGN_OUT) on all cores, then report"
 	@echo "make build  - set up .venv (pinned requirements.txt) and colcon-build ros2_ws"
 	@echo "make clean  - remove .venv and the colcon build/install/log trees"
-	@echo "variables: PYTHON=$(PYTHON) SCENARIO=$(SCENARIO) PYTEST_ARGS='$(PYTEST_ARGS)'"
+	@echo "variables: PYTHON=$(PYTHON) SCENARIO=$(SCENARIO) PYTEST_ARGS='$(PYTEST_ARGS)' CAMPAIGN_ARGS='$(CAMPAIGN_ARGS)'"
 
 venv: $(VENV_STAMP)
 $(VENV_STAMP): requirements.txt tools/fix_ros_wheel_cmake.py
@@ -46,6 +50,9 @@ demo: $(BUILD_STAMP)
 
 test: $(BUILD_STAMP)
 	@$(ENV) python -m pytest $(PYTEST_ARGS)
+
+campaign: $(BUILD_STAMP)
+	@tools/ros2run uvms_bringup campaign run $(CAMPAIGN) --out $(CAMPAIGN_OUT) $(CAMPAIGN_ARGS)
 
 bench: $(BUILD_STAMP)
 	@$(ENV) python bench/run_all.py

@@ -73,6 +73,7 @@ def test_issue_example_spec_parses_with_its_off_label_and_grid(tmp_path):
         ("vary:\n  duration: {uniform: [1, 2]}\n", 5, "also fixed in set"),
         ("pair:\n  cbf: {kinematic_cbf: 0}\n", 5, "switch kinematic_cbf must be true or false"),
         ("repeat: 3\n", 4, "repeat: unknown top-level key"),
+        ("vary:\n  seed: {choice: [1, 2]}\n", 5, "vary.seed: every sample draws its own"),
     ],
 )
 def test_malformed_specs_give_one_line_errors_with_their_line(tmp_path, body, line, words):

@@ -6,8 +6,9 @@ numpy.random.default_rng([spec.seed, sample_id]): first the sample's scenario se
 file order. A sample's numbers therefore depend only on (seed, sample_id, the vary entries), not on how many
 samples the campaign has or which worker draws them.
 
-The sample seed becomes the scenario's `seed` (F/T noise) and `current.gusts.seed` unless `set` or `vary`
-give them. Every pair label of a sample runs with the same sample seed and values.
+The sample seed becomes the scenario's `seed` (F/T noise) and `current.gusts.seed` unless `set` gives
+them (or `vary` gives the gust seed; `seed` itself cannot be varied). Every pair label of a sample runs
+with the same sample seed and values.
 """
 
 from __future__ import annotations

@@ -321,6 +321,10 @@ def _spec_from_dict(raw, path: str, runs, set_overrides) -> CampaignSpec:
         raise CampaignError("vary: expected a mapping 'dotted key: distribution'")
     vary = tuple(parse_distribution(k, v) for k, v in vary_raw.items())
     for d in vary:
+        if d.key == "seed":
+            raise CampaignError(
+                "vary.seed: every sample draws its own scenario seed from the campaign's seed"
+            )
         if d.key in fixed:
             raise CampaignError(f"vary.{d.key}: also fixed in set; give it in one place")
     pairs_raw = raw.get("pair") or {"run": {}}

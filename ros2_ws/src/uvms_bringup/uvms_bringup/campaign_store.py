@@ -66,10 +66,14 @@ class CampaignStore:
             raise StoreError(f"{out_dir}: no {DB_NAME} (not a campaign directory)")
         os.makedirs(os.fspath(out_dir), exist_ok=True)
         self.db = sqlite3.connect(self.path, timeout=30.0)
-        self.db.execute("PRAGMA journal_mode=WAL")
-        self.db.execute("PRAGMA synchronous=NORMAL")
-        self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
-        self.db.commit()
+        try:
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute("PRAGMA synchronous=NORMAL")
+            self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+            self.db.commit()
+        except sqlite3.DatabaseError as exc:
+            self.db.close()
+            raise StoreError(f"{self.path}: not a campaign store ({exc})") from None
 
     def close(self) -> None:
         self.db.close()
@@ -150,8 +154,8 @@ class CampaignStore:
 
     # ------------------------------------------------------------------ reading
     def rows(self) -> list[dict]:
-        """Every run row as a dict (columns by name), ordered by run_id."""
-        cur = self.db.execute("SELECT * FROM runs ORDER BY run_id")
+        """Every run row as a dict (columns by name), ordered by sample and label."""
+        cur = self.db.execute("SELECT * FROM runs ORDER BY sample_id, label")
         names = [d[0] for d in cur.description]
         return [dict(zip(names, r, strict=True)) for r in cur.fetchall()]
 
