@@ -146,7 +146,11 @@ def test_derived_delta_bar_covers_the_own_current_and_scales_with_model_error(tm
 def test_current_max_auto_derives_the_bound_from_the_scenarios_own_current_peak(tmp_path):
     r = _raw()
     del r["dynamic"]["delta_bar"]
-    r["current"] = {"amplitude": [0.3, 0.0, 0.1], "bias": [0.05, 0.0, 0.0], "gusts": {"std": [0.0, 0.02, 0.0]}}
+    r["current"] = {
+        "amplitude": [0.3, 0.0, 0.1],
+        "bias": [0.05, 0.0, 0.0],
+        "gusts": {"std": [0.0, 0.02, 0.0]},
+    }
     r["dynamic"]["disturbance"] = {"current_max": "auto", "model_error": 0.0}
     asm = assemble(load_scenario(_write(tmp_path, r)))
     peak = [0.35, 0.06, 0.1]  # |bias| + |amplitude| + 3 gust std per axis
