@@ -54,6 +54,13 @@ class ContactModel:
         self.k_schedule = _check_schedule(k_schedule)
         self._sched_t = [t for t, _ in self.k_schedule] if self.k_schedule else None
         self._sched_k = [k for _, k in self.k_schedule] if self.k_schedule else None
+        self._n3 = tuple(self.n_s_I.tolist())  # plain floats for the per-step scalar maths
+        self._p3 = tuple(self.p_s_I.tolist())
+
+    @property
+    def uses_velocity(self) -> bool:
+        """True if wrench_I depends on the tool velocity v_e_I (friction > 0); else v_e_I may be None."""
+        return self.friction > 0.0
 
     def stiffness(self, t=None) -> float:
         """k at time t (s): the base k before the first scheduled time (and for t=None), k_i from t_i on."""
@@ -64,12 +71,10 @@ class ContactModel:
 
     def deformation(self, p_e_I) -> float:
         """chi = n_s . (p_e_I - p_s_I), m (paper eq. (2))."""
-        n = self.n_s_I
-        return float(
-            n[0] * (p_e_I[0] - self.p_s_I[0])
-            + n[1] * (p_e_I[1] - self.p_s_I[1])
-            + n[2] * (p_e_I[2] - self.p_s_I[2])
-        )
+        n0, n1, n2 = self._n3
+        s0, s1, s2 = self._p3
+        p0, p1, p2 = p_e_I.tolist() if isinstance(p_e_I, np.ndarray) else p_e_I
+        return float(n0 * (p0 - s0) + n1 * (p1 - s1) + n2 * (p2 - s2))
 
     def force(self, chi: float, t=None) -> float:
         """f = Phi(chi) N for chi >= 0, else 0 (paper eq. (4)), with the stiffness at time t."""
@@ -100,13 +105,13 @@ class ContactModel:
     def wrench_I(self, p_e_I, v_e_I=None, t=None) -> np.ndarray:
         """lambda_I (6,) at the tool tip: [force N; torque N m] exerted on the environment, in {I}; the
         stiffness is that at time t (s; None: the base k)."""
-        lam = np.zeros(6)
         f = self.force(self.deformation(p_e_I), t)
         if f == 0.0:
-            return lam
-        n = self.n_s_I
-        lam[:3] = f * n
+            return np.zeros(6)
+        n0, n1, n2 = self._n3
+        lam = np.array([f * n0, f * n1, f * n2, 0.0, 0.0, 0.0])
         if self.friction > 0.0 and v_e_I is not None:
+            n = self.n_s_I
             v = np.asarray(v_e_I, dtype=float)[:3]
             v_t = v - (n @ v) * n
             lam[:3] += self.friction * f * v_t / np.sqrt(v_t @ v_t + self.friction_eps**2)
@@ -120,10 +125,14 @@ class ContactModel:
         """
         F = np.asarray(lambda_I[:3], dtype=float)
         M = np.asarray(lambda_I[3:], dtype=float)
-        r = np.asarray(p_e_I, dtype=float) - np.asarray(p_S_I, dtype=float)
+        r0, r1, r2 = (np.asarray(p_e_I, dtype=float) - np.asarray(p_S_I, dtype=float)).tolist()
+        F0, F1, F2 = F.tolist()
+        M0, M1, M2 = M.tolist()
+        # M + r x F written out (np.cross costs ~10 us per call in its generic axis handling)
+        Mt = np.array([M0 + (r1 * F2 - r2 * F1), M1 + (r2 * F0 - r0 * F2), M2 + (r0 * F1 - r1 * F0)])
         out = np.empty(6)
         out[:3] = R_IS.T @ F
-        out[3:] = R_IS.T @ (M + np.cross(r, F))
+        out[3:] = R_IS.T @ Mt
         return out
 
 

@@ -167,6 +167,11 @@ class SeaCurrent:
         self.gust_seed = int(gust_seed)
         self._wave = bool(np.any(self.amplitude != 0.0))
         self._gusts = bool(np.any(self.gust_std > 0.0))
+        # per-axis float coefficients of the wave (hot path: 3-vector numpy calls cost more than the maths)
+        self._wave_v = tuple(zip(*(a.tolist() for a in (self.bias, self.amplitude, self.omega, self.phase))))
+        self._wave_a = tuple(
+            zip((self.amplitude * self.omega).tolist(), self.omega.tolist(), self.phase.tolist())
+        )
         self._a = math.exp(-self.gust_dt / self.gust_tau)
         self._inv_dt = 1.0 / self.gust_dt
         self._rng = np.random.default_rng(self.gust_seed) if self._gusts else None
@@ -263,16 +268,20 @@ class SeaCurrent:
 
     # ---------------------------------------------------------------- current
     def __call__(self, t: float) -> np.ndarray:
-        v = self.bias.copy()
-        if self._wave:
-            v += self.amplitude * np.sin(self.omega * t + self.phase)
+        if self._wave:  # bias + amplitude sin(omega t + phase), per axis
+            v = np.array([b + a * math.sin(w * t + p) for b, a, w, p in self._wave_v])
+        else:
+            v = self.bias.copy()
         if self._gusts:
             v += self.gust(t)
         return v
 
     def acceleration(self, t: float) -> np.ndarray:
         """d/dt v_I(t) (3,) m/s^2: amplitude omega cos(omega t + phase) + gust_rate(t) (exact)."""
-        a = self.amplitude * self.omega * np.cos(self.omega * t + self.phase) if self._wave else np.zeros(3)
+        if self._wave:
+            a = np.array([aw * math.cos(w * t + p) for aw, w, p in self._wave_a])
+        else:
+            a = np.zeros(3)
         if self._gusts:
             a += self.gust_rate(t)
         return a

@@ -21,6 +21,7 @@ is moved to the left-hand side as -tau_c (inside c of terms(), subtracted in hyd
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -274,6 +275,9 @@ class UVMSModel:
         self.pdata = self.pmodel.createData()
         self.adata = self.pmodel.createData()  # separate data for aba (does not clobber pdata.J)
         self._il = np.tril_indices(NV, -1)
+        # flat positions of the strict lower triangle and of its mirror (M symmetrised by one take/put)
+        self._il_flat = np.ravel_multi_index(self._il, (NV, NV))
+        self._iu_flat = np.ravel_multi_index(self._il[::-1], (NV, NV))
         self._MA_list = self.M_A_diag.tolist()
         self.D_lin = v.linear_damping.copy() if damping else np.zeros(6)
         self.D_quad = v.quadratic_damping.copy() if damping else np.zeros(6)
@@ -283,6 +287,7 @@ class UVMSModel:
         ]
         self.link_drag_k = np.concatenate(k) if damping else np.zeros(12)
         self._Jd = np.zeros((12, NV))
+        self._cob_rows = tuple((slice(3 * k, 3 * k + 3), fid) for k, fid in enumerate(self.fid_cob))
         self._zeros6 = np.zeros(6)
         self._zeros10 = np.zeros(NV)
         self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -322,6 +327,14 @@ class UVMSModel:
         oMf = pin.updateFramePlacement(self.pmodel, self.pdata, self.fid_sensor)
         return oMf.translation.copy(), oMf.rotation.copy()
 
+    def tool_and_sensor_pose(self, q):
+        """(p_e_I, R_IE, p_S_I, R_IS): forward_kinematics(q) and sensor_pose(q) from one kinematics pass."""
+        md, dd = self.pmodel, self.pdata
+        pin.forwardKinematics(md, dd, q)
+        oMe = pin.updateFramePlacement(md, dd, self.fid_tool)
+        oMs = pin.updateFramePlacement(md, dd, self.fid_sensor)
+        return oMe.translation.copy(), oMe.rotation.copy(), oMs.translation.copy(), oMs.rotation.copy()
+
     def jacobian(self, q):
         """Geometric Jacobian J (6,10): [v_e_I; omega_e_I] = J zeta (paper eq. (1))."""
         return pin.computeFrameJacobian(self.pmodel, self.pdata, q, self.fid_tool, self._LWA)
@@ -330,7 +343,8 @@ class UVMSModel:
         """q_next = q (+) dt*zeta on SE(3) x R^4 (exponential map of the body twist); quaternion
         renormalised."""
         qn = pin.integrate(self.pmodel, q, zeta * dt)
-        qn[3:7] *= 1.0 / np.sqrt(qn[3:7] @ qn[3:7])
+        quat = qn[3:7]
+        quat *= 1.0 / math.sqrt(quat @ quat)
         return qn
 
     def difference(self, q0, q1):
@@ -422,8 +436,13 @@ class UVMSModel:
 
     def mass_matrix(self, q):
         """M(q) (10,10), paper eq. (7), SPD."""
-        M = pin.crba(self.pmodel, self.pdata, q).copy()  # upper triangle, armature (= M_A) included
-        M[self._il] = M.T[self._il]
+        return self._symmetric(pin.crba(self.pmodel, self.pdata, q))  # upper triangle, armature included
+
+    def _symmetric(self, M_upper):
+        """A copy of M_upper (10,10) with its strict lower triangle filled from the upper one."""
+        M = M_upper.copy()
+        Mf = M.reshape(-1)
+        Mf[self._il_flat] = Mf[self._iu_flat]
         return M
 
     def coriolis_matrix(self, q, zeta):
@@ -451,8 +470,8 @@ class UVMSModel:
             return np.zeros(NV)
         Jd = self._Jd
         md, dd, LOC = self.pmodel, self.pdata, self._LOCAL
-        for k in range(4):
-            Jd[3 * k : 3 * k + 3] = pin.getFrameJacobian(md, dd, self.fid_cob[k], LOC)[:3]
+        for rows, fid in self._cob_rows:
+            Jd[rows] = pin.getFrameJacobian(md, dd, fid, LOC)[:3]
         v_cob = Jd @ zeta_rel  # link-COB velocities relative to water, link axes
         d = Jd.T @ (self.link_drag_k * np.abs(v_cob) * v_cob)  # F = -0.5 rho Cd A |v| v  [Kol22]
         d[:6] += (self.D_lin + self.D_quad * np.abs(nu_r)) * nu_r  # Fossen linear + quadratic, on nu_r
@@ -469,8 +488,7 @@ class UVMSModel:
         """
         model, data = self.pmodel, self.pdata
         pin.computeAllTerms(model, data, q, zeta)  # M (upper), nle (= C_RB zeta, gravity 0), J, oMi
-        M = data.M.copy()  # upper triangle, armature (= M_A) included
-        M[self._il] = M.T[self._il]
+        M = self._symmetric(data.M)  # armature (= M_A) included
         zeta_rel = zeta - self._current_twist(q, v_current_I)
         nu_r = zeta_rel[:6]
         c = data.nle.copy()
@@ -517,9 +535,12 @@ class UVMSModel:
             zeta_rel = zeta
             if v3 is not None:
                 vb = _mat3_vec(rows, v3)  # = _current_twist(q, v_c)[:3] bitwise
-                zc = np.zeros(NV)
-                zc[0], zc[1], zc[2] = vb
-                zeta_rel = zeta - zc
+                zeta_rel = np.array(
+                    zeta, dtype=float
+                )  # = zeta - _current_twist(q, v_c) (its other entries are 0)
+                zeta_rel[0] -= vb[0]
+                zeta_rel[1] -= vb[1]
+                zeta_rel[2] -= vb[2]
             tau_c = self._current_inertia(rows, q, zeta, vb, a3)
         else:
             zeta_rel = zeta - self._current_twist(q, v_current_I) if v_current_I is not None else zeta

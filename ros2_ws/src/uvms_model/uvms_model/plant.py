@@ -57,7 +57,7 @@ class Plant:
         m = self.model
         if kin is None:
             p, R, J = m.kinematics(q)
-            lam = self.contact.wrench_I(p, J @ zeta, t) if self.contact is not None else None
+            lam = self._contact_wrench(p, J, zeta, t)
         else:
             p, R, J, lam = kin
         cur = self.current
@@ -71,9 +71,16 @@ class Plant:
         p, R, J = self.model.kinematics(self.q)
         self.p_e_I, self.R_IE = p, R
         if self.contact is not None:
-            self.lambda_I = self.contact.wrench_I(p, J @ self.zeta, self.t)
+            self.lambda_I = self._contact_wrench(p, J, self.zeta, self.t)
             self.f = float(self.contact.n_s_I @ self.lambda_I[:3])
         self._kin = (p, R, J, self.lambda_I if self.contact is not None else None)
+
+    def _contact_wrench(self, p, J, zeta, t):
+        """Contact wrench lambda_I at tool position p (Jacobian J, velocity zeta) and time t, or None."""
+        c = self.contact
+        if c is None:
+            return None
+        return c.wrench_I(p, J @ zeta if c.uses_velocity else None, t)  # v_e_I only matters with friction
 
     def hold(self):
         """Advance time by one dt without integrating: the plant is held (e.g. by a launch cradle

@@ -19,6 +19,7 @@ class FTSensor:
     force_scale: float = 1.0
     lever: float = 0.12
     bias: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    _sigma: np.ndarray = field(init=False, repr=False, compare=False)  # sigma, computed once
 
     def __post_init__(self):
         if self.noise_ratio < 0.0 or self.force_scale <= 0.0 or self.lever <= 0.0:
@@ -27,23 +28,25 @@ class FTSensor:
         if b.shape != (6,):
             raise ValueError(f"FTSensor.bias must have shape (6,), got {b.shape}")
         object.__setattr__(self, "bias", b)
+        s_f = self.noise_ratio * self.force_scale
+        sigma = np.array([s_f, s_f, s_f, s_f * self.lever, s_f * self.lever, s_f * self.lever])
+        sigma.setflags(write=False)
+        object.__setattr__(self, "_sigma", sigma)
 
     @property
     def sigma(self) -> np.ndarray:
-        s_f = self.noise_ratio * self.force_scale
-        return np.array([s_f, s_f, s_f, s_f * self.lever, s_f * self.lever, s_f * self.lever])
+        return self._sigma.copy()
 
     def measure(self, wrench_S, rng: np.random.Generator) -> np.ndarray:
         """Noisy wrench in {S}: wrench_S + bias + N(0, sigma^2). Pure given rng state."""
-        return np.asarray(wrench_S, dtype=float) + self.bias + self.sigma * rng.standard_normal(6)
+        return np.asarray(wrench_S, dtype=float) + self.bias + self._sigma * rng.standard_normal(6)
 
 
 def true_wrench_in_sensor(model, contact, q, lambda_I) -> np.ndarray:
     """The TRUE contact wrench lambda_I (about the tool tip, in {I}) as the F/T sensor sees it:
     [N; N m] about the sensor origin, in {S} (contact.ContactModel.wrench_in_sensor at the model's
     tool and sensor poses for configuration q). The one place the noise-free sensor reading is made."""
-    p_e_I, _ = model.forward_kinematics(q)
-    p_S_I, R_IS = model.sensor_pose(q)
+    p_e_I, _, p_S_I, R_IS = model.tool_and_sensor_pose(q)
     return contact.wrench_in_sensor(lambda_I, p_e_I, R_IS, p_S_I)
 
 
