@@ -56,7 +56,8 @@ class Reference:
         return cls(tr.type, tr.amplitude, float(tr.period), float(tr.ramp), scenario.force.f_d, tr.R_d_IE, p)
 
     def at(self, t) -> ReferenceSample:
-        A = self.amplitude
+        # 2-vectors in plain floats (hot path: 3 calls per control period; numpy calls cost more)
+        A0, A1 = self.amplitude.tolist()
         w = 2.0 * math.pi / self.period
         T = self.ramp
         if T > 0 and t < T:
@@ -65,15 +66,16 @@ class Reference:
         else:
             s, sd = 1.0, 0.0
         if self.shape is TrajectoryShape.FIGURE8:
-            sh = np.array([A[0] * math.sin(w * t), A[1] * math.sin(2 * w * t)])
-            shd = np.array([A[0] * w * math.cos(w * t), A[1] * 2 * w * math.cos(2 * w * t)])
+            sh = (A0 * math.sin(w * t), A1 * math.sin(2 * w * t))
+            shd = (A0 * w * math.cos(w * t), A1 * 2 * w * math.cos(2 * w * t))
         elif self.shape is TrajectoryShape.CIRCLE:
-            sh = np.array([A[0] * math.sin(w * t), A[1] * (1.0 - math.cos(w * t))])
-            shd = np.array([A[0] * w * math.cos(w * t), A[1] * w * math.sin(w * t)])
+            sh = (A0 * math.sin(w * t), A1 * (1.0 - math.cos(w * t)))
+            shd = (A0 * w * math.cos(w * t), A1 * w * math.sin(w * t))
         else:
-            sh, shd = np.zeros(2), np.zeros(2)
-        p = self.p_t0 + s * sh
-        pd = sd * sh + s * shd
+            sh, shd = (0.0, 0.0), (0.0, 0.0)
+        p0, p1 = self.p_t0.tolist()
+        p = np.array([p0 + s * sh[0], p1 + s * sh[1]])
+        pd = np.array([sd * sh[0] + s * shd[0], sd * sh[1] + s * shd[1]])
         f_d, f_d_dot = self.force.at(t)
         return ReferenceSample(f_d, f_d_dot, p, pd, self.R_d_IE, _ZERO3)
 

@@ -28,8 +28,13 @@ def orientation_error(R_IE, R_d_IE):
     Evaluated as 1/2 vee(Q^T - Q)-style contraction with Q = R_e R_d^T: (sum_k a_k x b_k)_i =
     eps_ijl Q_jl, identical to the column-wise cross products (test_errors_kinematic checks both).
     """
-    Q = R_IE @ R_d_IE.T
-    return 0.5 * np.array([Q[1, 2] - Q[2, 1], Q[2, 0] - Q[0, 2], Q[0, 1] - Q[1, 0]])
+    return np.array(_orientation_error3(R_IE, R_d_IE))
+
+
+def _orientation_error3(R_IE, R_d_IE):
+    """orientation_error as 3 floats (hot path: no small-array numpy calls)."""
+    _, q01, q02, q10, _, q12, q20, q21, _ = (R_IE @ R_d_IE.T).ravel().tolist()  # Q = R_e R_d^T
+    return 0.5 * (q12 - q21), 0.5 * (q20 - q02), 0.5 * (q01 - q10)
 
 
 def orientation_error_reference(R_IE, R_d_IE):
@@ -81,8 +86,13 @@ class Plane:
 
 def task_errors(f, p_e_I, R_IE, f_d, p_d_t, R_d_IE, plane: Plane):
     """e (6,)  # paper eq. (8).  p_d_t: desired in-plane coordinates (2,) along (t1_I, t2_I)."""
-    e = np.empty(N_TASK)
-    e[IDX_F] = f - f_d  # paper eq. (8a)
-    e[1:3] = plane.tangential(p_e_I) - np.asarray(p_d_t)  # paper eq. (8b) (general plane)
-    e[3:6] = orientation_error(R_IE, R_d_IE)  # paper eq. (8c)
-    return e
+    e_f = f - f_d  # paper eq. (8a)
+    (y, z), (y_d, z_d) = plane.tangential(p_e_I).tolist(), _floats2(p_d_t)
+    e_p = (y - y_d, z - z_d)  # paper eq. (8b) (general plane)
+    e_o = _orientation_error3(R_IE, R_d_IE)  # paper eq. (8c)
+    return np.array((e_f, *e_p, *e_o))
+
+
+def _floats2(v):
+    """A 2-vector as 2 Python floats."""
+    return v.tolist() if isinstance(v, np.ndarray) else (float(v[0]), float(v[1]))
