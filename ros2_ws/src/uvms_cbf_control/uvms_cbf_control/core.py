@@ -28,7 +28,6 @@ from uvms_scenario.scenario import ContactWrenchMode
 from uvms_scenario.schema import N_DOF
 
 from .dynamic_cbf import DynamicCBF, TorqueResult
-from .errors import cross3
 from .kinematic_cbf import KinematicCBF, KinematicOutput
 from .status import ControlStatus
 
@@ -61,8 +60,13 @@ def lambda_I_from_sensor(wrench_S, R_IS, p_S_I, p_e_I):
     f_I = R_IS f_S;  m_e_I = R_IS m_S + (p_S_I - p_e_I) x f_I   (moment transport S -> E).
     """
     f_I = R_IS @ wrench_S[:3]
-    m_I = R_IS @ wrench_S[3:] + cross3(p_S_I - p_e_I, f_I)
-    return np.concatenate([f_I, m_I])
+    m0, m1, m2 = (R_IS @ wrench_S[3:]).tolist()
+    r0, r1, r2 = (p_S_I - p_e_I).tolist()
+    f0, f1, f2 = f_I.tolist()
+    # m_e_I = R_IS m_S + r x f_I with the cross product written out (3-vector numpy calls cost more)
+    return np.array(
+        [f0, f1, f2, m0 + (r1 * f2 - r2 * f1), m1 + (r2 * f0 - r0 * f2), m2 + (r0 * f1 - r1 * f0)]
+    )
 
 
 class ControllerCore:
@@ -103,8 +107,7 @@ class ControllerCore:
 
     def measured_lambda_I(self, q, wrench_S):
         """Full measured wrench at the tool tip in {I}."""
-        p_e_I, _ = self.model.forward_kinematics(q)
-        p_S_I, R_IS = self.model.sensor_pose(q)
+        p_e_I, _, p_S_I, R_IS = self.model.tool_and_sensor_pose(q)
         return lambda_I_from_sensor(np.asarray(wrench_S, float), R_IS, p_S_I, p_e_I)
 
     def lambda_I_used(self, q, wrench_S):
@@ -114,13 +117,14 @@ class ControllerCore:
         lam = self.measured_lambda_I(q, wrench_S)
         if self.contact_wrench is ContactWrenchMode.NORMAL:
             n = self.plane.n_s_I
-            lam = np.concatenate([n * (n @ lam[:3]), np.zeros(3)])
+            f_n = n @ lam[:3]
+            lam = np.array([*(n * f_n).tolist(), 0.0, 0.0, 0.0])
         return lam
 
     def kinematic_step(self, t, q, zeta, wrench_S, state_age_s: float = 0.0) -> KinematicOutput:
         if not state_age_s <= self.stale_timeout_s:
             return self.kin.hold(t, ControlStatus.STALE_STATE)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(wrench_S))):
+        if not (np.isfinite(q).all() and np.isfinite(wrench_S).all()):
             return self.kin.hold(t, ControlStatus.NONFINITE_INPUT)
         lam_I = self.measured_lambda_I(q, wrench_S)
         f = float(self.plane.n_s_I @ lam_I[:3])
@@ -131,7 +135,7 @@ class ControllerCore:
     ) -> TorqueResult:
         if not state_age_s <= self.stale_timeout_s:
             return self.dyn.hold(ControlStatus.STALE_STATE, "held:stale_state")
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(wrench_S))):
+        if not (np.isfinite(q).all() and np.isfinite(wrench_S).all()):
             return self.dyn.hold(ControlStatus.NONFINITE_INPUT, "rejected:nonfinite_input")
         reference_stale = not reference_age_s <= self.reference_timeout_s
         if reference_stale:

@@ -73,7 +73,7 @@ from uvms_scenario.scenario import QPWeighting, Scenario
 from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
-from .errors import barrier_scales, error_rate_ff, error_rate_matrix, soft_min_barrier
+from .errors import L_matrix, barrier_scales, error_rate_ff, error_rate_matrix, soft_min_barrier
 from .status import ControlStatus
 from .torque_qp import TorqueQP
 
@@ -227,13 +227,13 @@ class DynamicCBF:
         h = cvec + dvec + g
         JtL = J.T @ lambda_I
         zr, zr_dot = zeta_r, zeta_r_dot
-        tau_des = M @ (zr_dot - self.K_v * (zeta - zr) - self.K_i * self.sigma) + h + JtL
+        dz = zeta - zr
+        tau_des = M @ (zr_dot - self.K_v * dz - self.K_i * self.sigma) + h + JtL
         # velocity CBF  # paper eqs. (24), (32b) (+ zeta_r_dot, derivation note D7)
-        xi = (zeta - zr) / self.rho
+        xi = dz / self.rho
         b_v = 0.5 * (1.0 - xi @ xi)
         xr = xi / self.rho
         w = np.linalg.solve(M, xr)
-        a_v = -w
         l_v = -self.a_v * b_v - w @ (h + JtL) + self.delta_bar @ np.abs(w) - xr @ zr_dot
         # energy CBF  # paper eqs. (30), (32a) (+ contact, dissipation, derivation note D9)
         f = float(self.plane.n_s_I @ lambda_I[:3])
@@ -244,12 +244,15 @@ class DynamicCBF:
         vn = float(self.plane.n_s_I @ x_dot_I[:3])
         # worst-case Phi' in [dPhi_lo, dPhi_hi] for the force term (derivation note D11)
         dphi_w = self.dphi_lo if grad_e[0] * vn > 0.0 else self.dphi_hi
-        E = error_rate_matrix(terms.R_IE, R_d_IE, self.plane, dphi_w)
-        e_dot = E @ x_dot_I + error_rate_ff(terms.R_IE, R_d_IE, f_d_dot, p_d_dot_t, omega_d_I)
+        L = L_matrix(terms.R_IE, R_d_IE)  # derivation note D4
+        E = error_rate_matrix(terms.R_IE, R_d_IE, self.plane, dphi_w, L)
+        e_dot = E @ x_dot_I + error_rate_ff(terms.R_IE, R_d_IE, f_d_dot, p_d_dot_t, omega_d_I, L)
         b_k_dot = float(grad_e @ e_dot)
         KE = 0.5 * zeta @ M @ zeta
         b_d = -KE + self.gamma_d * b_k
-        a_d = -zeta
+        a = np.empty((N_ROWS, N_DOF))  # rows [a_v; a_d] = [-w; -zeta]
+        np.negative(w, out=a[0])
+        np.negative(zeta, out=a[1])
         l_d = (
             -self.a_d * b_d
             - zeta @ dvec
@@ -260,7 +263,7 @@ class DynamicCBF:
         )
         return dict(
             tau_des=tau_des,
-            a=np.vstack([a_v, a_d]),
+            a=a,
             l=np.array([l_v, l_d]),
             xi=xi,
             b_v=b_v,
@@ -273,7 +276,7 @@ class DynamicCBF:
         )
 
     def terms(self, t, q, zeta):
-        vc = self.current(t) if self.current is not None else np.zeros(3)
+        vc = self.current(t) if self.current is not None else None  # None: zero current (zeta_rel = zeta)
         return self.model.terms(q, zeta, vc)
 
     def fallback_tau(self, h, JtL):
@@ -300,15 +303,11 @@ class DynamicCBF:
         zeta_r = np.asarray(zeta_r, float)
         zeta_r_dot = np.asarray(zeta_r_dot, float)
         finite = (
-            np.isfinite(t)
-            and np.all(np.isfinite(q))
-            and np.all(np.isfinite(zeta))
-            and np.all(np.isfinite(lambda_I))
-            and np.all(np.isfinite(zeta_r))
-            and np.all(np.isfinite(zeta_r_dot))
-            and q.shape == (N_DOF + 1,)
+            q.shape == (N_DOF + 1,)
             and zeta.shape == (N_DOF,)
             and lambda_I.shape == (6,)
+            and math.isfinite(t)
+            and np.isfinite(np.concatenate((q, zeta, lambda_I, zeta_r.ravel(), zeta_r_dot.ravel()))).all()
         )
         if not finite:
             res = self.hold(ControlStatus.NONFINITE_INPUT, "rejected:nonfinite_input")
@@ -316,9 +315,8 @@ class DynamicCBF:
             return res
         # integral of the velocity error (rectangle rule over the controller period)
         if self.t_last is not None and t > self.t_last:
-            self.sigma = np.clip(
-                self.sigma + (t - self.t_last) * (zeta - zeta_r), -self.sigma_max, self.sigma_max
-            )
+            sigma = self.sigma + (t - self.t_last) * (zeta - zeta_r)
+            self.sigma = np.minimum(np.maximum(sigma, -self.sigma_max), self.sigma_max)  # = np.clip, cheaper
         self.t_last = t
         try:
             terms = self.terms(t, q, zeta)
@@ -347,35 +345,35 @@ class DynamicCBF:
         tau = z[: self.qp.G.shape[0]].copy() if self.qp.g_is_identity else self.qp.G @ z
         margin_n = an @ tau - ln_true  # normalised rows (-inf if off -> +inf margin)
         residual = 0.0
-        for j in range(N_ROWS):
+        for j, (m_j, s_j) in enumerate(zip(margin_n.tolist(), s.tolist())):
             if on[j]:
-                residual = max(residual, -(float(margin_n[j]) + float(s[j])))
+                residual = max(residual, -(m_j + s_j))
         cz = None
         if self.qp.has_box:
             cz = self.qp.C_box @ z
-            residual = max(residual, float(np.max(np.concatenate([self.z_lo - cz, cz - self.z_hi]))))
+            residual = max(residual, float(np.maximum(self.z_lo - cz, cz - self.z_hi).max()))
         return float(residual), z, s, tau, margin_n, cz
 
     def solve_rows(self, R):
         tau_des, a, l = R["tau_des"], R["a"], R["l"]
         on = self.rows_on
         # per-row scalar arithmetic (2 rows): numpy calls on 2-element arrays cost more than the maths
-        na = np.ones(N_ROWS)
+        na = [1.0] * N_ROWS
         an = np.zeros_like(a)
-        ln_true = np.full(N_ROWS, -np.inf)
-        ln = np.full(N_ROWS, -np.inf)
+        ln_true = [-math.inf] * N_ROWS
+        ln = [-math.inf] * N_ROWS
         # A row whose bound lies far below anything tau can reach is dropped from THIS solve (l = -inf):
         # huge finite bounds wreck OSQP's relative tolerance. It is still checked on the solution below
         # (if tau violated it the residual check fails -> fallback), so nothing is lost.
         far = -(1e3 + 10.0 * math.sqrt(float(tau_des @ tau_des)))
-        for j in range(N_ROWS):
+        for j, l_j in enumerate(l.tolist()):
             nr = math.sqrt(float(a[j] @ a[j]))
             if nr >= 1e-9:  # else e.g. energy row at zeta = 0 (derivation note D12): 0 >= l
                 na[j] = nr
                 an[j] = a[j] / nr
             if on[j]:
-                ln_true[j] = l[j] / na[j]
-                ln[j] = -np.inf if ln_true[j] < far else ln_true[j]
+                ln_true[j] = l_j / na[j]
+                ln[j] = -math.inf if ln_true[j] < far else ln_true[j]
         common = dict(
             b_v=float(R["b_v"]),
             b_d=float(R["b_d"]),
@@ -395,6 +393,7 @@ class DynamicCBF:
                 "fallback:nonfinite_rows",
                 **common,
             )
+        ln_true = np.array(ln_true)
         try:
             sol = self.qp.solve(tau_des, an, ln)
             resolved = False
@@ -418,10 +417,12 @@ class DynamicCBF:
                 **common,
             )
         residual, z, s, tau, margin_n, cz = chk
-        slack_phys = np.where(self.rows_on_arr, s * na, 0.0)
-        active = [ROW_NAMES[j] for j in range(N_ROWS) if on[j] and margin_n[j] + s[j] < 1e-7]
+        s_list, m_list = s.tolist(), margin_n.tolist()
+        slack_list = [s_j * na_j if on_j else 0.0 for s_j, na_j, on_j in zip(s_list, na, on)]
+        slack_phys = np.array(slack_list)
+        active = [ROW_NAMES[j] for j in range(N_ROWS) if on[j] and m_list[j] + s_list[j] < 1e-7]
         if self.qp.has_box:
-            nb = int(np.sum((cz - self.z_lo < 1e-7) | (self.z_hi - cz < 1e-7)))
+            nb = int(np.count_nonzero((cz - self.z_lo < 1e-7) | (self.z_hi - cz < 1e-7)))
             if nb:
                 active.append(f"actuator_box:{nb}")
         row_margin = np.where(self.rows_on_arr, a @ tau - l, np.inf)
@@ -441,7 +442,7 @@ class DynamicCBF:
             return res
         self.tau_prev = tau.copy()
         thrust = cz[: self.n_thrusters] if self.act else None
-        relaxed = bool(np.any(slack_phys > 1e-7))
+        relaxed = any(s_j > 1e-7 for s_j in slack_list)
         return TorqueResult(
             tau=tau,
             status=ControlStatus.QP_RELAXED if relaxed else ControlStatus.OK,

@@ -34,10 +34,8 @@ def L_matrix(R_IE, R_d_IE):
     """
     Q = R_IE @ R_d_IE.T
     L = -0.5 * Q
-    tr = 0.5 * (Q[0, 0] + Q[1, 1] + Q[2, 2])
-    L[0, 0] += tr
-    L[1, 1] += tr
-    L[2, 2] += tr
+    q00, _, _, _, q11, _, _, _, q22 = Q.ravel().tolist()
+    L.flat[::4] += 0.5 * (q00 + q11 + q22)  # the diagonal, + tr(Q)/2
     return L
 
 
@@ -49,24 +47,27 @@ def L_matrix_reference(R_IE, R_d_IE):
     return -0.5 * L
 
 
-def error_rate_matrix(R_IE, R_d_IE, plane: Plane, dphi):
+def error_rate_matrix(R_IE, R_d_IE, plane: Plane, dphi, L=None):
     """E (6x6) with e_dot = E @ [v_e_I; omega_e_I] + e_dot_ff, and e_dot_ff (6,) built by error_rate_ff.
 
     Rows: Phi'(chi) n_s^T  (paper eq. (9a)); T^T (paper eq. (9b)); -L (derivation note D4).
+    L: L_matrix(R_IE, R_d_IE) if the caller already has it (else computed here).
     """
     E = np.zeros((6, 6))
     E[IDX_F, :3] = dphi * plane.n_s_I
     E[1:3, :3] = plane.T_I.T
-    E[3:6, 3:6] = -L_matrix(R_IE, R_d_IE)
+    E[3:6, 3:6] = -(L_matrix(R_IE, R_d_IE) if L is None else L)
     return E
 
 
-def error_rate_ff(R_IE, R_d_IE, f_d_dot, p_d_dot_t, omega_d_I):
-    """Feed-forward part of e_dot: [-f_d_dot, -p_d_dot, L^T omega_d]  # paper eq. (9) + derivation note D4"""
+def error_rate_ff(R_IE, R_d_IE, f_d_dot, p_d_dot_t, omega_d_I, L=None):
+    """Feed-forward part of e_dot: [-f_d_dot, -p_d_dot, L^T omega_d]  # paper eq. (9) + derivation note D4
+
+    L: L_matrix(R_IE, R_d_IE) if the caller already has it (else computed here)."""
     ff = np.empty(6)
     ff[IDX_F] = -f_d_dot
     ff[1:3] = -np.asarray(p_d_dot_t)
-    ff[3:6] = L_matrix(R_IE, R_d_IE).T @ np.asarray(omega_d_I)
+    ff[3:6] = (L_matrix(R_IE, R_d_IE) if L is None else L).T @ np.asarray(omega_d_I)
     return ff
 
 
@@ -101,11 +102,19 @@ def soft_min_barrier(e, M_lo, M_hi, eta, scales=None):
     """
     if scales is None:
         scales = barrier_scales(M_lo, M_hi)
-    bs = barriers(e, M_lo, M_hi) / scales
-    m = np.min(bs)
-    w = np.exp(-eta * (bs - m))
-    sw = np.sum(w)
+    # the elementwise maths in plain floats (6 entries: per-call numpy overhead exceeds the arithmetic)
+    terms = tuple(zip(_floats(e), _floats(M_lo), _floats(M_hi), _floats(scales)))
+    bs = [(x + lo) * (hi - x) / s for x, lo, hi, s in terms]  # b_i / s_i, paper eq. (15)
+    m = min(bs)
+    w = np.exp([-eta * (b - m) for b in bs])
+    sw = w.sum()
     b_k = m - np.log(sw) / eta
-    weights = w / sw  # softmax weights, sum to 1
-    grad_e = weights * barrier_grads(e, M_lo, M_hi) / scales
+    sw = float(sw)
+    # softmax weights w_i / sw (sum to 1) times db_i/de_i = Mhi_i - Mlo_i - 2 e_i, over s_i
+    grad_e = np.array([wi / sw * (hi - lo - 2.0 * x) / s for wi, (x, lo, hi, s) in zip(w.tolist(), terms)])
     return float(b_k), grad_e
+
+
+def _floats(x) -> list:
+    """A 1-D array-like as a list of Python floats."""
+    return x.tolist() if isinstance(x, np.ndarray) else [float(v) for v in x]

@@ -86,14 +86,17 @@ def kinematic_filter(e, e_dot_c, M_lo, M_hi, alpha, f_d_dot=0.0, r_range=(1.0, 1
     makes b_f_dot >= -r a_f b_f hold for every r in the range (r = 1, or f_d_dot = 0: the plain row).
     Returns (e_dot_star, active (6,) bool).
     """
-    b = barriers(e, M_lo, M_hi)  # paper eq. (15)
-    db = barrier_grads(e, M_lo, M_hi)
-    rhs = -np.asarray(alpha) * b  # alpha_i(b) = a_i b (linear class-K)
+    # per coordinate in plain floats (6 entries: per-call numpy overhead exceeds the arithmetic)
+    b = barriers(e, M_lo, M_hi).tolist()  # paper eq. (15)
+    db = barrier_grads(e, M_lo, M_hi).tolist()
+    rhs = [
+        -a * bi for a, bi in zip(np.asarray(alpha, float).tolist(), b)
+    ]  # alpha_i(b) = a_i b (linear class-K)
     if f_d_dot != 0.0:
         r_worst = r_range[0] if db[0] * f_d_dot > 0.0 else r_range[1]
         rhs[0] += db[0] * f_d_dot * (1.0 / r_worst - 1.0)
-    out = np.array(e_dot_c, float, copy=True)
-    active = np.zeros(len(out), bool)
+    out = np.array(e_dot_c, float).tolist()
+    active = [False] * len(out)
     for i in range(len(out)):
         if db[i] > 0.0:
             lim = rhs[i] / db[i]
@@ -105,7 +108,7 @@ def kinematic_filter(e, e_dot_c, M_lo, M_hi, alpha, f_d_dot=0.0, r_range=(1.0, 1
                 out[i], active[i] = lim, True
         else:
             active[i] = b[i] < 0.0
-    return out, active
+    return np.array(out), np.array(active)
 
 
 # ---------------------------------------------------------------- pseudo-inverse
@@ -114,8 +117,15 @@ def weighted_damped_pinv(J, w_diag, mu2):
     Wi = 1.0 / np.asarray(w_diag)
     JWi = J * Wi  # J W^-1
     A = JWi @ J.T
-    A[np.diag_indices_from(A)] += mu2
+    A.flat[:: A.shape[0] + 1] += mu2  # the diagonal
     return np.linalg.solve(A, JWi).T  # (W^-1 J^T A^-1), A symmetric
+
+
+def condition_number(L) -> float:
+    """2-norm condition number s_max / s_min of a square matrix (np.linalg.cond without its wrappers);
+    inf if s_min = 0."""
+    s = np.linalg.svd(L, compute_uv=False).tolist()
+    return s[0] / s[-1] if s[-1] != 0.0 else math.inf
 
 
 def quat_xyzw_to_rpy(qx, qy, qz, qw):
@@ -185,6 +195,8 @@ class KinematicCBF:
         self.k_jl, self.k_manip, self.k_level = k.k_joint_limit, k.k_manip, k.k_level
         self.q_min = np.array(k.joint_min, float)
         self.q_max = np.array(k.joint_max, float)
+        self._q_mid = 0.5 * (self.q_max + self.q_min)  # joint-limit task constants (zeta_0)
+        self._q_half_range = 0.5 * (self.q_max - self.q_min)
         self.tau_zr = float(k.zeta_r_dot_tau)
         self.tau_f = float(k.force_filter_tau)
         self.L_cond_max = float(k.L_cond_max)
@@ -202,11 +214,10 @@ class KinematicCBF:
         z0 = np.zeros(N_DOF)
         qm = q[ARM_Q]
         if self.k_jl > 0:
-            rng = self.q_max - self.q_min
             # gradient of H = 1/2 sum ((q - q_mid)/(range/2))^2, scaled so k_jl is the rate (rad/s) at a limit
-            z0[ARM_ZETA] += -self.k_jl * (qm - 0.5 * (self.q_max + self.q_min)) / (0.5 * rng)
+            z0[ARM_ZETA] += -self.k_jl * (qm - self._q_mid) / self._q_half_range
         if self.k_level > 0:
-            roll, pitch, _ = quat_xyzw_to_rpy(*q[3:7])
+            roll, pitch, _ = quat_xyzw_to_rpy(*q[3:7].tolist())
             z0[3] += -self.k_level * roll
             z0[4] += -self.k_level * pitch
         if self.k_manip > 0:
@@ -225,7 +236,7 @@ class KinematicCBF:
 
     def step(self, t, q, zeta, f_measured) -> KinematicOutput:
         q = np.asarray(q, float)
-        if not (np.all(np.isfinite(q)) and np.isfinite(f_measured) and np.isfinite(t)):
+        if not (np.isfinite(q).all() and math.isfinite(f_measured) and math.isfinite(t)):
             return self.hold(t, ControlStatus.NONFINITE_INPUT)
         # force (optional first-order filter of the noisy measurement)
         if self.f_filt is None or self.tau_f <= 0.0 or self.t_prev is None:
@@ -264,7 +275,7 @@ class KinematicCBF:
         pl = self.plane
         v_e_I = pl.n_s_I * ((e_dot_star[0] + f_d_dot) / dphi_hat) + pl.T_I @ (e_dot_star[1:3] + p_d_dot_t)
         rhs = L.T @ omega_d_I - e_dot_star[3:6]
-        Lc = np.linalg.cond(L)
+        Lc = condition_number(L)
         if Lc < self.L_cond_max:
             omega_e_I = np.linalg.solve(L, rhs)
         else:  # guard near singular L (|relative rotation| -> 90 deg): damped least squares
@@ -275,7 +286,8 @@ class KinematicCBF:
         Jp = weighted_damped_pinv(J, self.w_diag, self.mu2)
         z0 = self.zeta_0(q)
         zeta_r = Jp @ x_dot_star_I + z0 - Jp @ (J @ z0)
-        residual = float(np.linalg.norm(J @ zeta_r - x_dot_star_I))
+        r = J @ zeta_r - x_dot_star_I
+        residual = math.sqrt(r @ r)  # = np.linalg.norm(r)
 
         # zeta_r_dot: filtered backward difference over the kinematic step
         if self.zr_prev is not None and t > self.t_prev:

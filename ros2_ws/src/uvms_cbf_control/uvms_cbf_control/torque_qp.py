@@ -13,6 +13,20 @@ import osqp
 import scipy.sparse as sp
 
 
+class CachedConstantsOSQP(osqp.OSQP):
+    """osqp.OSQP with constant() looked up once per name: the library's re-imports its extension and builds
+    an enum table on every call (~15 us), and update() calls it on every solve of the loop."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._constants = {}
+
+    def constant(self, which):
+        if which not in self._constants:
+            self._constants[which] = super().constant(which)
+        return self._constants[which]
+
+
 class TorqueQP:
     """Persistent OSQP problem with fixed sparsity: CBF rows dense in z, box rows identity."""
 
@@ -82,6 +96,9 @@ class TorqueQP:
         self.g_is_identity = (
             ng <= nz and np.array_equal(self.G[:, :ng], np.eye(ng)) and not np.any(self.G[:, ng:])
         )  # G = [I 0]: a G = [a, 0]
+        self._pos_tau = self._pos[
+            :, :ng
+        ].ravel()  # A.data positions of both rows' tau coefficients (G = [I 0])
         self.l = np.zeros(m)
         self.u = np.full(m, np.inf)
         self.l[2:4] = 0.0
@@ -115,9 +132,7 @@ class TorqueQP:
         qv = self._qv
         qv[: self.nz] = -2.0 * (self._GtW @ tau_des)
         if self.g_is_identity:  # only the tau columns change (the rest stay 0)
-            ng = a_rows.shape[1]
-            self.Ax[self._pos[0, :ng]] = a_rows[0]
-            self.Ax[self._pos[1, :ng]] = a_rows[1]
+            self.Ax[self._pos_tau] = a_rows.ravel()
         else:
             aG = a_rows @ self.G
             self.Ax[self._pos[0]] = aG[0]
@@ -125,7 +140,7 @@ class TorqueQP:
         self.l[:2] = l_rows
         if self.solver is None:
             self.A.data[:] = self.Ax
-            self.solver = osqp.OSQP()
+            self.solver = CachedConstantsOSQP()
             self.solver.setup(self.P, qv, self.A, self.l, self.u, **self.settings)
             self.n_setups += 1
         else:
