@@ -9,6 +9,8 @@ compute exactly what this loop computes. Inputs are always fresh here (ages 0).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from uvms_cbf_control.core import ControllerCore, Switches
@@ -94,16 +96,17 @@ def run_headless(
     k = 0
     for k in range(n + 1):
         t = k * dt
-        q, zeta = plant.q.copy(), plant.zeta.copy()
-        lam_true = np.asarray(plant.lambda_I, float)
         f_phys[k] = float(plant.f)
         if k == n:
             break
         if progress is not None and k % every == 0:
             progress(t, n * dt)
-        if k % r_k == 0 or k % r_c == 0:
+        kin_tick, ctrl_tick = k % r_k == 0, k % r_c == 0
+        if kin_tick or ctrl_tick:  # the state the controller layers see (copies: the plant steps on)
+            q, zeta = plant.q.copy(), plant.zeta.copy()
+            lam_true = np.asarray(plant.lambda_I, float)
             wrench_meas = sensor(true_wrench_in_sensor(asm.model_true, asm.contact, q, lam_true))
-        if k % r_k == 0:
+        if kin_tick:
             kin = core.kinematic_step(t, q, zeta, wrench_meas)
             for key, value in zip(
                 KIN_ROW_KEYS,
@@ -111,7 +114,7 @@ def run_headless(
                 strict=True,
             ):
                 kin_rows[key].append(value)
-        if k % r_c == 0:
+        if ctrl_tick:
             res = core.torque_step(t, q, zeta, wrench_meas, kin.zeta_r, kin.zeta_r_dot)
             tau = res.tau
             p_e_I, R_IE = asm.model_true.forward_kinematics(q)
@@ -151,7 +154,7 @@ def run_headless(
             for key, value in sample.items():
                 rows[key].append(value)
         plant.step(tau)
-        if not np.all(np.isfinite(plant.q)):
+        if not all(map(math.isfinite, plant.q.tolist())):
             break
     arr = {key: (v if key in ("qp_status", "status") else np.array(v)) for key, v in rows.items()}
     arr.update({key: (v if key == "kin_status" else np.array(v)) for key, v in kin_rows.items()})
