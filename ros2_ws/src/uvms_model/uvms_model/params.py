@@ -166,9 +166,14 @@ def _merge(base: dict, over: Mapping) -> dict:
     return out
 
 
+# yaml.safe_load's loader, with libyaml's C parser where PyYAML has it (the pure-Python parser takes
+# ~10 ms per parameter file, read twice per scenario assembly)
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
 def _read(path: str) -> dict:
     with open(path, encoding="utf-8") as fh:
-        raw = yaml.safe_load(fh)
+        raw = yaml.load(fh, Loader=_SAFE_LOADER)
     if not isinstance(raw, dict):
         raise ValueError(f"{path}: top level must be a mapping")
     if "base" in raw:
