@@ -74,6 +74,7 @@ from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
 from .errors import L_matrix, barrier_scales, error_rate_ff, error_rate_matrix, soft_min_barrier
+from .linalg import solve
 from .status import ControlStatus
 from .torque_qp import TorqueQP
 
@@ -233,7 +234,7 @@ class DynamicCBF:
         xi = dz / self.rho
         b_v = 0.5 * (1.0 - xi @ xi)
         xr = xi / self.rho
-        w = np.linalg.solve(M, xr)
+        w = solve(M, xr)
         l_v = -self.a_v * b_v - w @ (h + JtL) + self.delta_bar @ np.abs(w) - xr @ zr_dot
         # energy CBF  # paper eqs. (30), (32a) (+ contact, dissipation, derivation note D9)
         f = float(self.plane.n_s_I @ lambda_I[:3])

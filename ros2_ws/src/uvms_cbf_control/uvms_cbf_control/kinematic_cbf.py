@@ -42,6 +42,7 @@ from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
 from .errors import L_matrix, barrier_grads, barrier_scales, barriers, soft_min_barrier
+from .linalg import singular_values, solve
 from .status import ControlStatus
 
 ARM_Q = slice(7, 11)  # arm joint angles in q = [p_I (3), quat_IB (4), q_m (4)]
@@ -118,13 +119,12 @@ def weighted_damped_pinv(J, w_diag, mu2):
     JWi = J * Wi  # J W^-1
     A = JWi @ J.T
     A.flat[:: A.shape[0] + 1] += mu2  # the diagonal
-    return np.linalg.solve(A, JWi).T  # (W^-1 J^T A^-1), A symmetric
+    return solve(A, JWi).T  # (W^-1 J^T A^-1), A symmetric
 
 
 def condition_number(L) -> float:
-    """2-norm condition number s_max / s_min of a square matrix (np.linalg.cond without its wrappers);
-    inf if s_min = 0."""
-    s = np.linalg.svd(L, compute_uv=False).tolist()
+    """2-norm condition number s_max / s_min of a square matrix (as np.linalg.cond); inf if s_min = 0."""
+    s = singular_values(L).tolist()
     return s[0] / s[-1] if s[-1] != 0.0 else math.inf
 
 
@@ -277,9 +277,9 @@ class KinematicCBF:
         rhs = L.T @ omega_d_I - e_dot_star[3:6]
         Lc = condition_number(L)
         if Lc < self.L_cond_max:
-            omega_e_I = np.linalg.solve(L, rhs)
+            omega_e_I = solve(L, rhs)
         else:  # guard near singular L (|relative rotation| -> 90 deg): damped least squares
-            omega_e_I = np.linalg.solve(L.T @ L + 1e-3 * np.eye(3), L.T @ rhs)
+            omega_e_I = solve(L.T @ L + 1e-3 * np.eye(3), L.T @ rhs)
         x_dot_star_I = np.concatenate([v_e_I, omega_e_I])
 
         # redundancy resolution  # paper eq. (20), derivation note D6
