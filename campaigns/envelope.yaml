@@ -8,7 +8,9 @@ base: ../ros2_ws/src/uvms_scenario/scenarios/paper.yaml
 runs: 1000
 seed: 1
 set:
-  duration: 60.0
+  # 30 s, not the paper's 60 s: every omega in [0.1, 0.6] rad/s reaches its first current peak by
+  # t = pi / (2 omega) <= 15.7 s, and 2,000 runs then take ~80 min on 2 cores (60 s: ~2.6 h).
+  duration: 30.0
   # The disturbance bound of the robust rows is derived per sample from the sample's own current (its
   # peak |bias| + |amplitude| + 3 gust std) with a 20 % model-error margin: the controller is told the
   # current bound of the run, as in the paper (|delta| <= delta_bar). The paper file's fixed bound is
