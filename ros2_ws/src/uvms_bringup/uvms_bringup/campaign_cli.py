@@ -21,7 +21,7 @@ examples:
   campaign run campaigns/envelope.yaml --out DIR --scheduler tcp://10.0.0.5:8786   # a Dask cluster
   campaign report bags/campaigns/envelope
   campaign repro bags/campaigns/envelope 00042-cbf -o /tmp/run42.yaml
-  headless --scenario /tmp/run42.yaml                                          # replay it headless
+  headless /tmp/run42.yaml                                                     # replay it headless
   run_graph --scenario /tmp/run42.yaml --analyze                               # or through the graph
 
 Kill a campaign at any time (Ctrl-C, SIGKILL): every finished run is stored; the same command resumes
@@ -246,7 +246,7 @@ def cmd_repro(args) -> int:
         f"# campaign run {args.run_id} (pair {row['label']}, sample {row['sample_id']}, seed {row['seed']}): "
         f"{row['status']}, {verdict}, max_error_ratio {row['max_error_ratio']}\n"
         f"# base {spec['base']}; the pair's switches are written as their scenario keys, so this file alone\n"
-        f"# replays the run: headless --scenario FILE, or run_graph --scenario FILE --analyze\n"
+        f"# replays the run: headless FILE, or run_graph --scenario FILE --analyze\n"
     )
     raw["name"] = f"{raw.get('name', 'campaign')}_{args.run_id}"
     with open(out, "w", encoding="utf-8") as fh:

@@ -510,7 +510,7 @@ def worst_markdown(summary: Mapping, out_dir: str) -> str:
     lines += [
         "",
         f"Reproduce one run: `campaign repro {out_dir} RUN_ID` writes {out_dir}/repro/RUN_ID.yaml, the exact "
-        "scenario of the run; replay it with `headless --scenario FILE` or "
+        "scenario of the run; replay it with `headless FILE` or "
         "`run_graph --scenario FILE --analyze`.",
     ]
     if worst:
