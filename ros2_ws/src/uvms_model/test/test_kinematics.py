@@ -68,3 +68,18 @@ def test_tool_frame_nominal_posture(params, model):
     pS, RS = model.sensor_pose(q)
     assert np.allclose(p - pS, params.tool.sensor_offset * R[:, 0], atol=1e-12)
     assert np.allclose(RS, R)
+
+
+def test_one_pass_poses_equal_the_separate_calls(model):
+    """tool_pose_and_jacobian and tool_and_sensor_pose (one kinematics pass each) return bitwise what
+    forward_kinematics, jacobian and sensor_pose return."""
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        q = random_config(rng)
+        p, R = model.forward_kinematics(q)
+        J = model.jacobian(q)
+        pS, RS = model.sensor_pose(q)
+        p1, R1, J1 = model.tool_pose_and_jacobian(q)
+        p2, R2, pS2, RS2 = model.tool_and_sensor_pose(q)
+        for a, b in ((p, p1), (R, R1), (J, J1), (p, p2), (R, R2), (pS, pS2), (RS, RS2)):
+            assert np.array_equal(a, b)

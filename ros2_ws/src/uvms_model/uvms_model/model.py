@@ -286,7 +286,12 @@ class UVMSModel:
             0.5 * env.rho * params.arm.bodies[i].drag_cd * params.arm.bodies[i].drag_area for i in range(1, 5)
         ]
         self.link_drag_k = np.concatenate(k) if damping else np.zeros(12)
-        self._Jd = np.zeros((12, NV))
+        # drag as one map: rows 0..11 the link-COB linear Jacobians (link axes, filled per call), rows 12..17
+        # [I 0] (the vehicle's nu); per row force (D_lin + D_quad |v|) v with D_lin = 0 on the link rows
+        self._Jd = np.zeros((18, NV))
+        self._Jd[12:, :6] = np.eye(6)
+        self._drag_lin = np.concatenate([np.zeros(12), self.D_lin])
+        self._drag_quad = np.concatenate([self.link_drag_k, self.D_quad])
         self._cob_rows = tuple((slice(3 * k, 3 * k + 3), fid) for k, fid in enumerate(self.fid_cob))
         self._zeros6 = np.zeros(6)
         self._zeros10 = np.zeros(NV)
@@ -304,7 +309,7 @@ class UVMSModel:
         other.wdata = self.wmodel.createData()
         other.bdata = self.bmodel.createData()
         other.cdata = self.cmodel.createData()
-        other._Jd = np.zeros_like(self._Jd)
+        other._Jd = self._Jd.copy()
         other._cacc = np.zeros(NV)
         return other
 
@@ -320,6 +325,13 @@ class UVMSModel:
         pin.forwardKinematics(self.pmodel, self.pdata, q)
         oMf = pin.updateFramePlacement(self.pmodel, self.pdata, self.fid_tool)
         return oMf.translation.copy(), oMf.rotation.copy()
+
+    def tool_pose_and_jacobian(self, q):
+        """(p_e_I, R_IE, J): forward_kinematics(q) and jacobian(q) from one kinematics pass (the frame
+        Jacobian computation also places the tool frame)."""
+        J = pin.computeFrameJacobian(self.pmodel, self.pdata, q, self.fid_tool, self._LWA)
+        oMf = self.pdata.oMf[self.fid_tool]
+        return oMf.translation.copy(), oMf.rotation.copy(), J
 
     def sensor_pose(self, q):
         """F/T sensor frame pose: (p_S_I, R_IS)."""
@@ -464,7 +476,7 @@ class UVMSModel:
             self.bmodel, self.bdata, q
         )
 
-    def _drag(self, nu_r, zeta_rel):
+    def _drag(self, zeta_rel):
         """D(q, zeta_rel) zeta_rel (10,); needs pdata joint Jacobians up to date (computeJointJacobians)."""
         if not self.damping:
             return np.zeros(NV)
@@ -472,10 +484,9 @@ class UVMSModel:
         md, dd, LOC = self.pmodel, self.pdata, self._LOCAL
         for rows, fid in self._cob_rows:
             Jd[rows] = pin.getFrameJacobian(md, dd, fid, LOC)[:3]
-        v_cob = Jd @ zeta_rel  # link-COB velocities relative to water, link axes
-        d = Jd.T @ (self.link_drag_k * np.abs(v_cob) * v_cob)  # F = -0.5 rho Cd A |v| v  [Kol22]
-        d[:6] += (self.D_lin + self.D_quad * np.abs(nu_r)) * nu_r  # Fossen linear + quadratic, on nu_r
-        return d
+        v = Jd @ zeta_rel  # [link-COB velocities relative to water, link axes (12); nu_r (6)]
+        # links: F = -0.5 rho Cd A |v| v  [Kol22]; vehicle: Fossen linear + quadratic, on nu_r
+        return Jd.T @ ((self._drag_lin + self._drag_quad * np.abs(v)) * v)
 
     def terms(self, q, zeta, v_current_I=None, a_current_I=None) -> DynamicsTerms:
         """All terms of paper eq. (7) in one call (controllers at 100 Hz, plant at 1 kHz).
@@ -489,11 +500,11 @@ class UVMSModel:
         model, data = self.pmodel, self.pdata
         pin.computeAllTerms(model, data, q, zeta)  # M (upper), nle (= C_RB zeta, gravity 0), J, oMi
         M = self._symmetric(data.M)  # armature (= M_A) included
-        zeta_rel = zeta - self._current_twist(q, v_current_I)
+        zeta_rel = zeta if v_current_I is None else zeta - self._current_twist(q, v_current_I)
         nu_r = zeta_rel[:6]
         c = data.nle.copy()
         c[:6] += self._added_mass_coriolis(nu_r)  # Fossen relative-velocity form (README, derivation note D1)
-        d = self._drag(nu_r, zeta_rel)
+        d = self._drag(zeta_rel)
         if a_current_I is not None:
             c -= self.current_inertia_force(q, zeta, v_current_I, a_current_I)
         g = self.restoring_forces(q)
@@ -535,9 +546,8 @@ class UVMSModel:
             zeta_rel = zeta
             if v3 is not None:
                 vb = _mat3_vec(rows, v3)  # = _current_twist(q, v_c)[:3] bitwise
-                zeta_rel = np.array(
-                    zeta, dtype=float
-                )  # = zeta - _current_twist(q, v_c) (its other entries are 0)
+                # zeta_rel = zeta - _current_twist(q, v_c) (whose other entries are 0)
+                zeta_rel = np.array(zeta, dtype=float)
                 zeta_rel[0] -= vb[0]
                 zeta_rel[1] -= vb[1]
                 zeta_rel[2] -= vb[2]
@@ -545,7 +555,7 @@ class UVMSModel:
         else:
             zeta_rel = zeta - self._current_twist(q, v_current_I) if v_current_I is not None else zeta
         nu_r = zeta_rel[:6]
-        h = self._drag(nu_r, zeta_rel)
+        h = self._drag(zeta_rel)
         h[:6] += self._added_mass_coriolis(nu_r)
         h += self.restoring_forces(q)
         if tau_c is not None:
