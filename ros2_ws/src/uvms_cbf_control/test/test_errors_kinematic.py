@@ -87,6 +87,24 @@ def test_error_rate_map_vs_finite_differences():
     assert worst < 1e-6, worst
 
 
+def test_error_rates_block_form_equals_matrix_form():
+    """task_error_rates (row blocks) = error_rate_matrix @ [v; w] + error_rate_ff, with and without a given L
+    (1e-14 relative: the same sums in another order)."""
+    from uvms_cbf_control.errors import error_rate_ff, error_rate_matrix
+
+    for _ in range(100):
+        plane = Plane(RNG.normal(size=3) * 0.1, RNG.normal(size=3), RNG.normal(size=3))
+        v, w, wd = RNG.normal(size=3), RNG.normal(size=3), RNG.normal(size=3)
+        Re, Rd = _rot_near_identity(1.0), _rot_near_identity(1.0)
+        dphi, f_d_dot, pd_dot = RNG.uniform(10, 50), RNG.normal(), RNG.normal(size=2)
+        ref = error_rate_matrix(Re, Rd, plane, dphi) @ np.concatenate([v, w]) + error_rate_ff(
+            Re, Rd, f_d_dot, pd_dot, wd
+        )
+        for L in (None, L_matrix(Re, Rd)):
+            an = task_error_rates(v, w, Re, Rd, plane, dphi, f_d_dot, pd_dot, wd, L)
+            assert np.allclose(an, ref, rtol=1e-14, atol=1e-14)
+
+
 def test_soft_min_gradient_vs_finite_differences():
     """grad_e b_k (scaled barriers, derivation note D10) vs central differences; tol 1e-6 abs, h = 1e-7."""
     h = 1e-7

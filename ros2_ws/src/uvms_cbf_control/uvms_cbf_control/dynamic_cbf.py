@@ -73,7 +73,7 @@ from uvms_scenario.scenario import QPWeighting, Scenario
 from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
-from .errors import L_matrix, barrier_scales, error_rate_ff, error_rate_matrix, soft_min_barrier
+from .errors import L_matrix, barrier_scales, soft_min_barrier, task_error_rates
 from .linalg import solve
 from .status import ControlStatus
 from .torque_qp import TorqueQP
@@ -227,15 +227,16 @@ class DynamicCBF:
         M, cvec, dvec, g, J = terms.M, terms.c, terms.d, terms.g, terms.J
         h = cvec + dvec + g
         JtL = J.T @ lambda_I
+        hJ = h + JtL  # h + J^T lambda_I, in tau_des and in the velocity row
         zr, zr_dot = zeta_r, zeta_r_dot
         dz = zeta - zr
-        tau_des = M @ (zr_dot - self.K_v * dz - self.K_i * self.sigma) + h + JtL
+        tau_des = M @ (zr_dot - self.K_v * dz - self.K_i * self.sigma) + hJ
         # velocity CBF  # paper eqs. (24), (32b) (+ zeta_r_dot, derivation note D7)
         xi = dz / self.rho
         b_v = 0.5 * (1.0 - xi @ xi)
         xr = xi / self.rho
         w = solve(M, xr)
-        l_v = -self.a_v * b_v - w @ (h + JtL) + self.delta_bar @ np.abs(w) - xr @ zr_dot
+        l_v = -self.a_v * b_v - w @ hJ + self.delta_bar @ np.abs(w) - xr @ zr_dot
         # energy CBF  # paper eqs. (30), (32a) (+ contact, dissipation, derivation note D9)
         f = float(self.plane.n_s_I @ lambda_I[:3])
         f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = self.reference.at(t)
@@ -246,8 +247,9 @@ class DynamicCBF:
         # worst-case Phi' in [dPhi_lo, dPhi_hi] for the force term (derivation note D11)
         dphi_w = self.dphi_lo if grad_e[0] * vn > 0.0 else self.dphi_hi
         L = L_matrix(terms.R_IE, R_d_IE)  # derivation note D4
-        E = error_rate_matrix(terms.R_IE, R_d_IE, self.plane, dphi_w, L)
-        e_dot = E @ x_dot_I + error_rate_ff(terms.R_IE, R_d_IE, f_d_dot, p_d_dot_t, omega_d_I, L)
+        e_dot = task_error_rates(
+            x_dot_I[:3], x_dot_I[3:], terms.R_IE, R_d_IE, self.plane, dphi_w, f_d_dot, p_d_dot_t, omega_d_I, L
+        )  # paper eq. (9), derivation note D4
         b_k_dot = float(grad_e @ e_dot)
         KE = 0.5 * zeta @ M @ zeta
         b_d = -KE + self.gamma_d * b_k

@@ -47,34 +47,41 @@ def L_matrix_reference(R_IE, R_d_IE):
     return -0.5 * L
 
 
-def error_rate_matrix(R_IE, R_d_IE, plane: Plane, dphi, L=None):
+def error_rate_matrix(R_IE, R_d_IE, plane: Plane, dphi):
     """E (6x6) with e_dot = E @ [v_e_I; omega_e_I] + e_dot_ff, and e_dot_ff (6,) built by error_rate_ff.
 
     Rows: Phi'(chi) n_s^T  (paper eq. (9a)); T^T (paper eq. (9b)); -L (derivation note D4).
-    L: L_matrix(R_IE, R_d_IE) if the caller already has it (else computed here).
     """
     E = np.zeros((6, 6))
     E[IDX_F, :3] = dphi * plane.n_s_I
     E[1:3, :3] = plane.T_I.T
-    E[3:6, 3:6] = -(L_matrix(R_IE, R_d_IE) if L is None else L)
+    E[3:6, 3:6] = -L_matrix(R_IE, R_d_IE)
     return E
 
 
-def error_rate_ff(R_IE, R_d_IE, f_d_dot, p_d_dot_t, omega_d_I, L=None):
-    """Feed-forward part of e_dot: [-f_d_dot, -p_d_dot, L^T omega_d]  # paper eq. (9) + derivation note D4
-
-    L: L_matrix(R_IE, R_d_IE) if the caller already has it (else computed here)."""
+def error_rate_ff(R_IE, R_d_IE, f_d_dot, p_d_dot_t, omega_d_I):
+    """Feed-forward part of e_dot: [-f_d_dot, -p_d_dot, L^T omega_d]  # paper eq. (9) + derivation note D4"""
     ff = np.empty(6)
     ff[IDX_F] = -f_d_dot
     ff[1:3] = -np.asarray(p_d_dot_t)
-    ff[3:6] = (L_matrix(R_IE, R_d_IE) if L is None else L).T @ np.asarray(omega_d_I)
+    ff[3:6] = L_matrix(R_IE, R_d_IE).T @ np.asarray(omega_d_I)
     return ff
 
 
-def task_error_rates(v_e_I, omega_e_I, R_IE, R_d_IE, plane: Plane, dphi, f_d_dot, p_d_dot_t, omega_d_I):
-    """e_dot (6,)  # paper eq. (9) with derivation note D4"""
-    E = error_rate_matrix(R_IE, R_d_IE, plane, dphi)
-    return E @ np.concatenate([v_e_I, omega_e_I]) + error_rate_ff(R_IE, R_d_IE, f_d_dot, p_d_dot_t, omega_d_I)
+def task_error_rates(
+    v_e_I, omega_e_I, R_IE, R_d_IE, plane: Plane, dphi, f_d_dot, p_d_dot_t, omega_d_I, L=None
+):
+    """e_dot (6,) = E @ [v_e_I; omega_e_I] + e_dot_ff (error_rate_matrix, error_rate_ff), row block by row
+    block  # paper eq. (9) with derivation note D4
+
+    L: L_matrix(R_IE, R_d_IE) if the caller already has it (else computed here)."""
+    if L is None:
+        L = L_matrix(R_IE, R_d_IE)
+    v = np.asarray(v_e_I, dtype=float)
+    e_f_dot = dphi * float(plane.n_s_I @ v) - f_d_dot  # paper eq. (9a)
+    e_p_dot = plane.T_I.T @ v - np.asarray(p_d_dot_t)  # paper eq. (9b)
+    e_o_dot = L.T @ np.asarray(omega_d_I, dtype=float) - L @ np.asarray(omega_e_I, dtype=float)  # D4
+    return np.array([e_f_dot, *e_p_dot.tolist(), *e_o_dot.tolist()])
 
 
 # ---------------------------------------------------------------- barriers

@@ -122,6 +122,16 @@ def weighted_damped_pinv(J, w_diag, mu2):
     return solve(A, JWi).T  # (W^-1 J^T A^-1), A symmetric
 
 
+def redundancy_resolution(J, w_diag, mu2, x_dot, zeta_0):
+    """zeta_r = J^# x_dot + (I - J^# J) zeta_0 = zeta_0 + J^# (x_dot - J zeta_0)  # paper eq. (20), D6
+
+    J^# as in weighted_damped_pinv, applied to one vector (one solve, J^# itself is not formed)."""
+    JWi = J * (1.0 / np.asarray(w_diag))  # J W^-1
+    A = JWi @ J.T
+    A.flat[:: A.shape[0] + 1] += mu2  # the diagonal
+    return zeta_0 + JWi.T @ solve(A, x_dot - J @ zeta_0)
+
+
 def condition_number(L) -> float:
     """2-norm condition number s_max / s_min of a square matrix (as np.linalg.cond); inf if s_min = 0."""
     s = singular_values(L).tolist()
@@ -195,8 +205,12 @@ class KinematicCBF:
         self.k_jl, self.k_manip, self.k_level = k.k_joint_limit, k.k_manip, k.k_level
         self.q_min = np.array(k.joint_min, float)
         self.q_max = np.array(k.joint_max, float)
-        self._q_mid = 0.5 * (self.q_max + self.q_min)  # joint-limit task constants (zeta_0)
-        self._q_half_range = 0.5 * (self.q_max - self.q_min)
+        # joint-limit task constants (zeta_0): mid point and half range per joint
+        self._q_mid_half = tuple(
+            zip((0.5 * (self.q_max + self.q_min)).tolist(), (0.5 * (self.q_max - self.q_min)).tolist())
+        )
+        self._e_lo = -self.M_lo  # shared by the outputs (read-only)
+        self._e_lo.setflags(write=False)
         self.tau_zr = float(k.zeta_r_dot_tau)
         self.tau_f = float(k.force_filter_tau)
         self.L_cond_max = float(k.L_cond_max)
@@ -211,15 +225,16 @@ class KinematicCBF:
 
     # -- secondary tasks
     def zeta_0(self, q):
-        z0 = np.zeros(N_DOF)
-        qm = q[ARM_Q]
+        z0 = [0.0] * N_DOF  # plain floats, one array at the end (10 entries)
         if self.k_jl > 0:
             # gradient of H = 1/2 sum ((q - q_mid)/(range/2))^2, scaled so k_jl is the rate (rad/s) at a limit
-            z0[ARM_ZETA] += -self.k_jl * (qm - self._q_mid) / self._q_half_range
+            for j, (qj, (mid, half)) in enumerate(zip(q[ARM_Q].tolist(), self._q_mid_half)):
+                z0[ARM_ZETA.start + j] += -self.k_jl * (qj - mid) / half
         if self.k_level > 0:
             roll, pitch, _ = quat_xyzw_to_rpy(*q[3:7].tolist())
             z0[3] += -self.k_level * roll
             z0[4] += -self.k_level * pitch
+        z0 = np.array(z0)
         if self.k_manip > 0:
 
             def manip(qq):
@@ -246,8 +261,7 @@ class KinematicCBF:
             f = self.f_filt + dt / (self.tau_f + dt) * (float(f_measured) - self.f_filt)
         self.f_filt = f
 
-        p_e_I, R_IE = self.model.forward_kinematics(q)
-        J = self.model.jacobian(q)
+        p_e_I, R_IE, J = self.model.tool_pose_and_jacobian(q)
         f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = self.reference.at(t)
         e = task_errors(f, p_e_I, R_IE, f_d, p_d_t, R_d_IE, self.plane)  # paper eq. (8)
         b = barriers(e, self.M_lo, self.M_hi)  # paper eq. (15)
@@ -283,9 +297,7 @@ class KinematicCBF:
         x_dot_star_I = np.concatenate([v_e_I, omega_e_I])
 
         # redundancy resolution  # paper eq. (20), derivation note D6
-        Jp = weighted_damped_pinv(J, self.w_diag, self.mu2)
-        z0 = self.zeta_0(q)
-        zeta_r = Jp @ x_dot_star_I + z0 - Jp @ (J @ z0)
+        zeta_r = redundancy_resolution(J, self.w_diag, self.mu2, x_dot_star_I, self.zeta_0(q))
         r = J @ zeta_r - x_dot_star_I
         residual = math.sqrt(r @ r)  # = np.linalg.norm(r)
 
@@ -303,7 +315,7 @@ class KinematicCBF:
             zeta_r_dot=self.zr_dot.copy(),
             x_dot_star_I=x_dot_star_I,
             e=e,
-            e_lo=-self.M_lo,
+            e_lo=self._e_lo,
             e_hi=self.M_hi,
             b=b,
             active=active,
