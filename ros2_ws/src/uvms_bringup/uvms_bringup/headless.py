@@ -55,6 +55,9 @@ ROW_KEYS = (
 )
 
 
+# ROW_KEYS as the loop records them, one tuple per controller tick (e_true, b_i, b_k: after the loop).
+LOOP_ROW_KEYS = tuple(k for k in ROW_KEYS if k not in ("e_true", "b_i", "b_k"))
+
 # What the kinematic layer published at each of its ticks (KinematicStatus in the graph).
 KIN_ROW_KEYS = ("kin_t", "kin_e", "kin_b", "kin_b_scaled", "kin_b_k", "kin_f_used", "kin_f_d", "kin_status")
 
@@ -86,84 +89,90 @@ def run_headless(
     r_k = int(round(1.0 / (sc.rates.kinematic_hz * dt)))
     M_lo, M_hi = sc.M_lo, sc.M_hi
     eta = core.dyn.eta
-    rows = {k: [] for k in ROW_KEYS}
-    kin_rows = {k: [] for k in KIN_ROW_KEYS}
+    # one tuple per tick (LOOP_ROW_KEYS / KIN_ROW_KEYS order), columns made after the loop
+    rows, kin_rows = [], []
+    true_pose = []  # (t, f, p_e_I, R_IE) of the plant at each controller tick: true errors after the loop
     every = max(1, int(progress_every))
-    f_phys = np.empty(n + 1)
+    f_phys = []
     tau = np.zeros(N_DOF)
     kin = None
     wrench_meas = None
     k = 0
     for k in range(n + 1):
-        t = k * dt
-        f_phys[k] = float(plant.f)
+        f_phys.append(plant.f)
         if k == n:
             break
         if progress is not None and k % every == 0:
-            progress(t, n * dt)
+            progress(k * dt, n * dt)
         kin_tick, ctrl_tick = k % r_k == 0, k % r_c == 0
         if kin_tick or ctrl_tick:  # the state the controller layers see (copies: the plant steps on)
+            t = k * dt
             q, zeta = plant.q.copy(), plant.zeta.copy()
             lam_true = np.asarray(plant.lambda_I, float)
             wrench_meas = sensor(true_wrench_in_sensor(asm.model_true, asm.contact, q, lam_true))
         if kin_tick:
             kin = core.kinematic_step(t, q, zeta, wrench_meas)
-            for key, value in zip(
-                KIN_ROW_KEYS,
-                (t, kin.e, kin.b, kin.b_scaled, kin.b_k, kin.f_used, kin.f_d, kin.status),
-                strict=True,
-            ):
-                kin_rows[key].append(value)
+            kin_rows.append((t, kin.e, kin.b, kin.b_scaled, kin.b_k, kin.f_used, kin.f_d, kin.status))
         if ctrl_tick:
             res = core.torque_step(t, q, zeta, wrench_meas, kin.zeta_r, kin.zeta_r_dot)
             tau = res.tau
-            p_e_I, R_IE = asm.model_true.forward_kinematics(q)
-            f_d, _, p_d, _, R_d, _ = asm.reference.at(t)
-            e_true = task_errors(float(plant.f), p_e_I, R_IE, f_d, p_d, R_d, asm.plane)
-            bk_true, _ = soft_min_barrier(e_true, M_lo, M_hi, eta)
-            sample = dict(
-                t=t,
-                f_true=float(plant.f),
-                f_meas=kin.f_used,
-                e=kin.e,
-                e_ctrl=res.e,
-                status=res.status,
-                e_true=e_true,
-                b_i=barriers(e_true, M_lo, M_hi),
-                b_k=bk_true,
-                b_k_ctrl=res.b_k,
-                b_d=res.b_d,
-                b_v=res.b_v,
-                xi=res.xi,
-                tau=res.tau,
-                tau_des=res.tau_des,
-                zeta=zeta,
-                zeta_r=kin.zeta_r,
-                zeta_r_dot=kin.zeta_r_dot,
-                slack=res.slack,
-                qp_ok=res.ok,
-                qp_status=res.qp_status,
-                iterations=res.iterations,
-                solve_time_s=res.solve_time_s,
-                step_time_s=res.step_time_s,
-                resolved=res.resolved,
-                residual=res.residual,
-                kin_residual=kin.residual,
-                kin_active=kin.active,
+            true_pose.append((t, float(plant.f), plant.p_e_I, plant.R_IE))  # the plant's pose at q
+            rows.append(
+                (
+                    t,
+                    float(plant.f),
+                    kin.f_used,
+                    kin.e,
+                    res.e,
+                    res.status,
+                    res.b_k,
+                    res.b_d,
+                    res.b_v,
+                    res.xi,
+                    res.tau,
+                    res.tau_des,
+                    zeta,
+                    kin.zeta_r,
+                    kin.zeta_r_dot,
+                    res.slack,
+                    res.ok,
+                    res.qp_status,
+                    res.iterations,
+                    res.solve_time_s,
+                    res.step_time_s,
+                    res.resolved,
+                    res.residual,
+                    kin.residual,
+                    kin.active,
+                )
             )
-            for key, value in sample.items():
-                rows[key].append(value)
         plant.step(tau)
         if not all(map(math.isfinite, plant.q.tolist())):
             break
-    arr = {key: (v if key in ("qp_status", "status") else np.array(v)) for key, v in rows.items()}
-    arr.update({key: (v if key == "kin_status" else np.array(v)) for key, v in kin_rows.items()})
+    cols = _columns(LOOP_ROW_KEYS, rows)
+    e_true, b_i, b_k = [], [], []
+    for t, f, p_e_I, R_IE in true_pose:  # the true errors (true force and pose) at the controller ticks
+        f_d, _, p_d, _, R_d, _ = asm.reference.at(t)
+        e = task_errors(f, p_e_I, R_IE, f_d, p_d, R_d, asm.plane)
+        e_true.append(e)
+        b_i.append(barriers(e, M_lo, M_hi))
+        b_k.append(soft_min_barrier(e, M_lo, M_hi, eta)[0])
+    cols.update(e_true=e_true, b_i=b_i, b_k=b_k)
+    arr = {key: (cols[key] if key in ("qp_status", "status") else np.array(cols[key])) for key in ROW_KEYS}
+    kin_cols = _columns(KIN_ROW_KEYS, kin_rows)
+    arr.update({key: (v if key == "kin_status" else np.array(v)) for key, v in kin_cols.items()})
     m = len(arr["t"])
     return TimeSeries(
         e_lo=np.tile(-M_lo, (m, 1)),
         e_hi=np.tile(M_hi, (m, 1)),
-        t_phys=np.arange(len(f_phys[: k + 1])) * dt,
-        f_phys=f_phys[: k + 1],
+        t_phys=np.arange(k + 1) * dt,
+        f_phys=np.array(f_phys),
         q0=np.array(asm.q0),
         **arr,
     )
+
+
+def _columns(keys, rows) -> dict:
+    """{key: list of that field over the rows} for rows of tuples in keys order."""
+    cols = list(zip(*rows)) if rows else [() for _ in keys]
+    return {key: list(col) for key, col in zip(keys, cols, strict=True)}
