@@ -30,6 +30,7 @@ setup(
             "headless = uvms_bringup.headless_cli:main",
             "check_scenario = uvms_bringup.check_scenario:main",
             "campaign = uvms_bringup.campaign_cli:main",
+            "physical_limit = uvms_bringup.physical_limit_cli:main",
         ]
     },
 )
