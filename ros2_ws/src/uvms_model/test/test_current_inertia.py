@@ -302,9 +302,9 @@ class _SpyContact(ContactModel):
         super().__init__(*a, **k)
         self.tw = []
 
-    def wrench_I(self, p_e_I, v_e_I=None, t=None):
+    def wrench_and_force(self, p_e_I, v_e_I=None, t=None):  # wrench_I goes through it too
         self.tw.append(t)
-        return super().wrench_I(p_e_I, v_e_I, t)
+        return super().wrench_and_force(p_e_I, v_e_I, t)
 
 
 def test_plant_evaluates_current_and_contact_at_stage_times(model):

@@ -105,9 +105,13 @@ class ContactModel:
     def wrench_I(self, p_e_I, v_e_I=None, t=None) -> np.ndarray:
         """lambda_I (6,) at the tool tip: [force N; torque N m] exerted on the environment, in {I}; the
         stiffness is that at time t (s; None: the base k)."""
+        return self.wrench_and_force(p_e_I, v_e_I, t)[0]
+
+    def wrench_and_force(self, p_e_I, v_e_I=None, t=None):
+        """(lambda_I (6,) as wrench_I, f = Phi(chi) N, its normal component n_s . lambda_I[:3])."""
         f = self.force(self.deformation(p_e_I), t)
         if f == 0.0:
-            return np.zeros(6)
+            return np.zeros(6), f
         n0, n1, n2 = self._n3
         lam = np.array([f * n0, f * n1, f * n2, 0.0, 0.0, 0.0])
         if self.friction > 0.0 and v_e_I is not None:
@@ -115,7 +119,7 @@ class ContactModel:
             v = np.asarray(v_e_I, dtype=float)[:3]
             v_t = v - (n @ v) * n
             lam[:3] += self.friction * f * v_t / np.sqrt(v_t @ v_t + self.friction_eps**2)
-        return lam
+        return lam, f
 
     @staticmethod
     def wrench_in_sensor(lambda_I, p_e_I, R_IS, p_S_I) -> np.ndarray:

@@ -286,13 +286,17 @@ class UVMSModel:
             0.5 * env.rho * params.arm.bodies[i].drag_cd * params.arm.bodies[i].drag_area for i in range(1, 5)
         ]
         self.link_drag_k = np.concatenate(k) if damping else np.zeros(12)
-        # drag as one map: rows 0..11 the link-COB linear Jacobians (link axes, filled per call), rows 12..17
-        # [I 0] (the vehicle's nu); per row force (D_lin + D_quad |v|) v with D_lin = 0 on the link rows
-        self._Jd = np.zeros((18, NV))
-        self._Jd[12:, :6] = np.eye(6)
-        self._drag_lin = np.concatenate([np.zeros(12), self.D_lin])
-        self._drag_quad = np.concatenate([self.link_drag_k, self.D_quad])
-        self._cob_rows = tuple((slice(3 * k, 3 * k + 3), fid) for k, fid in enumerate(self.fid_cob))
+        # drag as one map: rows 0..23 the 4 link-COB frame Jacobians (link axes, [linear; angular], filled
+        # per call), rows 24..29 [I 0] (the vehicle's nu); per row force (D_lin + D_quad |v|) v with
+        # D_lin = 0 on the link rows and no drag on their angular rows
+        self._Jd = np.zeros((30, NV))
+        self._Jd[24:, :6] = np.eye(6)
+        self._drag_lin = np.concatenate([np.zeros(24), self.D_lin])
+        self._drag_quad = np.zeros(30)
+        for k in range(4):
+            self._drag_quad[6 * k : 6 * k + 3] = self.link_drag_k[3 * k : 3 * k + 3]
+        self._drag_quad[24:] = self.D_quad
+        self._cob_rows = tuple((slice(6 * k, 6 * k + 6), fid) for k, fid in enumerate(self.fid_cob))
         self._zeros6 = np.zeros(6)
         self._zeros10 = np.zeros(NV)
         self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -483,8 +487,8 @@ class UVMSModel:
         Jd = self._Jd
         md, dd, LOC = self.pmodel, self.pdata, self._LOCAL
         for rows, fid in self._cob_rows:
-            Jd[rows] = pin.getFrameJacobian(md, dd, fid, LOC)[:3]
-        v = Jd @ zeta_rel  # [link-COB velocities relative to water, link axes (12); nu_r (6)]
+            Jd[rows] = pin.getFrameJacobian(md, dd, fid, LOC)
+        v = Jd @ zeta_rel  # [link-COB twists relative to water, link axes (4 x 6); nu_r (6)]
         # links: F = -0.5 rho Cd A |v| v  [Kol22]; vehicle: Fossen linear + quadratic, on nu_r
         return Jd.T @ ((self._drag_lin + self._drag_quad * np.abs(v)) * v)
 
@@ -546,11 +550,8 @@ class UVMSModel:
             zeta_rel = zeta
             if v3 is not None:
                 vb = _mat3_vec(rows, v3)  # = _current_twist(q, v_c)[:3] bitwise
-                # zeta_rel = zeta - _current_twist(q, v_c) (whose other entries are 0)
-                zeta_rel = np.array(zeta, dtype=float)
-                zeta_rel[0] -= vb[0]
-                zeta_rel[1] -= vb[1]
-                zeta_rel[2] -= vb[2]
+                # zeta_rel = zeta - _current_twist(q, v_c)
+                zeta_rel = zeta - np.array([*vb, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
             tau_c = self._current_inertia(rows, q, zeta, vb, a3)
         else:
             zeta_rel = zeta - self._current_twist(q, v_current_I) if v_current_I is not None else zeta

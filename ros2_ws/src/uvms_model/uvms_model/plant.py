@@ -57,13 +57,13 @@ class Plant:
         m = self.model
         if kin is None:
             p, R, J = m.kinematics(q)
-            lam = self._contact_wrench(p, J, zeta, t)
+            lam, _ = self._contact_wrench(p, J, zeta, t)
         else:
             p, R, J, lam = kin
         cur = self.current
         tau_eff = tau - m.hydro_restoring(q, zeta, cur(t), cur.acceleration(t))
         if lam is not None and (lam[0] != 0.0 or lam[1] != 0.0 or lam[2] != 0.0):
-            tau_eff -= J.T @ lam
+            tau_eff -= lam @ J  # J^T lambda
         return m.aba(q, zeta, tau_eff), lam
 
     def _update_contact_state(self):
@@ -71,16 +71,16 @@ class Plant:
         p, R, J = self.model.kinematics(self.q)
         self.p_e_I, self.R_IE = p, R
         if self.contact is not None:
-            self.lambda_I = self._contact_wrench(p, J, self.zeta, self.t)
-            self.f = float(self.contact.n_s_I @ self.lambda_I[:3])
+            self.lambda_I, self.f = self._contact_wrench(p, J, self.zeta, self.t)  # f = Phi(chi)
         self._kin = (p, R, J, self.lambda_I if self.contact is not None else None)
 
     def _contact_wrench(self, p, J, zeta, t):
-        """Contact wrench lambda_I at tool position p (Jacobian J, velocity zeta) and time t, or None."""
+        """(contact wrench lambda_I, normal force f) at tool position p (Jacobian J, velocity zeta) and
+        time t, or (None, 0.0) without a contact model."""
         c = self.contact
         if c is None:
-            return None
-        return c.wrench_I(p, J @ zeta if c.uses_velocity else None, t)  # v_e_I only matters with friction
+            return None, 0.0
+        return c.wrench_and_force(p, J @ zeta if c.uses_velocity else None, t)  # v_e_I: friction only
 
     def hold(self):
         """Advance time by one dt without integrating: the plant is held (e.g. by a launch cradle
