@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from uvms_cbf_control.core import ControllerCore, Switches
-from uvms_cbf_control.errors import barriers, soft_min_barrier
+from uvms_cbf_control.errors import SoftMinBarrier, barriers
 from uvms_model.sensor import true_wrench_in_sensor
 from uvms_scenario.assembly import Assembly, assemble, build_plant, build_sensor
 from uvms_scenario.scenario import Scenario
@@ -150,13 +150,14 @@ def run_headless(
         if not all(map(math.isfinite, plant.q.tolist())):
             break
     cols = _columns(LOOP_ROW_KEYS, rows)
+    soft_min = SoftMinBarrier(M_lo, M_hi, eta)
     e_true, b_i, b_k = [], [], []
     for t, f, p_e_I, R_IE in true_pose:  # the true errors (true force and pose) at the controller ticks
         f_d, _, p_d, _, R_d, _ = asm.reference.at(t)
         e = task_errors(f, p_e_I, R_IE, f_d, p_d, R_d, asm.plane)
         e_true.append(e)
         b_i.append(barriers(e, M_lo, M_hi))
-        b_k.append(soft_min_barrier(e, M_lo, M_hi, eta)[0])
+        b_k.append(soft_min(e)[0])
     cols.update(e_true=e_true, b_i=b_i, b_k=b_k)
     arr = {key: (cols[key] if key in ("qp_status", "status") else np.array(cols[key])) for key in ROW_KEYS}
     kin_cols = _columns(KIN_ROW_KEYS, kin_rows)

@@ -73,7 +73,7 @@ from uvms_scenario.scenario import QPWeighting, Scenario
 from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
-from .errors import L_matrix, barrier_scales, soft_min_barrier, task_error_rates
+from .errors import L_matrix, SoftMinBarrier, barrier_scales, task_error_rates
 from .linalg import solve
 from .status import ControlStatus
 from .torque_qp import TorqueQP
@@ -167,6 +167,7 @@ class DynamicCBF:
         self.gamma_d = float(dy.energy_cbf.gamma_d)
         self.eta = float(dy.energy_cbf.eta)
         self.scales = barrier_scales(self.M_lo, self.M_hi)
+        self.soft_min = SoftMinBarrier(self.M_lo, self.M_hi, self.eta, self.scales)
         self.dphi_lo, self.dphi_hi = float(dphi_bounds[0]), float(dphi_bounds[1])
         self.tau_m_max = float(dy.joint_effort_max)
         self.res_tol = float(dy.residual_tol)
@@ -226,7 +227,7 @@ class DynamicCBF:
         """
         M, cvec, dvec, g, J = terms.M, terms.c, terms.d, terms.g, terms.J
         h = cvec + dvec + g
-        JtL = J.T @ lambda_I
+        JtL = lambda_I @ J  # J^T lambda_I
         hJ = h + JtL  # h + J^T lambda_I, in tau_des and in the velocity row
         zr, zr_dot = zeta_r, zeta_r_dot
         dz = zeta - zr
@@ -241,7 +242,7 @@ class DynamicCBF:
         f = float(self.plane.n_s_I @ lambda_I[:3])
         f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = self.reference.at(t)
         e = task_errors(f, terms.p_e_I, terms.R_IE, f_d, p_d_t, R_d_IE, self.plane)  # paper eq. (8)
-        b_k, grad_e = soft_min_barrier(e, self.M_lo, self.M_hi, self.eta, self.scales)  # derivation note D10
+        b_k, grad_e = self.soft_min(e)  # paper eq. (28), derivation note D10
         x_dot_I = J @ zeta
         vn = float(self.plane.n_s_I @ x_dot_I[:3])
         # worst-case Phi' in [dPhi_lo, dPhi_hi] for the force term (derivation note D11)
@@ -362,7 +363,7 @@ class DynamicCBF:
         on = self.rows_on
         # per-row scalar arithmetic (2 rows): numpy calls on 2-element arrays cost more than the maths
         na = [1.0] * N_ROWS
-        an = np.zeros_like(a)
+        an = np.zeros(a.shape)
         ln_true = [-math.inf] * N_ROWS
         ln = [-math.inf] * N_ROWS
         # A row whose bound lies far below anything tau can reach is dropped from THIS solve (l = -inf):

@@ -12,6 +12,9 @@ Rates (paper eq. (9), CORRECTED per derivation note D4):
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from uvms_scenario.task import IDX_F, Plane
@@ -105,21 +108,37 @@ def soft_min_barrier(e, M_lo, M_hi, eta, scales=None):
 
     # paper eq. (28), on SCALED barriers (derivation note D10: units differ, so scale each
     # b_i by s_i = ((Mlo_i+Mhi_i)/2)^2; a positive scale keeps the safe set). Evaluated with a
-    # log-sum-exp shift for numerical stability.
+    # log-sum-exp shift for numerical stability. (SoftMinBarrier: the same for fixed bounds.)
     """
-    if scales is None:
-        scales = barrier_scales(M_lo, M_hi)
-    # the elementwise maths in plain floats (6 entries: per-call numpy overhead exceeds the arithmetic)
-    terms = tuple(zip(_floats(e), _floats(M_lo), _floats(M_hi), _floats(scales)))
-    bs = [(x + lo) * (hi - x) / s for x, lo, hi, s in terms]  # b_i / s_i, paper eq. (15)
-    m = min(bs)
-    w = np.exp([-eta * (b - m) for b in bs])
-    sw = w.sum()
-    b_k = m - np.log(sw) / eta
-    sw = float(sw)
-    # softmax weights w_i / sw (sum to 1) times db_i/de_i = Mhi_i - Mlo_i - 2 e_i, over s_i
-    grad_e = np.array([wi / sw * (hi - lo - 2.0 * x) / s for wi, (x, lo, hi, s) in zip(w.tolist(), terms)])
-    return float(b_k), grad_e
+    return SoftMinBarrier(np.asarray(M_lo, float), np.asarray(M_hi, float), float(eta), scales)(e)
+
+
+@dataclass(frozen=True, eq=False)
+class SoftMinBarrier:
+    """soft_min_barrier(e, M_lo, M_hi, eta, scales) for fixed bounds: call with e (6,) -> (b_k, grad_e)."""
+
+    M_lo: np.ndarray
+    M_hi: np.ndarray
+    eta: float
+    scales: np.ndarray | None = None  # None: barrier_scales(M_lo, M_hi)
+    _coef: tuple = field(init=False, repr=False)  # (Mlo_i, Mhi_i, s_i) as floats
+
+    def __post_init__(self):
+        s = barrier_scales(self.M_lo, self.M_hi) if self.scales is None else self.scales
+        object.__setattr__(self, "_coef", tuple(zip(_floats(self.M_lo), _floats(self.M_hi), _floats(s))))
+
+    def __call__(self, e):
+        # paper eq. (28) on the scaled barriers (D10); elementwise in plain floats (6 entries: per-call
+        # numpy overhead exceeds the arithmetic)
+        eta, coef, x = self.eta, self._coef, _floats(e)
+        bs = [(xi + lo) * (hi - xi) / s for xi, (lo, hi, s) in zip(x, coef)]  # b_i / s_i, paper eq. (15)
+        m = min(bs)
+        w = [math.exp(-eta * (b - m)) for b in bs]
+        sw = sum(w)
+        b_k = m - math.log(sw) / eta
+        # softmax weights w_i / sw (sum to 1) times db_i/de_i = Mhi_i - Mlo_i - 2 e_i, over s_i
+        grad_e = np.array([wi / sw * (hi - lo - 2.0 * xi) / s for wi, xi, (lo, hi, s) in zip(w, x, coef)])
+        return b_k, grad_e
 
 
 def _floats(x) -> list:

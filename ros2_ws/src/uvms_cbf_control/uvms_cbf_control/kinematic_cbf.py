@@ -41,7 +41,7 @@ from uvms_scenario.scenario import ContactLaw, Scenario
 from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
-from .errors import L_matrix, barrier_grads, barrier_scales, barriers, soft_min_barrier
+from .errors import L_matrix, SoftMinBarrier, barrier_scales, barriers
 from .linalg import singular_values, solve
 from .status import ControlStatus
 
@@ -88,11 +88,10 @@ def kinematic_filter(e, e_dot_c, M_lo, M_hi, alpha, f_d_dot=0.0, r_range=(1.0, 1
     Returns (e_dot_star, active (6,) bool).
     """
     # per coordinate in plain floats (6 entries: per-call numpy overhead exceeds the arithmetic)
-    b = barriers(e, M_lo, M_hi).tolist()  # paper eq. (15)
-    db = barrier_grads(e, M_lo, M_hi).tolist()
-    rhs = [
-        -a * bi for a, bi in zip(np.asarray(alpha, float).tolist(), b)
-    ]  # alpha_i(b) = a_i b (linear class-K)
+    ex, lo, hi, al = (np.asarray(v, float).tolist() for v in (e, M_lo, M_hi, alpha))
+    b = [(x + m_lo) * (m_hi - x) for x, m_lo, m_hi in zip(ex, lo, hi)]  # paper eq. (15)
+    db = [m_hi - m_lo - 2.0 * x for x, m_lo, m_hi in zip(ex, lo, hi)]  # derivation note D5
+    rhs = [-a * b_i for a, b_i in zip(al, b)]  # alpha_i(b) = a_i b (linear class-K)
     if f_d_dot != 0.0:
         r_worst = r_range[0] if db[0] * f_d_dot > 0.0 else r_range[1]
         rhs[0] += db[0] * f_d_dot * (1.0 / r_worst - 1.0)
@@ -192,6 +191,7 @@ class KinematicCBF:
         self.M_lo, self.M_hi = scenario.M_lo, scenario.M_hi
         self.eta = float(scenario.dynamic.energy_cbf.eta)
         self.scales = barrier_scales(self.M_lo, self.M_hi)
+        self.soft_min = SoftMinBarrier(self.M_lo, self.M_hi, self.eta, self.scales)
         k = scenario.kinematic
         c = scenario.contact
         self.cbf_enabled = k.cbf_enabled if cbf_enabled is None else bool(cbf_enabled)
@@ -308,7 +308,7 @@ class KinematicCBF:
             a = 1.0 if self.tau_zr <= 0 else dt / (self.tau_zr + dt)
             self.zr_dot = self.zr_dot + a * (raw - self.zr_dot)
         self.zr_prev, self.t_prev = zeta_r.copy(), t
-        b_k, _ = soft_min_barrier(e, self.M_lo, self.M_hi, self.eta, self.scales)  # derivation note D10
+        b_k, _ = self.soft_min(e)  # paper eq. (28), derivation note D10
         out = KinematicOutput(
             t=float(t),
             zeta_r=zeta_r,

@@ -8,23 +8,37 @@ bounds change between solves (u is constant and set once at setup), warm started
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 import osqp
 import scipy.sparse as sp
 
 
-class CachedConstantsOSQP(osqp.OSQP):
-    """osqp.OSQP with constant() looked up once per name: the library's re-imports its extension and builds
-    an enum table on every call (~15 us), and update() calls it on every solve of the loop."""
+class QPSolution(NamedTuple):
+    x: np.ndarray  # primal solution [z; s] (a copy)
+    info: object  # the solver's info: status (str), status_polish, iter, ...
+
+
+class LeanOSQP(osqp.OSQP):
+    """osqp.OSQP (pinned version, requirements.txt) with a lean path for the per-period update and solve:
+    osqp.OSQP.update re-reads constant('OSQP_INFTY') (an extension import and an enum table, ~15 us) and
+    keeps a cache for adjoint derivatives, and solve() copies info and four solution vectors into
+    namespaces; this loop needs only x and info, and no derivatives."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        self._constants = {}
+        self._infty = self.constant("OSQP_INFTY")
 
-    def constant(self, which):
-        if which not in self._constants:
-            self._constants[which] = super().constant(which)
-        return self._constants[which]
+    def update_q_l_Ax(self, q, l, Ax):
+        """update(q=q, l=l, Ax=Ax) without the derivative cache."""
+        self._solver.update_data_vec(q=q, l=np.maximum(l, -self._infty), u=None)
+        self._solver.update_data_mat(P_x=None, P_i=None, A_x=Ax, A_i=None)
+
+    def solve_x_info(self) -> QPSolution:
+        """solve(raise_error=False) returning only (x, info)."""
+        self._solver.solve()
+        return QPSolution(self._solver.solution.x, self._solver.info)
 
 
 class TorqueQP:
@@ -140,12 +154,12 @@ class TorqueQP:
         self.l[:2] = l_rows
         if self.solver is None:
             self.A.data[:] = self.Ax
-            self.solver = CachedConstantsOSQP()
+            self.solver = LeanOSQP()
             self.solver.setup(self.P, qv, self.A, self.l, self.u, **self.settings)
             self.n_setups += 1
         else:
-            self.solver.update(q=qv, Ax=self.Ax, l=self.l)  # u is constant (set at setup)
-        return self.solver.solve(raise_error=False)
+            self.solver.update_q_l_Ax(qv, self.l, self.Ax)  # u is constant (set at setup)
+        return self.solver.solve_x_info()
 
     def fast_pass_accepted(self, sol):
         """Fast pass accepted only if solved and polished (polish status 1), or if there is no fast pass."""
@@ -158,6 +172,6 @@ class TorqueQP:
         self.n_resolves += 1
         self.solver.update_settings(eps_abs=self.eps_tight[0], eps_rel=self.eps_tight[1])
         try:
-            return self.solver.solve(raise_error=False)
+            return self.solver.solve_x_info()
         finally:
             self.solver.update_settings(eps_abs=self.eps_fast, eps_rel=self.eps_fast)
