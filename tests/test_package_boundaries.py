@@ -4,13 +4,21 @@ shared ROS plumbing above those, simulator and controller beside each other, too
 Checked on the source (every .py file of each package, tests included): what a package imports from
 the project's packages, that its package.xml declares exactly those, and that no module imports a
 private (underscore) name from another module.
+
+Third-party imports too: the top-level module of every import statement outside the standard library
+(sys.stdlib_module_names) is mapped to its rosdep key by THIRD_PARTY_KEYS; a package's runtime code
+(not setup.py, not test/) must have each key as a depend/exec_depend, its tests as one of those or a
+test_depend, and every third-party key it declares must be used (imported, or in INDIRECT_KEYS).
 """
 
 import ast
+import sys
 import xml.etree.ElementTree as ET
 
 import pytest
 from testenv import REPO_ROOT
+
+from uvms_ros_common.topics import PROJECT_TOPICS
 
 SRC = REPO_ROOT / "ros2_ws" / "src"
 
@@ -29,6 +37,49 @@ PROJECT = set(ALLOWED)
 INDIRECT = {
     "uvms_bringup": {"uvms_sim"},  # run_graph starts the simulator executable (ament index)
     "uvms_ros_common": {"uvms_msgs"},  # topics.message_class imports message modules by name
+}
+
+
+# Top-level module of an import -> the rosdep key a package.xml declares for it (checked against
+# ros/rosdistro rosdep/*.yaml and jazzy/distribution.yaml: all but three resolve on a full Jazzy install).
+# A third-party module missing here fails the test: add its key here and to the package.xml.
+THIRD_PARTY_KEYS = {
+    "numpy": "python3-numpy",
+    "scipy": "python3-scipy",
+    "yaml": "python3-yaml",  # PyYAML
+    "matplotlib": "python3-matplotlib",
+    "pytest": "python3-pytest",
+    "rosbags": "python3-rosbags-pip",  # rosdistro's key (pip: rosbags)
+    # no rosdistro key for these three: named by rosdistro's conventions (the Debian package's name where
+    # Debian packages it, NAME-pip where only PyPI has it); see the comments in the package.xml files
+    "osqp": "python3-osqp-pip",
+    "distributed": "python3-distributed",  # dask.distributed
+    "dask": "python3-dask",
+    "pinocchio": "pinocchio",  # a ROS 2 Jazzy package (PyPI: pin)
+    # ROS 2 packages: module name = package name = key
+    **{
+        name: name
+        for name in (
+            "rclpy",
+            "ament_index_python",
+            "rcl_interfaces",
+            "builtin_interfaces",
+            "std_msgs",
+            "geometry_msgs",
+            "nav_msgs",
+            "sensor_msgs",
+            "rosgraph_msgs",
+        )
+    },
+}
+# Third-party keys a package needs that no import statement names
+INDIRECT_KEYS = {
+    "uvms_ros_common": {
+        "builtin_interfaces",  # msg_conversions reads builtin_interfaces/Time stamps
+        # topics.message_class imports the message modules of the topic table by name
+        *(type_name.split("/")[0] for type_name in PROJECT_TOPICS.values()),
+    }
+    - PROJECT,
 }
 
 
@@ -58,6 +109,51 @@ def declared_dependencies(package):
     return {e.text for tag in ("depend", "exec_depend", "build_depend") for e in root.iter(tag)} & PROJECT
 
 
+def declared_keys(package, tags=("depend", "exec_depend"), src=SRC):
+    root = ET.parse(src / package / "package.xml").getroot()
+    return {e.text.strip() for tag in tags for e in root.iter(tag)}
+
+
+def third_party_imports(package, src=SRC):
+    """{'runtime' | 'test': {top-level module: [files]}} of the imports that are neither the standard
+    library, nor a project package, nor a module of the package's own test directory."""
+    out = {"runtime": {}, "test": {}}
+    pkg_dir = src / package
+    local = {p.stem for p in pkg_dir.rglob("*.py") if "test" in p.relative_to(pkg_dir).parts[:-1]}
+    for path in sorted(pkg_dir.rglob("*.py")):
+        rel = path.relative_to(pkg_dir)
+        if rel.parts == ("setup.py",):
+            continue  # build time (setuptools), not what the package needs to run
+        kind = "test" if rel.parts[0] == "test" else "runtime"
+        for module, _ in _imports(path):
+            root = module.split(".")[0]
+            if root in sys.stdlib_module_names or root in PROJECT or root in local:
+                continue
+            out[kind].setdefault(root, []).append(str(path.relative_to(src)))
+    return out
+
+
+def undeclared_third_party(package, src=SRC):
+    """Messages for each third-party import without its rosdep key in the package.xml (empty: fine)."""
+    found = third_party_imports(package, src)
+    problems = []
+    for kind, tags in (
+        ("runtime", ("depend", "exec_depend")),
+        ("test", ("depend", "exec_depend", "test_depend")),
+    ):
+        keys = declared_keys(package, tags, src)
+        for module, files in sorted(found[kind].items()):
+            if kind == "test" and module in found["runtime"]:
+                continue  # judged (and reported) as a runtime import
+            key = THIRD_PARTY_KEYS.get(module)
+            if key is None:
+                problems.append(f"{module} ({files[0]}): no rosdep key known; add it to THIRD_PARTY_KEYS")
+            elif key not in keys:
+                tag = "exec_depend" if kind == "runtime" else "test_depend"
+                problems.append(f"{module} ({files[0]}): <{tag}>{key}</{tag}> missing")
+    return problems
+
+
 def test_every_package_is_in_the_table():
     on_disk = {p.name for p in SRC.iterdir() if (p / "package.xml").is_file()}
     assert on_disk == PROJECT
@@ -85,6 +181,20 @@ def test_package_xml_declares_exactly_the_project_imports(package):
     assert not extra, f"{package}: declared but never imported: {sorted(extra)}"
 
 
+@pytest.mark.parametrize("package", sorted(PROJECT - {"uvms_msgs"}))
+def test_package_xml_declares_every_third_party_import(package):
+    problems = undeclared_third_party(package)
+    assert not problems, f"{package}/package.xml: " + "; ".join(problems)
+
+
+@pytest.mark.parametrize("package", sorted(PROJECT - {"uvms_msgs"}))
+def test_every_declared_third_party_key_is_used(package):
+    found = third_party_imports(package)
+    used = {THIRD_PARTY_KEYS.get(m) for m in found["runtime"]} | INDIRECT_KEYS.get(package, set())
+    declared = declared_keys(package) - PROJECT
+    assert declared <= used, f"{package}: declared but never imported: {sorted(declared - used)}"
+
+
 def test_no_private_names_imported_across_modules():
     offenders = []
     for path in sorted(SRC.rglob("*.py")):
@@ -109,3 +219,23 @@ def test_the_check_can_fail(tmp_path):
         "from uvms_cbf_control.core import ControllerCore\n"
     )
     assert "uvms_cbf_control" in project_imports("uvms_sim", tmp_path)
+
+
+def test_the_third_party_check_can_fail(tmp_path):
+    """An undeclared import planted in a copy of a package is found; so are a key missing from the table,
+    and a test-only import declared nowhere."""
+    pkg = tmp_path / "uvms_sim"
+    (pkg / "uvms_sim").mkdir(parents=True)
+    (pkg / "test").mkdir()
+    (pkg / "package.xml").write_text((SRC / "uvms_sim" / "package.xml").read_text())
+    (pkg / "uvms_sim" / "ok.py").write_text("import os\nimport numpy\nfrom rclpy.node import Node\n")
+    (pkg / "test" / "helper.py").write_text("X = 1\n")
+    (pkg / "test" / "test_x.py").write_text("import helper\nimport pytest\n")
+    assert undeclared_third_party("uvms_sim", tmp_path) == []
+    (pkg / "uvms_sim" / "bad.py").write_text("import scipy.linalg\nfrom frobnicate import x\n")
+    (pkg / "test" / "test_y.py").write_text("import matplotlib.pyplot\n")
+    problems = undeclared_third_party("uvms_sim", tmp_path)
+    assert any("scipy" in p and "<exec_depend>python3-scipy</exec_depend> missing" in p for p in problems)
+    assert any("frobnicate" in p and "THIRD_PARTY_KEYS" in p for p in problems)
+    assert any("matplotlib" in p and "test_depend" in p for p in problems)
+    assert len(problems) == 3, problems

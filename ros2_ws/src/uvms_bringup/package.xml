@@ -18,9 +18,16 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>rosbags</exec_depend>
+  <!-- rosbags (PyPI only): rosdistro's key -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- dask.distributed, for campaign run with a scheduler address. rosdistro has no key for it; the
+       key is named after the Debian package (python3-distributed in Debian 12; it pulls python3-dask).
+       Until rosdistro has it, rosdep install needs it in its skip-keys option. -->
+  <exec_depend>python3-distributed</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-scipy</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

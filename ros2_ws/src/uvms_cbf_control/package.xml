@@ -18,7 +18,11 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
-  <exec_depend>python3-osqp</exec_depend>
+  <!-- OSQP (PyPI: osqp). rosdistro has no rosdep key for it (none in rosdep/*.yaml) and Debian 12 does not
+       package it, so the key is named by rosdistro's convention for PyPI-only packages (NAME-pip, like
+       python3-rosbags-pip). Until such a key exists, rosdep install needs it in its skip-keys option and
+       osqp comes from pip (into a venv on Ubuntu 24.04). -->
+  <exec_depend>python3-osqp-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
