@@ -28,6 +28,7 @@ from uvms_scenario.scenario import ContactWrenchMode
 from uvms_scenario.schema import N_DOF
 
 from .dynamic_cbf import DynamicCBF, TorqueResult
+from .finite import all_finite
 from .kinematic_cbf import KinematicCBF, KinematicOutput
 from .status import ControlStatus
 
@@ -104,11 +105,18 @@ class ControllerCore:
             current=current_model(sc),
         )
         self.switches = Switches(self.kin.cbf_enabled, self.dyn.vel_on, self.dyn.en_on, self.dyn.act)
+        self._measured = (None, None)  # (input bytes, lambda_I) of the last measured_lambda_I
 
     def measured_lambda_I(self, q, wrench_S):
-        """Full measured wrench at the tool tip in {I}."""
-        p_e_I, _, p_S_I, R_IS = self.model.tool_and_sensor_pose(q)
-        return lambda_I_from_sensor(np.asarray(wrench_S, float), R_IS, p_S_I, p_e_I)
+        """Full measured wrench at the tool tip in {I}. A pure function of (q, wrench_S); the last value is
+        kept, since both layers ask for it with the same inputs when one core runs both (headless)."""
+        q = np.asarray(q, float)
+        wrench_S = np.asarray(wrench_S, float)
+        key = q.tobytes() + wrench_S.tobytes()
+        if key != self._measured[0]:
+            p_e_I, _, p_S_I, R_IS = self.model.tool_and_sensor_pose(q)
+            self._measured = (key, lambda_I_from_sensor(wrench_S, R_IS, p_S_I, p_e_I))
+        return self._measured[1].copy()
 
     def lambda_I_used(self, q, wrench_S):
         """lambda_I the torque layer uses (dynamic.contact_wrench): NORMAL = f_meas n_s (frictionless
@@ -124,7 +132,7 @@ class ControllerCore:
     def kinematic_step(self, t, q, zeta, wrench_S, state_age_s: float = 0.0) -> KinematicOutput:
         if not state_age_s <= self.stale_timeout_s:
             return self.kin.hold(t, ControlStatus.STALE_STATE)
-        if not (np.isfinite(q).all() and np.isfinite(wrench_S).all()):
+        if not all_finite(q, wrench_S):
             return self.kin.hold(t, ControlStatus.NONFINITE_INPUT)
         lam_I = self.measured_lambda_I(q, wrench_S)
         f = float(self.plane.n_s_I @ lam_I[:3])
@@ -135,7 +143,7 @@ class ControllerCore:
     ) -> TorqueResult:
         if not state_age_s <= self.stale_timeout_s:
             return self.dyn.hold(ControlStatus.STALE_STATE, "held:stale_state")
-        if not (np.isfinite(q).all() and np.isfinite(wrench_S).all()):
+        if not all_finite(q, wrench_S):
             return self.dyn.hold(ControlStatus.NONFINITE_INPUT, "rejected:nonfinite_input")
         reference_stale = not reference_age_s <= self.reference_timeout_s
         if reference_stale:

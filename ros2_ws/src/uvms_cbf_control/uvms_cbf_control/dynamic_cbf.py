@@ -74,6 +74,7 @@ from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
 from .errors import L_matrix, SoftMinBarrier, barrier_scales, task_error_rates
+from .finite import all_finite
 from .linalg import solve
 from .status import ControlStatus
 from .torque_qp import TorqueQP
@@ -311,7 +312,7 @@ class DynamicCBF:
             and zeta.shape == (N_DOF,)
             and lambda_I.shape == (6,)
             and math.isfinite(t)
-            and np.isfinite(np.concatenate((q, zeta, lambda_I, zeta_r.ravel(), zeta_r_dot.ravel()))).all()
+            and all_finite(q, zeta, lambda_I, zeta_r, zeta_r_dot)
         )
         if not finite:
             res = self.hold(ControlStatus.NONFINITE_INPUT, "rejected:nonfinite_input")

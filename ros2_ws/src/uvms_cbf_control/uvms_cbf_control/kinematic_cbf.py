@@ -42,6 +42,7 @@ from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
 from .errors import L_matrix, SoftMinBarrier, barrier_scales, barriers
+from .finite import all_finite
 from .linalg import singular_values, solve
 from .status import ControlStatus
 
@@ -251,7 +252,7 @@ class KinematicCBF:
 
     def step(self, t, q, zeta, f_measured) -> KinematicOutput:
         q = np.asarray(q, float)
-        if not (np.isfinite(q).all() and math.isfinite(f_measured) and math.isfinite(t)):
+        if not (all_finite(q) and math.isfinite(f_measured) and math.isfinite(t)):
             return self.hold(t, ControlStatus.NONFINITE_INPUT)
         # force (optional first-order filter of the noisy measurement)
         if self.f_filt is None or self.tau_f <= 0.0 or self.t_prev is None:
