@@ -8,6 +8,8 @@ independently (plain Python loops), never by calling the analysis code.
 import json
 import math
 import os
+import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -597,3 +599,24 @@ def test_cli_help_and_usage_errors():
         env=env,
     )
     assert r.returncode == 1 and "no such file" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_help_example_echo_safe_is_true(tmp_path):
+    """The --help example `analyze bags/run --quiet ... && echo safe`, run as written in a shell (with the
+    bag path put in), prints safe for a SAFE bag and nothing for an UNSAFE one; the exit codes are listed."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1]) + os.pathsep + env.get("PYTHONPATH", "")
+    help_text = analyze.build_parser().format_help()
+    example = next(ln.strip() for ln in help_text.splitlines() if "&& echo safe" in ln).split("#")[0]
+    assert example.startswith("analyze bags/run ")
+    for code, meaning in (("0", "analysed"), ("3", "UNSAFE"), ("1", "unreadable"), ("2", "usage")):
+        assert re.search(rf"^  {code}  .*{meaning}", help_text, re.M), (code, help_text)
+    for name, kw, safe in (("safe", {}, True), ("unsafe", dict(force_max=1.85), False)):
+        bag = tmp_path / name
+        write_synthetic_bag(bag, **kw)
+        cmd = example.replace(
+            "analyze bags/run", f"{shlex.quote(sys.executable)} -m uvms_bringup.analyze {bag}"
+        )
+        r = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, env=env)
+        assert r.stdout.strip() == ("safe" if safe else ""), (name, cmd, r.stdout, r.stderr)
+        assert json.loads((bag / "report.json").read_text())["safe"] is safe

@@ -586,6 +586,20 @@ def summary_text(rep: dict) -> str:
     return "\n".join(lines)
 
 
+EPILOG = """\
+examples:
+  analyze bags/20250101-120000_paper
+  analyze bags/run --out /tmp/run_report --no-plots
+  analyze bags/run --quiet --fail-unsafe && echo safe     # prints safe only for a SAFE run
+
+exit codes:
+  0  analysed: SAFE, or UNSAFE without --fail-unsafe (the verdict is in report.json and the summary)
+  3  analysed, UNSAFE, with --fail-unsafe
+  1  unreadable bag (not a bag, cut, missing topics; nothing written)
+  2  bad usage
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="analyze",
@@ -593,10 +607,7 @@ def build_parser() -> argparse.ArgumentParser:
         "(force range, contact, error/bound ratios, xi, barriers, QP status and timing, tau "
         "rate and gaps, end-to-end latency, SAFE verdict) and PNG figures (paper Figs 2-4, "
         "barriers, QP solve time and tau period histograms), and prints a summary table.",
-        epilog="examples:\n  analyze bags/20250101-120000_paper\n"
-        "  analyze bags/run --out /tmp/run_report --no-plots\n  analyze bags/run --quiet && echo safe\n"
-        "exit codes: 0 analysed (SAFE or UNSAFE; 3 for UNSAFE with --fail-unsafe), "
-        "1 unreadable bag (BagError), 2 bad usage",
+        epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("bag", metavar="BAG", help="rosbag2 directory (metadata.yaml + .mcap + scenario.yaml)")
