@@ -342,7 +342,8 @@ class DynamicCBF:
 
     def check(self, x, an, ln_true, on):
         """Re-check every row on the returned tau (derivation note D17). None if x is unusable, else
-        (residual, z, s, tau, normalised margins, C_box z or None)."""
+        (residual, z, s, tau, normalised margins, C_box z or None, number of box rows within 1e-7 of a
+        bound)."""
         if x is None or not math.isfinite(float(x.sum())):
             return None
         nz = self.qp.nz
@@ -353,11 +354,13 @@ class DynamicCBF:
         for j, (m_j, s_j) in enumerate(zip(margin_n.tolist(), s.tolist())):
             if on[j]:
                 residual = max(residual, -(m_j + s_j))
-        cz = None
+        cz, n_at_box = None, 0
         if self.qp.has_box:
             cz = self.qp.C_box @ z
-            residual = max(residual, float(np.maximum(self.z_lo - cz, cz - self.z_hi).max()))
-        return float(residual), z, s, tau, margin_n, cz
+            gap = np.minimum(cz - self.z_lo, self.z_hi - cz)  # distance to the nearer bound (< 0: violated)
+            residual = max(residual, -float(gap.min()))
+            n_at_box = int(np.count_nonzero(gap < 1e-7))
+        return float(residual), z, s, tau, margin_n, cz, n_at_box
 
     def solve_rows(self, R):
         tau_des, a, l = R["tau_des"], R["a"], R["l"]
@@ -421,15 +424,13 @@ class DynamicCBF:
                 resolved=resolved,
                 **common,
             )
-        residual, z, s, tau, margin_n, cz = chk
+        residual, z, s, tau, margin_n, cz, nb = chk
         s_list, m_list = s.tolist(), margin_n.tolist()
         slack_list = [s_j * na_j if on_j else 0.0 for s_j, na_j, on_j in zip(s_list, na, on)]
         slack_phys = np.array(slack_list)
         active = [ROW_NAMES[j] for j in range(N_ROWS) if on[j] and m_list[j] + s_list[j] < 1e-7]
-        if self.qp.has_box:
-            nb = int(np.count_nonzero((cz - self.z_lo < 1e-7) | (self.z_hi - cz < 1e-7)))
-            if nb:
-                active.append(f"actuator_box:{nb}")
+        if nb:
+            active.append(f"actuator_box:{nb}")
         row_margin = np.where(self.rows_on_arr, a @ tau - l, np.inf)
         if residual > self.res_tol:
             res = _unsolved(

@@ -15,7 +15,7 @@ only once the initial state is solved (uvms_scenario.assembly).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -47,6 +47,9 @@ class Reference:
     force: ForceProfile  # f_d(t), N
     R_d_IE: np.ndarray  # (3, 3)
     p_t0: np.ndarray  # (2,) in-plane start point, m
+    # [(t, at(t))] of the last call (one tuple, swapped whole): the layers and the recorder ask for the
+    # same t within one control period
+    _last: list = field(default_factory=lambda: [(None, None)], init=False, repr=False, compare=False)
 
     @classmethod
     def of(cls, scenario: Scenario, p_t0) -> Reference:
@@ -56,7 +59,14 @@ class Reference:
         return cls(tr.type, tr.amplitude, float(tr.period), float(tr.ramp), scenario.force.f_d, tr.R_d_IE, p)
 
     def at(self, t) -> ReferenceSample:
-        # 2-vectors in plain floats (hot path: 3 calls per control period; numpy calls cost more)
+        t_last, sample = self._last[0]
+        if t != t_last:
+            sample = self._at(t)
+            self._last[0] = (t, sample)
+        return sample
+
+    def _at(self, t) -> ReferenceSample:
+        # 2-vectors in plain floats (hot path: numpy calls on 2-vectors cost more than the maths)
         A0, A1 = self.amplitude.tolist()
         w = 2.0 * math.pi / self.period
         T = self.ramp
@@ -76,6 +86,8 @@ class Reference:
         p0, p1 = self.p_t0.tolist()
         p = np.array([p0 + s * sh[0], p1 + s * sh[1]])
         pd = np.array([sd * sh[0] + s * shd[0], sd * sh[1] + s * shd[1]])
+        p.setflags(write=False)  # shared by the callers of at(t) with the same t
+        pd.setflags(write=False)
         f_d, f_d_dot = self.force.at(t)
         return ReferenceSample(f_d, f_d_dot, p, pd, self.R_d_IE, _ZERO3)
 
