@@ -7,7 +7,7 @@ Measures, on states recorded from a headless paper-scenario run (so the rows are
   qp_solve        : the QP part of the torque step = TorqueResult.solve_time_s: OSQP update (q, Ax, l)
                     + solve on the ONE persistent object (+ tight re-solve when the fast pass is not
                     accepted) + the row re-check (derivation note D17); measured by calling
-                    DynamicCBF._solve_rows on the recorded rows
+                    DynamicCBF.solve_rows on the recorded rows
   osqp_update_solve: TorqueQP.solve alone (OSQP update + one solve, no checks, no re-solve)
   torque_step     : whole 100 Hz ControllerCore.torque_step (sensor->lambda_I, model.terms, rows, QP,
                     checks), wall time around the call in the closed loop
@@ -54,7 +54,8 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
     dt = sc.rates.physics_dt
     r_c = int(round(1.0 / (sc.rates.controller_hz * dt)))
     rng = np.random.default_rng(0)
-    sensor = FTSensor(noise_ratio=0.05, force_scale=sc.force.f_d)
+    (_, _), (_, f_d_max) = sc.force.f_d.extrema(0.0, sc.duration)  # f_d is a profile (scenario v2)
+    sensor = FTSensor(noise_ratio=0.05, force_scale=f_d_max)
     states, t_kin, t_tq, t_qp, t_naive = [], [], [], [], []
     tau = np.zeros(10)
     n = int(seconds / dt)

@@ -2,10 +2,11 @@
 
     tools/with_env python bench/run_all.py        (the Makefile's `bench` target)
 
-Runs bench_model.run() and bench_control.run() (their docstrings say what each number measures),
-prints name / median us / p99 us / notes, and writes bench/results.json with flat numeric keys
-(plant_rtf_headless, kinematic_step_us_p99, qp_solve_us_p50, qp_solve_us_p99, torque_step_us_p99,
-naive_osqp_ratio, ...) plus machine info. Every ratio is computed from numbers of this same run.
+Runs bench_model.run(), bench_control.run() and bench_headless.run() (their docstrings say what each
+number measures), prints name / median us / p99 us / notes, and writes bench/results.json with flat
+numeric keys (plant_rtf_headless, kinematic_step_us_p99, qp_solve_us_p50, qp_solve_us_p99,
+torque_step_us_p99, naive_osqp_ratio, headless_rtf, headless_rtf_min, headless_rtf_max, ...) plus
+machine info. Every ratio is computed from numbers of this same run.
 Targets (issue): qp_solve_us_p50 < 100, torque_step_us_p99 < 1000.
 """
 
@@ -25,6 +26,7 @@ for p in (HERE, os.path.join(SRC, "uvms_cbf_control"), os.path.join(SRC, "uvms_m
         sys.path.insert(0, p)
 
 import bench_control  # noqa: E402
+import bench_headless  # noqa: E402
 import bench_model  # noqa: E402
 
 ROWS = [  # (label, median key, p99 key, notes)
@@ -56,8 +58,9 @@ ROWS = [  # (label, median key, p99 key, notes)
 def main(out_path=os.path.join(HERE, "results.json")) -> dict:
     model = bench_model.run(verbose=False)
     ctrl = bench_control.run()
+    closed_loop = bench_headless.run(verbose=False)
     res = {}
-    for d in (model, ctrl):
+    for d in (model, ctrl, closed_loop):
         for k, v in d.items():
             if isinstance(v, bool):
                 continue
@@ -86,6 +89,11 @@ def main(out_path=os.path.join(HERE, "results.json")) -> dict:
         print(f"{label:26s} {med:10.1f} {p99:10.1f}  {note}")
     print(f"{'plant_rtf_headless':26s} {res['plant_rtf_headless']:10.1f} {'':>10s}  x real time, plant alone")
     print(f"{'naive_osqp_ratio':26s} {res['naive_osqp_ratio']:10.1f} {'':>10s}  naive / persistent, same run")
+    print(
+        f"{'headless_rtf':26s} {res['headless_rtf']:10.1f} {'':>10s}  x real time, closed loop (paper, "
+        f"{res['headless_sim_seconds']:g} s, median of {res['headless_repeats']:g}; min "
+        f"{res['headless_rtf_min']:.1f}, max {res['headless_rtf_max']:.1f})"
+    )
     print(
         f"targets: qp_solve_us_p50 < 100 {'MET' if res['qp_target_met'] else 'NOT MET'}; "
         f"torque_step_us_p99 < 1000 {'MET' if res['torque_step_target_met'] else 'NOT MET'} "
