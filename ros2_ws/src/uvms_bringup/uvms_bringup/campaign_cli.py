@@ -26,6 +26,11 @@ examples:
 
 Kill a campaign at any time (Ctrl-C, SIGKILL): every finished run is stored; the same command resumes
 and runs only the missing ones. Results: DIR/campaign.sqlite (SQLite; table runs, one row per run).
+
+exit codes (unsafe runs are results, not failures: they never change the code):
+  0  done
+  1  interrupted (Ctrl-C; every finished run is stored) or a store / file problem
+  2  bad usage, an invalid spec or base scenario, or no campaign in DIR (report, repro)
 """
 
 
