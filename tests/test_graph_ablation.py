@@ -11,7 +11,7 @@ import pytest
 from graph_harness import read_bag
 
 DURATION_S = 14.0  # headless, paper_hard without CBF leaves the e_y bound at t = 6.3 s
-OFF = ["--set", "kinematic_cbf=false", "--set", "velocity_cbf=false", "--set", "energy_cbf=false"]
+OFF = ["--switch", "kinematic_cbf=false", "--switch", "velocity_cbf=false", "--switch", "energy_cbf=false"]
 
 
 def run_graph(tmp_path, name, extra):

@@ -15,9 +15,15 @@ LOCK_DIR = pathlib.Path(os.environ.get("UVMS_DOMAIN_LOCK_DIR", "/tmp/uvms_ros_do
 DOMAIN_RANGE = range(1, 101)  # safe for Fast DDS port mapping
 
 
+class DomainBusyError(RuntimeError):
+    """The requested ROS_DOMAIN_ID (or every candidate) is held by another run."""
+
+
 @contextlib.contextmanager
 def exclusive_domain(preferred=None):
-    """Yield a ROS_DOMAIN_ID (int) nobody else on this machine holds through this module."""
+    """Yield a ROS_DOMAIN_ID (int) nobody else on this machine holds through this module.
+
+    DomainBusyError (one-line message) if ``preferred`` is held, or without it if every domain is."""
     LOCK_DIR.mkdir(parents=True, exist_ok=True)
     candidates = (
         [preferred] if preferred is not None else random.sample(list(DOMAIN_RANGE), len(DOMAIN_RANGE))
@@ -35,7 +41,15 @@ def exclusive_domain(preferred=None):
             fcntl.flock(handle, fcntl.LOCK_UN)
             handle.close()
         return
-    raise RuntimeError(f"no free ROS_DOMAIN_ID among {candidates[:5]}... (all held by other runs)")
+    if preferred is not None:
+        lock = LOCK_DIR / f"domain_{preferred}.lock"
+        raise DomainBusyError(
+            f"ROS_DOMAIN_ID {preferred} is held by another run (lock {lock}); "
+            "pick another --domain-id or omit it for a free one"
+        )
+    raise DomainBusyError(
+        f"no free ROS_DOMAIN_ID in {DOMAIN_RANGE.start}..{DOMAIN_RANGE.stop - 1} (all held)"
+    )
 
 
 def isolated_env(domain, base=None):

@@ -4,12 +4,20 @@ scenario's duration, then (with --analyze) analyse the bag.
 
 This replaces a launch file (no launch/launch_ros on PyPI). Each node's output goes to
 <bag>/logs/<node>.log.
+
+Two kinds of settings, two syntaxes (the same in every tool of the project):
+  KEY=VALUE     the project's own keys: --set takes a dotted scenario key (as headless and campaign
+                --set), --switch an ablation switch (as headless --switch)
+  NAME:=VALUE   ROS parameters, as after --ros-args -p: --sim-param (simulator), --ctrl-param (both
+                controllers)
 """
 
 import argparse
+import contextlib
 import datetime
 import os
 import pathlib
+import shlex
 import shutil
 import signal
 import subprocess
@@ -41,14 +49,71 @@ def executable(package, name):
     return str(path)
 
 
-def parse_args(argv):
-    p = argparse.ArgumentParser(
+# run_graph --switch NAME=...: the controllers' ablation parameters (uvms_cbf_control.controller_node_common)
+CONTROLLER_SWITCHES = ("kinematic_cbf", "velocity_cbf", "energy_cbf")
+
+EPILOG = """\
+examples:
+  run_graph --scenario paper --analyze
+  run_graph --scenario paper_hard --duration 30 --switch velocity_cbf=false --switch energy_cbf=false \\
+      --switch kinematic_cbf=false --analyze --fail-unsafe     # the ablation: UNSAFE, exit code 3
+  run_graph --scenario paper --set contact.k=330 --set sensor.noise_rel=0.02
+  run_graph --scenario paper --sim-param noise_ratio:=0.1 --ctrl-param stale_timeout:=0.2
+
+With --set the scenario as run (overrides applied, defaults filled, validated) is what every node loads
+and what the bag's scenario.yaml holds.
+
+exit codes:
+  0    the run completed (with --analyze: and was analysed; SAFE, or UNSAFE without --fail-unsafe)
+  3    with --analyze --fail-unsafe: the run is UNSAFE
+  1    a node failed or exited early, no bag was written, or the bag could not be analysed
+  2    bad usage, an invalid scenario or --set, the bag directory exists, or the --domain-id is held
+       by another run (one line on stderr, nothing started)
+  130  interrupted (Ctrl-C); the graph is stopped and the bag closed
+"""
+
+
+class UsageError(Exception):
+    """Bad command line: one line on stderr, exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, no usage block
+        raise UsageError(f"{message} (see run_graph --help)")
+
+
+def _ros_parameter(option, item):
+    """'NAME:=VALUE' -> the same string; UsageError for anything else (e.g. NAME=VALUE)."""
+    name, sep, _ = item.partition(":=")
+    if not sep or not name or any(c in name for c in " =:"):
+        raise UsageError(f"{option} {item!r}: expected NAME:=VALUE (a ROS parameter, as after -p)")
+    return item
+
+
+def _switch(item):
+    """'NAME=true|false' -> 'NAME:=true|false' (the controllers' parameter); UsageError otherwise."""
+    if ":=" in item:
+        raise UsageError(
+            f"--switch {item!r}: expected NAME=true|false (NAME:=VALUE is for ROS parameters: --ctrl-param)"
+        )
+    name, sep, value = item.partition("=")
+    name, value = name.strip(), value.strip().lower()
+    if name not in CONTROLLER_SWITCHES:
+        hint = " (run_graph: --set dynamic.actuator_limits=false)" if name == "actuator_limits" else ""
+        raise UsageError(
+            f"--switch {item!r}: unknown switch {name!r}; known: {', '.join(CONTROLLER_SWITCHES)}{hint}"
+        )
+    if not sep or value not in ("true", "false"):
+        raise UsageError(f"--switch {item!r}: expected {name}=true or {name}=false")
+    return f"{name}:={value}"
+
+
+def build_parser():
+    p = _Parser(
         prog="run_graph",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="examples:\n  run_graph --scenario paper --analyze\n"
-        "  run_graph --scenario paper_hard --duration 30 --set velocity_cbf=false "
-        "--set energy_cbf=false --set kinematic_cbf=false",
+        epilog=EPILOG,
     )
     p.add_argument("--scenario", default="paper", help="scenario name or YAML path (default paper)")
     p.add_argument(
@@ -73,37 +138,148 @@ def parse_args(argv):
     )
     p.add_argument(
         "--set",
+        dest="overrides",
         action="append",
         default=[],
-        metavar="NAME=VALUE",
-        help="controller ablation switch (kinematic_cbf, velocity_cbf, energy_cbf) = "
-        "true/false, passed to both controllers; repeatable",
+        metavar="KEY=VALUE",
+        help="scenario key override (dotted key, VALUE parsed as YAML), e.g. contact.k=330, as headless "
+        "--set; repeatable; the result is re-validated and is the scenario every node loads",
+    )
+    p.add_argument(
+        "--switch",
+        dest="switches",
+        action="append",
+        default=[],
+        metavar="NAME=true|false",
+        help=f"ablation switch {', '.join(CONTROLLER_SWITCHES)} of both controllers (default: the "
+        "scenario's), as headless --switch; repeatable",
+    )
+    p.add_argument(
+        "--ctrl-param",
+        action="append",
+        default=[],
+        metavar="NAME:=VALUE",
+        help="extra ROS parameter of both controllers, e.g. stale_timeout:=0.2; repeatable",
     )
     p.add_argument(
         "--sim-param",
         action="append",
         default=[],
         metavar="NAME:=VALUE",
-        help="extra simulator parameter, e.g. noise_ratio:=0.1; repeatable",
+        help="extra ROS parameter of the simulator, e.g. noise_ratio:=0.1; repeatable",
     )
-    p.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: a free one)")
+    p.add_argument(
+        "--domain-id",
+        type=int,
+        default=None,
+        help="ROS_DOMAIN_ID, 0..232 (default: a free one); one another run holds is refused",
+    )
     p.add_argument("--analyze", action="store_true", help="run the bag analysis afterwards")
+    p.add_argument(
+        "--fail-unsafe", action="store_true", help="with --analyze: exit with code 3 when the run is UNSAFE"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
-    args = p.parse_args(argv)
-    for item in args.set:
-        name, _, value = item.partition("=")
-        if name not in ("kinematic_cbf", "velocity_cbf", "energy_cbf") or value.lower() not in (
-            "true",
-            "false",
-        ):
-            p.error(f"--set {item!r}: expected kinematic_cbf|velocity_cbf|energy_cbf=true|false")
+    return p
+
+
+def parse_args(argv):
+    """Parsed and checked arguments; UsageError (one line) for a bad command line."""
+    args = build_parser().parse_args(argv)
+    for item in args.overrides:
+        if ":=" in item:
+            raise UsageError(
+                f"--set {item!r}: expected KEY=VALUE, a dotted scenario key (NAME:=VALUE is for ROS "
+                "parameters: --ctrl-param, --sim-param)"
+            )
+        name = item.partition("=")[0].strip()
+        if name in CONTROLLER_SWITCHES or name == "actuator_limits":
+            raise UsageError(
+                f"--set {item!r}: {name} is an ablation switch, not a scenario key: use --switch {item}"
+            )
+    args.switch_params = [_switch(item) for item in args.switches]
+    args.ctrl_param = [_ros_parameter("--ctrl-param", item) for item in args.ctrl_param]
+    args.sim_param = [_ros_parameter("--sim-param", item) for item in args.sim_param]
     if args.real_time_factor == 0.0 and not args.lockstep:
-        p.error(
+        raise UsageError(
             "--real-time-factor 0 needs --lockstep (unpaced without lockstep races ahead of the controllers)"
         )
     if args.duration is not None and args.duration <= 0:
-        p.error("--duration must be > 0")
+        raise UsageError("--duration must be > 0")
+    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
+        raise UsageError(f"--domain-id {args.domain_id}: a ROS_DOMAIN_ID is 0..232")
+    if args.fail_unsafe and not args.analyze:
+        raise UsageError("--fail-unsafe needs --analyze")
     return args
+
+
+def scenario_as_run(args):
+    """The scenario of --scenario with the --set overrides applied (re-validated and assembled).
+    UsageError (one line) if it is invalid."""
+    from uvms_scenario.assembly import assemble
+    from uvms_scenario.schema import ScenarioError
+
+    from .headless_cli import UsageError as OverrideError
+    from .headless_cli import make_scenario, parse_overrides
+
+    try:
+        scenario = make_scenario(args.scenario, parse_overrides(args.overrides), None)
+        assemble(scenario)  # every check a node would make at start-up, before any process is started
+    except OverrideError as exc:
+        raise UsageError(str(exc)) from None
+    except ScenarioError as exc:
+        raise UsageError(f"scenario {args.scenario!r} rejected: {' '.join(str(exc).split())}") from None
+    return scenario
+
+
+def write_scenario(scenario, directory, argv_text):
+    """Write the scenario as run to DIRECTORY/<name>.yaml (what the nodes load); return the path."""
+    import yaml
+
+    from uvms_scenario.scenario import thaw
+
+    path = pathlib.Path(directory) / f"{scenario.name}.yaml"
+    path.write_text(
+        f"# Scenario as run by: run_graph {argv_text}\n"
+        f"# (loaded from {scenario.path}; --set overrides applied, defaults filled, validated)\n"
+        + yaml.safe_dump(thaw(scenario.source), sort_keys=False, default_flow_style=None)
+    )
+    return str(path)
+
+
+def node_arguments(args, scenario_file, scenario_name, duration, out_dir, bag_name):
+    """{node: its --ros-args list} for the four nodes (pure: what run() starts)."""
+    common = ["-p", f"scenario:={scenario_file}", "-p", "use_sim_time:=true"]
+    if args.lockstep:
+        common += ["-p", "compute_on_inputs:=true"]
+    rtf = args.real_time_factor if args.real_time_factor is not None else (0.0 if args.lockstep else 1.0)
+    controllers = common + [a for p in (*args.switch_params, *args.ctrl_param) for a in ("-p", p)]
+    return {
+        "recorder": [
+            "-p",
+            f"output_dir:={out_dir}",
+            "-p",
+            f"bag_name:={bag_name}",
+            "-p",
+            f"scenario_name:={scenario_name}",
+            "-p",
+            f"scenario_file:={scenario_file}",
+        ],
+        "kinematic_cbf": list(controllers),
+        "dynamic_cbf": list(controllers),
+        "simulator": [
+            "-p",
+            f"scenario:={scenario_file}",
+            "-p",
+            f"duration:={duration}",
+            "-p",
+            f"wait_for_nodes:={WAIT_FOR_NODES}",
+            "-p",
+            f"real_time_factor:={float(rtf)}",
+            "-p",
+            f"lockstep:={'true' if args.lockstep else 'false'}",
+        ]
+        + [a for p in args.sim_param for a in ("-p", p)],
+    }
 
 
 class Graph:
@@ -187,17 +363,13 @@ def progress_node(env_domain):
     return rclpy, node, latest
 
 
-def run(args):
-    from uvms_bringup.domain import exclusive_domain, isolated_env
-    from uvms_scenario.assembly import assemble
-    from uvms_scenario.scenario import load_scenario
-    from uvms_scenario.schema import ScenarioError
+def run(args, argv_text=""):
+    from uvms_bringup.domain import DomainBusyError, exclusive_domain, isolated_env
 
-    try:  # every check a node would make at start-up, before any process is started
-        scenario = load_scenario(args.scenario)
-        assemble(scenario)
-    except ScenarioError as exc:
-        print(f"run_graph: scenario {args.scenario!r} rejected: {exc}", file=sys.stderr)
+    try:
+        scenario = scenario_as_run(args)
+    except UsageError as exc:
+        print(f"run_graph: error: {exc}", file=sys.stderr)
         return 2
     duration = scenario.duration if args.duration is None else args.duration
     repo = os.environ.get("UVMS_REPO_ROOT", os.getcwd())
@@ -205,17 +377,23 @@ def run(args):
     bag_name = args.bag_name or (datetime.datetime.now().strftime("%Y%m%d-%H%M%S") + f"_{scenario.name}")
     bag = out_dir / bag_name
     if bag.exists():
-        print(f"run_graph: {bag} already exists", file=sys.stderr)
+        print(f"run_graph: error: {bag} already exists", file=sys.stderr)
+        return 2
+    stack = contextlib.ExitStack()
+    try:
+        domain = stack.enter_context(exclusive_domain(args.domain_id))
+    except DomainBusyError as exc:
+        print(f"run_graph: error: {exc}", file=sys.stderr)
         return 2
     log_dir = pathlib.Path(tempfile.mkdtemp(prefix="uvms_run_logs_"))
-    switches = [f"{n}:={v.lower()}" for n, _, v in (s.partition("=") for s in args.set)]
-    with exclusive_domain(args.domain_id) as domain:
+    scenario_file = scenario.path
+    if args.overrides:
+        scenario_dir = pathlib.Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="uvms_run_")))
+        scenario_file = write_scenario(scenario, scenario_dir, argv_text)
+    ros_args = node_arguments(args, scenario_file, scenario.name, duration, out_dir, bag_name)
+    with stack:
         env = isolated_env(domain)
         graph = Graph(env, log_dir)
-        common = ["-p", f"scenario:={scenario.path}", "-p", "use_sim_time:=true"]
-        rtf = args.real_time_factor if args.real_time_factor is not None else (0.0 if args.lockstep else 1.0)
-        if args.lockstep:
-            common += ["-p", "compute_on_inputs:=true"]
         print(
             f"[run_graph] scenario {scenario.name!r}, {duration:g} s sim time, ROS_DOMAIN_ID "
             f"{domain} (localhost only), bag {bag}",
@@ -225,39 +403,8 @@ def run(args):
         code = 0
         wall0 = time.monotonic()
         try:
-            graph.start(
-                "uvms_bringup",
-                "recorder",
-                [
-                    "-p",
-                    f"output_dir:={out_dir}",
-                    "-p",
-                    f"bag_name:={bag_name}",
-                    "-p",
-                    f"scenario_name:={scenario.name}",
-                    "-p",
-                    f"scenario_file:={scenario.path}",
-                ],
-            )
-            for pkg, name in NODES[1:3]:
-                graph.start(pkg, name, common + sum((["-p", s] for s in switches), []))
-            graph.start(
-                "uvms_sim",
-                "simulator",
-                [
-                    "-p",
-                    f"scenario:={scenario.path}",
-                    "-p",
-                    f"duration:={duration}",
-                    "-p",
-                    f"wait_for_nodes:={WAIT_FOR_NODES}",
-                    "-p",
-                    f"real_time_factor:={float(rtf)}",
-                    "-p",
-                    f"lockstep:={'true' if args.lockstep else 'false'}",
-                ]
-                + sum((["-p", s] for s in args.sim_param), []),
-            )
+            for pkg, name in NODES:
+                graph.start(pkg, name, ros_args[name])
             last_print = 0.0
             wall_started = time.monotonic()
             while True:
@@ -313,13 +460,20 @@ def run(args):
     if args.analyze and code in (0,):
         from uvms_bringup import analyze
 
-        code = analyze.main([str(bag)])
+        code = analyze.main([str(bag)] + (["--fail-unsafe"] if args.fail_unsafe else []))
     return code
 
 
 def main(argv=None):
-    args = parse_args(sys.argv[1:] if argv is None else argv)
-    return run(args)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        args = parse_args(argv)
+    except UsageError as exc:
+        print(f"run_graph: error: {exc}", file=sys.stderr)
+        return 2
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+    return run(args, shlex.join(argv))
 
 
 if __name__ == "__main__":
