@@ -150,3 +150,34 @@ def test_help_texts_state_the_two_syntaxes(capsys):
     with pytest.raises(SystemExit):
         campaign_cli.build_parser().parse_args(["run", "--help"])
     assert "--set KEY=VALUE" in capsys.readouterr().out
+
+
+def test_run_graph_set_reaches_the_graph_and_the_bag(tmp_path):
+    """A short lockstep run with --set: every node starts on the scenario as run, and the bag's
+    scenario.yaml holds the override."""
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "uvms_bringup.run_graph",
+            "--scenario",
+            "paper",
+            "--set",
+            "contact.k=330",
+            "--duration",
+            "0.5",
+            "--lockstep",
+            "--output-dir",
+            str(tmp_path),
+            "--bag-name",
+            "bag",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    recorded = yaml.safe_load((tmp_path / "bag" / "scenario.yaml").read_text())
+    assert recorded["contact"]["k"] == 330.0 and recorded["name"] == "paper"
+    assert load_scenario(str(tmp_path / "bag" / "scenario.yaml")).contact.k == 330.0
