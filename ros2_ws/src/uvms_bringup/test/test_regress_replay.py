@@ -1,12 +1,12 @@
 """Tests of the replay tool (file named test_regress_* because the brief limits this work to
 test_analyze*/test_compare*/test_regress* files).
 
-replay runs as a real process on a private ROS_DOMAIN_ID; an rclpy subscriber in the test receives what it
-publishes and compares with the values written into the synthetic bag.
+replay runs as a real process on a ROS_DOMAIN_ID held by the test (uvms_bringup.domain, localhost-only
+discovery); an rclpy subscriber in the test receives what it publishes and compares with the values
+written into the synthetic bag.
 """
 
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -19,15 +19,29 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_analyze import write_synthetic_bag  # noqa: E402
 
 from uvms_bringup import replay  # noqa: E402
+from uvms_bringup.domain import exclusive_domain, isolated_env  # noqa: E402
 
 SRC = str(Path(__file__).resolve().parents[1])
 
 
+@pytest.fixture
+def domain():
+    """A ROS_DOMAIN_ID held exclusively for the test."""
+    with exclusive_domain() as d:
+        yield d
+
+
 def _env(domain):
-    env = dict(os.environ)
+    env = isolated_env(domain)
     env["PYTHONPATH"] = SRC + os.pathsep + env.get("PYTHONPATH", "")
-    env["ROS_DOMAIN_ID"] = str(domain)
     return env
+
+
+def _in_domain(monkeypatch, domain):
+    """This process's rclpy (the test's subscriber) in the same isolated domain."""
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    monkeypatch.delenv("ROS_LOCALHOST_ONLY", raising=False)
 
 
 def test_due_times_pure():
@@ -42,7 +56,7 @@ def test_due_times_pure():
     ]
 
 
-def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypatch):
+def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypatch, domain):
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
@@ -51,8 +65,7 @@ def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypat
 
     p = tmp_path / "bag"
     s = write_synthetic_bag(p)
-    domain = random.randint(30, 99)
-    monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
+    _in_domain(monkeypatch, domain)
     rclpy.init()
     node = rclpy.create_node("replay_test_sub")
     got = []
@@ -112,12 +125,12 @@ def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypat
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_replay_sigint_is_clean(tmp_path, sig):
+def test_replay_sigint_is_clean(tmp_path, sig, domain):
     p = tmp_path / "bag"
     write_synthetic_bag(p)
     proc = subprocess.Popen(
         [sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "0.05"],
-        env=_env(random.randint(30, 99)),
+        env=_env(domain),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -130,8 +143,8 @@ def test_replay_sigint_is_clean(tmp_path, sig):
     assert "interrupted" in out
 
 
-def test_replay_errors(tmp_path):
-    env = _env(random.randint(30, 99))
+def test_replay_errors(tmp_path, domain):
+    env = _env(domain)
     r = subprocess.run(
         [sys.executable, "-m", "uvms_bringup.replay", str(tmp_path)], capture_output=True, text=True, env=env
     )
@@ -156,3 +169,58 @@ def test_replay_errors(tmp_path):
         [sys.executable, "-m", "uvms_bringup.replay", "--help"], capture_output=True, text=True, env=env
     )
     assert r.returncode == 0 and "--rate" in r.stdout and "examples" in r.stdout
+    r = subprocess.run(
+        [sys.executable, "-m", "uvms_bringup.replay", str(p), "--ros-args", "-r", "no_separator"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
+    assert r.returncode == 2 and "invalid ROS arguments" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_split_ros_args():
+    own, ros = replay.split_ros_args(["b", "--rate", "2", "--ros-args", "-r", "__ns:=/x", "--", "--quiet"])
+    assert own == ["b", "--rate", "2", "--quiet"]
+    assert ros == ["replay", "b", "--rate", "2", "--ros-args", "-r", "__ns:=/x", "--", "--quiet"]
+    assert replay.split_ros_args(["b"]) == (["b"], ["replay", "b"])
+
+
+def test_replay_honours_ros_args(tmp_path, monkeypatch, domain):
+    """--ros-args reach the replay node: its name and namespace are remapped, and so is a topic."""
+    import rclpy
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    p = tmp_path / "bag"
+    s = write_synthetic_bag(p)
+    _in_domain(monkeypatch, domain)
+    rclpy.init()
+    node = rclpy.create_node("replay_ros_args_test")
+    got = []
+    node.create_subscription(
+        WrenchStamped,
+        "/remapped/wrench",
+        lambda m: got.append(m.wrench.force.x),
+        QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE),
+    )
+    cmd = [sys.executable, "-m", "uvms_bringup.replay", str(p), "--topics", "/uvms/wrench", "--wait", "15"]
+    cmd += ["--ros-args", "-r", "__node:=replay_renamed", "-r", "__ns:=/ns1"]
+    cmd += ["-r", "/uvms/wrench:=/remapped/wrench", "--", "--quiet"]
+    proc = subprocess.Popen(cmd, env=_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = set()
+    try:
+        deadline = time.monotonic() + 40
+        while time.monotonic() < deadline and (proc.poll() is None or len(got) < s["n"]):
+            rclpy.spin_once(node, timeout_sec=0.05)
+            seen.update(node.get_node_names_and_namespaces())
+        out, err = proc.communicate(timeout=10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        node.destroy_node()
+        rclpy.shutdown()
+    assert proc.returncode == 0, err
+    assert ("replay_renamed", "/ns1") in seen, seen
+    assert not any(name == "uvms_replay" for name, _ in seen), seen
+    assert got == pytest.approx(list(s["f"])), (len(got), err)
+    assert out == "", out  # --quiet after -- reached the tool's own arguments

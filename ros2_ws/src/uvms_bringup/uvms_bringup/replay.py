@@ -5,7 +5,8 @@ publish_raw), on publishers of the recorded type, so they are bit-identical to t
 message k is published at wall time start + (log_time_k - log_time_0) / rate (bag log times, i.e. when the
 recorder received it). /clock is republished like any other topic, so nodes started with
 use_sim_time:=true follow the recorded sim time. QoS: reliable, keep-last 100 (as the controllers).
-Ctrl-C / SIGTERM stop it cleanly (exit 0, no traceback).
+Ctrl-C / SIGTERM stop it cleanly (exit 0, no traceback). Arguments after --ros-args are ROS arguments
+of the replay node (rclpy.init), e.g. -r __node:=NAME, -r __ns:=/NS, -r /uvms/wrench:=/other/wrench.
 """
 
 from __future__ import annotations
@@ -60,8 +61,12 @@ def build_parser() -> argparse.ArgumentParser:
         description="Republish the recorded plant topics of a bag (/clock, /uvms/odom, /uvms/joint_states, "
         "/uvms/wrench, /uvms/contact_true by default) into the live graph with their original "
         "timing, scaled by --rate, as the recorded raw CDR messages.",
+        usage="replay [-h] [--rate FACTOR] [--topics TOPIC [TOPIC ...]] [--start S] [--wait S] [--quiet] BAG "
+        "[--ros-args ...]",
         epilog="examples:\n  replay bags/20250101-120000_paper\n  replay bags/run --rate 0.5\n"
         "  replay bags/run --topics /clock /uvms/wrench --start 10 --wait 5\n"
+        "  replay bags/run --ros-args -r __node:=replay2 -r /uvms/wrench:=/test/wrench\n"
+        "ROS arguments (remappings, node name, namespace, log level) follow --ros-args, as for any node.\n"
         "exit codes: 0 done or interrupted (Ctrl-C), 1 unreadable bag / topic not in the bag, 2 bad usage",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -107,9 +112,29 @@ def main(argv=None) -> int:
         return 0
 
 
+def _first_line(exc) -> str:
+    """rcl's message without its source locations ('..., at /project/src/rcl/...')."""
+    return " ".join(str(exc).split(", at /")[0].split())
+
+
+def split_ros_args(argv) -> tuple[list, list]:
+    """(the tool's own arguments, the argv for rclpy.init) of a command line: ROS arguments are the ones
+    after --ros-args (up to a --), as for any ROS 2 executable."""
+    from rclpy.utilities import remove_ros_args
+
+    argv = list(argv)
+    return remove_ros_args(["replay", *argv])[1:], ["replay", *argv]
+
+
 def _main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        own, ros_argv = split_ros_args(sys.argv[1:] if argv is None else argv)
+    except Exception as exc:  # rclpy's RCLInvalidROSArgsError: a bad --ros-args section
+        print(f"replay: error: invalid ROS arguments ({_first_line(exc)})", file=sys.stderr)
+        return 2
+    args = parser.parse_args(own)
+    args.ros_argv = ros_argv
     if not (args.rate > 0 and np.isfinite(args.rate)):
         parser.error("--rate must be a positive number")
     if args.start < 0:
@@ -152,7 +177,11 @@ def _run(bag, topics, classes, args) -> int:
     first_log = None
     node = None
     try:
-        rclpy.init()
+        try:
+            rclpy.init(args=args.ros_argv)
+        except Exception as exc:  # rclpy's RCLInvalidROSArgsError and kin: a bad --ros-args section
+            print(f"replay: error: invalid ROS arguments ({_first_line(exc)})", file=sys.stderr)
+            return 2
         node = rclpy.create_node("uvms_replay")
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         pubs = {t: node.create_publisher(classes[t], t, qos) for t in topics}
