@@ -87,6 +87,23 @@ def test_error_rate_map_vs_finite_differences():
     assert worst < 1e-6, worst
 
 
+def test_L_condition_number_closed_form_equals_svd():
+    """L_condition_number (closed form on the rotation R_e R_d^T) = np.linalg.cond(L): 1e-10 relative for
+    cond < 1e4 (the guard's range: L_cond_max 1e3), over random and near-90-degree relative rotations."""
+    from uvms_cbf_control.errors import L_condition_number
+
+    for k in range(2000):
+        Rd = _rot_near_identity(3.0)
+        Re = _rot_near_identity(3.0) @ Rd if k % 2 else _expm_so3(RNG.normal(size=3), 1.0) @ Rd
+        if k % 5 == 0:  # relative rotation close to 90 deg (L near singular)
+            a = RNG.normal(size=3)
+            Re = _expm_so3(a / np.linalg.norm(a), np.pi / 2 + RNG.normal(scale=1e-3)) @ Rd
+        L = L_matrix(Re, Rd)
+        ref = np.linalg.cond(L)
+        if ref < 1e4:
+            assert abs(L_condition_number(L) - ref) <= 1e-10 * ref
+
+
 def test_error_rates_block_form_equals_matrix_form():
     """task_error_rates (row blocks) = error_rate_matrix @ [v; w] + error_rate_ff, with and without a given L
     (1e-14 relative: the same sums in another order)."""

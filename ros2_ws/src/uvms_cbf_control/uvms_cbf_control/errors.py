@@ -42,6 +42,20 @@ def L_matrix(R_IE, R_d_IE):
     return L
 
 
+def L_condition_number(L) -> float:
+    """cond_2(L) of L = L_matrix(R_IE, R_d_IE), in closed form (np.linalg.cond(L) up to rounding).
+
+    Q = R_e R_d^T is a rotation by theta about a unit axis a: Q = c I + s S(a) + (1 - c) a a^T, so
+    L = 1/2 ((1 + c) I - s S(a) - (1 - c) a a^T) maps a to c a and the plane normal to a onto itself as a
+    scaled rotation of gain sqrt((1 + c)/2) = |cos(theta/2)|: singular values |c| and |cos(theta/2)| (twice),
+    with c = cos(theta) = (tr(L) - 1)/2 (tr L = tr Q). inf if one is 0.
+    """
+    c = 0.5 * (L[0, 0] + L[1, 1] + L[2, 2] - 1.0)
+    s_axis, s_plane = abs(c), math.sqrt(max(0.5 * (1.0 + c), 0.0))
+    lo, hi = min(s_axis, s_plane), max(s_axis, s_plane)
+    return float(hi / lo) if lo > 0.0 else math.inf
+
+
 def L_matrix_reference(R_IE, R_d_IE):
     """Literal sum of skew products (reference for tests)."""
     L = np.zeros((3, 3))

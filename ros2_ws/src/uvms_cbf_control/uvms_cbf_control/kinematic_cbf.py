@@ -41,9 +41,9 @@ from uvms_scenario.scenario import ContactLaw, Scenario
 from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
-from .errors import L_matrix, SoftMinBarrier, barrier_scales, barriers
+from .errors import L_condition_number, L_matrix, SoftMinBarrier, barrier_scales, barriers
 from .finite import all_finite
-from .linalg import singular_values, solve
+from .linalg import solve
 from .status import ControlStatus
 
 ARM_Q = slice(7, 11)  # arm joint angles in q = [p_I (3), quat_IB (4), q_m (4)]
@@ -130,12 +130,6 @@ def redundancy_resolution(J, w_diag, mu2, x_dot, zeta_0):
     A = JWi @ J.T
     A.flat[:: A.shape[0] + 1] += mu2  # the diagonal
     return zeta_0 + JWi.T @ solve(A, x_dot - J @ zeta_0)
-
-
-def condition_number(L) -> float:
-    """2-norm condition number s_max / s_min of a square matrix (as np.linalg.cond); inf if s_min = 0."""
-    s = singular_values(L).tolist()
-    return s[0] / s[-1] if s[-1] != 0.0 else math.inf
 
 
 def quat_xyzw_to_rpy(qx, qy, qz, qw):
@@ -290,7 +284,7 @@ class KinematicCBF:
         pl = self.plane
         v_e_I = pl.n_s_I * ((e_dot_star[0] + f_d_dot) / dphi_hat) + pl.T_I @ (e_dot_star[1:3] + p_d_dot_t)
         rhs = L.T @ omega_d_I - e_dot_star[3:6]
-        Lc = condition_number(L)
+        Lc = L_condition_number(L)
         if Lc < self.L_cond_max:
             omega_e_I = solve(L, rhs)
         else:  # guard near singular L (|relative rotation| -> 90 deg): damped least squares
