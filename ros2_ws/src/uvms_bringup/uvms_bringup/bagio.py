@@ -89,6 +89,35 @@ def make_typestore(extra: dict | None = None):
     return ts
 
 
+def register_installed_type(ts, type_name: str) -> None:
+    """Register pkg/msg/Name in the typestore, with every type it uses that the store lacks, from the
+    installed share/<pkg>/msg/<Name>.msg files (ament index). BagError if a definition is missing."""
+    from rosbags.interfaces import Nodetype
+    from rosbags.typesys import get_types_from_msg
+
+    todo, types = [type_name], {}
+    while todo:
+        name = todo.pop()
+        if name in ts.fielddefs or name in types:
+            continue
+        try:
+            from ament_index_python.packages import get_package_share_directory
+
+            pkg, kind, short = name.split("/")
+            text = (Path(get_package_share_directory(pkg)) / kind / f"{short}.msg").read_text()
+        except Exception as exc:  # not pkg/msg/Name, package not installed, no .msg file
+            raise BagError(f"no message definition for {name} ({type(exc).__name__}: {exc})") from None
+        found = get_types_from_msg(text, name)
+        types.update(found)
+        for _, fields in found.values():
+            for _, desc in fields:
+                while desc[0] in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+                    desc = desc[1][0]
+                if desc[0] == Nodetype.NAME:
+                    todo.append(desc[1])
+    ts.register(types)
+
+
 # ---------------------------------------------------------------------------------------- reading
 
 

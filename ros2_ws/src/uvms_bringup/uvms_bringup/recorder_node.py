@@ -4,22 +4,32 @@ directory with MCAP storage, and close it cleanly on Ctrl-C / SIGTERM.
 Log times are wall-clock receive times (ns since the epoch); header stamps inside the messages keep
 the sim time. The scenario file of the run is copied into the bag directory as scenario.yaml so a bag
 explains itself.
+
+Any other topic (the `topics` parameter, or `--topics TOPIC ...` for extra ones, e.g. /rosout) is
+recorded too: its type is discovered from the graph (checked every 0.2 s until it appears), its QoS
+follows its publishers (best effort if any publisher is, transient local if all are), and its
+definition comes from the typestore or the installed .msg files.
 """
 
+import argparse
 import datetime
 import os
 import pathlib
 import shutil
+import sys
 import time
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from uvms_bringup.bagio import make_typestore
-from uvms_ros_common.node_runtime import NODE_OPTIONS, announce_ready_when_matched, run_node
+from uvms_bringup.bagio import make_typestore, register_installed_type
+from uvms_ros_common.node_runtime import NODE_OPTIONS, announce_ready_when_matched, run_node, wants_help
 from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
 from uvms_ros_common.topics import PROJECT_TOPICS, message_class
+
+DISCOVERY_PERIOD_S = 0.2
 
 
 def default_output_dir():
@@ -32,7 +42,11 @@ PARAMETERS = (
     Param("bag_name", "", 'bag directory name; "" -> <YYYYmmdd-HHMMSS>_<scenario_name>'),
     Param("scenario_name", "paper", "scenario name used in the automatic bag name"),
     Param("scenario_file", "", "scenario file copied into the bag as scenario.yaml when set"),
-    Param("topics", list(PROJECT_TOPICS), "topics to record (each must be a project topic)"),
+    Param(
+        "topics",
+        list(PROJECT_TOPICS),
+        "topics to record: the project's (types from the topic table) and any other (type discovered)",
+    ),
     Param("queue_depth", 1000, "subscription history depth (reliable QoS)", low=1, high=100000),
 )
 
@@ -40,21 +54,53 @@ HELP = render_help(
     "recorder",
     "Record the UVMS graph's topics to bags/<YYYYmmdd-HHMMSS>_<scenario>/ (rosbag2, MCAP storage).",
     PARAMETERS,
-    notes="On Ctrl-C or SIGTERM the bag is closed (metadata.yaml written) and the count per topic is logged.",
+    notes="options:\n"
+    "  --topics TOPIC ...  record these topics as well (any topic, e.g. /rosout; type and QoS discovered\n"
+    "                      from the graph once a publisher appears; the start-up handshake waits only\n"
+    "                      for the project topics)\n\n"
+    "On Ctrl-C or SIGTERM the bag is closed (metadata.yaml written) and the count per topic is logged.",
+    options="[--topics TOPIC ...]",
 )
+
+
+class UsageError(Exception):
+    pass
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise UsageError(message)
+
+
+def parse_cli(argv) -> list:
+    """The extra topics of `--topics TOPIC ...` (the arguments before --ros-args); UsageError otherwise."""
+    from rclpy.utilities import remove_ros_args
+
+    try:
+        own = remove_ros_args(list(argv))[1:]
+    except Exception as exc:  # rclpy's RCLInvalidROSArgsError
+        raise UsageError(f"invalid ROS arguments ({' '.join(str(exc).split(', at /')[0].split())})") from None
+    parser = _Parser(prog="recorder", add_help=False, allow_abbrev=False)
+    parser.add_argument("--topics", nargs="+", default=[], metavar="TOPIC")
+    extra = parser.parse_args(own).topics
+    bad = [t for t in extra if not t or t.startswith("-") or " " in t]
+    if bad:
+        raise UsageError(f"--topics: not a topic name: {bad}")
+    return extra
 
 
 class Recorder(Node):
     """Raw subscriptions -> rosbags MCAP writer, one connection per topic."""
 
-    def __init__(self):
+    def __init__(self, extra_topics=()):
         super().__init__("recorder", **NODE_OPTIONS)
         p = declare_all(self, PARAMETERS)
         output_dir, bag_name, scenario_name = p["output_dir"], p["bag_name"], p["scenario_name"]
-        scenario_file, topics, depth = p["scenario_file"], p["topics"], p["queue_depth"]
-        unknown = [t for t in topics if t not in PROJECT_TOPICS]
-        if unknown:
-            raise ParameterValueError(f"topics not in the project table: {unknown}")
+        scenario_file, depth = p["scenario_file"], p["queue_depth"]
+        try:
+            topics = list(dict.fromkeys(self.resolve_topic_name(t) for t in [*p["topics"], *extra_topics]))
+        except Exception as exc:  # rclpy's InvalidTopicNameException and kin
+            raise ParameterValueError(f"topics: {' '.join(str(exc).split())}") from None
         if scenario_file and not pathlib.Path(scenario_file).is_file():
             raise ParameterValueError(f"scenario_file {scenario_file!r} does not exist")
         name = bag_name or (datetime.datetime.now().strftime("%Y%m%d-%H%M%S") + f"_{scenario_name}")
@@ -63,11 +109,12 @@ class Recorder(Node):
             raise ParameterValueError(f"bag directory {self.bag_path} already exists")
         self.bag_path.parent.mkdir(parents=True, exist_ok=True)
 
-        store = make_typestore()
+        self.store = make_typestore()
         self.writer = Writer(self.bag_path, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
         if scenario_file:
             shutil.copyfile(scenario_file, self.bag_path / "scenario.yaml")
+        self.depth = depth
         qos = QoSProfile(
             history=HistoryPolicy.KEEP_LAST,
             depth=depth,
@@ -78,16 +125,68 @@ class Recorder(Node):
         self.written = {t: 0 for t in topics}
         self._subs = []
         for topic in topics:
-            type_name = PROJECT_TOPICS[topic]
-            connection = self.writer.add_connection(topic, type_name, typestore=store)
-            self._subs.append(
-                self.create_subscription(
-                    message_class(type_name), topic, self._make_callback(topic, connection), qos, raw=True
-                )
-            )
+            if topic in PROJECT_TOPICS:
+                self._subscribe(topic, PROJECT_TOPICS[topic], qos)
+        self.pending = [t for t in topics if t not in PROJECT_TOPICS]  # types from the graph
         self._closed = False
-        announce_ready_when_matched(self, self._subs)  # the simulator starts sim time after this
-        self.get_logger().info(f"recording {len(topics)} topics to {self.bag_path}")
+        announce_ready_when_matched(self, list(self._subs))  # the simulator starts sim time after this
+        self._discovery = None
+        if self.pending:
+            self._discovery = self.create_timer(
+                DISCOVERY_PERIOD_S, self._discover, clock=Clock(clock_type=ClockType.STEADY_TIME)
+            )
+            self._discover()
+        self.get_logger().info(
+            f"recording {len(topics)} topics to {self.bag_path}"
+            + (f" ({len(self.pending)} once they appear: {', '.join(self.pending)})" if self.pending else "")
+        )
+
+    def _subscribe(self, topic, type_name, qos):
+        connection = self.writer.add_connection(topic, type_name, typestore=self.store)
+        self._subs.append(
+            self.create_subscription(
+                message_class(type_name), topic, self._make_callback(topic, connection), qos, raw=True
+            )
+        )
+
+    def _publisher_qos(self, topic):
+        """Subscription QoS that every current publisher of the topic matches."""
+        infos = self.get_publishers_info_by_topic(topic)
+        best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
+        latched = bool(infos) and all(
+            i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos
+        )
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=self.depth,
+            reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+        )
+
+    def _discover(self):
+        """Subscribe to each pending topic once the graph has a publisher of it (and so its type)."""
+        if self._closed:
+            return
+        types = dict(self.get_topic_names_and_types())
+        for topic in list(self.pending):
+            found = types.get(topic)
+            if not found or not self.get_publishers_info_by_topic(topic):
+                continue
+            self.pending.remove(topic)
+            if len(found) != 1:
+                self.get_logger().error(f"not recording {topic}: published with several types {found}")
+                continue
+            type_name = found[0]
+            try:
+                if type_name not in self.store.fielddefs:
+                    register_installed_type(self.store, type_name)
+                self._subscribe(topic, type_name, self._publisher_qos(topic))
+            except Exception as exc:  # BagError (no definition), no Python module, writer error: log, go on
+                self.get_logger().error(f"not recording {topic} ({type_name}): {exc}")
+                continue
+            self.get_logger().info(f"recording {topic} ({type_name})")
+        if not self.pending:
+            self._discovery.cancel()
 
     def _make_callback(self, topic, connection):
         def callback(data):
@@ -114,13 +213,23 @@ class Recorder(Node):
         # The logger may already be shut down after SIGTERM: print as well.
         print(
             f"[recorder] closed {self.bag_path}: wrote {sum(self.written.values())} messages "
-            f"({counts})" + (f"; NOT WRITTEN: {lost}" if lost else ""),
+            f"({counts})"
+            + (f"; NOT WRITTEN: {lost}" if lost else "")
+            + (f"; never published: {', '.join(self.pending)}" if self.pending else ""),
             flush=True,
         )
 
 
 def main(args=None):
-    return run_node(Recorder, HELP, args)
+    argv = sys.argv if args is None else args
+    extra = []
+    if not wants_help(argv):
+        try:
+            extra = parse_cli(argv)
+        except UsageError as exc:
+            print(f"recorder: error: {exc} (see recorder --help)", file=sys.stderr)
+            return 2
+    return run_node(lambda: Recorder(extra), HELP, argv)
 
 
 if __name__ == "__main__":

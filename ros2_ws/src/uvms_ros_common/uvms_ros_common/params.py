@@ -128,9 +128,13 @@ def parameters_help(params) -> str:
     return "\n".join(lines)
 
 
-def render_help(prog: str, summary: str, params, subscribes=(), publishes=(), notes: str = "") -> str:
-    """The --help text of a node: usage, summary, topics, the parameter table, notes."""
-    out = [f"usage: {prog} [--help] [--ros-args -p NAME:=VALUE ...]", "", summary.strip(), ""]
+def render_help(
+    prog: str, summary: str, params, subscribes=(), publishes=(), notes: str = "", options: str = ""
+) -> str:
+    """The --help text of a node: usage (with the node's own ``options``, if any), summary, topics, the
+    parameter table, notes."""
+    usage = f"usage: {prog} [--help]{' ' + options if options else ''} [--ros-args -p NAME:=VALUE ...]"
+    out = [usage, "", summary.strip(), ""]
     if subscribes:
         out += ["subscribes:", *(f"  {t}" for t in subscribes)]
     if publishes:

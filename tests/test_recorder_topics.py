@@ -1,0 +1,134 @@
+"""The recorder records extra topics (`--topics TOPIC ...`) whose types it discovers from the graph:
+/rosout (rcl_interfaces/Log, transient local), a topic that appears only after the recorder started,
+and a best-effort one, next to the project topics; and a message type the rosbags typestore lacks is
+read from the installed .msg files."""
+
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from graph_harness import read_bag
+
+from uvms_bringup.bagio import BagError, register_installed_type
+from uvms_bringup.run_graph import executable
+
+TALKER = """
+import time, rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+rclpy.init()
+node = rclpy.create_node("extra_talker")
+chatter = node.create_publisher(String, "/extra/chatter", 10)
+lossy = node.create_publisher(String, "/extra/best_effort", QoSProfile(depth=10,
+    reliability=ReliabilityPolicy.BEST_EFFORT))
+print("talker up", flush=True)
+i = 0
+try:
+    while rclpy.ok():
+        chatter.publish(String(data=f"chatter {i}"))
+        lossy.publish(String(data=f"lossy {i}"))
+        node.get_logger().info(f"extra talker says {i}")
+        i += 1
+        time.sleep(0.1)
+except KeyboardInterrupt:
+    pass
+"""
+
+
+def _wait_for(proc_log, needle, timeout):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if needle in proc_log.read_text():
+            return True
+        time.sleep(0.2)
+    return False
+
+
+def test_recorder_records_rosout_and_discovered_topics(tmp_path, ros_env):
+    rec_log = tmp_path / "recorder.log"
+    with open(rec_log, "w") as log:
+        recorder = subprocess.Popen(
+            [
+                executable("uvms_bringup", "recorder"),
+                "--topics",
+                "/rosout",
+                "/extra/chatter",
+                "/extra/best_effort",
+                "/extra/never",
+                "--ros-args",
+                "-p",
+                f"output_dir:={tmp_path}",
+                "-p",
+                "bag_name:=bag",
+            ],
+            env=ros_env,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+        )
+        talker = None
+        try:
+            assert _wait_for(rec_log, "recording 14 topics", 60), rec_log.read_text()
+            talker = subprocess.Popen(
+                [sys.executable, "-c", TALKER], env=ros_env, stdout=subprocess.PIPE, text=True
+            )
+            for topic in ("/extra/chatter", "/extra/best_effort"):
+                assert _wait_for(rec_log, f"recording {topic} (std_msgs/msg/String)", 60), rec_log.read_text()
+            time.sleep(2.0)
+        finally:
+            if talker is not None:
+                talker.send_signal(signal.SIGINT)
+                talker.wait(timeout=20)
+            recorder.send_signal(signal.SIGINT)
+            code = recorder.wait(timeout=30)
+    text = rec_log.read_text()
+    assert code == 0, text
+    assert "never published: /extra/never" in text, text
+    data = read_bag(tmp_path / "bag")
+    chatter = [m.data for _, m in data["/extra/chatter"]]
+    lossy = [m.data for _, m in data["/extra/best_effort"]]
+    first = int(chatter[0].split()[1])  # what was published before the subscription matched is not in
+    assert len(chatter) >= 10 and chatter == [f"chatter {first + i}" for i in range(len(chatter))], chatter
+    assert len(lossy) >= 10 and all(x.startswith("lossy ") for x in lossy), lossy
+    said = [m.msg for _, m in data["/rosout"] if m.name == "extra_talker"]
+    assert len(said) >= 10 and all(x.startswith("extra talker says ") for x in said), said
+    assert any(m.name == "recorder" and "recording 14 topics" in m.msg for _, m in data["/rosout"])
+
+
+def test_recorder_refuses_a_bad_option(ros_env):
+    r = subprocess.run(
+        [
+            executable("uvms_bringup", "recorder"),
+            "--topic",
+            "/rosout",
+            "--ros-args",
+            "-p",
+            "output_dir:=/nonexistent",
+        ],
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "recorder: error:" in r.stderr, r.stderr
+
+
+def test_type_definitions_from_installed_msg_files(tmp_path, monkeypatch):
+    """A type the typestore lacks, with a nested type of its own package and a standard one."""
+    from rosbags.typesys import Stores, get_typestore
+
+    prefix = tmp_path / "prefix"
+    (prefix / "share" / "ament_index" / "resource_index" / "packages").mkdir(parents=True)
+    (prefix / "share" / "ament_index" / "resource_index" / "packages" / "fake_msgs").write_text("")
+    msg = prefix / "share" / "fake_msgs" / "msg"
+    msg.mkdir(parents=True)
+    (msg / "Thing.msg").write_text("std_msgs/Header header\nPart[] parts\nfloat64 x\n")
+    (msg / "Part.msg").write_text("string name\nint32[3] ids\n")
+    monkeypatch.setenv("AMENT_PREFIX_PATH", str(prefix))
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    register_installed_type(ts, "fake_msgs/msg/Thing")
+    assert {"fake_msgs/msg/Thing", "fake_msgs/msg/Part"} <= set(ts.fielddefs)
+    assert "Part[] parts" in ts.generate_msgdef("fake_msgs/msg/Thing")[0]
+    with pytest.raises(BagError, match="no message definition for fake_msgs/msg/Missing"):
+        register_installed_type(ts, "fake_msgs/msg/Missing")
