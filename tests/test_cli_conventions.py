@@ -1,5 +1,5 @@
-"""Command-line conventions of the project's tools: every uvms_bringup executable documents its exit
-codes in --help; tools/ros2run --help succeeds; run_graph refuses a busy --domain-id in one line; one
+"""Command-line conventions of the project's tools: every executable of the workspace documents its
+exit codes in --help; tools/ros2run --help succeeds; run_graph refuses a busy --domain-id in one line; one
 syntax per kind of setting (KEY=VALUE for scenario keys and switches, NAME:=VALUE for ROS parameters).
 """
 
@@ -15,18 +15,23 @@ from uvms_bringup import run_graph
 from uvms_bringup.domain import exclusive_domain
 from uvms_scenario.scenario import load_scenario, thaw
 
-SETUP_PY = REPO_ROOT / "ros2_ws" / "src" / "uvms_bringup" / "setup.py"
-BRINGUP_EXECUTABLES = re.findall(r'"(\w+) = uvms_bringup\.\w+:main"', SETUP_PY.read_text())
+# (package, executable) of every console script of the workspace
+EXECUTABLES = [
+    (setup.parent.name, exe)
+    for setup in sorted((REPO_ROOT / "ros2_ws" / "src").glob("*/setup.py"))
+    for exe in re.findall(r'"(\w+) = uvms_\w+\.\w+:main"', setup.read_text())
+]
 
 
 def test_the_executable_list_is_read():
-    assert {"run_graph", "recorder", "analyze", "replay", "campaign"} <= set(BRINGUP_EXECUTABLES)
+    names = {exe for _, exe in EXECUTABLES}
+    assert {"run_graph", "recorder", "analyze", "replay", "campaign", "simulator", "dynamic_cbf"} <= names
 
 
-@pytest.mark.parametrize("exe", BRINGUP_EXECUTABLES)
-def test_every_bringup_executable_documents_its_exit_codes(exe, ros_env):
+@pytest.mark.parametrize("package,exe", EXECUTABLES)
+def test_every_executable_documents_its_exit_codes(package, exe, ros_env):
     r = subprocess.run(
-        [run_graph.executable("uvms_bringup", exe), "--help"],
+        [run_graph.executable(package, exe), "--help"],
         env=ros_env,
         capture_output=True,
         text=True,
