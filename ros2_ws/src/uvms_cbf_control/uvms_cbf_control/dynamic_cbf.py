@@ -41,8 +41,10 @@ QP (paper Theorem 1, derivation note D13, D17): decision z, tau = G z
   the rows, hence the safe set, are unchanged (any positive-definite weight keeps the guarantee).
   W is frozen at the first call so that P stays constant (derivation note D17).
   s.t. (a_j^T G z)/|a_j| + s_j >= l_j/|a_j|, s_j >= 0          (j in {velocity, energy})
-  eps_y = 1e-6 regularises the 2-dimensional null space of B (8 thrusters, 6 DOF); the linear slack
-  weight makes the penalty exact (s = 0 whenever the rows are feasible, up to solver accuracy).
+  eps_y = 1e-6 regularises the 2-dimensional null space of B (8 thrusters, 6 DOF). The linear slack
+  weight does NOT make the penalty exact on this model (derivation note D24: the rows' multipliers
+  exceed it where W is large); dynamic.slack_policy = staged solves with the rows hard first and relaxes
+  the velocity row, then both, only when no solution keeps them (SLACK_STAGES).
   CBF rows are normalised to unit tau-norm because OSQP's equilibration is computed once at setup.
   ONE persistent osqp.OSQP object, fixed sparsity (CBF rows dense), only q, Ax, l updated (u is
   constant and set once at setup), warm started. Two-pass accuracy (derivation note D17): a fast pass at
@@ -69,7 +71,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uvms_scenario.reference import Reference
-from uvms_scenario.scenario import QPWeighting, Scenario
+from uvms_scenario.scenario import QPWeighting, Scenario, SlackPolicy
 from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
@@ -81,6 +83,10 @@ from .torque_qp import TorqueQP
 
 N_VEHICLE = 6  # vehicle body DOFs at the front of zeta and tau
 ROW_NAMES = ("velocity_cbf", "energy_cbf")
+# Slack upper bounds [velocity, energy] of the solve stages (derivation note D24): both rows hard; the
+# velocity row relaxed, the energy row (task error bounds, contact, force) hard; both relaxed. A stage runs
+# only when the one before it has no solution, so slack appears only when the rows cannot all hold.
+SLACK_STAGES = ((0.0, 0.0), (math.inf, 0.0), (math.inf, math.inf))
 N_ROWS = len(ROW_NAMES)
 
 
@@ -106,6 +112,7 @@ class TorqueResult:
     e: np.ndarray = field(default_factory=lambda: np.zeros(N_TASK))
     step_time_s: float = 0.0  # wall time of the whole DynamicCBF.step (model terms, rows, QP, checks)
     resolved: bool = False  # True if the fast pass was not accepted and the QP was re-solved tight
+    relaxed_rows: tuple = ()  # ROW_NAMES that needed slack (no solution kept them; derivation note D24)
 
 
 def _unsolved(tau, status, qp_status, iterations=0, slack=None, residual=math.inf, **values) -> TorqueResult:
@@ -209,6 +216,7 @@ class DynamicCBF:
             check_termination=o.check_termination,
         )
         self.weighting = dy.qp_weighting
+        self.slack_policy = dy.slack_policy
         self.z_lo, self.z_hi = z_lo, z_hi
         self.tau_prev = np.zeros(N_DOF)
         self.rows_on = (bool(self.vel_on), bool(self.en_on))
@@ -402,19 +410,33 @@ class DynamicCBF:
                 **common,
             )
         ln_true = np.array(ln_true)
+        if self.slack_policy is SlackPolicy.PENALTY:
+            stages = (SLACK_STAGES[2],)
+        else:
+            stages = SLACK_STAGES if on[0] and on[1] else (SLACK_STAGES[0], SLACK_STAGES[2])
+        status, it, x, chk, resolved, stage = "not_run", 0, None, None, False, 0
         try:
-            sol = self.qp.solve(tau_des, an, ln)
-            resolved = False
-            if not self.qp.fast_pass_accepted(sol):
-                sol, resolved = self.qp.resolve_tight(), True
-            status, it, x = str(sol.info.status), int(sol.info.iter), sol.x
-            chk = self.check(x, an, ln_true, on) if status == "solved" else None
-            if chk is not None and chk[0] > self.res_tol and not resolved:
-                sol, resolved = self.qp.resolve_tight(), True  # row check failed: tight re-solve
-                status, it, x = str(sol.info.status), it + int(sol.info.iter), sol.x
+            for stage, slack_upper in enumerate(stages):
+                last = stage == len(stages) - 1
+                sol = self.qp.solve(tau_des, an, ln, slack_upper)
+                it += int(sol.info.iter)
+                resolved = False
+                if str(sol.info.status) != "solved" and not last:
+                    continue  # no solution with these rows hard: relax the next row (derivation note D24)
+                if not self.qp.fast_pass_accepted(sol):
+                    sol, resolved = self.qp.resolve_tight(), True
+                    it += int(sol.info.iter)
+                status, x = str(sol.info.status), sol.x
                 chk = self.check(x, an, ln_true, on) if status == "solved" else None
+                if chk is not None and chk[0] > self.res_tol and not resolved:
+                    sol, resolved = self.qp.resolve_tight(), True  # row check failed: tight re-solve
+                    status, x = str(sol.info.status), sol.x
+                    it += int(sol.info.iter)
+                    chk = self.check(x, an, ln_true, on) if status == "solved" else None
+                if chk is not None or last:
+                    break
         except Exception as ex:  # noqa: BLE001
-            status, it, x, chk, resolved = f"osqp_exception:{type(ex).__name__}", 0, None, None, False
+            status, x, chk, resolved = f"osqp_exception:{type(ex).__name__}", None, None, False
         if chk is None:
             return _unsolved(
                 self.fallback_tau(R["h"], R["JtL"]),
@@ -448,11 +470,13 @@ class DynamicCBF:
             return res
         self.tau_prev = tau.copy()
         thrust = cz[: self.n_thrusters] if self.act else None
-        relaxed = any(s_j > 1e-7 for s_j in slack_list)
+        relaxed_rows = tuple(ROW_NAMES[j] for j in range(N_ROWS) if slack_list[j] > 1e-7)
+        relaxed = bool(relaxed_rows)
         return TorqueResult(
             tau=tau,
             status=ControlStatus.QP_RELAXED if relaxed else ControlStatus.OK,
             qp_status="solved_with_slack" if relaxed else "solved",
+            relaxed_rows=relaxed_rows,
             ok=True,
             slack=slack_phys,
             iterations=it,

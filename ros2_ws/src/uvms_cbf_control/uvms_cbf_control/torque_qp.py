@@ -30,9 +30,10 @@ class LeanOSQP(osqp.OSQP):
         super().__init__(*args, **kwargs)
         self._infty = self.constant("OSQP_INFTY")
 
-    def update_q_l_Ax(self, q, l, Ax):
-        """update(q=q, l=l, Ax=Ax) without the derivative cache."""
-        self._solver.update_data_vec(q=q, l=np.maximum(l, -self._infty), u=None)
+    def update_q_l_Ax(self, q, l, Ax, u=None):
+        """update(q=q, l=l, Ax=Ax[, u=u]) without the derivative cache."""
+        u = None if u is None else np.minimum(u, self._infty)
+        self._solver.update_data_vec(q=q, l=np.maximum(l, -self._infty), u=u)
         self._solver.update_data_mat(P_x=None, P_i=None, A_x=Ax, A_i=None)
 
     def solve_x_info(self) -> QPSolution:
@@ -63,6 +64,7 @@ class TorqueQP:
     ):
         self.G = np.asarray(G, float)
         self.W = np.ones(self.G.shape[0]) if W_diag is None else np.asarray(W_diag, float)
+        self.W_inv = 1.0 / self.W
         self.nz = self.G.shape[1]
         self.nx = self.nz + 2
         nz = self.nz
@@ -141,8 +143,9 @@ class TorqueQP:
         self.solver = None
         self.n_setups = 0
 
-    def solve(self, tau_des, a_rows, l_rows):
-        """a_rows (2, 10) tau-coefficients (normalised), l_rows (2,) lower bounds (-inf: row off)."""
+    def solve(self, tau_des, a_rows, l_rows, slack_upper=(np.inf, np.inf)):
+        """a_rows (2, 10) tau-coefficients (normalised), l_rows (2,) lower bounds (-inf: row off);
+        slack_upper (2,): upper bounds of the two slacks (0: that row is hard in this solve)."""
         qv = self._qv
         qv[: self.nz] = -2.0 * (self._GtW @ tau_des)
         if self.g_is_identity:  # only the tau columns change (the rest stay 0)
@@ -152,13 +155,15 @@ class TorqueQP:
             self.Ax[self._pos[0]] = aG[0]
             self.Ax[self._pos[1]] = aG[1]
         self.l[:2] = l_rows
+        u_changed = self.u[2] != slack_upper[0] or self.u[3] != slack_upper[1]
+        self.u[2], self.u[3] = slack_upper
         if self.solver is None:
             self.A.data[:] = self.Ax
             self.solver = LeanOSQP()
             self.solver.setup(self.P, qv, self.A, self.l, self.u, **self.settings)
             self.n_setups += 1
         else:
-            self.solver.update_q_l_Ax(qv, self.l, self.Ax)  # u is constant (set at setup)
+            self.solver.update_q_l_Ax(qv, self.l, self.Ax, self.u if u_changed else None)
         return self.solver.solve_x_info()
 
     def fast_pass_accepted(self, sol):

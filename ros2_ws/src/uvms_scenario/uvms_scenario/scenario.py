@@ -51,6 +51,13 @@ class ContactWrenchMode(enum.Enum):
     FULL = "full"  # the whole measured wrench
 
 
+class SlackPolicy(enum.Enum):
+    """When the torque QP may use slack on its CBF rows (dynamic.slack_policy, derivation note D24)."""
+
+    PENALTY = "penalty"  # one solve, linear + quadratic slack penalty (slack also where the rows could hold)
+    STAGED = "staged"  # rows hard; only if no solution: velocity row relaxed; only then both rows relaxed
+
+
 class QPWeighting(enum.Enum):
     """Objective weight W of the torque QP (dynamic.qp_weighting)."""
 
@@ -209,6 +216,7 @@ class DynamicConfig:
     joint_effort_max: float  # N m
     contact_wrench: ContactWrenchMode
     qp_weighting: QPWeighting
+    slack_policy: SlackPolicy
     controller_knows_current: bool
     osqp: OSQPConfig
     residual_tol: float

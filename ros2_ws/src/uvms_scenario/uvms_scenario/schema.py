@@ -221,6 +221,14 @@ SCHEMA = {
     "dynamic.qp_weighting": Key(
         str, ("inertia", "identity"), "inertia", "QP objective weight W (see dynamic_cbf)"
     ),
+    "dynamic.slack_policy": Key(
+        str,
+        ("penalty", "staged"),
+        "penalty",
+        "CBF-row slack: 'penalty' (one solve, exact-penalty weights; slack is also bought where the rows "
+        "could hold, derivation note D24) or 'staged' (rows hard, slack only when no solution keeps them, "
+        "the velocity row relaxed before the energy row)",
+    ),
     "dynamic.controller_knows_current": Key(bool, None, False, "nominal d uses the true current (else 0)"),
     "dynamic.osqp.eps_abs": Key(float, POS, 1e-08, "OSQP eps_abs (derivation note D17)"),
     "dynamic.osqp.eps_rel": Key(float, POS, 1e-08, "OSQP eps_rel (derivation note D17)"),
