@@ -29,6 +29,7 @@ class TimeSeries:
     zeta: np.ndarray
     zeta_r: np.ndarray
     zeta_r_dot: np.ndarray
+    q: np.ndarray  # (m, 11) the plant configuration at each controller tick
     slack: np.ndarray
     qp_ok: np.ndarray
     qp_status: list

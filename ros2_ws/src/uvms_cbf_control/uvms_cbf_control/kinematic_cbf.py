@@ -24,6 +24,8 @@ Pipeline of KinematicCBF.step(t, q, zeta, f_measured):
      roll/pitch levelling (body rates -k_level [roll, pitch, 0]).
      Joint-limit term: -k_jl (q_m - q_mid)/(range/2), i.e. k_jl rad/s at a limit.
      The residual ||J zeta_r - x_dot_star|| is reported every step.
+     Hard joint limits (kinematic.joint_limit_cbf, derivation note D25): rows -alpha (q - q_min) <= q_dot
+     <= alpha (q_max - q) on the arm rates of zeta_r (joint_limited_resolution).
   6. zeta_r_dot: first-order filtered backward difference of zeta_r over the kinematic step
      (time constant zeta_r_dot_tau; 0 = raw difference). The ROS node and the headless loop call the
      same object, so they produce the same zeta_r_dot.
@@ -132,6 +134,37 @@ def redundancy_resolution(J, w_diag, mu2, x_dot, zeta_0):
     return zeta_0 + JWi.T @ solve(A, x_dot - J @ zeta_0)
 
 
+def joint_limit_bounds(q_m, q_min, q_max, alpha):
+    """(lo, hi) of the arm joint rates from the ZCBFs b = q - q_min >= 0 and b = q_max - q >= 0 with
+    b_dot >= -alpha b: -alpha (q - q_min) <= q_dot <= alpha (q_max - q)  # derivation note D25"""
+    return -alpha * (q_m - q_min), alpha * (q_max - q_m)
+
+
+def joint_limited_resolution(J, w_diag, mu2, x_dot, zeta_0, lo, hi):
+    """eq. (20) with the arm rates kept in [lo, hi] (derivation note D25): a joint whose rate leaves its
+    interval is fixed at the bound and the task is resolved again over the other DOFs (at most once per
+    joint); a final clip makes the bounds exact. Returns (zeta_r, limited (4,) bool)."""
+    zeta_r = redundancy_resolution(J, w_diag, mu2, x_dot, zeta_0)
+    limited = np.zeros(N_DOF - ARM_ZETA.start, bool)
+    for _ in range(len(limited)):
+        qd = zeta_r[ARM_ZETA]
+        out = ((qd < lo) | (qd > hi)) & ~limited
+        if not out.any():
+            break
+        limited |= out
+        fixed = np.zeros(N_DOF, bool)
+        fixed[ARM_ZETA] = limited
+        values = np.zeros(N_DOF)
+        values[ARM_ZETA] = np.where(limited, np.clip(qd, lo, hi), 0.0)
+        free = ~fixed
+        zeta_r = values
+        zeta_r[free] = redundancy_resolution(
+            J[:, free], w_diag[free], mu2, x_dot - J[:, fixed] @ values[fixed], zeta_0[free]
+        )
+    zeta_r[ARM_ZETA] = np.clip(zeta_r[ARM_ZETA], lo, hi)
+    return zeta_r, limited
+
+
 def quat_xyzw_to_rpy(qx, qy, qz, qw):
     roll = math.atan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
     s = max(-1.0, min(1.0, 2 * (qw * qy - qz * qx)))
@@ -162,6 +195,7 @@ class KinematicOutput:
     chi_hat: float  # Phi_hat^-1(f_used), m
     b_k: float  # soft-min of the scaled barriers (eta of the energy row), as the torque layer sees it
     status: ControlStatus = ControlStatus.OK
+    joint_limited: np.ndarray | None = None  # (4,) bool: the joint-limit row bounds this arm rate (D25)
 
     @property
     def ok(self) -> bool:
@@ -200,6 +234,8 @@ class KinematicCBF:
         self.k_jl, self.k_manip, self.k_level = k.k_joint_limit, k.k_manip, k.k_level
         self.q_min = np.array(k.joint_min, float)
         self.q_max = np.array(k.joint_max, float)
+        self.jl_on = bool(k.joint_limit_cbf.enabled)
+        self.jl_alpha = float(k.joint_limit_cbf.alpha)
         # joint-limit task constants (zeta_0): mid point and half range per joint
         self._q_mid_half = tuple(
             zip((0.5 * (self.q_max + self.q_min)).tolist(), (0.5 * (self.q_max - self.q_min)).tolist())
@@ -292,7 +328,14 @@ class KinematicCBF:
         x_dot_star_I = np.concatenate([v_e_I, omega_e_I])
 
         # redundancy resolution  # paper eq. (20), derivation note D6
-        zeta_r = redundancy_resolution(J, self.w_diag, self.mu2, x_dot_star_I, self.zeta_0(q))
+        if self.jl_on:
+            lo, hi = joint_limit_bounds(q[ARM_Q], self.q_min, self.q_max, self.jl_alpha)
+            zeta_r, joint_limited = joint_limited_resolution(
+                J, self.w_diag, self.mu2, x_dot_star_I, self.zeta_0(q), lo, hi
+            )
+        else:
+            zeta_r = redundancy_resolution(J, self.w_diag, self.mu2, x_dot_star_I, self.zeta_0(q))
+            joint_limited = np.zeros(N_DOF - ARM_ZETA.start, bool)
         r = J @ zeta_r - x_dot_star_I
         residual = math.sqrt(r @ r)  # = np.linalg.norm(r)
 
@@ -324,6 +367,7 @@ class KinematicCBF:
             b_scaled=b / self.scales,
             chi_hat=float(self.law.chi_from_force(max(f, 0.0))),
             b_k=b_k,
+            joint_limited=joint_limited,
         )
         self.last = out
         return out

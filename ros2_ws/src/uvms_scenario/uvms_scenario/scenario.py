@@ -150,6 +150,12 @@ class SensorConfig:
 
 
 @dataclass(frozen=True)
+class JointLimitCBFConfig:
+    enabled: bool  # hard joint-limit rows on zeta_r (derivation note D25)
+    alpha: float  # 1/s: q_dot >= -alpha (q - q_min), q_dot <= alpha (q_max - q)
+
+
+@dataclass(frozen=True)
 class KinematicConfig:
     cbf_enabled: bool
     gamma: float
@@ -167,6 +173,7 @@ class KinematicConfig:
     zeta_r_dot_tau: float
     joint_min: np.ndarray  # (4,) rad
     joint_max: np.ndarray  # (4,) rad
+    joint_limit_cbf: JointLimitCBFConfig
     L_cond_max: float
 
 

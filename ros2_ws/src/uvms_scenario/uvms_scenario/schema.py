@@ -178,6 +178,12 @@ SCHEMA = {
     "kinematic.joint_max": Key(
         list, ANY, [6.3, 3.8, 3.5, 6.2], "arm joint upper limits, rad (Reach Alpha 5 SDK)", N_JOINTS
     ),
+    "kinematic.joint_limit_cbf.enabled": Key(
+        bool, None, True, "hard joint-limit rows on the arm rates of zeta_r (derivation note D25)"
+    ),
+    "kinematic.joint_limit_cbf.alpha": Key(
+        float, POS, 1.0, "joint-limit rows: q_dot >= -alpha (q - q_min), q_dot <= alpha (q_max - q), 1/s"
+    ),
     "kinematic.L_cond_max": Key(float, POS, 1000.0, "guard: damped solve with L if cond(L) exceeds this"),
     "dynamic.K_v": Key(list, POS, REQUIRED, "velocity-error gain of tau_des (10,), 1/s", N_DOF),
     "dynamic.K_i": Key(list, NONNEG, [0.0] * 10, "integral gain on the velocity error (10,), 1/s^2", N_DOF),
