@@ -75,6 +75,7 @@ from uvms_scenario.scenario import QPWeighting, Scenario, SlackPolicy
 from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
+from .disturbance_observer import MomentumObserver
 from .errors import L_matrix, SoftMinBarrier, barrier_scales, task_error_rates
 from .finite import all_finite
 from .linalg import solve
@@ -112,6 +113,7 @@ class TorqueResult:
     e: np.ndarray = field(default_factory=lambda: np.zeros(N_TASK))
     step_time_s: float = 0.0  # wall time of the whole DynamicCBF.step (model terms, rows, QP, checks)
     resolved: bool = False  # True if the fast pass was not accepted and the QP was re-solved tight
+    delta_hat: np.ndarray | None = None  # the observer's disturbance estimate (10,), derivation note D26
     relaxed_rows: tuple = ()  # ROW_NAMES that needed slack (no solution kept them; derivation note D24)
 
 
@@ -170,6 +172,12 @@ class DynamicCBF:
         self.t_last = None
         self.rho = np.array(dy.rho, float)
         self.delta_bar = np.array(delta_bar, float)  # per-DOF bounds |delta_i| <= delta_bar_i
+        ob = dy.disturbance_observer
+        self.observer = MomentumObserver(ob.gain) if ob.enabled else None
+        # the robust rows' bound: delta_bar, or with the estimate the bound of its error (derivation note D26)
+        self.delta_bar_rows = self.delta_bar * (ob.margin if ob.enabled else 1.0)
+        self.delta_hat = np.zeros(N_DOF)
+        self.tau_cmd = np.zeros(N_DOF)  # the last command output (what acts until the next step)
         self.a_v = float(dy.velocity_cbf.alpha)
         self.a_d = float(dy.energy_cbf.alpha)
         self.gamma_d = float(dy.energy_cbf.gamma_d)
@@ -223,6 +231,10 @@ class DynamicCBF:
         self.rows_on_arr = np.array(self.rows_on)
 
     def reset(self):
+        if self.observer is not None:
+            self.observer.reset()
+        self.delta_hat = np.zeros(N_DOF)
+        self.tau_cmd = np.zeros(N_DOF)
         self.sigma = np.zeros(N_DOF)
         self.t_last = None
         self.tau_prev = np.zeros(N_DOF)
@@ -238,15 +250,17 @@ class DynamicCBF:
         h = cvec + dvec + g
         JtL = lambda_I @ J  # J^T lambda_I
         hJ = h + JtL  # h + J^T lambda_I, in tau_des and in the velocity row
+        dh = self.delta_hat  # the disturbance estimate (zero without the observer, derivation note D26)
+        hJd = hJ + dh
         zr, zr_dot = zeta_r, zeta_r_dot
         dz = zeta - zr
-        tau_des = M @ (zr_dot - self.K_v * dz - self.K_i * self.sigma) + hJ
+        tau_des = M @ (zr_dot - self.K_v * dz - self.K_i * self.sigma) + hJd
         # velocity CBF  # paper eqs. (24), (32b) (+ zeta_r_dot, derivation note D7)
         xi = dz / self.rho
         b_v = 0.5 * (1.0 - xi @ xi)
         xr = xi / self.rho
         w = solve(M, xr)
-        l_v = -self.a_v * b_v - w @ hJ + self.delta_bar @ np.abs(w) - xr @ zr_dot
+        l_v = -self.a_v * b_v - w @ hJd + self.delta_bar_rows @ np.abs(w) - xr @ zr_dot
         # energy CBF  # paper eqs. (30), (32a) (+ contact, dissipation, derivation note D9)
         f = float(self.plane.n_s_I @ lambda_I[:3])
         f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = self.reference.at(t)
@@ -271,7 +285,8 @@ class DynamicCBF:
             - zeta @ dvec
             - g @ zeta
             - lambda_I @ x_dot_I
-            + self.delta_bar @ np.abs(zeta)
+            - zeta @ dh
+            + self.delta_bar_rows @ np.abs(zeta)
             - self.gamma_d * b_k_dot
         )
         return dict(
@@ -325,6 +340,7 @@ class DynamicCBF:
         if not finite:
             res = self.hold(ControlStatus.NONFINITE_INPUT, "rejected:nonfinite_input")
             res.step_time_s = time.perf_counter() - t0
+            self.tau_cmd = res.tau
             return res
         # integral of the velocity error (rectangle rule over the controller period)
         if self.t_last is not None and t > self.t_last:
@@ -333,10 +349,14 @@ class DynamicCBF:
         self.t_last = t
         try:
             terms = self.terms(t, q, zeta)
+            if self.observer is not None:  # derivation note D26
+                hJ_now = terms.c + terms.d + terms.g + terms.J.T @ lambda_I
+                self.delta_hat = self.observer.update(t, terms.M, zeta, self.tau_cmd, hJ_now).copy()
             R = self.rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms)
         except Exception as ex:  # noqa: BLE001 - never raise in the loop
             res = self.hold(ControlStatus.MODEL_ERROR, f"fallback:model_error:{type(ex).__name__}")
             res.step_time_s = time.perf_counter() - t0
+            self.tau_cmd = res.tau
             return res
         if self.qp is None:  # built once; the weights are frozen at the first configuration
             W = 1.0 / np.diag(terms.M) if self.weighting is QPWeighting.INERTIA else np.ones(N_DOF)
@@ -344,6 +364,8 @@ class DynamicCBF:
         t1 = time.perf_counter()
         res = self.solve_rows(R)
         t2 = time.perf_counter()
+        res.delta_hat = self.delta_hat
+        self.tau_cmd = res.tau
         res.solve_time_s = t2 - t1
         res.step_time_s = t2 - t0
         return res

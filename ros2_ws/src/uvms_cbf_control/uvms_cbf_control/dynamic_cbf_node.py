@@ -139,6 +139,9 @@ class DynamicCBFNode(ControllerNode):
         st.qp_status, st.qp_ok = str(res.qp_status), bool(res.ok)
         st.constraint_names = list(ROW_NAMES)
         st.slack = [float(v) for v in res.slack]
+        if res.delta_hat is not None:
+            st.delta_hat = [float(v) for v in res.delta_hat]
+        st.disturbance_observer_enabled = self.core.dyn.observer is not None
         st.active = [name in res.active for name in ROW_NAMES]
         st.residual = float(res.residual)
         st.iterations = int(res.iterations)

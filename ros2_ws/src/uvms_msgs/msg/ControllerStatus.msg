@@ -42,6 +42,11 @@ float64 solve_time
 float64 compute_time
 float64 period
 
+# Disturbance estimate delta_hat (10,) of the momentum observer (N, N m; zeros when it is off) and
+# whether it is on (dynamic.disturbance_observer, derivation note D26).
+float64[10] delta_hat
+bool disturbance_observer_enabled
+
 # Which layers are switched on (ablation switches).
 bool kinematic_cbf_enabled
 bool velocity_cbf_enabled

@@ -208,6 +208,13 @@ class DisturbanceConfig:
 
 
 @dataclass(frozen=True)
+class DisturbanceObserverConfig:
+    enabled: bool  # momentum-based estimate of delta in tau_des and the rows (derivation note D26)
+    gain: float  # observer bandwidth K_O, 1/s
+    margin: float  # fraction of delta_bar the robust rows keep for the estimation error
+
+
+@dataclass(frozen=True)
 class DynamicConfig:
     K_v: np.ndarray  # (10,) 1/s
     K_i: np.ndarray  # (10,) 1/s^2
@@ -215,6 +222,7 @@ class DynamicConfig:
     rho: np.ndarray  # (10,)
     delta_bar: np.ndarray | None  # (10,) per-DOF disturbance bounds (None: derived at assembly)
     disturbance: DisturbanceConfig
+    disturbance_observer: DisturbanceObserverConfig
     velocity_cbf: VelocityCBFConfig
     energy_cbf: EnergyCBFConfig
     slack_weight: float
