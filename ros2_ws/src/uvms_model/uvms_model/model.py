@@ -262,7 +262,6 @@ class UVMSModel:
             0.0,
         )
         self.cdata = self.cmodel.createData()
-        self._cacc = np.zeros(NV)
 
         v = params.vehicle
         self.M_A_diag = v.added_mass.copy() if added_mass else np.zeros(6)
@@ -314,7 +313,6 @@ class UVMSModel:
         other.bdata = self.bmodel.createData()
         other.cdata = self.cmodel.createData()
         other._Jd = self._Jd.copy()
-        other._cacc = np.zeros(NV)
         return other
 
     # ------------------------------------------------------------------ kinematics
@@ -392,33 +390,30 @@ class UVMSModel:
         """
         rows = _rot_T_rows(q)
         vb = None if v_current_I is None else _mat3_vec(rows, _floats3(v_current_I))
-        return self._current_inertia(rows, q, zeta, vb, a_current_I)
+        return self._current_inertia(rows, q, zeta[3:6].tolist(), vb, a_current_I)
 
-    def _current_inertia(self, rows, q, zeta, vb, a_current_I) -> np.ndarray:
-        """current_inertia_force with rows = R_IB^T (9 floats) and vb = R_IB^T v_c (3 floats or None)."""
+    def _current_inertia(self, rows, q, omega_B, vb, a_current_I) -> np.ndarray:
+        """current_inertia_force with rows = R_IB^T (9 floats), omega_B = zeta[3:6] (3 floats) and
+        vb = R_IB^T v_c (3 floats or None)."""
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rows
         a0, a1, a2 = a_current_I if isinstance(a_current_I, (list, tuple)) else _floats3(a_current_I)
         ab0 = r00 * a0 + r01 * a1 + r02 * a2  # R_IB^T a_c
         ab1 = r10 * a0 + r11 * a1 + r12 * a2
         ab2 = r20 * a0 + r21 * a1 + r22 * a2
+        links = None
         if self._link_ma and (a0 != 0.0 or a1 != 0.0 or a2 != 0.0):
             # links: base linear acceleration R_IB^T a_c, no rotation, joints still: every point at a_c
-            acc = self._cacc
-            acc[0], acc[1], acc[2] = ab0, ab1, ab2
-            tau_c = pin.rnea(self.cmodel, self.cdata, q, self._zeros10, acc).copy()
-        else:
-            tau_c = np.zeros(NV)
+            acc = np.array([ab0, ab1, ab2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+            links = pin.rnea(self.cmodel, self.cdata, q, self._zeros10, acc)
         if vb is not None:
             vb0, vb1, vb2 = vb
-            p, qq, r = zeta[3:6].tolist()
+            p, qq, r = omega_B
             ab0 -= qq * vb2 - r * vb1  # - omega_B x v_c^B
             ab1 -= r * vb0 - p * vb2
             ab2 -= p * vb1 - qq * vb0
         m = self._MA_list
-        tau_c[0] += m[0] * ab0
-        tau_c[1] += m[1] * ab1
-        tau_c[2] += m[2] * ab2
-        return tau_c
+        vehicle = np.array([m[0] * ab0, m[1] * ab1, m[2] * ab2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        return vehicle if links is None else links + vehicle
 
     def _added_mass_coriolis(self, nu):
         """C_A(nu) nu for diagonal added mass (Fossen 2011, eq. 6.43); (6,)."""
@@ -548,11 +543,12 @@ class UVMSModel:
             rows = _rot_T_rows(q)  # shared by zeta_c and tau_c
             vb = None
             zeta_rel = zeta
+            z = zeta.tolist()
             if v3 is not None:
                 vb = _mat3_vec(rows, v3)  # = _current_twist(q, v_c)[:3] bitwise
-                # zeta_rel = zeta - _current_twist(q, v_c)
-                zeta_rel = zeta - np.array([*vb, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-            tau_c = self._current_inertia(rows, q, zeta, vb, a3)
+                # zeta_rel = zeta - _current_twist(q, v_c) (whose other entries are 0)
+                zeta_rel = np.array([z[0] - vb[0], z[1] - vb[1], z[2] - vb[2], *z[3:]])
+            tau_c = self._current_inertia(rows, q, z[3:6], vb, a3)
         else:
             zeta_rel = zeta - self._current_twist(q, v_current_I) if v_current_I is not None else zeta
         nu_r = zeta_rel[:6]

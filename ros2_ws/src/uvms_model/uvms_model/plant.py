@@ -53,16 +53,16 @@ class Plant:
     def _accel(self, q, zeta, tau, t, kin=None):
         """zeta_dot at (q, zeta, t) (paper eq. (7), delta = 0): ABA on tau - c_A - d - g - J^T lambda.
 
-        kin = (p_e_I, R_IE, J, lambda_I) already evaluated at q, zeta, t (pdata valid), or None."""
+        kin = (p_e_I, R_IE, J, lambda_I, f) already evaluated at q, zeta, t (pdata valid), or None."""
         m = self.model
         if kin is None:
             p, R, J = m.kinematics(q)
-            lam, _ = self._contact_wrench(p, J, zeta, t)
+            lam, f = self._contact_wrench(p, J, zeta, t)
         else:
-            p, R, J, lam = kin
+            p, R, J, lam, f = kin
         cur = self.current
         tau_eff = tau - m.hydro_restoring(q, zeta, cur(t), cur.acceleration(t))
-        if lam is not None and (lam[0] != 0.0 or lam[1] != 0.0 or lam[2] != 0.0):
+        if f != 0.0:  # lambda_I = 0 without contact force
             tau_eff -= lam @ J  # J^T lambda
         return m.aba(q, zeta, tau_eff), lam
 
@@ -72,7 +72,7 @@ class Plant:
         self.p_e_I, self.R_IE = p, R
         if self.contact is not None:
             self.lambda_I, self.f = self._contact_wrench(p, J, self.zeta, self.t)  # f = Phi(chi)
-        self._kin = (p, R, J, self.lambda_I if self.contact is not None else None)
+        self._kin = (p, R, J, self.lambda_I if self.contact is not None else None, self.f)
 
     def _contact_wrench(self, p, J, zeta, t):
         """(contact wrench lambda_I, normal force f) at tool position p (Jacobian J, velocity zeta) and
