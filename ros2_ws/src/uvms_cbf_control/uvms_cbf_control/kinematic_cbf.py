@@ -146,6 +146,9 @@ def joint_limited_resolution(J, w_diag, mu2, x_dot, zeta_0, lo, hi):
     joint); a final clip makes the bounds exact. Returns (zeta_r, limited (4,) bool)."""
     zeta_r = redundancy_resolution(J, w_diag, mu2, x_dot, zeta_0)
     limited = np.zeros(N_DOF - ARM_ZETA.start, bool)
+    rates = zeta_r[ARM_ZETA].tolist()
+    if all(a <= r <= b for r, a, b in zip(rates, lo.tolist(), hi.tolist())):
+        return zeta_r, limited  # every arm rate within its bounds (the common case): nothing to fix or clip
     for _ in range(len(limited)):
         qd = zeta_r[ARM_ZETA]
         out = ((qd < lo) | (qd > hi)) & ~limited
