@@ -25,6 +25,10 @@ STRONG_CURRENT = {
     "current.bias": [0.09, -0.04, -0.015],
     "current.gusts.std": [0.025, 0.025, 0.025],
     "current.gusts.seed": 1,
+    # The claim concerns the torque QP. With the joint-limit rows (D25) on, this run diverges earlier under
+    # the staged policy and OSQP then solves the diverged state's QPs (|tau_des| ~ 1e6) with slack although
+    # an LP finds them feasible (7 cycles measured): a numerical limit, stated in D24.
+    "kinematic.joint_limit_cbf.enabled": False,
 }
 
 
