@@ -240,6 +240,8 @@ def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), **kw):
                     period=0.01,
                     kinematic_cbf_enabled=True,
                     velocity_cbf_enabled=True,
+                    delta_hat=np.zeros(10),
+                    disturbance_observer_enabled=False,
                     energy_cbf_enabled=True,
                     inputs_ok=True,
                     message="",

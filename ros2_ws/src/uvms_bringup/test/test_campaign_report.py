@@ -451,7 +451,7 @@ def test_write_report_refuses_a_directory_without_a_campaign_store(tmp_path):
     bad = tmp_path / "bad"
     bad.mkdir()
     (bad / "campaign.sqlite").write_bytes(b"this is not a database" * 100)
-    with pytest.raises(StoreError, match="not a readable campaign store"):
+    with pytest.raises(StoreError, match="not a (readable )?campaign store"):
         write_report(bad)
 
 

@@ -197,6 +197,8 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                     period=0.01,
                     kinematic_cbf_enabled=True,
                     velocity_cbf_enabled=True,
+                    delta_hat=np.zeros(10),
+                    disturbance_observer_enabled=False,
                     energy_cbf_enabled=True,
                     inputs_ok=True,
                     message="",
