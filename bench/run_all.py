@@ -25,6 +25,7 @@ for p in (HERE, os.path.join(SRC, "uvms_cbf_control"), os.path.join(SRC, "uvms_m
     if p not in sys.path:
         sys.path.insert(0, p)
 
+import bench_campaign  # noqa: E402
 import bench_control  # noqa: E402
 import bench_headless  # noqa: E402
 import bench_model  # noqa: E402
@@ -59,8 +60,9 @@ def main(out_path=os.path.join(HERE, "results.json")) -> dict:
     model = bench_model.run(verbose=False)
     ctrl = bench_control.run()
     closed_loop = bench_headless.run(verbose=False)
+    campaign = bench_campaign.run(verbose=False)  # last: it uses every core
     res = {}
-    for d in (model, ctrl, closed_loop):
+    for d in (model, ctrl, closed_loop, campaign):
         for k, v in d.items():
             if isinstance(v, bool):
                 continue
@@ -93,6 +95,11 @@ def main(out_path=os.path.join(HERE, "results.json")) -> dict:
         f"{'headless_rtf':26s} {res['headless_rtf']:10.1f} {'':>10s}  x real time, closed loop (paper, "
         f"{res['headless_sim_seconds']:g} s, median of {res['headless_repeats']:g}; min "
         f"{res['headless_rtf_min']:.1f}, max {res['headless_rtf_max']:.1f})"
+    )
+    print(
+        f"{'campaign_runs_per_hour':26s} {res['campaign_runs_per_hour']:10.0f} {'':>10s}  60 s envelope runs "
+        f"on "
+        f"{res['campaign_workers']:g} worker(s) (one run {res['campaign_run_wall_s_median']:.1f} s)"
     )
     print(
         f"targets: qp_solve_us_p50 < 100 {'MET' if res['qp_target_met'] else 'NOT MET'}; "
