@@ -22,6 +22,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from uvms_scenario.scenario import thaw
+
 from .campaign_spec import CampaignSpec, Distribution, Law
 
 SEED_KEYS = ("seed", "current.gusts.seed")
@@ -36,14 +38,6 @@ class Sample:
     values: Mapping  # dotted key -> the value applied to the scenario (draw broadcast, times applied)
 
 
-def _thaw(v):
-    if isinstance(v, Mapping):
-        return {k: _thaw(x) for k, x in v.items()}
-    if isinstance(v, tuple):
-        return [_thaw(x) for x in v]
-    return v
-
-
 def _scalar_draw(d: Distribution, rng: np.random.Generator):
     """(recorded draw, value before broadcasting) of one random entry."""
     if d.law is Law.UNIFORM:
@@ -54,7 +48,7 @@ def _scalar_draw(d: Distribution, rng: np.random.Generator):
         x = float(rng.normal(*d.args))
     else:  # CHOICE
         i = int(rng.integers(len(d.args)))
-        value = _thaw(d.args[i])
+        value = thaw(d.args[i])
         return (float(value) if d.numeric_options else i), value
     if d.clip is not None:
         x = min(max(x, d.clip[0]), d.clip[1])
@@ -90,7 +84,7 @@ def grid_cell(spec: CampaignSpec, cell: int) -> dict:
     idx = next(itertools.islice(combos, cell, None))
     out = {}
     for d, i in zip(grid, idx, strict=True):
-        value = _thaw(d.args[i])
+        value = thaw(d.args[i])
         rec = float(value) if d.numeric_options else i
         if d.size is not None:
             value = [copy.deepcopy(value) for _ in range(d.size)]
@@ -124,12 +118,12 @@ def samples(spec: CampaignSpec) -> tuple[Sample, ...]:
 def run_overrides(spec: CampaignSpec, s: Sample, label: str) -> dict:
     """Dotted overrides of one run, in the order they apply: set, the sample seed (unless set or varied),
     the sample's values, the pair's switches."""
-    out = {k: _thaw(v) for k, v in spec.set.items()}
+    out = {k: thaw(v) for k, v in spec.set.items()}
     for key in SEED_KEYS:
         if key not in out and key not in s.values:
             out[key] = s.seed
     out.update({k: copy.deepcopy(v) for k, v in s.values.items()})
-    out.update({k: _thaw(v) for k, v in spec.pairs[label].items()})
+    out.update({k: thaw(v) for k, v in spec.pairs[label].items()})
     return out
 
 
@@ -140,7 +134,7 @@ class OverrideError(ValueError):
 def apply_overrides(source: Mapping, overrides: Mapping) -> dict:
     """A deep copy of a scenario source with dotted overrides applied. `key.N` (N an integer) addresses
     entry N of a list; None deletes the key (its default applies); missing sections are created."""
-    out = copy.deepcopy(_thaw(source))
+    out = copy.deepcopy(thaw(source))
     for key, value in overrides.items():
         parts = key.split(".")
         cur = out
