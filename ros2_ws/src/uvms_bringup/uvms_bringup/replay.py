@@ -203,7 +203,12 @@ def _run(bag, topics, classes, args) -> int:
                 if wait <= 0:
                     break
                 time.sleep(min(wait, 0.1))
-            pubs[topic].publish(raw)
+            try:
+                pubs[topic].publish(raw)
+            except Exception:  # noqa: BLE001 - rclpy's SIGINT handler may shut the context mid-publish
+                if rclpy.ok():
+                    raise
+                raise _Stop from None  # interrupted: the same clean exit as KeyboardInterrupt
             n_pub += 1
             if not args.quiet and time.monotonic() - last_report > 2.0:
                 last_report = time.monotonic()
