@@ -371,6 +371,7 @@ def test_report_values_match_independent_computation(good_bag, capsys):
     assert rep["e2e_latency_matched"] == s["n"] and rep["e2e_latency_unmatched"] == 0
     assert rep["scenario"] == "synthetic"
     assert rep["safe"] is True and rep["unsafe_reasons"] == []
+    assert rep["degraded_s"] == 0.0  # no cycle relaxed a CBF row
     # SCENARIO is not a complete scenario file: its force.f_d is taken as a constant, with a warning
     assert rep["f_d_N"] == rep["f_d_min_N"] == rep["f_d_max_N"] == 1.0
     assert any("does not validate" in w for w in rep["warnings"]), rep["warnings"]
@@ -403,6 +404,9 @@ def test_each_unsafe_condition_flips_verdict(tmp_path, kw, reason):
     rep = json.loads((p / "report.json").read_text())
     assert rep["safe"] is False
     assert any(reason in r for r in rep["unsafe_reasons"]), rep["unsafe_reasons"]
+    # time degraded: the cycles with a relaxed row x the median period (10 ms); one cycle with slack
+    assert rep["degraded_s"] == pytest.approx(rep["slack_cycles"] * 0.01, rel=1e-9)
+    assert (rep["degraded_s"] > 0) is ("slack_at" in kw)
     exp = expected_report(s)
     for k in (
         "contact_lost",

@@ -25,6 +25,7 @@ Definitions (all computed from the recording; no control math beyond these):
                     min_barrier_measured: the same from the statuses alone (the controller's noisy e_f).
   qp_solves         number of /uvms/controller_status cycles; qp_infeasible: cycles with qp_ok false.
   slack_max         largest |slack| of any CBF row in any cycle (0 when no slack was used).
+  degraded_s        slack_cycles (cycles with a relaxed CBF row) x the median tau period: sim time degraded.
   qp_solve_us_*     percentiles of controller_status.solve_time in microseconds.
   tau_*             from /uvms/tau header stamps (sim time); *_wall: same from bag log times.
   e2e_latency_ms_*  tau log time minus log time of the /uvms/wrench message whose header.stamp equals
@@ -383,6 +384,9 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
     wall = period_stats(tau["log_ns"] if tau.get("log_ns") is not None else [])
     rep["tau_rate_hz"] = sim["rate_hz"]
     rep["tau_period_ms_p50"] = sim["period_ms_p50"]
+    # time the torque layer ran degraded (a CBF row relaxed: status QP_RELAXED), sim seconds
+    p50 = sim["period_ms_p50"]
+    rep["degraded_s"] = None if p50 is None else rep["slack_cycles"] * p50 * 1e-3
     rep["tau_period_ms_p99"] = sim["period_ms_p99"]
     rep["tau_max_gap_ms"] = sim["max_gap_ms"]
     rep["tau_rate_hz_wall"] = wall["rate_hz"]
