@@ -99,18 +99,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _overrides(items) -> dict:
-    import yaml  # noqa: PLC0415
+    """--set KEY=VALUE items, parsed as the headless tool parses them (one definition)."""
+    from . import headless_cli  # noqa: PLC0415
 
-    out = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        if not sep or not key.strip():
-            raise UsageError(f"--set {item!r}: expected KEY=VALUE with a dotted scenario key")
-        try:
-            out[key.strip()] = yaml.safe_load(text)
-        except yaml.YAMLError:
-            raise UsageError(f"--set {item!r}: VALUE is not valid YAML") from None
-    return out
+    try:
+        return headless_cli.parse_overrides(items)
+    except headless_cli.UsageError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def _spec(args):

@@ -47,6 +47,7 @@ def plan(spec: CampaignSpec, base_source: dict) -> list[RunTask]:
                     base_source=base_source,
                     base_path=spec.base,
                     overrides=run_overrides(spec, s, label),
+                    draws=dict(s.draws),
                 )
             )
     return tasks
@@ -221,8 +222,7 @@ def run_campaign(
         try:
             for row in pool.map_unordered(todo, inflight=2 * pool.workers):
                 task = by_id[row["run_id"]]
-                draws = sample(spec, task.sample_id).draws
-                store.add(row, session, task.overrides, dict(draws))
+                store.add(row, session, task.overrides, task.draws)
                 result["executed"] += 1
                 if bar is not None:
                     bar.update(row)

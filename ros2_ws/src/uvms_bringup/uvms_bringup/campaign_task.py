@@ -76,6 +76,7 @@ class RunTask:
     base_source: Mapping  # the base scenario's completed source (plain dicts and lists)
     base_path: str
     overrides: Mapping  # dotted key -> value, applied in order (campaign_sampler.run_overrides)
+    draws: Mapping  # dotted key -> the sample's recorded draw (campaign_sampler.Sample.draws)
 
 
 def run_id_of(sample_id: int, label: str) -> str:
