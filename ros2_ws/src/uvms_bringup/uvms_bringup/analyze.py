@@ -26,6 +26,8 @@ Definitions (all computed from the recording; no control math beyond these):
   qp_solves         number of /uvms/controller_status cycles; qp_infeasible: cycles with qp_ok false.
   slack_max         largest |slack| of any CBF row in any cycle (0 when no slack was used).
   degraded_s        slack_cycles (cycles with a relaxed CBF row) x the median tau period: sim time degraded.
+  degraded_s_by_mode  sim seconds in each ControllerStatus.degraded_mode other than none (velocity_margin,
+                    velocity, orientation, position, force; derivation note D27).
   qp_solve_us_*     percentiles of controller_status.solve_time in microseconds.
   tau_*             from /uvms/tau header stamps (sim time); *_wall: same from bag log times.
   e2e_latency_ms_*  tau log time minus log time of the /uvms/wrench message whose header.stamp equals
@@ -55,6 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
+from uvms_cbf_control.status import DegradedMode
 from uvms_ros_common import topics
 from uvms_scenario import reference as scenario_reference
 from uvms_scenario.task import ERROR_NAMES
@@ -387,6 +390,13 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
     # time the torque layer ran degraded (a CBF row relaxed: status QP_RELAXED), sim seconds
     p50 = sim["period_ms_p50"]
     rep["degraded_s"] = None if p50 is None else rep["slack_cycles"] * p50 * 1e-3
+    # per DegradedMode (derivation note D27): sim seconds in each mode other than NONE
+    dm = cs.get("degraded_mode")
+    rep["degraded_s_by_mode"] = (
+        None
+        if p50 is None or dm is None
+        else {m.name.lower(): int(np.count_nonzero(dm == int(m))) * p50 * 1e-3 for m in DegradedMode if m}
+    )
     rep["tau_period_ms_p99"] = sim["period_ms_p99"]
     rep["tau_max_gap_ms"] = sim["max_gap_ms"]
     rep["tau_rate_hz_wall"] = wall["rate_hz"]
@@ -447,6 +457,7 @@ def extract(bag) -> dict:
             "xi": cs.field("xi"),
             "qp_ok": cs.field("qp_ok", bool),
             "slack": cs.field("slack"),
+            "degraded_mode": cs.field("degraded_mode", int),
             "residual": cs.field("residual"),
             "solve_time": cs.field("solve_time"),
             "inputs_ok": cs.field("inputs_ok", bool),

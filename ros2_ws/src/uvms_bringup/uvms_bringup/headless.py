@@ -53,6 +53,7 @@ ROW_KEYS = (
     "residual",
     "kin_residual",
     "kin_active",
+    "degraded",
 )
 
 
@@ -146,6 +147,7 @@ def run_headless(
                     res.residual,
                     kin.residual,
                     kin.active,
+                    int(res.degraded),
                 )
             )
         plant.step(tau)

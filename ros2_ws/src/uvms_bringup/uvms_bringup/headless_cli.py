@@ -260,6 +260,7 @@ def headless_arrays(ts, scenario) -> dict:
             "xi": np.asarray(ts.xi, dtype=float).reshape(m, -1),
             "qp_ok": np.asarray(ts.qp_ok, dtype=bool),
             "slack": np.asarray(ts.slack, dtype=float).reshape(m, -1),
+            "degraded_mode": np.asarray(ts.degraded, dtype=int),
             "residual": np.asarray(ts.residual, dtype=float),
             "solve_time": np.asarray(ts.solve_time_s, dtype=float),
             "inputs_ok": np.array([s not in INPUT_PROBLEMS for s in ts.status], dtype=bool),

@@ -40,6 +40,7 @@ class TimeSeries:
     residual: np.ndarray
     kin_residual: np.ndarray
     kin_active: np.ndarray
+    degraded: np.ndarray  # DegradedMode value per controller tick (uvms_cbf_control.status)
     t_phys: np.ndarray
     f_phys: np.ndarray
     q0: np.ndarray = field(default_factory=lambda: np.zeros(11))

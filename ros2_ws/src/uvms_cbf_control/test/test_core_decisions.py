@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from uvms_cbf_control.core import ControllerCore, Switches
-from uvms_cbf_control.status import ControlStatus
+from uvms_cbf_control.status import ControlStatus, DegradedMode
 from uvms_model.sensor import true_wrench_in_sensor
 from uvms_scenario.assembly import assemble, build_plant
 from uvms_scenario.scenario import load_scenario
@@ -26,6 +26,14 @@ def test_status_values_equal_the_message_constants():
             name[len("STATUS_") :]: getattr(msg, name) for name in dir(msg) if name.startswith("STATUS_")
         }
         assert consts == {s.name: int(s) for s in ControlStatus}, msg.__name__
+
+
+def test_degraded_mode_values_equal_the_message_constants():
+    from uvms_msgs.msg import ControllerStatus
+
+    pre = "DEGRADED_"
+    consts = {n[len(pre) :]: getattr(ControllerStatus, n) for n in dir(ControllerStatus) if n.startswith(pre)}
+    assert consts == {m.name: int(m) for m in DegradedMode}
 
 
 def test_fresh_inputs_ok(setup):

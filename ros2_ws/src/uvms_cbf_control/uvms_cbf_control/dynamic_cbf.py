@@ -71,15 +71,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uvms_scenario.reference import Reference
-from uvms_scenario.scenario import QPWeighting, Scenario, SlackPolicy
+from uvms_scenario.scenario import QPWeighting, RowSet, Scenario, SlackPolicy
 from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
+from . import prioritized_rows as prio
 from .disturbance_observer import MomentumObserver
 from .errors import L_matrix, SoftMinBarrier, barrier_scales, task_error_rates
 from .finite import all_finite
 from .linalg import solve
-from .status import ControlStatus
+from .status import ControlStatus, DegradedMode
 from .torque_qp import TorqueQP
 
 N_VEHICLE = 6  # vehicle body DOFs at the front of zeta and tau
@@ -114,7 +115,9 @@ class TorqueResult:
     step_time_s: float = 0.0  # wall time of the whole DynamicCBF.step (model terms, rows, QP, checks)
     resolved: bool = False  # True if the fast pass was not accepted and the QP was re-solved tight
     delta_hat: np.ndarray | None = None  # the observer's disturbance estimate (10,), derivation note D26
-    relaxed_rows: tuple = ()  # ROW_NAMES that needed slack (no solution kept them; derivation note D24)
+    relaxed_rows: tuple = ()  # row names that needed slack (derivation notes D24, D27)
+    degraded: DegradedMode = DegradedMode.NONE  # row_set prioritized: how far the guarantee was left (D27)
+    margin_capped: np.ndarray | None = None  # row_set prioritized: (10,) velocity rows with a capped margin
 
 
 def _unsolved(tau, status, qp_status, iterations=0, slack=None, residual=math.inf, **values) -> TorqueResult:
@@ -227,8 +230,31 @@ class DynamicCBF:
         self.slack_policy = dy.slack_policy
         self.z_lo, self.z_hi = z_lo, z_hi
         self.tau_prev = np.zeros(N_DOF)
-        self.rows_on = (bool(self.vel_on), bool(self.en_on))
+        self.row_set = dy.row_set
+        if self.row_set is RowSet.PRIORITIZED:  # derivation note D27
+            self.row_names = prio.ROW_NAMES
+            self.rows_on = (bool(self.en_on),) * prio.N_ENERGY + (bool(self.vel_on),) * (
+                prio.N_ROWS - prio.N_ENERGY
+            )
+            w = dy.slack_priority_weights
+            self.qp_kw["slack_lin"] = prio.slack_weights(
+                {
+                    DegradedMode.VELOCITY: w[0],
+                    DegradedMode.FORCE: w[1],
+                    DegradedMode.POSITION: w[2],
+                    DegradedMode.ORIENTATION: w[3],
+                }
+            )
+            self.dt = 1.0 / float(scenario.rates.controller_hz)
+            self.gamma_v = min(1.0, self.a_v * self.dt)  # discrete-time CBF rate of the velocity rows
+            self.margin_cap = float(dy.velocity_cbf.margin_cap)
+            self.group_barriers = prio.GroupBarriers(self.M_lo, self.M_hi, self.eta, self.scales)
+        else:
+            self.row_names = ROW_NAMES
+            self.rows_on = (bool(self.vel_on), bool(self.en_on))
+        self.n_rows = len(self.row_names)
         self.rows_on_arr = np.array(self.rows_on)
+        self.W_inv = None  # 1 / W of the QP objective, set with the QP at the first cycle
 
     def reset(self):
         if self.observer is not None:
@@ -241,11 +267,14 @@ class DynamicCBF:
 
     # ------------------------------------------------------------ row construction (pure, testable)
     def rows(self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms):
-        """Return dict with tau_des, a (2,10) raw tau-coefficients, l (2,) raw lower bounds and the
-        barrier values.
+        """Return dict with tau_des, a (n_rows, 10) raw tau-coefficients, l (n_rows,) raw lower bounds and
+        the barrier values, for the scenario's row set. Row j is satisfied iff a[j] @ tau >= l[j]."""
+        if self.row_set is RowSet.PRIORITIZED:
+            return self.prioritized_rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms)
+        return self.paper_rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms)
 
-        Row j is satisfied iff a[j] @ tau >= l[j].
-        """
+    def paper_rows(self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms):
+        """The paper's two rows [velocity, energy] (paper Theorem 1)."""
         M, cvec, dvec, g, J = terms.M, terms.c, terms.d, terms.g, terms.J
         h = cvec + dvec + g
         JtL = lambda_I @ J  # J^T lambda_I
@@ -301,6 +330,68 @@ class DynamicCBF:
             e=e,
             h=h,
             JtL=JtL,
+        )
+
+    def prioritized_rows(self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms):
+        """Energy rows per task group, then the sampled-data velocity rows (derivation note D27)."""
+        M, dvec, g, J = terms.M, terms.d, terms.g, terms.J
+        h = terms.c + dvec + g
+        JtL = lambda_I @ J
+        hJ = h + JtL
+        dh = self.delta_hat
+        hJd = hJ + dh
+        dz = zeta - zeta_r
+        tau_des = M @ (zeta_r_dot - self.K_v * dz - self.K_i * self.sigma) + hJd  # derivation note D14
+        xi = dz / self.rho
+        b_v = 0.5 * (1.0 - xi @ xi)  # paper eq. (24), reported
+        f = float(self.plane.n_s_I @ lambda_I[:3])
+        f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = self.reference.at(t)
+        e = task_errors(f, terms.p_e_I, terms.R_IE, f_d, p_d_t, R_d_IE, self.plane)  # paper eq. (8)
+        b_k, _ = self.soft_min(e)  # paper eq. (28), reported
+        groups = self.group_barriers(e)
+        x_dot_I = J @ zeta
+        vn = float(self.plane.n_s_I @ x_dot_I[:3])
+        dphi_w = self.dphi_lo if groups[0][1][0] * vn > 0.0 else self.dphi_hi  # force group, D11
+        L = L_matrix(terms.R_IE, R_d_IE)  # derivation note D4
+        e_dot = task_error_rates(
+            x_dot_I[:3], x_dot_I[3:], terms.R_IE, R_d_IE, self.plane, dphi_w, f_d_dot, p_d_dot_t, omega_d_I, L
+        )  # paper eq. (9)
+        KE = 0.5 * zeta @ M @ zeta
+        # energy rows: paper eqs. (30), (32a) per group (the same a = -zeta; derivation note D27)
+        common_l = (
+            -zeta @ dvec - g @ zeta - lambda_I @ x_dot_I - zeta @ dh + self.delta_bar_rows @ np.abs(zeta)
+        )
+        l_energy = [
+            -self.a_d * (-KE + self.gamma_d * b_g) + common_l - self.gamma_d * float(grad_g @ e_dot)
+            for b_g, grad_g in groups
+        ]
+        vel = prio.sampled_velocity_rows(
+            solve(M, np.eye(N_DOF)),
+            hJd,
+            zeta,
+            zeta_r,
+            zeta_r_dot,
+            self.rho,
+            self.dt,
+            self.delta_bar_rows,
+            self.gamma_v,
+            self.margin_cap,
+        )
+        a = np.vstack([np.tile(-zeta, (prio.N_ENERGY, 1)), vel.a])
+        b_d = -KE + self.gamma_d * b_k
+        return dict(
+            tau_des=tau_des,
+            a=a,
+            l=np.concatenate([l_energy, vel.l]),
+            xi=xi,
+            b_v=b_v,
+            b_d=b_d,
+            b_k=b_k,
+            b_k_dot=float(self.soft_min(e)[1] @ e_dot),
+            e=e,
+            h=h,
+            JtL=JtL,
+            margin_capped=vel.margin_capped,
         )
 
     def terms(self, t, q, zeta):
@@ -360,7 +451,12 @@ class DynamicCBF:
             return res
         if self.qp is None:  # built once; the weights are frozen at the first configuration
             W = 1.0 / np.diag(terms.M) if self.weighting is QPWeighting.INERTIA else np.ones(N_DOF)
-            self.qp = TorqueQP(*self.qp_args, W_diag=W, **self.qp_kw)
+            self.W_inv = 1.0 / W
+            z_scale = None
+            if self.row_set is RowSet.PRIORITIZED:  # solve in u = W^1/2 tau (derivation note D27)
+                z_scale = np.ones(self.qp_args[0].shape[1])
+                z_scale[:N_DOF] = np.sqrt(self.W_inv)
+            self.qp = TorqueQP(*self.qp_args, W_diag=W, n_rows=self.n_rows, z_scale=z_scale, **self.qp_kw)
         t1 = time.perf_counter()
         res = self.solve_rows(R)
         t2 = time.perf_counter()
@@ -370,14 +466,16 @@ class DynamicCBF:
         res.step_time_s = t2 - t0
         return res
 
-    def check(self, x, an, ln_true, on):
+    def check(self, x, an, ln_true, on, s_floor=None):
         """Re-check every row on the returned tau (derivation note D17). None if x is unusable, else
         (residual, z, s, tau, normalised margins, C_box z or None, number of box rows within 1e-7 of a
-        bound)."""
+        bound). s_floor: slack of rows the solver did not see (no tau-coefficients, D27)."""
         if x is None or not math.isfinite(float(x.sum())):
             return None
         nz = self.qp.nz
         z, s = x[:nz], np.maximum(x[nz:], 0.0)
+        if s_floor is not None:
+            s = np.maximum(s, s_floor)
         tau = z[: self.qp.G.shape[0]].copy() if self.qp.g_is_identity else self.qp.G @ z
         margin_n = an @ tau - ln_true  # normalised rows (-inf if off -> +inf margin)
         residual = 0.0
@@ -392,8 +490,9 @@ class DynamicCBF:
             n_at_box = int(np.count_nonzero(gap < 1e-7))
         return float(residual), z, s, tau, margin_n, cz, n_at_box
 
-    def solve_rows(self, R):
-        tau_des, a, l = R["tau_des"], R["a"], R["l"]
+    def normalised_rows(self, tau_des, a, l):
+        """Rows scaled to unit tau-norm: (norms, a_hat, l_hat of the rows that are on, l_hat for the
+        solver with far-away rows dropped)."""
         on = self.rows_on
         # per-row scalar arithmetic (2 rows): numpy calls on 2-element arrays cost more than the maths
         na = [1.0] * N_ROWS
@@ -412,6 +511,31 @@ class DynamicCBF:
             if on[j]:
                 ln_true[j] = l_j / na[j]
                 ln[j] = -math.inf if ln_true[j] < far else ln_true[j]
+        return na, an, ln_true, ln
+
+    def normalised_rows_metric(self, tau_des, a, l):
+        """As normalised_rows, in the QP's metric: each row scaled to unit norm in u = W^1/2 tau, so a
+        row's multiplier is twice its violation whatever the inertia spread (derivation note D27)."""
+        na = np.sqrt((a * a) @ self.W_inv)
+        small = na < 1e-9  # e.g. the energy rows at zeta = 0 (derivation note D12): 0 >= l
+        na[small] = 1.0
+        an = a / na[:, None]
+        an[small] = 0.0
+        ln_true = np.where(self.rows_on_arr, l / na, -np.inf)
+        far = -(1e3 + 10.0 * math.sqrt(float((tau_des * tau_des) @ (1.0 / self.W_inv))))
+        # a row without tau-coefficients is not the solver's business: its slack is max(0, l) (D12, D27)
+        ln = np.where((ln_true < far) | small, -np.inf, ln_true)
+        s_floor = np.where(small & self.rows_on_arr, np.maximum(ln_true, 0.0), 0.0)
+        return na.tolist(), an, ln_true.tolist(), ln, s_floor
+
+    def solve_rows(self, R):
+        tau_des, a, l = R["tau_des"], R["a"], R["l"]
+        on = self.rows_on
+        s_floor = None
+        if self.row_set is RowSet.PRIORITIZED:
+            na, an, ln_true, ln, s_floor = self.normalised_rows_metric(tau_des, a, l)
+        else:
+            na, an, ln_true, ln = self.normalised_rows(tau_des, a, l)
         common = dict(
             b_v=float(R["b_v"]),
             b_d=float(R["b_d"]),
@@ -421,18 +545,18 @@ class DynamicCBF:
             b_k_dot=R["b_k_dot"],
             e=R["e"],
         )
-        if not (
-            math.isfinite(float(an.sum() + tau_des.sum()))
-            and not (math.isnan(ln_true[0]) or math.isnan(ln_true[1]))
-        ):
+        if not (math.isfinite(float(an.sum() + tau_des.sum())) and not any(map(math.isnan, ln_true))):
             return _unsolved(
                 self.fallback_tau(R["h"], R["JtL"]),
                 ControlStatus.QP_FAILED,
                 "fallback:nonfinite_rows",
+                slack=np.full(self.n_rows, np.nan),
                 **common,
             )
         ln_true = np.array(ln_true)
-        if self.slack_policy is SlackPolicy.PENALTY:
+        if self.row_set is RowSet.PRIORITIZED:
+            stages = (None,)  # one solve: the priority weights order the relaxation (derivation note D27)
+        elif self.slack_policy is SlackPolicy.PENALTY:
             stages = (SLACK_STAGES[2],)
         else:
             stages = SLACK_STAGES if on[0] and on[1] else (SLACK_STAGES[0], SLACK_STAGES[2])
@@ -449,12 +573,12 @@ class DynamicCBF:
                     sol, resolved = self.qp.resolve_tight(), True
                     it += int(sol.info.iter)
                 status, x = str(sol.info.status), sol.x
-                chk = self.check(x, an, ln_true, on) if status == "solved" else None
+                chk = self.check(x, an, ln_true, on, s_floor) if status == "solved" else None
                 if chk is not None and chk[0] > self.res_tol and not resolved:
                     sol, resolved = self.qp.resolve_tight(), True  # row check failed: tight re-solve
                     status, x = str(sol.info.status), sol.x
                     it += int(sol.info.iter)
-                    chk = self.check(x, an, ln_true, on) if status == "solved" else None
+                    chk = self.check(x, an, ln_true, on, s_floor) if status == "solved" else None
                 if chk is not None or last:
                     break
         except Exception as ex:  # noqa: BLE001
@@ -466,13 +590,15 @@ class DynamicCBF:
                 f"fallback:{status}",
                 iterations=it,
                 resolved=resolved,
+                slack=np.full(self.n_rows, np.nan),
                 **common,
             )
         residual, z, s, tau, margin_n, cz, nb = chk
         s_list, m_list = s.tolist(), margin_n.tolist()
         slack_list = [s_j * na_j if on_j else 0.0 for s_j, na_j, on_j in zip(s_list, na, on)]
         slack_phys = np.array(slack_list)
-        active = [ROW_NAMES[j] for j in range(N_ROWS) if on[j] and m_list[j] + s_list[j] < 1e-7]
+        names = self.row_names
+        active = [names[j] for j in range(self.n_rows) if on[j] and m_list[j] + s_list[j] < 1e-7]
         if nb:
             active.append(f"actuator_box:{nb}")
         row_margin = np.where(self.rows_on_arr, a @ tau - l, np.inf)
@@ -492,13 +618,22 @@ class DynamicCBF:
             return res
         self.tau_prev = tau.copy()
         thrust = cz[: self.n_thrusters] if self.act else None
-        relaxed_rows = tuple(ROW_NAMES[j] for j in range(N_ROWS) if slack_list[j] > 1e-7)
+        relaxed_mask = [v > 1e-7 for v in slack_list]
+        relaxed_rows = tuple(name for name, r in zip(names, relaxed_mask) if r)
         relaxed = bool(relaxed_rows)
+        capped = R.get("margin_capped")
+        degraded = (
+            prio.degraded_mode(np.array(relaxed_mask), bool(capped.any()))
+            if self.row_set is RowSet.PRIORITIZED
+            else (DegradedMode.VELOCITY if relaxed else DegradedMode.NONE)
+        )
         return TorqueResult(
             tau=tau,
             status=ControlStatus.QP_RELAXED if relaxed else ControlStatus.OK,
             qp_status="solved_with_slack" if relaxed else "solved",
             relaxed_rows=relaxed_rows,
+            degraded=degraded,
+            margin_capped=capped,
             ok=True,
             slack=slack_phys,
             iterations=it,

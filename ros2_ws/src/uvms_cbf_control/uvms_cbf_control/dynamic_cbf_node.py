@@ -15,7 +15,6 @@ from uvms_cbf_control.controller_node_common import (
     USE_SIM_TIME_NOTE,
     ControllerNode,
 )
-from uvms_cbf_control.dynamic_cbf import ROW_NAMES
 from uvms_cbf_control.errors import barriers
 from uvms_cbf_control.status import ControlStatus
 from uvms_msgs.msg import ControllerStatus, GeneralizedForce, ReferenceVelocity
@@ -23,6 +22,7 @@ from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
 from uvms_ros_common.node_runtime import announce_ready_when_matched, run_node
 from uvms_ros_common.params import render_help
+from uvms_scenario.scenario import RowSet
 
 HELP = render_help(
     "dynamic_cbf",
@@ -137,12 +137,17 @@ class DynamicCBFNode(ControllerNode):
         st.b_k, st.b_d, st.b_v = float(res.b_k), float(res.b_d), float(res.b_v)
         st.xi = [float(v) for v in res.xi]
         st.qp_status, st.qp_ok = str(res.qp_status), bool(res.ok)
-        st.constraint_names = list(ROW_NAMES)
+        names = self.core.dyn.row_names
+        st.constraint_names = list(names)
         st.slack = [float(v) for v in res.slack]
+        st.degraded_mode = int(res.degraded)
+        st.prioritized_rows = self.core.dyn.row_set is RowSet.PRIORITIZED
+        if res.margin_capped is not None:
+            st.velocity_margin_capped = [bool(v) for v in res.margin_capped]
         if res.delta_hat is not None:
             st.delta_hat = [float(v) for v in res.delta_hat]
         st.disturbance_observer_enabled = self.core.dyn.observer is not None
-        st.active = [name in res.active for name in ROW_NAMES]
+        st.active = [name in res.active for name in names]
         st.residual = float(res.residual)
         st.iterations = int(res.iterations)
         st.solve_time = float(res.solve_time_s)

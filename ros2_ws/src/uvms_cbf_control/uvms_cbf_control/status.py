@@ -16,3 +16,16 @@ class ControlStatus(enum.IntEnum):
     NONFINITE_INPUT = 4  # a non-finite input reached the core: output held
     QP_FAILED = 5  # no checked QP solution: documented fallback tau
     MODEL_ERROR = 6  # the model could not be evaluated: previous tau held
+
+
+class DegradedMode(enum.IntEnum):
+    """How far the torque layer has left its guarantee in a cycle (dynamic.row_set: prioritized,
+    derivation note D27). Values equal the DEGRADED_* constants of uvms_msgs/ControllerStatus; higher is
+    more severe: rows are relaxed lowest priority first, so a mode implies the ones below it were tried."""
+
+    NONE = 0  # every row held with its full robust margin
+    VELOCITY_MARGIN = 1  # a velocity row's robust margin was capped (worst-case disturbance > one period)
+    ORIENTATION = 2  # an orientation energy row needed slack
+    POSITION = 3  # a position energy row needed slack
+    FORCE = 4  # the force energy row (contact, f_min, f_max) needed slack
+    VELOCITY = 5  # a velocity row needed slack (relaxed last: it bounds every DOF's acceleration)

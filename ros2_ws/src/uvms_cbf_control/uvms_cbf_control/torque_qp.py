@@ -1,9 +1,15 @@
 """The torque QP of the dynamic layer as one persistent OSQP problem (paper Theorem 1; the
 formulation and the two-pass accuracy scheme are documented in uvms_cbf_control.dynamic_cbf).
 
-Decision x = [z (nz), s (2)]: z the QP variable (tau = G z), s the slacks of the two CBF rows.
-Fixed sparsity: CBF rows dense in z, box rows C_box z; only q, the CBF-row coefficients and their lower
-bounds change between solves (u is constant and set once at setup), warm started.
+Decision x = [z (nz), s (n_rows)]: z the QP variable (tau = G z), s the slacks of the CBF rows (2 rows
+for the paper's row set, more for the prioritized one: derivation note D27). Fixed sparsity: CBF rows
+dense in z, box rows C_box z; only q, the CBF-row coefficients and their lower bounds change between
+solves (u changes only with the slack upper bounds of a staged solve), warm started.
+
+z_scale (optional, fixed at construction): the solver works in z' = z / z_scale. With z_scale =
+W^-1/2 on the tau part the objective becomes ||u - u_des||^2 (P = I) and a row normalised in the W^-1
+metric has unit norm in u: the rows' Lagrange multipliers are then twice their violation in those units,
+whatever the inertia spread (derivation note D27). solve() returns x in the original z coordinates.
 """
 
 from __future__ import annotations
@@ -61,50 +67,56 @@ class TorqueQP:
         W_diag=None,
         eps_fast=None,
         check_termination=25,
+        n_rows=2,
+        z_scale=None,
     ):
         self.G = np.asarray(G, float)
         self.W = np.ones(self.G.shape[0]) if W_diag is None else np.asarray(W_diag, float)
         self.W_inv = 1.0 / self.W
         self.nz = self.G.shape[1]
-        self.nx = self.nz + 2
+        nr = int(n_rows)
+        self.n_rows = nr
+        self.nx = self.nz + nr
         nz = self.nz
+        self.z_scale = None if z_scale is None else np.asarray(z_scale, float)
         GtG = (self.G.T * self.W) @ self.G + np.diag(reg_diag)
+        if self.z_scale is not None:
+            GtG = GtG * np.outer(self.z_scale, self.z_scale)
         P = np.zeros((self.nx, self.nx))
         P[:nz, :nz] = GtG
-        P[nz:, nz:] = np.eye(2) * slack_quad
+        P[nz:, nz:] = np.eye(nr) * slack_quad
         P *= 2.0
         self.P = sp.csc_matrix(np.triu(P))
-        self.q_slack = np.array([slack_lin, slack_lin])
+        # linear slack weights: one number for every row, or one per row (priorities, derivation note D27)
+        self.q_slack = np.broadcast_to(np.asarray(slack_lin, float), (nr,)).copy()
         self.has_box = z_lo is not None
         self.C_box = None if C_box is None else np.asarray(C_box, float)
-        m = 4 + (self.C_box.shape[0] if self.has_box else 0)
+        m = 2 * nr + (self.C_box.shape[0] if self.has_box else 0)
         self.m = m
         mask = np.zeros((m, self.nx), bool)
-        mask[0, :nz] = True
-        mask[0, nz] = True
-        mask[1, :nz] = True
-        mask[1, nz + 1] = True
-        mask[2, nz] = True
-        mask[3, nz + 1] = True
+        for j in range(nr):
+            mask[j, :nz] = True
+            mask[j, nz + j] = True
+            mask[nr + j, nz + j] = True
         if self.has_box:
-            mask[4:, :nz] = np.abs(self.C_box) > 0
+            mask[2 * nr :, :nz] = np.abs(self.C_box) > 0
         rows, cols = np.nonzero(mask)
         A = sp.csc_matrix((np.ones(len(rows)), (rows, cols)), shape=(m, self.nx))
         A.sort_indices()
         self.A = A
         # positions in A.data of the dense CBF-row tau coefficients
-        self._pos = np.full((2, nz), -1, int)
+        self._pos = np.full((nr, nz), -1, int)
         for c in range(self.nx):
             for k in range(A.indptr[c], A.indptr[c + 1]):
                 r = A.indices[k]
-                if r < 2 and c < nz:
+                if r < nr and c < nz:
                     self._pos[r, c] = k
         if self.has_box:
             Cfull = np.zeros((m, self.nx))
-            Cfull[4:, :nz] = self.C_box
+            Cfull[2 * nr :, :nz] = self.C_box if self.z_scale is None else self.C_box * self.z_scale
             for c in range(self.nx):
                 for k in range(A.indptr[c], A.indptr[c + 1]):
-                    if A.indices[k] >= 4:
+                    if A.indices[k] >= 2 * nr:
                         A.data[k] = Cfull[A.indices[k], c]
         self.Ax = A.data.copy()
         self.Ax[self._pos[self._pos >= 0]] = 0.0  # CBF-row coefficients are written every solve
@@ -117,10 +129,10 @@ class TorqueQP:
         ].ravel()  # A.data positions of both rows' tau coefficients (G = [I 0])
         self.l = np.zeros(m)
         self.u = np.full(m, np.inf)
-        self.l[2:4] = 0.0
+        self.l[nr : 2 * nr] = 0.0
         if self.has_box:
-            self.l[4:] = z_lo
-            self.u[4:] = z_hi
+            self.l[2 * nr :] = z_lo
+            self.u[2 * nr :] = z_hi
         self.eps_tight = (float(eps_abs), float(eps_rel))
         self.eps_fast = float(eps_fast) if eps_fast is not None else None
         e0 = (self.eps_fast, self.eps_fast) if self.eps_fast is not None else self.eps_tight
@@ -139,24 +151,37 @@ class TorqueQP:
         self.n_resolves = 0
         self._qv = np.empty(self.nx)
         self._qv[self.nz :] = self.q_slack
-        self._GtW = self.G.T * self.W
+        self._GtW = self.G.T * self.W if self.z_scale is None else (self.G.T * self.W) * self.z_scale[:, None]
         self.solver = None
         self.n_setups = 0
 
-    def solve(self, tau_des, a_rows, l_rows, slack_upper=(np.inf, np.inf)):
-        """a_rows (2, 10) tau-coefficients (normalised), l_rows (2,) lower bounds (-inf: row off);
-        slack_upper (2,): upper bounds of the two slacks (0: that row is hard in this solve)."""
+    def solve(self, tau_des, a_rows, l_rows, slack_upper=None):
+        """a_rows (n_rows, 10) tau-coefficients (normalised), l_rows (n_rows,) lower bounds (-inf: row off);
+        slack_upper (n_rows,): upper bounds of the slacks (0: that row is hard in this solve; None: inf).
+        Returns x = [z; s] in the original (unscaled) coordinates."""
+        nr = self.n_rows
         qv = self._qv
         qv[: self.nz] = -2.0 * (self._GtW @ tau_des)
         if self.g_is_identity:  # only the tau columns change (the rest stay 0)
-            self.Ax[self._pos_tau] = a_rows.ravel()
+            if self.z_scale is None:
+                self.Ax[self._pos_tau] = a_rows.ravel()
+            else:
+                ng = a_rows.shape[1]
+                self.Ax[self._pos_tau] = (a_rows * self.z_scale[:ng]).ravel()
         else:
             aG = a_rows @ self.G
-            self.Ax[self._pos[0]] = aG[0]
-            self.Ax[self._pos[1]] = aG[1]
-        self.l[:2] = l_rows
-        u_changed = self.u[2] != slack_upper[0] or self.u[3] != slack_upper[1]
-        self.u[2], self.u[3] = slack_upper
+            if self.z_scale is not None:
+                aG = aG * self.z_scale
+            for j in range(nr):
+                self.Ax[self._pos[j]] = aG[j]
+        self.l[:nr] = l_rows
+        su = self.u[nr : 2 * nr]
+        if slack_upper is None:
+            u_changed = not np.all(np.isinf(su))
+            su[:] = np.inf
+        else:
+            u_changed = not np.array_equal(su, slack_upper)
+            su[:] = slack_upper
         if self.solver is None:
             self.A.data[:] = self.Ax
             self.solver = LeanOSQP()
@@ -164,7 +189,15 @@ class TorqueQP:
             self.n_setups += 1
         else:
             self.solver.update_q_l_Ax(qv, self.l, self.Ax, self.u if u_changed else None)
-        return self.solver.solve_x_info()
+        return self.unscaled(self.solver.solve_x_info())
+
+    def unscaled(self, sol: QPSolution) -> QPSolution:
+        """The solution with z in the original coordinates (z = z_scale z'); unchanged without scaling."""
+        if self.z_scale is None:
+            return sol
+        x = np.array(sol.x, float)
+        x[: self.nz] *= self.z_scale
+        return QPSolution(x, sol.info)
 
     def fast_pass_accepted(self, sol):
         """Fast pass accepted only if solved and polished (polish status 1), or if there is no fast pass."""
@@ -177,6 +210,6 @@ class TorqueQP:
         self.n_resolves += 1
         self.solver.update_settings(eps_abs=self.eps_tight[0], eps_rel=self.eps_tight[1])
         try:
-            return self.solver.solve_x_info()
+            return self.unscaled(self.solver.solve_x_info())
         finally:
             self.solver.update_settings(eps_abs=self.eps_fast, eps_rel=self.eps_fast)

@@ -26,6 +26,26 @@ float64 b_v
 # xi = rho^-1 (zeta - zeta_r), normalized velocity error (dimensionless), n = 10 entries.
 float64[] xi
 
+# Degraded mode of this cycle (uvms_cbf_control.status.DegradedMode; values equal, checked by a test;
+# derivation note D27). Rows are relaxed lowest priority first, so a mode implies the lower ones.
+#   DEGRADED_NONE=0: every row held with its full robust margin
+uint8 DEGRADED_NONE=0
+#   DEGRADED_VELOCITY_MARGIN=1: a velocity row's robust margin was capped (see velocity_margin_capped)
+uint8 DEGRADED_VELOCITY_MARGIN=1
+#   DEGRADED_ORIENTATION=2: an orientation energy row needed slack
+uint8 DEGRADED_ORIENTATION=2
+#   DEGRADED_POSITION=3: a position energy row needed slack
+uint8 DEGRADED_POSITION=3
+#   DEGRADED_FORCE=4: the force energy row (contact, f_min, f_max) needed slack
+uint8 DEGRADED_FORCE=4
+#   DEGRADED_VELOCITY=5: a velocity row (per-DOF acceleration bound) needed slack; relaxed last
+uint8 DEGRADED_VELOCITY=5
+uint8 degraded_mode
+# Row set (dynamic.row_set): false = the paper's two rows, true = the prioritized rows (D27), and for
+# the prioritized rows the DOFs (order of xi) whose robust velocity margin was capped this cycle.
+bool prioritized_rows
+bool[] velocity_margin_capped
+
 # QP: OSQP status string (e.g. "solved"), true if tau is the QP's solution (false -> fallback used).
 string qp_status
 bool qp_ok

@@ -58,6 +58,14 @@ class SlackPolicy(enum.Enum):
     STAGED = "staged"  # rows hard; only if no solution: velocity row relaxed; only then both rows relaxed
 
 
+class RowSet(enum.Enum):
+    """Which CBF rows the torque QP carries (dynamic.row_set)."""
+
+    PAPER = "paper"  # the paper's two rows: velocity on ||xi||, energy on the soft-min of all barriers
+    PRIORITIZED = "prioritized"  # per-group energy rows + sampled-data per-DOF velocity rows, priority
+    # slack weights, QP in the inertia metric (derivation note D27)
+
+
 class QPWeighting(enum.Enum):
     """Objective weight W of the torque QP (dynamic.qp_weighting)."""
 
@@ -181,6 +189,7 @@ class KinematicConfig:
 class VelocityCBFConfig:
     enabled: bool
     alpha: float
+    margin_cap: float  # prioritized rows: robust margin used up to margin_cap x the interval (D27)
 
 
 @dataclass(frozen=True)
@@ -232,6 +241,8 @@ class DynamicConfig:
     contact_wrench: ContactWrenchMode
     qp_weighting: QPWeighting
     slack_policy: SlackPolicy
+    row_set: RowSet
+    slack_priority_weights: np.ndarray  # (4,) linear slack weights [velocity, force, position, orientation]
     controller_knows_current: bool
     osqp: OSQPConfig
     residual_tol: float

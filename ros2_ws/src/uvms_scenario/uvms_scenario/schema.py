@@ -226,6 +226,13 @@ SCHEMA = {
     ),
     "dynamic.velocity_cbf.enabled": Key(bool, None, True, "switch: velocity CBF row"),
     "dynamic.velocity_cbf.alpha": Key(float, POS, REQUIRED, "alpha_v(b) = a_v b"),
+    "dynamic.velocity_cbf.margin_cap": Key(
+        float,
+        (0.0, 1.0, False),
+        0.5,
+        "row_set prioritized: a velocity row's robust margin is used up to margin_cap x its interval "
+        "radius; beyond, the DOF is reported margin-capped (derivation note D27)",
+    ),
     "dynamic.energy_cbf.enabled": Key(bool, None, True, "switch: energy CBF row"),
     "dynamic.energy_cbf.alpha": Key(float, POS, REQUIRED, "alpha_d(b) = a_d b"),
     "dynamic.energy_cbf.gamma_d": Key(float, POS, REQUIRED, "gamma of b_d (paper eq. (30))"),
@@ -247,6 +254,21 @@ SCHEMA = {
         "CBF-row slack: 'penalty' (one solve, exact-penalty weights; slack is also bought where the rows "
         "could hold, derivation note D24) or 'staged' (rows hard, slack only when no solution keeps them, "
         "the velocity row relaxed before the energy row)",
+    ),
+    "dynamic.row_set": Key(
+        str,
+        ("paper", "prioritized"),
+        "paper",
+        "torque-QP CBF rows: 'paper' (velocity row on ||xi||, one energy row) or 'prioritized' (energy rows "
+        "per task group, sampled-data velocity rows per DOF, relaxed in priority order; derivation note D27)",
+    ),
+    "dynamic.slack_priority_weights": Key(
+        list,
+        POS,
+        [2.0e3, 1.5e3, 1.25e3, 1.0e3],
+        "row_set prioritized: linear slack weights of the [velocity, force, position, orientation] rows "
+        "(decreasing: the lowest-priority rows are relaxed first; derivation note D27)",
+        4,
     ),
     "dynamic.controller_knows_current": Key(bool, None, False, "nominal d uses the true current (else 0)"),
     "dynamic.osqp.eps_abs": Key(float, POS, 1e-08, "OSQP eps_abs (derivation note D17)"),
