@@ -1,6 +1,6 @@
 # Robust-safety comparison (issue "robust safety"): the envelope's distributions on fewer, shorter runs,
-# each sample under four controllers: no filter, the paper's layers, + the disturbance observer (D26),
-# + the observer and the staged slack policy (D24).
+# each sample under four controllers: no filter, the paper's layers, the prioritized rows (D27), and
+# the prioritized rows with the disturbance observer (D26) ("full").
 #   campaign run campaigns/robust.yaml --out bags/campaigns/robust
 base: ../ros2_ws/src/uvms_scenario/scenarios/paper.yaml
 runs: 60
@@ -36,5 +36,5 @@ vary:
 pair:
   off: {kinematic_cbf: false, velocity_cbf: false, energy_cbf: false}
   paper: {}
-  observer: {dynamic.disturbance_observer.enabled: true}
-  full: {dynamic.disturbance_observer.enabled: true, dynamic.slack_policy: staged}
+  prioritized: {dynamic.row_set: prioritized}
+  full: {dynamic.row_set: prioritized, dynamic.disturbance_observer.enabled: true}
