@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>uvms_model</exec_depend>
   <exec_depend>uvms_scenario</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>uvms_msgs</exec_depend>

@@ -12,6 +12,9 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/scenarios", glob("scenarios/*.yaml")),
+        # the default scenario's robot description (committed; tests/test_robot_description.py keeps it
+        # equal to uvms_scenario.robot_description's output)
+        ("share/" + package_name + "/urdf", ["urdf/uvms.urdf"]),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -1,21 +1,77 @@
-"""Generate a URDF (inertial + kinematic part only) from the same parameters as the Pinocchio engine.
+"""Generate the URDF of the UVMS (kinematics, inertia, joint limits, simple visuals) from the parameters
+the Pinocchio engine uses.
 
-Hydrodynamics (added mass, drag, buoyancy) are not representable in plain URDF and are not included; the
-URDF is for visualisation (RViz robot_state_publisher) and for cross-checking the rigid-body model. The
-floating base is not in the URDF (root link = base_link = {B}); add a free-flyer when loading.
+Frames (uvms_model.frames): the root link is ``base_link`` (REP 103: x forward, y left, z up), massless,
+with the vehicle body {B} = ``base_link_frd`` (x forward, y right, z down; the model's frame) as its
+fixed child (a half turn about x, the REP 105 marine convention); the arm hangs from ``base_link_frd``;
+``tool`` = {E} and ``ft_sensor`` = {S} are fixed frames of the last link. The arm joints are named
+``frames.JOINT_NAMES`` (what the simulator's JointState carries). The floating base is not in the URDF:
+a viewer gets world -> base_link from /tf; Pinocchio adds a free-flyer when loading (its configuration
+is then the pose of base_link, not of base_link_frd).
 
-    python -m uvms_model.urdf [out.urdf]     # default: print to stdout
+Visuals (for viewers only; not used by the model): the hull is a box with the thrusters' footprint and
+the vehicle's displaced volume, centred on the centre of buoyancy; each arm body is a cylinder along its
+segment (joint to next joint; the base housing from its origin through its centre of mass) holding the
+body's displaced volume; the F/T sensor a disc, the tool a probe from the sensor to the tip.
+Hydrodynamics (added mass, drag, buoyancy) are not representable in plain URDF and are not included.
+
+Joint limits are an input (``JointLimits``): the parameter file's arm.joint_lower/upper are vendor SDK
+ranges in another joint zero (informational), so the caller passes the limits the run enforces
+(uvms_scenario.robot_description takes them from the scenario).
 """
 
 from __future__ import annotations
 
-import sys
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
+from .frames import (
+    FRAME_ARM_BASE,
+    FRAME_BASE_FLU,
+    FRAME_BODY,
+    FRAME_SENSOR,
+    FRAME_TOOL,
+    JOINT_NAMES,
+    R_FLU_FRD,
+)
 from .model import R_A_VENDOR0, arm_geometry
-from .params import ModelParams, load_model_params
+from .params import ModelParams
+
+ROBOT_NAME = "bluerov2_heavy_alpha5"
+# [ours] display-only sizes the parameter file does not give
+PROBE_RADIUS = 0.006  # m, tool probe from the F/T sensor to the tip
+TIP_RADIUS = 0.01  # m, sphere at the tool tip
+SENSOR_THICKNESS = 0.012  # m, F/T sensor disc along x_S (its radius: the last link's)
+MATERIALS = {
+    "hull": (0.15, 0.35, 0.75, 1.0),
+    "arm": (0.55, 0.55, 0.58, 1.0),
+    "sensor": (0.85, 0.2, 0.15, 1.0),
+    "tool": (0.95, 0.6, 0.1, 1.0),
+}
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Limits of the 4 arm joints (model joint convention): position rad, effort N m, velocity rad/s."""
+
+    lower: np.ndarray  # (4,)
+    upper: np.ndarray  # (4,)
+    effort: np.ndarray  # (4,)
+    velocity: np.ndarray  # (4,)
+
+    def __post_init__(self):
+        for name in ("lower", "upper", "effort", "velocity"):
+            a = np.array(getattr(self, name), dtype=float)
+            if a.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(a)):
+                raise ValueError(f"JointLimits.{name}: expected {len(JOINT_NAMES)} finite values, got {a}")
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+        if np.any(self.lower >= self.upper):
+            raise ValueError(f"JointLimits: lower {self.lower} must be < upper {self.upper}")
+        if np.any(self.effort <= 0.0) or np.any(self.velocity <= 0.0):
+            raise ValueError("JointLimits: effort and velocity limits must be > 0")
 
 
 def _f(x):
@@ -34,73 +90,138 @@ def _inertial(m, c, I):
     )
 
 
-def generate_urdf(params: ModelParams) -> str:
-    """URDF string: base_link (vehicle), arm_base (fixed), link1..link4 (revolute z), tool, ft_sensor."""
+def _visual(R, p, geometry, material):
+    return (
+        f"    <visual>\n      {_origin(R, p)}\n      <geometry>{geometry}</geometry>\n"
+        f'      <material name="{material}"/>\n    </visual>\n'
+    )
+
+
+def _z_along(u):
+    """A rotation whose z axis is the unit vector u."""
+    ref = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(ref, u)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(u, x), u])
+
+
+def _segment_cylinder(a, b, volume, material):
+    """Visual: a cylinder from point a to point b (link frame) holding the displaced volume."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    length = float(np.linalg.norm(b - a))
+    if length < 1e-6:
+        return ""
+    radius = float(np.sqrt(volume / (np.pi * length)))
+    return _visual(
+        _z_along((b - a) / length),
+        0.5 * (a + b),
+        f'<cylinder radius="{radius:.6g}" length="{length:.6g}"/>',
+        material,
+    )
+
+
+def _link(name, inertial="", visual=""):
+    if not inertial and not visual:
+        return [f'  <link name="{name}"/>']
+    return [f'  <link name="{name}">', (inertial + visual).rstrip("\n"), "  </link>"]
+
+
+def _fixed(name, parent, child, R, p):
+    return [
+        f'  <joint name="{name}" type="fixed">',
+        f'    <parent link="{parent}"/>',
+        f'    <child link="{child}"/>',
+        "    " + _origin(R, p),
+        "  </joint>",
+    ]
+
+
+def hull_box(params: ModelParams):
+    """(size (3,), centre_B (3,)) of the hull box: the thrusters' x/y footprint, height from the
+    displaced volume, centred on the centre of buoyancy."""
+    pos = params.thrusters.positions_B
+    lx, ly = 2.0 * float(np.max(np.abs(pos[:, 0]))), 2.0 * float(np.max(np.abs(pos[:, 1])))
+    return np.array([lx, ly, params.vehicle.volume / (lx * ly)]), params.vehicle.r_b_B.copy()
+
+
+def link_names(params: ModelParams) -> tuple:
+    """URDF link names of the 4 moving arm bodies (child links of JOINT_NAMES, in order)."""
+    return tuple(f"link{j + 1}_{params.arm.bodies[j + 1].name}" for j in range(len(JOINT_NAMES)))
+
+
+def generate_urdf(params: ModelParams, limits: JointLimits) -> str:
+    """URDF string: base_link -> base_link_frd (vehicle) -> arm_base -> link1..link4 (revolute z,
+    joint_1..joint_4) -> tool, ft_sensor."""
     geo = arm_geometry(params, link_added_mass=False)
     v, arm = params.vehicle, params.arm
-    names = [b.name for b in arm.bodies]
+    size, centre = hull_box(params)
     out = [
         '<?xml version="1.0"?>',
-        "<!-- GENERATED by uvms_model.urdf from the YAML parameters; do not edit. Rigid-body part only. -->",
-        '<robot name="bluerov2_heavy_alpha5">',
-        '  <link name="base_link">',
-        _inertial(v.mass, v.r_g_B, v.inertia_B) + "  </link>",
+        "<!-- GENERATED by uvms_scenario.robot_description (uvms_model.urdf) from the YAML parameters; "
+        "do not edit. -->",
+        f'<robot name="{ROBOT_NAME}">',
     ]
+    for name, rgba in MATERIALS.items():
+        out.append(f'  <material name="{name}"><color rgba="{_f(rgba)}"/></material>')
+    out += _link(FRAME_BASE_FLU)
+    out += _fixed(f"{FRAME_BODY}_joint", FRAME_BASE_FLU, FRAME_BODY, R_FLU_FRD, np.zeros(3))
+    out += _link(
+        FRAME_BODY,
+        _inertial(v.mass, v.r_g_B, v.inertia_B),
+        _visual(np.eye(3), centre, f'<box size="{_f(size)}"/>', "hull"),
+    )
     R_B0 = arm.mount_R_BA @ R_A_VENDOR0
     b0 = arm.bodies[0]
     # base housing: frame = vendor base frame at the mount
-    out += [
-        '  <link name="arm_base">',
-        _inertial(b0.mass, b0.com, b0.inertia) + "  </link>",
-        '  <joint name="arm_mount" type="fixed">',
-        '    <parent link="base_link"/>',
-        '    <child link="arm_base"/>',
-        "    " + _origin(R_B0, arm.mount_p_B),
-        "  </joint>",
-    ]
-    parent = "arm_base"
-    for j in range(4):
+    out += _link(
+        FRAME_ARM_BASE,
+        _inertial(b0.mass, b0.com, b0.inertia),
+        _segment_cylinder(np.zeros(3), 2.0 * b0.com, b0.volume, "arm"),
+    )
+    out += _fixed("arm_mount", FRAME_BODY, FRAME_ARM_BASE, R_B0, arm.mount_p_B)
+    parent = FRAME_ARM_BASE
+    names = link_names(params)
+    for j, joint in enumerate(JOINT_NAMES):
         R, p = geo["joint_placements"][j]
         if j == 0:  # placement given in {B}; express in the arm_base frame
             R, p = R_B0.T @ R, R_B0.T @ (p - arm.mount_p_B)
         m, c, I = geo["link_inertia"][j]
-        ln = f"link{j + 1}_{names[j + 1]}"
+        # segment: this joint to the next one (the last link: to the F/T sensor)
+        end = geo["joint_placements"][j + 1][1] if j + 1 < len(JOINT_NAMES) else geo["sensor"][1]
+        out += _link(
+            names[j], _inertial(m, c, I), _segment_cylinder(np.zeros(3), end, arm.bodies[j + 1].volume, "arm")
+        )
         out += [
-            f'  <link name="{ln}">',
-            _inertial(m, c, I) + "  </link>",
-            f'  <joint name="joint{j}" type="revolute">',
+            f'  <joint name="{joint}" type="revolute">',
             f'    <parent link="{parent}"/>',
-            f'    <child link="{ln}"/>',
+            f'    <child link="{names[j]}"/>',
             "    " + _origin(R, p),
             '    <axis xyz="0 0 1"/>',
-            f'    <limit lower="-3.14159265" upper="3.14159265" effort="{arm.effort_limit[j]:.6g}" '
-            f'velocity="{arm.velocity_limit[j]:.6g}"/>',
+            f'    <limit lower="{limits.lower[j]:.12g}" upper="{limits.upper[j]:.12g}" '
+            f'effort="{limits.effort[j]:.12g}" velocity="{limits.velocity[j]:.12g}"/>',
             "  </joint>",
         ]
-        parent = ln
-    for nm, key in (("tool", "tool"), ("ft_sensor", "sensor")):
+        parent = names[j]
+    last = arm.bodies[len(JOINT_NAMES)]
+    last_len = float(np.linalg.norm(geo["sensor"][1]))
+    disc_radius = float(np.sqrt(last.volume / (np.pi * last_len)))
+    along_x = pin.rpy.rpyToMatrix(0.0, np.pi / 2, 0.0)  # z of the cylinder along x_S / x_E
+    offset = params.tool.sensor_offset
+    sensor_visual = _visual(
+        along_x,
+        np.zeros(3),
+        f'<cylinder radius="{disc_radius:.6g}" length="{SENSOR_THICKNESS:.6g}"/>',
+        "sensor",
+    )
+    tool_visual = _visual(
+        along_x,
+        np.array([-0.5 * offset, 0.0, 0.0]),
+        f'<cylinder radius="{PROBE_RADIUS:.6g}" length="{offset:.6g}"/>',
+        "tool",
+    ) + _visual(np.eye(3), np.zeros(3), f'<sphere radius="{TIP_RADIUS:.6g}"/>', "tool")
+    for frame, key, visual in ((FRAME_TOOL, "tool", tool_visual), (FRAME_SENSOR, "sensor", sensor_visual)):
         R, p = geo[key]
-        out += [
-            f'  <link name="{nm}"/>',
-            f'  <joint name="{nm}_fixed" type="fixed">',
-            f'    <parent link="{parent}"/>',
-            f'    <child link="{nm}"/>',
-            "    " + _origin(R, p),
-            "  </joint>",
-        ]
+        out += _link(frame, "", visual)
+        out += _fixed(f"{frame}_fixed", parent, frame, R, p)
     out.append("</robot>")
     return "\n".join(out) + "\n"
-
-
-def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
-    s = generate_urdf(load_model_params())
-    if argv:
-        with open(argv[0], "w", encoding="utf-8") as fh:
-            fh.write(s)
-    else:
-        sys.stdout.write(s)
-
-
-if __name__ == "__main__":
-    main()

@@ -13,11 +13,14 @@ import math
 
 import numpy as np
 
-FRAME_WORLD = "world_ned"  # inertial frame {I}, z down (Fossen / NED)
-FRAME_BODY = "base_link_frd"  # vehicle body frame {B}: x forward, y right, z down
-FRAME_SENSOR = "ft_sensor"  # force/torque sensor frame {S}
-FRAME_TOOL = "tool"  # end-effector frame {E}
-JOINT_NAMES = ("joint_1", "joint_2", "joint_3", "joint_4")
+from uvms_model import frames
+
+# frame and joint names: defined once in uvms_model.frames (the URDF uses the same)
+FRAME_WORLD = frames.FRAME_WORLD  # inertial frame {I}, z down (Fossen / NED)
+FRAME_BODY = frames.FRAME_BODY  # vehicle body frame {B}: x forward, y right, z down
+FRAME_SENSOR = frames.FRAME_SENSOR  # force/torque sensor frame {S}
+FRAME_TOOL = frames.FRAME_TOOL  # end-effector frame {E}
+JOINT_NAMES = frames.JOINT_NAMES
 VEHICLE_DOF_NAMES = ("surge", "sway", "heave", "roll_rate", "pitch_rate", "yaw_rate")
 ZETA_NAMES = VEHICLE_DOF_NAMES + JOINT_NAMES
 TAU_NAMES = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z") + JOINT_NAMES
