@@ -8,7 +8,7 @@ VPY := $(VENV)/bin/python
 WS := ros2_ws
 VENV_STAMP := $(VENV)/.uvms-installed
 BUILD_STAMP := $(WS)/install/.uvms-built
-WS_SOURCES := $(shell find $(WS)/src -type f -not -name '*.pyc' -not -path '*/__pycache__/*' 2>/dev/null)
+WS_SOURCES := $(shell find $(WS)/src vendor -type f -not -name '*.pyc' -not -path '*/__pycache__/*' 2>/dev/null)
 ENV := tools/with_env
 SCENARIO ?= paper
 CAMPAIGN ?= campaigns/envelope.yaml
@@ -41,7 +41,11 @@ $(VENV_STAMP): requirements.txt tools/fix_ros_wheel_cmake.py
 build: $(BUILD_STAMP)
 $(BUILD_STAMP): $(VENV_STAMP) $(WS_SOURCES)
 	@echo "[setup] colcon build of $(WS) (log in $(WS)/log)"
-	@cd $(WS) && ../$(ENV) --no-workspace colcon build --event-handlers console_cohesion- console_stderr- summary+ \
+	@# vendor/tf2_msgs only where the environment has no tf2_msgs of its own (README "Vendored tf2_msgs"):
+	@# on a full ROS 2 install the real package is found and nothing is shadowed
+	@cd $(WS) && if ../$(ENV) --no-workspace python -c 'import sys; from ament_index_python.packages import get_package_prefix as p; sys.exit(p("tf2_msgs").startswith(sys.argv[1]))' $(abspath $(WS))/install/ 2>/dev/null; \
+	    then bases="src"; else bases="src ../vendor"; fi; \
+	    ../$(ENV) --no-workspace colcon build --base-paths $$bases --event-handlers console_cohesion- console_stderr- summary+ \
 	    --cmake-args -DPython3_EXECUTABLE=$(abspath $(VPY)) -DBUILD_TESTING=OFF
 	@touch $@
 
