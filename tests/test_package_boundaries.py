@@ -18,7 +18,7 @@ import xml.etree.ElementTree as ET
 import pytest
 from testenv import REPO_ROOT
 
-from uvms_ros_common.topics import PROJECT_TOPICS
+from uvms_ros_common.topics import PROJECT_TOPICS, SCENE_TOPICS
 
 SRC = REPO_ROOT / "ros2_ws" / "src"
 
@@ -30,12 +30,13 @@ ALLOWED = {
     "uvms_ros_common": {"uvms_msgs", "uvms_model", "uvms_scenario"},
     "uvms_sim": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common"},
     "uvms_cbf_control": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common"},
+    "uvms_viz": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common"},
     "uvms_bringup": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common", "uvms_cbf_control"},
 }
 PROJECT = set(ALLOWED)
 # runtime dependencies that are not Python imports
 INDIRECT = {
-    "uvms_bringup": {"uvms_sim"},  # run_graph starts the simulator executable (ament index)
+    "uvms_bringup": {"uvms_sim", "uvms_viz"},  # run_graph starts their executables (ament index)
     "uvms_ros_common": {"uvms_msgs"},  # topics.message_class imports message modules by name
 }
 
@@ -69,6 +70,8 @@ THIRD_PARTY_KEYS = {
             "nav_msgs",
             "sensor_msgs",
             "rosgraph_msgs",
+            "visualization_msgs",
+            "tf2_msgs",  # on a full install the real one; here vendor/tf2_msgs (README)
         )
     },
 }
@@ -76,8 +79,9 @@ THIRD_PARTY_KEYS = {
 INDIRECT_KEYS = {
     "uvms_ros_common": {
         "builtin_interfaces",  # msg_conversions reads builtin_interfaces/Time stamps
-        # topics.message_class imports the message modules of the topic table by name
-        *(type_name.split("/")[0] for type_name in PROJECT_TOPICS.values()),
+        # topics.message_class imports the message modules of the topic tables by name (the recorder
+        # records both)
+        *(type_name.split("/")[0] for type_name in (*PROJECT_TOPICS.values(), *SCENE_TOPICS.values())),
     }
     - PROJECT,
 }
@@ -169,6 +173,11 @@ def test_imports_point_down(package):
 def test_simulator_knows_no_controller():
     assert "uvms_cbf_control" not in project_imports("uvms_sim")
     assert "uvms_cbf_control" not in declared_dependencies("uvms_sim")
+
+
+def test_scene_publisher_knows_no_controller():
+    assert "uvms_cbf_control" not in project_imports("uvms_viz")
+    assert "uvms_cbf_control" not in declared_dependencies("uvms_viz")
 
 
 @pytest.mark.parametrize("package", sorted(PROJECT - {"uvms_msgs"}))

@@ -13,6 +13,10 @@ from graph_harness import read_bag
 
 from uvms_bringup.bagio import BagError, register_installed_type
 from uvms_bringup.run_graph import executable
+from uvms_ros_common.topics import PROJECT_TOPICS, SCENE_TOPICS
+
+# the project's and the scene's topics (recorded by default) and the four of --topics
+RECORDING = f"recording {len(PROJECT_TOPICS) + len(SCENE_TOPICS) + 4} topics"
 
 TALKER = """
 import time, rclpy
@@ -69,7 +73,7 @@ def test_recorder_records_rosout_and_discovered_topics(tmp_path, ros_env):
         )
         talker = None
         try:
-            assert _wait_for(rec_log, "recording 14 topics", 60), rec_log.read_text()
+            assert _wait_for(rec_log, RECORDING, 60), rec_log.read_text()
             talker = subprocess.Popen(
                 [sys.executable, "-c", TALKER], env=ros_env, stdout=subprocess.PIPE, text=True
             )
@@ -93,7 +97,7 @@ def test_recorder_records_rosout_and_discovered_topics(tmp_path, ros_env):
     assert len(lossy) >= 10 and all(x.startswith("lossy ") for x in lossy), lossy
     said = [m.msg for _, m in data["/rosout"] if m.name == "extra_talker"]
     assert len(said) >= 10 and all(x.startswith("extra talker says ") for x in said), said
-    assert any(m.name == "recorder" and "recording 14 topics" in m.msg for _, m in data["/rosout"])
+    assert any(m.name == "recorder" and RECORDING in m.msg for _, m in data["/rosout"])
 
 
 def test_recorder_refuses_a_bad_option(ros_env):

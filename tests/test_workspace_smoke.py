@@ -11,7 +11,7 @@ from ament_index_python.packages import get_package_prefix
 from testenv import REPO_ROOT
 
 HELPER = REPO_ROOT / "tests" / "helpers" / "msg_roundtrip.py"
-PACKAGES = ["uvms_msgs", "uvms_model", "uvms_sim", "uvms_cbf_control", "uvms_bringup"]
+PACKAGES = ["uvms_msgs", "uvms_model", "uvms_sim", "uvms_cbf_control", "uvms_bringup", "uvms_viz"]
 
 
 @pytest.mark.parametrize("package", PACKAGES)

@@ -14,6 +14,7 @@
   <exec_depend>uvms_ros_common</exec_depend>
   <exec_depend>uvms_cbf_control</exec_depend>
   <exec_depend>uvms_sim</exec_depend>
+  <exec_depend>uvms_viz</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -17,6 +17,9 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <!-- on a full ROS 2 install the real tf2_msgs; here the vendored copy (repository vendor/tf2_msgs) -->
+  <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 

@@ -5,6 +5,12 @@ Log times are wall-clock receive times (ns since the epoch); header stamps insid
 the sim time. The scenario file of the run is copied into the bag directory as scenario.yaml so a bag
 explains itself.
 
+The scene topics (topics.SCENE_TOPICS: /tf, /tf_static, /robot_description, the scene markers of
+uvms_viz scene_publisher) are recorded by default too, so that a bag replays in Foxglove's 3D panel; the
+latched ones (topics.LATCHED_TOPICS) with a transient-local subscription, and marked transient local in
+the bag's offered QoS (ros2 bag play republishes them latched). They are not awaited by the start-up
+handshake: a graph without the scene publisher records without them.
+
 Any other topic (the `topics` parameter, or `--topics TOPIC ...` for extra ones, e.g. /rosout) is
 recorded too: its type is discovered from the graph (checked every 0.2 s until it appears), its QoS
 follows its publishers (best effort if any publisher is, transient local if all are), and its
@@ -22,14 +28,29 @@ import time
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from uvms_bringup.bagio import make_typestore, register_installed_type
 from uvms_ros_common.node_runtime import NODE_OPTIONS, announce_ready_when_matched, run_node, wants_help
 from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
-from uvms_ros_common.topics import PROJECT_TOPICS, message_class
+from uvms_ros_common.topics import LATCHED_TOPICS, PROJECT_TOPICS, SCENE_TOPICS, message_class
 
 DISCOVERY_PERIOD_S = 0.2
+KNOWN_TOPICS = {**PROJECT_TOPICS, **SCENE_TOPICS}  # topic -> type, no discovery needed
+_ZERO = QosTime(0, 0)  # rmw's "unspecified" (default) duration
+# offered QoS written into the bag for the latched topics
+LATCHED_BAG_QOS = Qos(
+    QosHistory.KEEP_LAST,
+    1,
+    QosReliability.RELIABLE,
+    QosDurability.TRANSIENT_LOCAL,
+    _ZERO,
+    _ZERO,
+    QosLiveliness.AUTOMATIC,
+    _ZERO,
+    False,
+)
 
 
 def default_output_dir():
@@ -44,8 +65,9 @@ PARAMETERS = (
     Param("scenario_file", "", "scenario file copied into the bag as scenario.yaml when set"),
     Param(
         "topics",
-        list(PROJECT_TOPICS),
-        "topics to record: the project's (types from the topic table) and any other (type discovered)",
+        list(KNOWN_TOPICS),
+        "topics to record: the project's and the scene's (types from the topic tables) and any other "
+        "(type discovered)",
     ),
     Param("queue_depth", 1000, "subscription history depth (reliable QoS)", low=1, high=100000),
 )
@@ -123,13 +145,22 @@ class Recorder(Node):
         )
         self.received = {t: 0 for t in topics}
         self.written = {t: 0 for t in topics}
+        latched = QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=depth,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
         self._subs = []
+        awaited = []  # the project topics' subscriptions (the scene's are recorded when published)
         for topic in topics:
-            if topic in PROJECT_TOPICS:
-                self._subscribe(topic, PROJECT_TOPICS[topic], qos)
-        self.pending = [t for t in topics if t not in PROJECT_TOPICS]  # types from the graph
+            if topic in KNOWN_TOPICS:
+                sub = self._subscribe(topic, KNOWN_TOPICS[topic], latched if topic in LATCHED_TOPICS else qos)
+                if topic in PROJECT_TOPICS:
+                    awaited.append(sub)
+        self.pending = [t for t in topics if t not in KNOWN_TOPICS]  # types from the graph
         self._closed = False
-        announce_ready_when_matched(self, list(self._subs))  # the simulator starts sim time after this
+        announce_ready_when_matched(self, awaited)  # the simulator starts sim time after this
         self._discovery = None
         if self.pending:
             self._discovery = self.create_timer(
@@ -142,12 +173,15 @@ class Recorder(Node):
         )
 
     def _subscribe(self, topic, type_name, qos):
-        connection = self.writer.add_connection(topic, type_name, typestore=self.store)
-        self._subs.append(
-            self.create_subscription(
-                message_class(type_name), topic, self._make_callback(topic, connection), qos, raw=True
-            )
+        offered = [LATCHED_BAG_QOS] if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else []
+        connection = self.writer.add_connection(
+            topic, type_name, typestore=self.store, offered_qos_profiles=offered
         )
+        sub = self.create_subscription(
+            message_class(type_name), topic, self._make_callback(topic, connection), qos, raw=True
+        )
+        self._subs.append(sub)
+        return sub
 
     def _publisher_qos(self, topic):
         """Subscription QoS that every current publisher of the topic matches."""

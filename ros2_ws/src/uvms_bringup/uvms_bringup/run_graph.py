@@ -1,5 +1,6 @@
-"""run_graph: start simulator, kinematic_cbf, dynamic_cbf and recorder as separate processes (as if
-in separate terminals) on an exclusive ROS domain, show progress, stop them cleanly after the
+"""run_graph: start simulator, kinematic_cbf, dynamic_cbf, recorder and (unless --no-scene) the scene
+publisher (uvms_viz: robot description, /tf, markers) as separate processes (as if in separate
+terminals) on an exclusive ROS domain, show progress, stop them cleanly after the
 scenario's duration, then (with --analyze) analyse the bag.
 
 This replaces a launch file (no launch/launch_ros on PyPI). Each node's output goes to
@@ -25,17 +26,20 @@ import sys
 import tempfile
 import time
 
-# The recorder only has to keep up on average (deep queues), the controllers and the simulator have
-# deadlines: on a machine with fewer cores than busy nodes the recorder yields to them.
-NICENESS = {"recorder": 5}
+# The recorder and the scene publisher only have to keep up on average (deep queues), the controllers
+# and the simulator have deadlines: on a machine with fewer cores than busy nodes the first two yield.
+NICENESS = {"recorder": 5, "scene_publisher": 5}
 
 # The simulator starts sim time only when these are up, so the bag holds the run from its first tick.
 WAIT_FOR_NODES = "['recorder', 'kinematic_cbf', 'dynamic_cbf']"
+# ... and, with the scene publisher, that one too (its /tf then starts with the run as well)
+WAIT_FOR_NODES_WITH_SCENE = "['recorder', 'kinematic_cbf', 'dynamic_cbf', 'scene_publisher']"
 
 NODES = (  # (package, executable); started in this order, stopped in reverse
     ("uvms_bringup", "recorder"),
     ("uvms_cbf_control", "kinematic_cbf"),
     ("uvms_cbf_control", "dynamic_cbf"),
+    ("uvms_viz", "scene_publisher"),
     ("uvms_sim", "simulator"),
 )
 
@@ -174,6 +178,13 @@ def build_parser():
         default=None,
         help="ROS_DOMAIN_ID, 0..232 (default: a free one); one another run holds is refused",
     )
+    p.add_argument(
+        "--no-scene",
+        dest="scene",
+        action="store_false",
+        help="do not start the scene publisher (robot description, /tf, /tf_static, scene markers; "
+        "default: started, and recorded in the bag)",
+    )
     p.add_argument("--analyze", action="store_true", help="run the bag analysis afterwards")
     p.add_argument(
         "--fail-unsafe", action="store_true", help="with --analyze: exit with code 3 when the run is UNSAFE"
@@ -247,7 +258,10 @@ def write_scenario(scenario, directory, argv_text):
 
 
 def node_arguments(args, scenario_file, scenario_name, duration, out_dir, bag_name):
-    """{node: its --ros-args list} for the four nodes (pure: what run() starts)."""
+    """{node: its --ros-args list} for the nodes (pure: what run() starts; the scene publisher unless
+    --no-scene)."""
+    from uvms_ros_common.topics import PROJECT_TOPICS
+
     common = ["-p", f"scenario:={scenario_file}", "-p", "use_sim_time:=true"]
     if args.lockstep:
         common += ["-p", "compute_on_inputs:=true"]
@@ -263,16 +277,18 @@ def node_arguments(args, scenario_file, scenario_name, duration, out_dir, bag_na
             f"scenario_name:={scenario_name}",
             "-p",
             f"scenario_file:={scenario_file}",
-        ],
+        ]
+        + ([] if args.scene else ["-p", f"topics:={list(PROJECT_TOPICS)}"]),  # no scene: not recorded
         "kinematic_cbf": list(controllers),
         "dynamic_cbf": list(controllers),
+        **({"scene_publisher": ["-p", f"scenario:={scenario_file}"]} if args.scene else {}),
         "simulator": [
             "-p",
             f"scenario:={scenario_file}",
             "-p",
             f"duration:={duration}",
             "-p",
-            f"wait_for_nodes:={WAIT_FOR_NODES}",
+            f"wait_for_nodes:={WAIT_FOR_NODES_WITH_SCENE if args.scene else WAIT_FOR_NODES}",
             "-p",
             f"real_time_factor:={float(rtf)}",
             "-p",
@@ -283,7 +299,7 @@ def node_arguments(args, scenario_file, scenario_name, duration, out_dir, bag_na
 
 
 class Graph:
-    """The four node processes, their logs, and a clean stop (SIGINT, then SIGTERM, then SIGKILL)."""
+    """The node processes, their logs, and a clean stop (SIGINT, then SIGTERM, then SIGKILL)."""
 
     def __init__(self, env, log_dir):
         self.env = env
@@ -404,7 +420,8 @@ def run(args, argv_text=""):
         wall0 = time.monotonic()
         try:
             for pkg, name in NODES:
-                graph.start(pkg, name, ros_args[name])
+                if name in ros_args:
+                    graph.start(pkg, name, ros_args[name])
             last_print = 0.0
             wall_started = time.monotonic()
             while True:

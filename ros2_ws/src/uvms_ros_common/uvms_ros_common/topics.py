@@ -28,6 +28,21 @@ PROJECT_TOPICS = {
     CONTROLLER_STATUS: "uvms_msgs/msg/ControllerStatus",
 }
 
+# The scene (uvms_viz scene_publisher): the robot description and its transforms, as robot_state_publisher
+# publishes them, and markers of the task; recorded with the project topics when published.
+TF = "/tf"
+TF_STATIC = "/tf_static"
+ROBOT_DESCRIPTION = "/robot_description"
+SCENE_MARKERS = "/uvms/scene_markers"
+SCENE_TOPICS = {
+    TF: "tf2_msgs/msg/TFMessage",
+    TF_STATIC: "tf2_msgs/msg/TFMessage",
+    ROBOT_DESCRIPTION: "std_msgs/msg/String",
+    SCENE_MARKERS: "visualization_msgs/msg/MarkerArray",
+}
+# Published once, transient local (latched): a subscriber needs a transient-local subscription
+LATCHED_TOPICS = frozenset({TF_STATIC, ROBOT_DESCRIPTION})
+
 # Start-up handshake (not recorded): a node publishes its name here, latched, once every one of its
 # subscriptions has matched a publisher; the simulator starts sim time when its wait_for_nodes are ready.
 READY = "/uvms/ready"

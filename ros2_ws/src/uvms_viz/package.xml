@@ -1,0 +1,29 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>uvms_viz</name>
+  <version>0.1.0</version>
+  <description>Scene publisher: robot description, transforms (as robot_state_publisher) and task markers of a UVMS run, for RViz and Foxglove. Knows no controller.</description>
+  <maintainer email="uvms-dev@example.com">UVMS CBF developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>uvms_msgs</exec_depend>
+  <exec_depend>uvms_model</exec_depend>
+  <exec_depend>uvms_scenario</exec_depend>
+  <exec_depend>uvms_ros_common</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <!-- on a full ROS 2 install the real tf2_msgs; here the vendored copy (repository vendor/tf2_msgs) -->
+  <exec_depend>tf2_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
