@@ -169,7 +169,7 @@ class ScenePublisher(Node):
             p_B_I, quat_IB, _ = mc.vehicle_from_odometry(self.odom[1])
             q_m, _ = mc.arm_from_joint_state(self.joints[1])
         except mc.InputError as exc:
-            self._reject(topics.JOINT_STATES, exc)
+            self._reject(f"{topics.ODOM} / {topics.JOINT_STATES}", exc)
             return
         self.last_tf_ns = ns
         base = vehicle_transform(frames.FRAME_WORLD, self.tree.root, p_B_I, quat_IB, frames.R_FLU_FRD)
