@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .frames import JOINT_NAMES
 from .params import ModelParams
 
 NQ = 11
@@ -185,7 +186,7 @@ def _build_pin(geo, body_mc, gravity_z):
     parent = jid
     for j in range(4):
         R, p = geo["joint_placements"][j]
-        jid = model.addJoint(parent, pin.JointModelRZ(), pin.SE3(R, p), f"joint{j}")
+        jid = model.addJoint(parent, pin.JointModelRZ(), pin.SE3(R, p), JOINT_NAMES[j])
         m, c, I = body_mc[j + 1]
         model.appendBodyToJoint(
             jid, pin.Inertia(m, np.asarray(c, float), np.asarray(I, float)), pin.SE3.Identity()
