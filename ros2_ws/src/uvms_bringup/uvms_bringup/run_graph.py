@@ -35,6 +35,9 @@ WAIT_FOR_NODES = "['recorder', 'kinematic_cbf', 'dynamic_cbf']"
 # ... and, with the scene publisher, that one too (its /tf then starts with the run as well)
 WAIT_FOR_NODES_WITH_SCENE = "['recorder', 'kinematic_cbf', 'dynamic_cbf', 'scene_publisher']"
 
+# wall s to let the simulator finish by itself after its last status (it waits up to 3 s for acks)
+SIMULATOR_EXIT_TIMEOUT_S = 10.0
+
 NODES = (  # (package, executable); started in this order, stopped in reverse
     ("uvms_bringup", "recorder"),
     ("uvms_cbf_control", "kinematic_cbf"),
@@ -454,6 +457,10 @@ def run(args, argv_text=""):
             wall = time.monotonic() - wall_started
             cpu_share = {n: round(100.0 * c / wall, 1) for n, c in cpu.items()}
             print(f"[run_graph] CPU use over {wall:.1f} s wall (% of one core): {cpu_share}", flush=True)
+            # the simulator leaves by itself at the end of a run, once its subscribers have acknowledged
+            # the last samples (Simulator.close): a SIGINT now would cut the recorder's end of the run
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                graph.procs["simulator"][0].wait(SIMULATOR_EXIT_TIMEOUT_S)
         except KeyboardInterrupt:
             print("[run_graph] interrupted; stopping the graph", flush=True)
             code = 130

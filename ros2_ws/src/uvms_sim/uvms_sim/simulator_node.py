@@ -12,6 +12,7 @@ import time
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -138,6 +139,8 @@ MAX_CATCHUP = 1.25
 # 2 s after start-up when time started after 0.5 s).
 START_SETTLE_S = 2.0
 MAX_LAG_S = 0.02
+# End of a run: wall s to wait for every subscriber to acknowledge the last samples (close())
+ACK_TIMEOUT_S = 3.0
 
 
 class Simulator(Node):
@@ -466,6 +469,23 @@ class Simulator(Node):
         self._stamp(msg.header, mc.FRAME_SENSOR)
         mc.fill_wrench(msg, measured_S)
         self.pub_wrench.publish(msg)
+
+    def close(self):
+        """At the end of a run (duration reached), wait up to ACK_TIMEOUT_S wall for every subscriber to
+        acknowledge the last samples: a reliable writer drops what is unacknowledged when it is destroyed,
+        so a recorder lagging behind (niced, on a busy machine) lost the run's last states. Not after
+        Ctrl-C / SIGTERM (the context is shut down by then)."""
+        if not self.finished or not self.context.ok():
+            return
+        deadline = time.monotonic() + ACK_TIMEOUT_S
+        for pub in self.publishers:
+            left = deadline - time.monotonic()
+            if left <= 0.0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                self.get_logger().warn(
+                    f"{pub.topic_name}: not every subscriber acknowledged the last samples within "
+                    f"{ACK_TIMEOUT_S} s; they may miss the end of the run"
+                )
+                return
 
     def _publish_status(self):
         msg = SimStatus()
