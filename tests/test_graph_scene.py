@@ -86,7 +86,11 @@ def test_tf_follows_the_joint_states_to_the_true_tool_position(scene_run):
     joint_names = {tuple(m.name) for _, m in data[topics.JOINT_STATES]}
     assert joint_names == {tree.joint_names}  # the simulator's JointState names are the URDF's joints
     tf = [m for _, m in data[topics.TF]]
-    assert len(tf) >= 0.9 * DURATION_S * 50  # 50 Hz of sim time
+    tf_ms = [int(round(stamp(m.transforms[0].header.stamp) * 1e3)) for m in tf]
+    assert len(tf) >= 0.9 * DURATION_S * 50  # 50 Hz of sim time: the 20 ms grid of the states
+    assert len(set(k // 20 for k in tf_ms)) == len(tf_ms) and tf_ms == sorted(
+        tf_ms
+    )  # one per 20 ms period, in order
     children = {j.child for j in tree.moving_joints}
     for message in tf:
         assert {t.child_frame_id for t in message.transforms} == {frames.FRAME_BASE_FLU, *children}

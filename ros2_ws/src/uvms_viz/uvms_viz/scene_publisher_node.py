@@ -79,7 +79,7 @@ LATCHED = QoSProfile(
     depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-INPUT = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+INPUT = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class ScenePublisher(Node):
@@ -159,11 +159,12 @@ class ScenePublisher(Node):
     # ------------------------------------------------------------------ outputs
     def _draw(self):
         """Once odometry and joint states of one stamp are in: the transforms (and the markers) of that
-        state, at the decimated rates."""
+        state, at the decimated rates: the first state of each period of sim time (k period <= t <
+        (k + 1) period), so the drawn stamps are the grid k period whenever no state is missing."""
         if self.odom is None or self.joints is None or self.odom[0] != self.joints[0]:
             return
         ns = self.odom[0]
-        if self.last_tf_ns is not None and ns < self.last_tf_ns + self.tf_period_ns:
+        if self.last_tf_ns is not None and ns // self.tf_period_ns <= self.last_tf_ns // self.tf_period_ns:
             return
         try:
             p_B_I, quat_IB, _ = mc.vehicle_from_odometry(self.odom[1])
@@ -175,7 +176,8 @@ class ScenePublisher(Node):
         base = vehicle_transform(frames.FRAME_WORLD, self.tree.root, p_B_I, quat_IB, frames.R_FLU_FRD)
         moving = [base, *self.tree.joint_transforms(q_m)]
         self.pub_tf.publish(tf_message(moving, ns))
-        if self.last_marker_ns is not None and ns < self.last_marker_ns + self.marker_period_ns:
+        period = self.marker_period_ns
+        if self.last_marker_ns is not None and ns // period <= self.last_marker_ns // period:
             return
         self.last_marker_ns = ns
         chain = [*moving, *self.tree.static_transforms()]
