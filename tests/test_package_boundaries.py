@@ -41,7 +41,7 @@ INDIRECT = {
 
 
 # Top-level module of an import -> the rosdep key a package.xml declares for it (checked against
-# ros/rosdistro rosdep/*.yaml and jazzy/distribution.yaml: all but three resolve on a full Jazzy install).
+# ros/rosdistro rosdep/*.yaml and jazzy/distribution.yaml: all but four resolve on a full Jazzy install).
 # A third-party module missing here fails the test: add its key here and to the package.xml.
 THIRD_PARTY_KEYS = {
     "numpy": "python3-numpy",
@@ -50,11 +50,12 @@ THIRD_PARTY_KEYS = {
     "matplotlib": "python3-matplotlib",
     "pytest": "python3-pytest",
     "rosbags": "python3-rosbags-pip",  # rosdistro's key (pip: rosbags)
-    # no rosdistro key for these three: named by rosdistro's conventions (the Debian package's name where
+    # no rosdistro key for these four: named by rosdistro's conventions (the Debian package's name where
     # Debian packages it, NAME-pip where only PyPI has it); see the comments in the package.xml files
     "osqp": "python3-osqp-pip",
     "distributed": "python3-distributed",  # dask.distributed
     "dask": "python3-dask",
+    "foxglove": "python3-foxglove-sdk-pip",  # PyPI: foxglove-sdk (the bridge's WebSocket server)
     "pinocchio": "pinocchio",  # a ROS 2 Jazzy package (PyPI: pin)
     # ROS 2 packages: module name = package name = key
     **{

@@ -24,6 +24,10 @@
        key is named after the Debian package (python3-distributed in Debian 12; it pulls python3-dask).
        Until rosdistro has it, rosdep install needs it in its skip-keys option. -->
   <exec_depend>python3-distributed</exec_depend>
+  <!-- foxglove-sdk (PyPI only), the WebSocket server of foxglove_bridge. rosdistro has no key for it
+       (rosdep/python.yaml, 2026-08); named by rosdistro's NAME-pip convention. On a full install the
+       C++ ros-jazzy-foxglove-bridge does the same job; rosdep install then needs this key skipped. -->
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-scipy</test_depend>

@@ -31,6 +31,7 @@ setup(
             "check_scenario = uvms_bringup.check_scenario:main",
             "campaign = uvms_bringup.campaign_cli:main",
             "physical_limit = uvms_bringup.physical_limit_cli:main",
+            "foxglove_bridge = uvms_bringup.foxglove_bridge:main",
         ]
     },
 )

@@ -118,6 +118,17 @@ def register_installed_type(ts, type_name: str) -> None:
     ts.register(types)
 
 
+def message_definition(ts, type_name: str) -> tuple[str, str]:
+    """(text, encoding) of pkg/msg/Name: the full definition with every type it uses, as MCAP's ros2
+    profile stores it in a schema (encoding 'ros2msg', or 'ros2idl' for IDL-only types). What the
+    recorder writes into the bag and the Foxglove bridge advertises; registers the type from the
+    installed .msg files first if the typestore lacks it (BagError if there is none)."""
+    if type_name not in ts.fielddefs:
+        register_installed_type(ts, type_name)
+    text, _ = ts.generate_msgdef(type_name, ros_version=2)
+    return text, ("ros2idl" if text.startswith("=" * 80 + "\nIDL: ") else "ros2msg")
+
+
 # ---------------------------------------------------------------------------------------- reading
 
 

@@ -24,7 +24,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from uvms_bringup.bagio import make_typestore, register_installed_type
+from uvms_bringup.bagio import make_typestore, message_definition
+from uvms_bringup.graph_qos import publisher_matching_qos
 from uvms_ros_common.node_runtime import NODE_OPTIONS, announce_ready_when_matched, run_node, wants_help
 from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
 from uvms_ros_common.topics import PROJECT_TOPICS, message_class
@@ -142,7 +143,10 @@ class Recorder(Node):
         )
 
     def _subscribe(self, topic, type_name, qos):
-        connection = self.writer.add_connection(topic, type_name, typestore=self.store)
+        text, _ = message_definition(self.store, type_name)  # the schema the Foxglove bridge serves too
+        connection = self.writer.add_connection(
+            topic, type_name, msgdef=text, rihs01=self.store.hash_rihs01(type_name)
+        )
         self._subs.append(
             self.create_subscription(
                 message_class(type_name), topic, self._make_callback(topic, connection), qos, raw=True
@@ -151,17 +155,7 @@ class Recorder(Node):
 
     def _publisher_qos(self, topic):
         """Subscription QoS that every current publisher of the topic matches."""
-        infos = self.get_publishers_info_by_topic(topic)
-        best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
-        latched = bool(infos) and all(
-            i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos
-        )
-        return QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=self.depth,
-            reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-        )
+        return publisher_matching_qos(self.get_publishers_info_by_topic(topic), self.depth)
 
     def _discover(self):
         """Subscribe to each pending topic once the graph has a publisher of it (and so its type)."""
@@ -178,8 +172,6 @@ class Recorder(Node):
                 continue
             type_name = found[0]
             try:
-                if type_name not in self.store.fielddefs:
-                    register_installed_type(self.store, type_name)
                 self._subscribe(topic, type_name, self._publisher_qos(topic))
             except Exception as exc:  # BagError (no definition), no Python module, writer error: log, go on
                 self.get_logger().error(f"not recording {topic} ({type_name}): {exc}")

@@ -38,6 +38,14 @@ NODES = (  # (package, executable); started in this order, stopped in reverse
     ("uvms_cbf_control", "dynamic_cbf"),
     ("uvms_sim", "simulator"),
 )
+# --foxglove: started first (it serves whatever appears), stopped last; not waited for by the simulator
+FOXGLOVE_NODE = ("uvms_bringup", "foxglove_bridge")
+FOXGLOVE_PORT = 8765
+
+
+def graph_nodes(args):
+    """(package, executable) of every node of this run, in start order (pure)."""
+    return ((FOXGLOVE_NODE,) if args.foxglove is not None else ()) + NODES
 
 
 def executable(package, name):
@@ -174,6 +182,16 @@ def build_parser():
         default=None,
         help="ROS_DOMAIN_ID, 0..232 (default: a free one); one another run holds is refused",
     )
+    p.add_argument(
+        "--foxglove",
+        nargs="?",
+        type=int,
+        const=FOXGLOVE_PORT,
+        default=None,
+        metavar="PORT",
+        help=f"also start foxglove_bridge: the graph live in the Foxglove app at ws://localhost:PORT "
+        f"(default {FOXGLOVE_PORT}; layout docs/foxglove/uvms.json)",
+    )
     p.add_argument("--analyze", action="store_true", help="run the bag analysis afterwards")
     p.add_argument(
         "--fail-unsafe", action="store_true", help="with --analyze: exit with code 3 when the run is UNSAFE"
@@ -207,6 +225,8 @@ def parse_args(argv):
         raise UsageError("--duration must be > 0")
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         raise UsageError(f"--domain-id {args.domain_id}: a ROS_DOMAIN_ID is 0..232")
+    if args.foxglove is not None and not 0 <= args.foxglove <= 65535:
+        raise UsageError(f"--foxglove {args.foxglove}: a port is 0..65535")
     if args.fail_unsafe and not args.analyze:
         raise UsageError("--fail-unsafe needs --analyze")
     return args
@@ -247,13 +267,13 @@ def write_scenario(scenario, directory, argv_text):
 
 
 def node_arguments(args, scenario_file, scenario_name, duration, out_dir, bag_name):
-    """{node: its --ros-args list} for the four nodes (pure: what run() starts)."""
+    """{node: its --ros-args list} for the nodes of the run (pure: what run() starts)."""
     common = ["-p", f"scenario:={scenario_file}", "-p", "use_sim_time:=true"]
     if args.lockstep:
         common += ["-p", "compute_on_inputs:=true"]
     rtf = args.real_time_factor if args.real_time_factor is not None else (0.0 if args.lockstep else 1.0)
     controllers = common + [a for p in (*args.switch_params, *args.ctrl_param) for a in ("-p", p)]
-    return {
+    nodes = {
         "recorder": [
             "-p",
             f"output_dir:={out_dir}",
@@ -280,6 +300,9 @@ def node_arguments(args, scenario_file, scenario_name, duration, out_dir, bag_na
         ]
         + [a for p in args.sim_param for a in ("-p", p)],
     }
+    if args.foxglove is not None:
+        nodes["foxglove_bridge"] = ["-p", f"port:={args.foxglove}", "-p", "use_sim_time:=true"]
+    return nodes
 
 
 class Graph:
@@ -403,8 +426,10 @@ def run(args, argv_text=""):
         code = 0
         wall0 = time.monotonic()
         try:
-            for pkg, name in NODES:
+            for pkg, name in graph_nodes(args):
                 graph.start(pkg, name, ros_args[name])
+            if args.foxglove is not None:
+                print(f"[run_graph] Foxglove: open ws://localhost:{args.foxglove} in the app", flush=True)
             last_print = 0.0
             wall_started = time.monotonic()
             while True:

@@ -1,0 +1,167 @@
+"""The Foxglove bridge in a running graph: `run_graph --lockstep --foxglove PORT` serves every project
+topic to a client speaking the Foxglove WebSocket protocol (v1 framing; the SDK's server names it
+foxglove.sdk.v1), with ros2msg schemas complete enough to decode the CDR it forwards on their own.
+
+The client here is tornado's WebSocket client (tornado is in the pinned set); it does what the
+Foxglove app does: read serverInfo and the advertised channels, subscribe, and decode binary
+messageData frames (opcode 0x01, uint32 subscription id, uint64 log time, CDR payload)."""
+
+import asyncio
+import json
+import socket
+import struct
+import subprocess
+import sys
+import time
+
+import pytest
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from uvms_bringup import foxglove_bridge, run_graph
+from uvms_ros_common import topics
+
+SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]  # what the Foxglove app offers
+MESSAGE_DATA = 0x01
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def decode_with_schema(channel, payload):
+    """Deserialize a CDR payload with a typestore that knows only what the channel's schema says."""
+    store = get_typestore(Stores.EMPTY)
+    store.register(get_types_from_msg(channel["schema"], channel["schemaName"]))
+    return store.deserialize_cdr(payload, channel["schemaName"])
+
+
+async def foxglove_session(port, wanted, deadline):
+    """Connect, collect advertised channels until every wanted topic is there, subscribe to those,
+    return ({topic: channel}, {topic: [(log_time, payload)]}) once each has sent a message."""
+    from tornado.websocket import websocket_connect
+
+    while True:  # the bridge starts with the graph
+        try:
+            ws = await websocket_connect(f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS)
+            break
+        except (ConnectionError, OSError):
+            if time.monotonic() > deadline:
+                raise
+            await asyncio.sleep(0.3)
+    assert ws.selected_subprotocol in SUBPROTOCOLS
+    info = json.loads(await ws.read_message())
+    assert info["op"] == "serverInfo"
+    channels, received, subscribed = {}, {}, {}
+    while time.monotonic() < deadline:
+        try:
+            msg = await asyncio.wait_for(ws.read_message(), max(0.1, deadline - time.monotonic()))
+        except asyncio.TimeoutError:
+            break
+        assert msg is not None, "the server closed the connection"
+        if isinstance(msg, str):
+            op = json.loads(msg)
+            if op["op"] == "advertise":
+                for ch in op["channels"]:
+                    channels[ch["topic"]] = ch
+                new = [t for t in wanted if t in channels and t not in subscribed]
+                for t in new:
+                    subscribed[t] = len(subscribed) + 1
+                if new:
+                    subs = [{"id": subscribed[t], "channelId": channels[t]["id"]} for t in new]
+                    await ws.write_message(json.dumps({"op": "subscribe", "subscriptions": subs}))
+        elif msg[0] == MESSAGE_DATA:
+            sub_id, log_time = struct.unpack_from("<IQ", msg, 1)
+            topic = next(t for t, i in subscribed.items() if i == sub_id)
+            received.setdefault(topic, []).append((log_time, bytes(msg[13:])))
+            if all(len(received.get(t, ())) >= 3 for t in wanted):
+                break
+    ws.close()
+    return channels, received
+
+
+def test_the_bridge_serves_every_project_topic_with_ros2msg_schemas(tmp_path):
+    port = free_port()
+    cmd = [
+        sys.executable,
+        "-m",
+        "uvms_bringup.run_graph",
+        "--scenario",
+        "paper",
+        "--duration",
+        "4",
+        "--lockstep",
+        "--real-time-factor",
+        "1",
+        "--foxglove",
+        str(port),
+        "--output-dir",
+        str(tmp_path),
+        "--bag-name",
+        "bag",
+        "--quiet",
+    ]
+    graph = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    wanted = [topics.CONTROLLER_STATUS, topics.CONTACT_TRUE, topics.CLOCK]
+    try:
+        channels, received = asyncio.run(foxglove_session(port, wanted, time.monotonic() + 25.0))
+    finally:
+        out, _ = graph.communicate(timeout=60)
+    assert graph.returncode == 0, out
+    for topic, type_name in topics.PROJECT_TOPICS.items():
+        ch = channels.get(topic)
+        assert ch is not None, f"{topic} not advertised; advertised: {sorted(channels)}"
+        assert (ch["encoding"], ch["schemaEncoding"], ch["schemaName"]) == ("cdr", "ros2msg", type_name)
+    assert "MSG: std_msgs/Header" in channels[topics.CONTROLLER_STATUS]["schema"]  # with dependencies
+    for topic in wanted:
+        assert len(received.get(topic, ())) >= 3, f"no messageData for {topic}: {sorted(received)}"
+    status = decode_with_schema(channels[topics.CONTROLLER_STATUS], received[topics.CONTROLLER_STATUS][-1][1])
+    assert status.qp_status and len(status.e) == 6 and status.cycle > 0
+    assert all(-lo < e < hi for e, lo, hi in zip(status.e, status.e_lower, status.e_upper, strict=True))
+    contact = decode_with_schema(channels[topics.CONTACT_TRUE], received[topics.CONTACT_TRUE][-1][1])
+    assert 0.0 < contact.f < 5.0 and contact.header.frame_id
+    clocks = [decode_with_schema(channels[topics.CLOCK], p).clock for _, p in received[topics.CLOCK]]
+    ns = [c.sec * 1_000_000_000 + c.nanosec for c in clocks]
+    assert ns == sorted(ns) and ns[-1] > 0
+    # with use_sim_time the bridge stamps what it forwards with sim time: log time = the clock it carries
+    assert [t for t, _ in received[topics.CLOCK]][-1] == foxglove_bridge.clock_ns(
+        received[topics.CLOCK][-1][1]
+    )
+
+
+def test_clock_ns_reads_both_byte_orders():
+    little = b"\x00\x01\x00\x00" + struct.pack("<iI", 12, 345)
+    big = b"\x00\x00\x00\x00" + struct.pack(">iI", 12, 345)
+    assert foxglove_bridge.clock_ns(little) == foxglove_bridge.clock_ns(big) == 12_000_000_345
+
+
+def test_topics_to_serve_takes_new_single_typed_topics():
+    graph = [("/a", ["std_msgs/msg/String"]), ("/b", ["x/msg/A", "y/msg/B"]), ("/c", ["std_msgs/msg/Bool"])]
+    assert foxglove_bridge.topics_to_serve(graph, {"/a"}, False, {}, set()) == [("/a", "std_msgs/msg/String")]
+    assert foxglove_bridge.topics_to_serve(graph, set(), True, {"/a": 1}, set()) == [
+        ("/c", "std_msgs/msg/Bool")
+    ]
+    assert foxglove_bridge.topics_to_serve(graph, set(), True, {}, {"/a", "/c"}) == []
+
+
+def test_run_graph_foxglove_option():
+    assert run_graph.parse_args([]).foxglove is None
+    assert (
+        run_graph.parse_args(["--foxglove"]).foxglove
+        == run_graph.FOXGLOVE_PORT
+        == foxglove_bridge.DEFAULT_PORT
+    )
+    args = run_graph.parse_args(["--foxglove", "9001"])
+    assert [n for _, n in run_graph.graph_nodes(args)][0] == "foxglove_bridge"
+    ros_args = run_graph.node_arguments(args, "/s.yaml", "paper", 5.0, "/out", "bag")
+    assert "port:=9001" in ros_args["foxglove_bridge"] and "use_sim_time:=true" in ros_args["foxglove_bridge"]
+    with pytest.raises(run_graph.UsageError, match="0..65535"):
+        run_graph.parse_args(["--foxglove", "70000"])
+
+
+def test_only_watched_topics_are_subscribed_and_clock_with_sim_time():
+    sinks = {"/clock": False, "/a": True, "/b": False}
+    assert foxglove_bridge.subscriptions_needed(sinks) == {"/a"}
+    assert foxglove_bridge.subscriptions_needed(sinks, "/clock") == {"/a", "/clock"}
+    assert foxglove_bridge.subscriptions_needed({"/a": False}, "/clock") == set()  # not advertised yet
