@@ -8,6 +8,7 @@ VPY := $(VENV)/bin/python
 WS := ros2_ws
 VENV_STAMP := $(VENV)/.uvms-installed
 BUILD_STAMP := $(WS)/install/.uvms-built
+ROS2_SHIM := $(VENV)/bin/ros2
 WS_SOURCES := $(shell find $(WS)/src -type f -not -name '*.pyc' -not -path '*/__pycache__/*' 2>/dev/null)
 ENV := tools/with_env
 SCENARIO ?= paper
@@ -24,11 +25,11 @@ help:
 	@echo "make test   - run all tests (unit, headless closed loop, node-graph integration)"
 	@echo "make bench  - run the model and controller benchmarks, write bench/results.json"
 	@echo "make campaign - run (or resume) CAMPAIGN=$(CAMPAIGN) into $(CAMPAIGN_OUT) on all cores, then report"
-	@echo "make build  - set up .venv (pinned requirements.txt) and colcon-build ros2_ws"
+	@echo "make build  - set up .venv (pinned requirements.txt, and the venv-only ros2 stand-in) and colcon-build ros2_ws"
 	@echo "make clean  - remove .venv and the colcon build/install/log trees"
 	@echo "variables: PYTHON=$(PYTHON) SCENARIO=$(SCENARIO) PYTEST_ARGS='$(PYTEST_ARGS)' CAMPAIGN_ARGS='$(CAMPAIGN_ARGS)'"
 
-venv: $(VENV_STAMP)
+venv: $(VENV_STAMP) $(ROS2_SHIM)
 $(VENV_STAMP): requirements.txt tools/fix_ros_wheel_cmake.py
 	@$(PYTHON) -c 'import sys; v = sys.version_info[:2]; sys.exit(0 if (3, 10) <= v <= (3, 13) else "ROS 2 Jazzy wheels need CPython 3.10-3.13, $(PYTHON) is %d.%d; set PYTHON=python3.X" % v)'
 	@test -x $(VPY) || { echo "[setup] creating $(VENV) with $(PYTHON)"; $(PYTHON) -m venv $(VENV); }
@@ -38,8 +39,14 @@ $(VENV_STAMP): requirements.txt tools/fix_ros_wheel_cmake.py
 	@$(VPY) tools/fix_ros_wheel_cmake.py
 	@touch $@
 
+# `ros2` INTO THE VENV ONLY: tools/ros2_shim.py (run, pkg executables, topic list/echo/hz), so the README's
+# commands are the same here and on a full ROS 2 install, where the real ros2cli is used and this is absent.
+$(ROS2_SHIM): $(VENV_STAMP) tools/ros2_shim.py
+	@printf '#!/bin/sh\n# the venv stand-in for ros2cli, written by make venv (see tools/ros2_shim.py)\nexec "$$(dirname "$$0")/python" "%s" "$$@"\n' "$(abspath tools/ros2_shim.py)" > $@
+	@chmod +x $@
+
 build: $(BUILD_STAMP)
-$(BUILD_STAMP): $(VENV_STAMP) $(WS_SOURCES)
+$(BUILD_STAMP): $(VENV_STAMP) $(ROS2_SHIM) $(WS_SOURCES)
 	@echo "[setup] colcon build of $(WS) (log in $(WS)/log)"
 	@cd $(WS) && ../$(ENV) --no-workspace colcon build --event-handlers console_cohesion- console_stderr- summary+ \
 	    --cmake-args -DPython3_EXECUTABLE=$(abspath $(VPY)) -DBUILD_TESTING=OFF

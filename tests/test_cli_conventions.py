@@ -52,6 +52,14 @@ def test_ros2run_help_prints_usage_and_exits_0():
     assert r.returncode == 2 and r.stderr.startswith("usage:")
 
 
+def test_venv_ros2_help_documents_its_exit_codes():
+    """The venv's ros2 stand-in (tools/ros2_shim.py; tests/test_ros2_shim.py tests its verbs)."""
+    r = subprocess.run([str(REPO_ROOT / ".venv" / "bin" / "ros2"), "--help"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.startswith("usage: ros2 COMMAND"), r.stderr
+    text = r.stdout[r.stdout.index("exit codes") :]
+    assert re.search(r"\b0\b", text) and re.search(r"\b2\b", text), text
+
+
 def test_run_graph_refuses_a_busy_domain_in_one_line(tmp_path):
     with exclusive_domain() as domain:  # held by this test: busy for run_graph
         r = subprocess.run(
