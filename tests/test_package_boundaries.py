@@ -70,11 +70,14 @@ THIRD_PARTY_KEYS = {
             "nav_msgs",
             "sensor_msgs",
             "rosgraph_msgs",
+            "launch",  # uvms_bringup/launch/*.launch.py (full installs)
+            "launch_ros",
         )
     },
 }
 # Third-party keys a package needs that no import statement names
 INDIRECT_KEYS = {
+    "uvms_bringup": {"robot_state_publisher"},  # started by launch/uvms_graph.launch.py
     "uvms_ros_common": {
         "builtin_interfaces",  # msg_conversions reads builtin_interfaces/Time stamps
         # topics.message_class imports the message modules of the topic table by name

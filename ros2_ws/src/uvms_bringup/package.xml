@@ -28,6 +28,10 @@
        (rosdep/python.yaml, 2026-08); named by rosdistro's NAME-pip convention. On a full install the
        C++ ros-jazzy-foxglove-bridge does the same job; rosdep install then needs this key skipped. -->
   <exec_depend>python3-foxglove-sdk-pip</exec_depend>
+  <!-- launch/uvms_graph.launch.py (full installs; not on PyPI, so absent in the venv) -->
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-scipy</test_depend>

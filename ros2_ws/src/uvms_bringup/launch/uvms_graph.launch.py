@@ -1,0 +1,121 @@
+"""The UVMS node graph on a full ROS 2 Jazzy install: what run_graph starts (recorder, kinematic_cbf,
+dynamic_cbf, simulator; optionally foxglove_bridge), plus robot_state_publisher with the URDF
+(share/uvms_model/urdf/uvms.urdf), with the same parameters as run_graph. The launch ends when the
+simulator ends (its scenario duration); Ctrl-C stops every node (SIGINT: the recorder closes its bag).
+
+    ros2 launch uvms_bringup uvms_graph.launch.py scenario:=paper record:=true foxglove:=true
+
+Arguments: scenario (name or YAML path), duration (s, 0 = the scenario's), record, lockstep, foxglove,
+foxglove_port. run_graph (`ros2 run uvms_bringup run_graph`) does the same without launch, with an
+exclusive ROS_DOMAIN_ID, progress lines and --analyze; tests/test_launch_file.py checks this file
+against setup.py's executables and run_graph's parameters (launch is not on PyPI, so it is not run there).
+"""
+
+import os
+
+from ament_index_python.packages import get_package_share_directory
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+ARGUMENTS = (  # (name, default, description)
+    ("scenario", "paper", "scenario name (share/uvms_scenario/scenarios) or YAML path"),
+    ("duration", "0", "sim seconds to run; 0 = the scenario's duration"),
+    ("record", "true", "record the run to bags/<time>_<scenario>/ (rosbag2 MCAP) with the recorder"),
+    (
+        "lockstep",
+        "false",
+        "deterministic run: the simulator waits for each period's tau (as run_graph --lockstep)",
+    ),
+    ("foxglove", "false", "serve the topics to the Foxglove app (foxglove_bridge, ws://localhost:PORT)"),
+    ("foxglove_port", "8765", "foxglove_bridge WebSocket port"),
+)
+
+
+def flag(context, name):
+    value = LaunchConfiguration(name).perform(context).strip().lower()
+    if value not in ("true", "false"):
+        raise ValueError(f"launch argument {name}:={value}: expected true or false")
+    return value == "true"
+
+
+def nodes(context):
+    """The graph's nodes for the evaluated launch arguments (run_graph.node_arguments, as parameters)."""
+    from uvms_ros_common import topics
+    from uvms_scenario.scenario import load_scenario
+
+    scenario = load_scenario(LaunchConfiguration("scenario").perform(context))
+    duration = float(LaunchConfiguration("duration").perform(context)) or scenario.duration
+    record, lockstep, foxglove = flag(context, "record"), flag(context, "lockstep"), flag(context, "foxglove")
+    controllers = {"scenario": str(scenario.path), "use_sim_time": True, "compute_on_inputs": lockstep}
+    wait_for = (["recorder"] if record else []) + ["kinematic_cbf", "dynamic_cbf"]
+    urdf = os.path.join(get_package_share_directory("uvms_model"), "urdf", "uvms.urdf")
+    with open(urdf) as f:
+        robot_description = f.read()
+    out = []
+    if foxglove:
+        port = int(LaunchConfiguration("foxglove_port").perform(context))
+        out.append(
+            Node(
+                package="uvms_bringup",
+                executable="foxglove_bridge",
+                output="screen",
+                parameters=[{"port": port, "use_sim_time": True}],
+            )
+        )
+    if record:
+        out.append(
+            Node(
+                package="uvms_bringup",
+                executable="recorder",
+                output="screen",
+                parameters=[{"scenario_name": scenario.name, "scenario_file": str(scenario.path)}],
+            )
+        )
+    out += [
+        Node(
+            package="uvms_cbf_control", executable="kinematic_cbf", output="screen", parameters=[controllers]
+        ),
+        Node(package="uvms_cbf_control", executable="dynamic_cbf", output="screen", parameters=[controllers]),
+        Node(
+            package="robot_state_publisher",
+            executable="robot_state_publisher",
+            output="screen",
+            parameters=[{"robot_description": robot_description, "use_sim_time": True}],
+            remappings=[("joint_states", topics.JOINT_STATES)],
+        ),
+    ]
+    simulator = Node(
+        package="uvms_sim",
+        executable="simulator",
+        output="screen",
+        parameters=[
+            {
+                "scenario": str(scenario.path),
+                "duration": float(duration),
+                "wait_for_nodes": wait_for,
+                "real_time_factor": 0.0 if lockstep else 1.0,
+                "lockstep": lockstep,
+            }
+        ],
+    )
+    end_with_simulator = RegisterEventHandler(
+        OnProcessExit(
+            target_action=simulator,
+            on_exit=[EmitEvent(event=Shutdown(reason="the simulator finished the scenario"))],
+        )
+    )
+    return [*out, simulator, end_with_simulator]
+
+
+def generate_launch_description():
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument(name, default_value=default, description=text)
+            for name, default, text in ARGUMENTS
+        ]
+        + [OpaqueFunction(function=nodes)]
+    )
