@@ -3,6 +3,7 @@ verbs the README uses, in ros2cli's output formats, against a small running publ
 refused in one line with exit code 2."""
 
 import importlib.util
+import os
 import re
 import signal
 import subprocess
@@ -145,3 +146,15 @@ def test_formats_are_ros2clis():
     with pytest.raises(shim.Usage, match="supported: -t"):
         shim.parse(["topic", "list", "--verbose"])
     assert shim.parse(["topic", "echo", "uvms/odom"])[1]["topic"] == "/uvms/odom"
+
+
+def test_a_real_ros2_on_path_takes_over(tmp_path):
+    """A full install's ros2cli on PATH (here a fake one) gets every command: nothing is shadowed."""
+    fake = tmp_path / "ros2"
+    fake.write_text('#!/bin/sh\necho "real ros2cli: $*"\n')
+    fake.chmod(0o755)
+    env = dict(os.environ, PATH=f"{ROS2.parent}{os.pathsep}{tmp_path}{os.pathsep}{os.environ['PATH']}")
+    r = ros2("bag", "record", "-a", env=env)
+    assert r.returncode == 0 and r.stdout == "real ros2cli: bag record -a\n", r.stdout + r.stderr
+    shim = load_shim()
+    assert shim.real_ros2(path=str(ROS2.parent), own_dir=str(ROS2.parent)) is None

@@ -3,7 +3,8 @@
 command), so that the same commands work here and on a full ROS 2 Jazzy install.
 
 `make venv` installs it as .venv/bin/ros2 and nowhere else: on a full install the real ros2cli is
-the `ros2` on PATH and this file is never used. It does what ros2cli does, with its output formats,
+the `ros2` on PATH and this file is never used (and if both are on PATH, this one hands every
+command over to the real one). It does what ros2cli does, with its output formats,
 for the few verbs the project's instructions use, and refuses every other one in one line:
 
   ros2 run PKG EXE [ARGS...]     start install/<PKG>/lib/<PKG>/<EXE> (ament index), as ros2 run
@@ -37,7 +38,7 @@ usage: ros2 COMMAND ...   (this venv's stand-in for ros2cli: {SUPPORTED})
   ros2 topic hz TOPIC [-w N]      print the receive rate once a second (window N messages)
 
 Every other command is refused in one line: {FULL}. On a full install the real ros2cli is
-found first (this file is only in .venv/bin) and accepts the same commands.
+used: this file is only in .venv/bin, and when a ros2 is on PATH outside it, it hands over to that one.
 
 exit codes: 0 success (Ctrl-C ends echo and hz with 0), 1 package, executable or topic not found,
             2 bad usage or a command this stand-in does not support
@@ -300,8 +301,21 @@ def topic_hz(node, topic, window):
                 print(report, flush=True)
 
 
+def real_ros2(path=None, own_dir=None):
+    """The first `ros2` on PATH outside this venv's bin directory (a full install's ros2cli), or None."""
+    own = os.path.realpath(own_dir or os.path.dirname(sys.executable))
+    for entry in (os.environ.get("PATH", "") if path is None else path).split(os.pathsep):
+        candidate = os.path.join(entry, "ros2")
+        if entry and os.path.realpath(entry) != own and os.access(candidate, os.X_OK):
+            return candidate
+    return None
+
+
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
+    real = real_ros2()
+    if real:  # a full install's ros2cli is on PATH too: it does everything, this stand-in steps aside
+        os.execv(real, [real, *argv])
     try:
         verb, o = parse(argv)
         if verb == "help":
