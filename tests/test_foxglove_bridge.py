@@ -8,6 +8,7 @@ messageData frames (opcode 0x01, uint32 subscription id, uint64 log time, CDR pa
 
 import asyncio
 import json
+import signal
 import socket
 import struct
 import subprocess
@@ -90,7 +91,7 @@ def test_the_bridge_serves_every_project_topic_with_ros2msg_schemas(tmp_path):
         "--scenario",
         "paper",
         "--duration",
-        "4",
+        "30",  # stopped with Ctrl-C (SIGINT) as soon as the client has what it checks
         "--lockstep",
         "--real-time-factor",
         "1",
@@ -107,8 +108,10 @@ def test_the_bridge_serves_every_project_topic_with_ros2msg_schemas(tmp_path):
     try:
         channels, received = asyncio.run(foxglove_session(port, wanted, time.monotonic() + 25.0))
     finally:
+        graph.send_signal(signal.SIGINT)
         out, _ = graph.communicate(timeout=60)
-    assert graph.returncode == 0, out
+    assert graph.returncode == 130, out  # run_graph's code for Ctrl-C: the graph stopped cleanly
+    assert "'foxglove_bridge': 0" in out, out  # the bridge's own clean stop
     for topic, type_name in topics.PROJECT_TOPICS.items():
         ch = channels.get(topic)
         assert ch is not None, f"{topic} not advertised; advertised: {sorted(channels)}"
