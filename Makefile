@@ -41,7 +41,7 @@ $(VENV_STAMP): requirements.txt tools/fix_ros_wheel_cmake.py
 
 # `ros2` INTO THE VENV ONLY: tools/ros2_shim.py (run, pkg executables, topic list/echo/hz), so the README's
 # commands are the same here and on a full ROS 2 install, where the real ros2cli is used and this is absent.
-$(ROS2_SHIM): $(VENV_STAMP) tools/ros2_shim.py
+$(ROS2_SHIM): $(VENV_STAMP)
 	@printf '#!/bin/sh\n# the venv stand-in for ros2cli, written by make venv (see tools/ros2_shim.py)\nexec "$$(dirname "$$0")/python" "%s" "$$@"\n' "$(abspath tools/ros2_shim.py)" > $@
 	@chmod +x $@
 

@@ -6,7 +6,7 @@ subscribes to it, it is subscribed raw (serialized CDR, never deserialized) and 
 that channel, with message encoding ``cdr`` and a ``ros2msg`` schema: the full message definition with its
 dependencies, the same text the recorder writes into the MCAP bags (``bagio.message_definition``).
 The project's topics (the topic table) and, with ``discover``, every other topic of the graph are
-served once a publisher of them appears (checked every second; QoS matched to the publishers, so a
+served once a publisher of them appears (checked every 0.5 s; QoS matched to the publishers, so a
 latched topic such as /robot_description arrives too). With ``use_sim_time`` the server also
 announces the time of /clock (the app's clock then follows sim time) and stamps the forwarded
 messages with it.
@@ -28,7 +28,7 @@ from uvms_ros_common.node_runtime import NODE_OPTIONS, run_node
 from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
 from uvms_ros_common.topics import message_class
 
-DISCOVERY_PERIOD_S = 1.0  # new topics of the graph
+DISCOVERY_PERIOD_S = 0.5  # new topics of the graph
 SUBSCRIBE_PERIOD_S = 0.2  # client subscriptions followed
 DEFAULT_PORT = 8765
 
