@@ -16,6 +16,7 @@ import sys
 import time
 
 import pytest
+from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from uvms_bringup import foxglove_bridge, run_graph
@@ -117,6 +118,10 @@ def test_the_bridge_serves_every_project_topic_with_ros2msg_schemas(tmp_path):
         assert ch is not None, f"{topic} not advertised; advertised: {sorted(channels)}"
         assert (ch["encoding"], ch["schemaEncoding"], ch["schemaName"]) == ("cdr", "ros2msg", type_name)
     assert "MSG: std_msgs/Header" in channels[topics.CONTROLLER_STATUS]["schema"]  # with dependencies
+    with Reader(tmp_path / "bag") as bag:  # the recorder's MCAP schemas are the same texts
+        recorded = {c.topic: c.msgdef.data for c in bag.connections}
+    for topic in topics.PROJECT_TOPICS:
+        assert recorded[topic] == channels[topic]["schema"], topic
     for topic in wanted:
         assert len(received.get(topic, ())) >= 3, f"no messageData for {topic}: {sorted(received)}"
     status = decode_with_schema(channels[topics.CONTROLLER_STATUS], received[topics.CONTROLLER_STATUS][-1][1])

@@ -52,7 +52,7 @@ def test_panels_and_layout_tree():
 
 def test_the_3d_view_shows_the_scene_and_the_robot():
     view = layout()["configById"]["3D!uvms"]
-    assert "/uvms/scene_markers" in view["topics"]
+    assert {"/uvms/scene_markers", "/tf"} <= set(view["topics"])
     urdf = [layer for layer in view["layers"].values() if layer["layerId"] == "foxglove.Urdf"]
     assert urdf and urdf[0]["sourceType"] == "topic" and urdf[0]["topic"] == "/robot_description"
     assert view["followTf"] == "world_ned"  # {I}, docs/core-api.md
