@@ -18,6 +18,7 @@ import time
 import pytest
 from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from topic_names import absolute, project_topics
 
 from uvms_bringup import foxglove_bridge, run_graph
 from uvms_ros_common import topics
@@ -55,7 +56,14 @@ async def foxglove_session(port, wanted, deadline):
     assert ws.selected_subprotocol in SUBPROTOCOLS
     info = json.loads(await ws.read_message())
     assert info["op"] == "serverInfo"
-    channels, received, subscribed = {}, {}, {}
+    channels, received, subscribed, next_id = {}, {}, {}, [1]
+
+    async def subscribe(names):
+        for t in names:
+            subscribed[t], next_id[0] = next_id[0], next_id[0] + 1
+        subs = [{"id": subscribed[t], "channelId": channels[t]["id"]} for t in names]
+        await ws.write_message(json.dumps({"op": "subscribe", "subscriptions": subs}))
+
     while time.monotonic() < deadline:
         try:
             msg = await asyncio.wait_for(ws.read_message(), max(0.1, deadline - time.monotonic()))
@@ -68,11 +76,13 @@ async def foxglove_session(port, wanted, deadline):
                 for ch in op["channels"]:
                     channels[ch["topic"]] = ch
                 new = [t for t in wanted if t in channels and t not in subscribed]
-                for t in new:
-                    subscribed[t] = len(subscribed) + 1
                 if new:
-                    subs = [{"id": subscribed[t], "channelId": channels[t]["id"]} for t in new]
-                    await ws.write_message(json.dumps({"op": "subscribe", "subscriptions": subs}))
+                    await subscribe(new)
+            elif op["op"] == "status" and "unknown channel" in op.get("message", "").lower():
+                # A subscription that crossed the channel's advertisement while the bridge was still
+                # discovering (seen once in ~5 runs; the SDK answers "Unknown channel ID: N"): again.
+                await asyncio.sleep(0.2)
+                await subscribe([t for t in subscribed if t not in received])
         elif msg[0] == MESSAGE_DATA:
             sub_id, log_time = struct.unpack_from("<IQ", msg, 1)
             topic = next(t for t, i in subscribed.items() if i == sub_id)
@@ -105,7 +115,8 @@ def test_the_bridge_serves_every_project_topic_with_ros2msg_schemas(tmp_path):
         "--quiet",
     ]
     graph = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    wanted = [topics.CONTROLLER_STATUS, topics.CONTACT_TRUE, topics.CLOCK]
+    wanted = [absolute(t) for t in (topics.CONTROLLER_STATUS, topics.CONTACT_TRUE, topics.CLOCK)]
+    status_topic, contact_topic, clock_topic = wanted
     try:
         channels, received = asyncio.run(foxglove_session(port, wanted, time.monotonic() + 25.0))
     finally:
@@ -113,29 +124,27 @@ def test_the_bridge_serves_every_project_topic_with_ros2msg_schemas(tmp_path):
         out, _ = graph.communicate(timeout=60)
     assert graph.returncode == 130, out  # run_graph's code for Ctrl-C: the graph stopped cleanly
     assert "'foxglove_bridge': 0" in out, out  # the bridge's own clean stop
-    for topic, type_name in topics.PROJECT_TOPICS.items():
+    for topic, type_name in project_topics().items():
         ch = channels.get(topic)
         assert ch is not None, f"{topic} not advertised; advertised: {sorted(channels)}"
         assert (ch["encoding"], ch["schemaEncoding"], ch["schemaName"]) == ("cdr", "ros2msg", type_name)
-    assert "MSG: std_msgs/Header" in channels[topics.CONTROLLER_STATUS]["schema"]  # with dependencies
+    assert "MSG: std_msgs/Header" in channels[status_topic]["schema"]  # with dependencies
     with Reader(tmp_path / "bag") as bag:  # the recorder's MCAP schemas are the same texts
         recorded = {c.topic: c.msgdef.data for c in bag.connections}
-    for topic in topics.PROJECT_TOPICS:
+    for topic in project_topics():
         assert recorded[topic] == channels[topic]["schema"], topic
     for topic in wanted:
         assert len(received.get(topic, ())) >= 3, f"no messageData for {topic}: {sorted(received)}"
-    status = decode_with_schema(channels[topics.CONTROLLER_STATUS], received[topics.CONTROLLER_STATUS][-1][1])
+    status = decode_with_schema(channels[status_topic], received[status_topic][-1][1])
     assert status.qp_status and len(status.e) == 6 and status.cycle > 0
     assert all(-lo < e < hi for e, lo, hi in zip(status.e, status.e_lower, status.e_upper, strict=True))
-    contact = decode_with_schema(channels[topics.CONTACT_TRUE], received[topics.CONTACT_TRUE][-1][1])
+    contact = decode_with_schema(channels[contact_topic], received[contact_topic][-1][1])
     assert 0.0 < contact.f < 5.0 and contact.header.frame_id
-    clocks = [decode_with_schema(channels[topics.CLOCK], p).clock for _, p in received[topics.CLOCK]]
+    clocks = [decode_with_schema(channels[clock_topic], p).clock for _, p in received[clock_topic]]
     ns = [c.sec * 1_000_000_000 + c.nanosec for c in clocks]
     assert ns == sorted(ns) and ns[-1] > 0
     # with use_sim_time the bridge stamps what it forwards with sim time: log time = the clock it carries
-    assert [t for t, _ in received[topics.CLOCK]][-1] == foxglove_bridge.clock_ns(
-        received[topics.CLOCK][-1][1]
-    )
+    assert [t for t, _ in received[clock_topic]][-1] == foxglove_bridge.clock_ns(received[clock_topic][-1][1])
 
 
 def test_clock_ns_reads_both_byte_orders():

@@ -5,6 +5,7 @@ import json
 import re
 
 from testenv import REPO_ROOT
+from topic_names import project_topics
 
 from uvms_ros_common import topics
 from uvms_scenario.scenario import load_scenario
@@ -65,8 +66,8 @@ def test_every_plotted_project_field_exists():
         src = node["sourceCode"]
         out = re.search(r'output = "([^"]+)"', src).group(1)
         (inp,) = re.findall(r'inputs = \["([^"]+)"\]', src)
-        assert inp in topics.PROJECT_TOPICS, inp
-        assert field_exists(topics.PROJECT_TOPICS[inp], set(re.findall(r"\bm\.(\w+)", src))), src
+        assert inp in project_topics(), inp
+        assert field_exists(project_topics()[inp], set(re.findall(r"\bm\.(\w+)", src))), src
         scripts[out] = set(re.findall(r"^type Output = \{(.*)\};$", src, re.M)[0].replace(" ", "").split(";"))
     checked = 0
     for path in plotted_paths(d):
@@ -75,8 +76,8 @@ def test_every_plotted_project_field_exists():
             assert topic in scripts, path
             assert any(s.startswith(re.sub(r"\[\d+\]$", "", fields) + ":") for s in scripts[topic]), path
         else:
-            assert topic in topics.PROJECT_TOPICS, path
-            assert not fields or field_exists(topics.PROJECT_TOPICS[topic], fields.split(".")), path
+            assert topic in project_topics(), path
+            assert not fields or field_exists(project_topics()[topic], fields.split(".")), path
         checked += 1
     assert checked >= 20
 

@@ -68,6 +68,11 @@ def test_it_starts_run_graphs_nodes_and_robot_state_publisher():
     project = {n for n in nodes if n[0].startswith("uvms_")}
     assert project == set(run_graph.NODES) | {run_graph.FOXGLOVE_NODE}
     assert ("robot_state_publisher", "robot_state_publisher") in nodes
+    for node in ast.walk(tree()):  # the project's nodes in the graph's namespace, as run_graph's
+        if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "Node":
+            kw = {k.arg: k.value for k in node.keywords}
+            if ast.literal_eval(kw["package"]).startswith("uvms_"):
+                assert getattr(kw.get("namespace"), "id", None) == "namespace", ast.dump(node)
 
 
 def test_parameters_are_the_nodes_declared_ones():

@@ -1,6 +1,6 @@
 """The UVMS node graph on a full ROS 2 Jazzy install: what run_graph starts (recorder, kinematic_cbf,
 dynamic_cbf, simulator; optionally foxglove_bridge), plus robot_state_publisher with the URDF
-(share/uvms_model/urdf/uvms.urdf), with the same parameters as run_graph. The launch ends when the
+(share/uvms_scenario/urdf/uvms.urdf), with the same parameters as run_graph. The launch ends when the
 simulator ends (its scenario duration); Ctrl-C stops every node (SIGINT: the recorder closes its bag).
 
     ros2 launch uvms_bringup uvms_graph.launch.py scenario:=paper record:=true foxglove:=true
@@ -20,6 +20,9 @@ from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
+
+# The robot description of the default scenario, installed by that package to share/<it>/urdf/uvms.urdf
+URDF_PACKAGE = "uvms_scenario"
 
 ARGUMENTS = (  # (name, default, description)
     ("scenario", "paper", "scenario name (share/uvms_scenario/scenarios) or YAML path"),
@@ -42,6 +45,11 @@ def flag(context, name):
     return value == "true"
 
 
+def absolute(name, namespace):
+    """A topic-table name as the graph has it (relative names resolve in the graph's namespace)."""
+    return name if name.startswith("/") else f"{namespace.rstrip('/')}/{name}"
+
+
 def nodes(context):
     """The graph's nodes for the evaluated launch arguments (run_graph.node_arguments, as parameters)."""
     from uvms_ros_common import topics
@@ -52,7 +60,10 @@ def nodes(context):
     record, lockstep, foxglove = flag(context, "record"), flag(context, "lockstep"), flag(context, "foxglove")
     controllers = {"scenario": str(scenario.path), "use_sim_time": True, "compute_on_inputs": lockstep}
     wait_for = (["recorder"] if record else []) + ["kinematic_cbf", "dynamic_cbf"]
-    urdf = os.path.join(get_package_share_directory("uvms_model"), "urdf", "uvms.urdf")
+    # the project's nodes go in the table's namespace when its names are relative (run_graph does the same)
+    relative = [t for t in topics.PROJECT_TOPICS if not t.startswith("/")]
+    namespace = topics.DEFAULT_NAMESPACE if relative else ""
+    urdf = os.path.join(get_package_share_directory(URDF_PACKAGE), "urdf", "uvms.urdf")
     with open(urdf) as f:
         robot_description = f.read()
     out = []
@@ -62,6 +73,7 @@ def nodes(context):
             Node(
                 package="uvms_bringup",
                 executable="foxglove_bridge",
+                namespace=namespace,
                 output="screen",
                 parameters=[{"port": port, "use_sim_time": True}],
             )
@@ -71,26 +83,38 @@ def nodes(context):
             Node(
                 package="uvms_bringup",
                 executable="recorder",
+                namespace=namespace,
                 output="screen",
                 parameters=[{"scenario_name": scenario.name, "scenario_file": str(scenario.path)}],
             )
         )
     out += [
         Node(
-            package="uvms_cbf_control", executable="kinematic_cbf", output="screen", parameters=[controllers]
+            package="uvms_cbf_control",
+            executable="kinematic_cbf",
+            namespace=namespace,
+            output="screen",
+            parameters=[controllers],
         ),
-        Node(package="uvms_cbf_control", executable="dynamic_cbf", output="screen", parameters=[controllers]),
+        Node(
+            package="uvms_cbf_control",
+            executable="dynamic_cbf",
+            namespace=namespace,
+            output="screen",
+            parameters=[controllers],
+        ),
         Node(
             package="robot_state_publisher",
             executable="robot_state_publisher",
             output="screen",
             parameters=[{"robot_description": robot_description, "use_sim_time": True}],
-            remappings=[("joint_states", topics.JOINT_STATES)],
+            remappings=[("joint_states", absolute(topics.JOINT_STATES, namespace))],
         ),
     ]
     simulator = Node(
         package="uvms_sim",
         executable="simulator",
+        namespace=namespace,
         output="screen",
         parameters=[
             {
