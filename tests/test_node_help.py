@@ -13,6 +13,7 @@ NODES = [
     ("uvms_cbf_control", "kinematic_cbf", "uvms_cbf_control.kinematic_cbf_node"),
     ("uvms_cbf_control", "dynamic_cbf", "uvms_cbf_control.dynamic_cbf_node"),
     ("uvms_bringup", "recorder", "uvms_bringup.recorder_node"),
+    ("uvms_bringup", "foxglove_bridge", "uvms_bringup.foxglove_bridge"),
 ]
 
 
