@@ -14,6 +14,7 @@ NODES = [
     ("uvms_cbf_control", "dynamic_cbf", "uvms_cbf_control.dynamic_cbf_node"),
     ("uvms_bringup", "recorder", "uvms_bringup.recorder_node"),
     ("uvms_viz", "scene_publisher", "uvms_viz.scene_publisher_node"),
+    ("uvms_bringup", "foxglove_bridge", "uvms_bringup.foxglove_bridge"),
 ]
 
 

@@ -42,7 +42,7 @@ INDIRECT = {
 
 
 # Top-level module of an import -> the rosdep key a package.xml declares for it (checked against
-# ros/rosdistro rosdep/*.yaml and jazzy/distribution.yaml: all but three resolve on a full Jazzy install).
+# ros/rosdistro rosdep/*.yaml and jazzy/distribution.yaml: all but four resolve on a full Jazzy install).
 # A third-party module missing here fails the test: add its key here and to the package.xml.
 THIRD_PARTY_KEYS = {
     "numpy": "python3-numpy",
@@ -51,11 +51,12 @@ THIRD_PARTY_KEYS = {
     "matplotlib": "python3-matplotlib",
     "pytest": "python3-pytest",
     "rosbags": "python3-rosbags-pip",  # rosdistro's key (pip: rosbags)
-    # no rosdistro key for these three: named by rosdistro's conventions (the Debian package's name where
+    # no rosdistro key for these four: named by rosdistro's conventions (the Debian package's name where
     # Debian packages it, NAME-pip where only PyPI has it); see the comments in the package.xml files
     "osqp": "python3-osqp-pip",
     "distributed": "python3-distributed",  # dask.distributed
     "dask": "python3-dask",
+    "foxglove": "python3-foxglove-sdk-pip",  # PyPI: foxglove-sdk (the bridge's WebSocket server)
     "pinocchio": "pinocchio",  # a ROS 2 Jazzy package (PyPI: pin)
     # ROS 2 packages: module name = package name = key
     **{
@@ -72,11 +73,14 @@ THIRD_PARTY_KEYS = {
             "rosgraph_msgs",
             "visualization_msgs",
             "tf2_msgs",  # on a full install the real one; here vendor/tf2_msgs (README)
+            "launch",  # uvms_bringup/launch/*.launch.py (full installs)
+            "launch_ros",
         )
     },
 }
 # Third-party keys a package needs that no import statement names
 INDIRECT_KEYS = {
+    "uvms_bringup": {"robot_state_publisher"},  # started by launch/uvms_graph.launch.py
     "uvms_ros_common": {
         "builtin_interfaces",  # msg_conversions reads builtin_interfaces/Time stamps
         # topics.message_class imports the message modules of the topic tables by name (the recorder

@@ -31,7 +31,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from uvms_bringup.bagio import make_typestore, register_installed_type
+from uvms_bringup.bagio import make_typestore, message_definition
+from uvms_bringup.graph_qos import publisher_matching_qos
 from uvms_ros_common.node_runtime import NODE_OPTIONS, announce_ready_when_matched, run_node, wants_help
 from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
 from uvms_ros_common.topics import LATCHED_TOPICS, PROJECT_TOPICS, SCENE_TOPICS, message_class
@@ -174,8 +175,13 @@ class Recorder(Node):
 
     def _subscribe(self, topic, type_name, qos):
         offered = [LATCHED_BAG_QOS] if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else []
+        text, _ = message_definition(self.store, type_name)  # the schema the Foxglove bridge serves too
         connection = self.writer.add_connection(
-            topic, type_name, typestore=self.store, offered_qos_profiles=offered
+            topic,
+            type_name,
+            msgdef=text,
+            rihs01=self.store.hash_rihs01(type_name),
+            offered_qos_profiles=offered,
         )
         sub = self.create_subscription(
             message_class(type_name), topic, self._make_callback(topic, connection), qos, raw=True
@@ -185,17 +191,7 @@ class Recorder(Node):
 
     def _publisher_qos(self, topic):
         """Subscription QoS that every current publisher of the topic matches."""
-        infos = self.get_publishers_info_by_topic(topic)
-        best_effort = any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos)
-        latched = bool(infos) and all(
-            i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos
-        )
-        return QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=self.depth,
-            reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
-        )
+        return publisher_matching_qos(self.get_publishers_info_by_topic(topic), self.depth)
 
     def _discover(self):
         """Subscribe to each pending topic once the graph has a publisher of it (and so its type)."""
@@ -212,8 +208,6 @@ class Recorder(Node):
                 continue
             type_name = found[0]
             try:
-                if type_name not in self.store.fielddefs:
-                    register_installed_type(self.store, type_name)
                 self._subscribe(topic, type_name, self._publisher_qos(topic))
             except Exception as exc:  # BagError (no definition), no Python module, writer error: log, go on
                 self.get_logger().error(f"not recording {topic} ({type_name}): {exc}")
