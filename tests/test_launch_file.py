@@ -15,8 +15,8 @@ from uvms_sim import simulator_node
 
 SRC = REPO_ROOT / "ros2_ws" / "src"
 LAUNCH = SRC / "uvms_bringup" / "launch" / "uvms_graph.launch.py"
-# parameters every rclpy node has, and robot_state_publisher's
-BUILTIN_PARAMETERS = {"use_sim_time", "robot_description"}
+# parameters every rclpy node has
+BUILTIN_PARAMETERS = {"use_sim_time"}
 
 
 def tree():
@@ -60,14 +60,14 @@ def test_declared_arguments():
         assert f'"{name}"' in source.split("def flag")[1], name
 
 
-def test_it_starts_run_graphs_nodes_and_robot_state_publisher():
+def test_it_starts_run_graphs_nodes_and_not_a_second_tf_publisher():
     nodes = launched_nodes()
     for package, exe in nodes:
         if package.startswith("uvms_"):
             assert exe in entry_points(package), f"{package} has no executable {exe}"
     project = {n for n in nodes if n[0].startswith("uvms_")}
     assert project == set(run_graph.NODES) | {run_graph.FOXGLOVE_NODE}
-    assert ("robot_state_publisher", "robot_state_publisher") in nodes
+    assert ("robot_state_publisher", "robot_state_publisher") not in nodes  # scene_publisher does its job
     for node in ast.walk(tree()):  # the project's nodes in the graph's namespace, as run_graph's
         if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "Node":
             kw = {k.arg: k.value for k in node.keywords}

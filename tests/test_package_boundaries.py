@@ -80,7 +80,7 @@ THIRD_PARTY_KEYS = {
 }
 # Third-party keys a package needs that no import statement names
 INDIRECT_KEYS = {
-    "uvms_bringup": {"robot_state_publisher"},  # started by launch/uvms_graph.launch.py
+    "uvms_bringup": {"uvms_viz"},  # scene_publisher, started by run_graph and the launch file
     "uvms_ros_common": {
         "builtin_interfaces",  # msg_conversions reads builtin_interfaces/Time stamps
         # topics.message_class imports the message modules of the topic tables by name (the recorder

@@ -32,7 +32,6 @@
   <!-- launch/uvms_graph.launch.py (full installs; not on PyPI, so absent in the venv) -->
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
-  <exec_depend>robot_state_publisher</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-scipy</test_depend>

@@ -1,6 +1,9 @@
 """The UVMS node graph on a full ROS 2 Jazzy install: what run_graph starts (recorder, kinematic_cbf,
-dynamic_cbf, simulator; optionally foxglove_bridge), plus robot_state_publisher with the URDF
-(share/uvms_scenario/urdf/uvms.urdf), with the same parameters as run_graph. The launch ends when the
+dynamic_cbf, scene_publisher, simulator; optionally foxglove_bridge), with the same parameters as
+run_graph. scene_publisher (uvms_viz) does what robot_state_publisher would do with the same URDF
+(/robot_description, /tf_static, /tf of the arm joints) plus world_ned -> base_link from the vehicle
+state and the scene markers, so robot_state_publisher is not started: two publishers of the same
+transforms would race. The launch ends when the
 simulator ends (its scenario duration); Ctrl-C stops every node (SIGINT: the recorder closes its bag).
 
     ros2 launch uvms_bringup uvms_graph.launch.py scenario:=paper record:=true foxglove:=true
@@ -11,18 +14,12 @@ exclusive ROS_DOMAIN_ID, progress lines and --analyze; tests/test_launch_file.py
 against setup.py's executables and run_graph's parameters (launch is not on PyPI, so it is not run there).
 """
 
-import os
-
-from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, EmitEvent, OpaqueFunction, RegisterEventHandler
 from launch.event_handlers import OnProcessExit
 from launch.events import Shutdown
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-
-# The robot description of the default scenario, installed by that package to share/<it>/urdf/uvms.urdf
-URDF_PACKAGE = "uvms_scenario"
 
 ARGUMENTS = (  # (name, default, description)
     ("scenario", "paper", "scenario name (share/uvms_scenario/scenarios) or YAML path"),
@@ -45,11 +42,6 @@ def flag(context, name):
     return value == "true"
 
 
-def absolute(name, namespace):
-    """A topic-table name as the graph has it (relative names resolve in the graph's namespace)."""
-    return name if name.startswith("/") else f"{namespace.rstrip('/')}/{name}"
-
-
 def nodes(context):
     """The graph's nodes for the evaluated launch arguments (run_graph.node_arguments, as parameters)."""
     from uvms_ros_common import topics
@@ -59,13 +51,10 @@ def nodes(context):
     duration = float(LaunchConfiguration("duration").perform(context)) or scenario.duration
     record, lockstep, foxglove = flag(context, "record"), flag(context, "lockstep"), flag(context, "foxglove")
     controllers = {"scenario": str(scenario.path), "use_sim_time": True, "compute_on_inputs": lockstep}
-    wait_for = (["recorder"] if record else []) + ["kinematic_cbf", "dynamic_cbf"]
+    wait_for = (["recorder"] if record else []) + ["kinematic_cbf", "dynamic_cbf", "scene_publisher"]
     # the project's nodes go in the table's namespace when its names are relative (run_graph does the same)
     relative = [t for t in topics.PROJECT_TOPICS if not t.startswith("/")]
     namespace = topics.DEFAULT_NAMESPACE if relative else ""
-    urdf = os.path.join(get_package_share_directory(URDF_PACKAGE), "urdf", "uvms.urdf")
-    with open(urdf) as f:
-        robot_description = f.read()
     out = []
     if foxglove:
         port = int(LaunchConfiguration("foxglove_port").perform(context))
@@ -104,11 +93,11 @@ def nodes(context):
             parameters=[controllers],
         ),
         Node(
-            package="robot_state_publisher",
-            executable="robot_state_publisher",
+            package="uvms_viz",
+            executable="scene_publisher",
+            namespace=namespace,
             output="screen",
-            parameters=[{"robot_description": robot_description, "use_sim_time": True}],
-            remappings=[("joint_states", absolute(topics.JOINT_STATES, namespace))],
+            parameters=[{"scenario": str(scenario.path), "use_sim_time": True}],
         ),
     ]
     simulator = Node(
