@@ -461,3 +461,36 @@ def test_json_safe_replaces_nan_and_infinities_with_null():
         "b": [None, [1, None]],
         "c": {"d": 2.5, "e": None},
     }
+
+
+def test_within_limit_counts_only_runs_inside_the_fraction_of_the_current_limit_and_k_range():
+    from uvms_bringup.campaign_report import current_peak_mps, within_limit
+
+    def row(label, amp, bias, std, viol, safe, k_out=False, status="ok"):
+        ov = {"current.amplitude": [amp] * 3, "current.bias": bias, "current.gusts.std": [std] * 3}
+        return {
+            "label": label,
+            "status": status,
+            "overrides": json.dumps(ov),
+            "violations": json.dumps(viol),
+            "safe": safe,
+            "k_outside_range": k_out,
+        }
+
+    assert current_peak_mps(
+        {"current.amplitude": [0.1] * 3, "current.bias": [0.0, -0.05, 0.02]}
+    ) == pytest.approx(0.15)
+    assert current_peak_mps({"contact.k": 300.0}) is None
+    rows = [
+        row("full", 0.30, [0.0, 0.05, 0.0], 0.01, [], True),  # peak 0.38 <= 0.8 x 0.5 = 0.4: counted
+        row("off", 0.30, [0.0, 0.05, 0.0], 0.01, ["e_f"], False),
+        row("full", 0.30, [0.0, 0.08, 0.0], 0.01, ["xi"], False),  # peak 0.41 > 0.4: not counted
+        row("full", 0.10, [0.0, 0.0, 0.0], 0.0, ["e_y"], False, k_out=True),  # k outside k_range
+        row("full", 0.10, [0.0, 0.0, 0.0], 0.0, [], False),  # bounds kept, not safe (slack)
+        row("full", 0.10, [0.0, 0.0, 0.0], 0.0, [], True, status="rejected"),  # not completed
+    ]
+    w = within_limit(rows, limit_mps=0.5, fraction=0.8)
+    assert w["runs_by_label"] == {
+        "full": {"runs": 2, "bounds_kept": 2, "safe": 1},
+        "off": {"runs": 1, "bounds_kept": 0, "safe": 0},
+    }

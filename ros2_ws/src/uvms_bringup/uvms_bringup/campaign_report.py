@@ -41,6 +41,10 @@ N_WORST = 10
 N_REASONS = 5
 N_EXAMPLES = 10
 ALL_BOUNDS = tuple(b.value for b in Bound)
+# The thrusters' limit of current rejection per {I} axis for a diagonal current, steady or sinusoidal at
+# any omega in [0.1, 0.6] rad/s: 0.5195 m/s, the smallest of the directions computed (derivation note D23).
+CURRENT_LIMIT_MPS = 0.5195
+WITHIN_LIMIT_FRACTION = 0.8
 CATEGORICAL_LAWS = ("choice", "grid")
 
 
@@ -93,6 +97,41 @@ def _x_of(draw) -> float | None:
         xs = [abs(x) for x in xs if x is not None]
         return max(xs) if xs and len(xs) == len(draw) else None
     return _num(draw)
+
+
+def current_peak_mps(overrides: Mapping) -> float | None:
+    """max over the {I} axes of |amplitude_i| + |bias_i| + 3 gust std_i of a run's current overrides
+    (None if the run does not set current.amplitude)."""
+    amp = overrides.get("current.amplitude")
+    if amp is None:
+        return None
+
+    def axes(v):
+        return [abs(float(x)) for x in v] if isinstance(v, (list, tuple)) else [abs(float(v))] * 3
+
+    a = axes(amp)
+    b = axes(overrides.get("current.bias", 0.0))
+    g = axes(overrides.get("current.gusts.std", 0.0))
+    return max(ai + bi + 3.0 * gi for ai, bi, gi in zip(a, b, g))
+
+
+def within_limit(rows: Sequence[Mapping], limit_mps=CURRENT_LIMIT_MPS, fraction=WITHIN_LIMIT_FRACTION):
+    """The issue's envelope claim, per label, over the completed runs whose current peak
+    (current_peak_mps) is at most fraction x limit_mps and whose stiffness is inside the design interval
+    (k_outside_range false): {limit_mps, fraction, runs_by_label {label: {runs, bounds_kept, safe}}}."""
+    by_label = {}
+    for r in rows:
+        if not _completed(r) or r.get("k_outside_range"):
+            continue
+        peak = current_peak_mps(_json(r.get("overrides"), {}) or {})
+        if peak is None or peak > fraction * limit_mps:
+            continue
+        entry = by_label.setdefault(r.get("label"), {"runs": 0, "bounds_kept": 0, "safe": 0})
+        entry["runs"] += 1
+        vs, known = _violations(r)
+        entry["bounds_kept"] += int(known and not vs)
+        entry["safe"] += int(bool(r.get("safe")))
+    return {"limit_mps": limit_mps, "fraction": fraction, "runs_by_label": by_label}
 
 
 def _completed(row: Mapping) -> bool:
@@ -257,7 +296,7 @@ def summarize(
     runs}, stored, rejected, errors, diverged, max_error_ratio {median, p90, max}}, paired_reference,
     paired_samples, paired_worse, paired_worse_by_label, paired_better_by_label, paired_samples_by_label,
     paired_worse_bounds, paired_worse_examples, wall_s, runs_per_hour, worst (10 runs), rejected_reasons,
-    error_reasons, envelope, spec_digest, notes."""
+    error_reasons, envelope, within_limit (see within_limit()), spec_digest, notes."""
     if hasattr(spec, "canonical"):
         spec = spec.canonical()
     varied = list(varied)
@@ -408,6 +447,7 @@ def summarize(
         "varied": varied,
         "pairs": pairs,
         **paired,
+        "within_limit": within_limit(rows),
         "wall_s": wall,
         "runs_per_hour": len(done) / wall * 3600.0 if wall > 0.0 else None,
         "worst": worst,
