@@ -155,3 +155,28 @@ def test_exact_penalty_holds_in_the_inertia_metric_and_fails_in_the_tau_norm(pri
         slacks[name] = float(sol.x[qp.nz]) * norm
     assert slacks["metric"] < 1e-6
     assert slacks["tau_norm"] > 0.1
+
+
+def test_the_paper_rows_report_their_relaxation_as_a_degraded_mode_too():
+    """row_set paper: a relaxed velocity row is VELOCITY, a relaxed energy row (every task bound) FORCE."""
+    asm = assemble(_scenario())
+    core = ControllerCore(asm, Switches.of(None))
+    plant = build_plant(asm)
+    w = true_wrench_in_sensor(asm.model_true, asm.contact, plant.q, plant.lambda_I)
+    kin = core.kinematic_step(0.0, plant.q, plant.zeta, w)
+    assert core.torque_step(0.0, plant.q, plant.zeta, w, kin.zeta_r, kin.zeta_r_dot).ok
+    dyn = core.dyn
+    R = dyn.rows(
+        0.0,
+        plant.zeta,
+        core.lambda_I_used(plant.q, w),
+        kin.zeta_r,
+        kin.zeta_r_dot,
+        dyn.terms(0.0, plant.q, plant.zeta),
+    )
+    for row, mode in ((0, DegradedMode.VELOCITY), (1, DegradedMode.FORCE)):
+        a = np.zeros((2, N))
+        l = np.full(2, -1e12)
+        a[row, 0], l[row] = 1.0, 1.0e4  # 10 kN of surge force: beyond the thrusters
+        res = dyn.solve_rows({**R, "a": a, "l": l})
+        assert res.ok and res.relaxed_rows == (dyn.row_names[row],) and res.degraded is mode

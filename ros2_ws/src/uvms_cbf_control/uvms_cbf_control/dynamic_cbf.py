@@ -90,6 +90,9 @@ ROW_NAMES = ("velocity_cbf", "energy_cbf")
 # only when the one before it has no solution, so slack appears only when the rows cannot all hold.
 SLACK_STAGES = ((0.0, 0.0), (math.inf, 0.0), (math.inf, math.inf))
 N_ROWS = len(ROW_NAMES)
+# The mode a relaxed paper row puts the cycle in: its energy row carries every task bound, so its
+# relaxation is reported as the most severe task group (force); derivation note D27.
+PAPER_ROW_MODES = (DegradedMode.VELOCITY, DegradedMode.FORCE)
 
 
 @dataclass
@@ -625,7 +628,7 @@ class DynamicCBF:
         degraded = (
             prio.degraded_mode(np.array(relaxed_mask), bool(capped.any()))
             if self.row_set is RowSet.PRIORITIZED
-            else (DegradedMode.VELOCITY if relaxed else DegradedMode.NONE)
+            else max((m for m, r in zip(PAPER_ROW_MODES, relaxed_mask) if r), default=DegradedMode.NONE)
         )
         return TorqueResult(
             tau=tau,
