@@ -186,3 +186,24 @@ def test_run_graph_set_reaches_the_graph_and_the_bag(tmp_path):
     recorded = yaml.safe_load((tmp_path / "bag" / "scenario.yaml").read_text())
     assert recorded["contact"]["k"] == 330.0 and recorded["name"] == "paper"
     assert load_scenario(str(tmp_path / "bag" / "scenario.yaml")).contact.k == 330.0
+
+
+def test_run_graph_namespace_moves_every_node_and_private_clock_remaps_clock():
+    default = run_graph.node_arguments(run_graph.parse_args([]), "/s.yaml", "paper", 5.0, "/out", "bag")
+    for name, ros_args in default.items():
+        pairs = list(zip(ros_args[::2], ros_args[1::2], strict=True))
+        assert ("-r", "__ns:=/uvms") in pairs, name
+        assert (
+            not any(v.startswith("/clock:=") for _, v in pairs)
+            and ("-p", "parameter_services:=false") not in pairs
+        )
+    args = run_graph.parse_args(["--namespace", "robot2/", "--private-clock", "--no-parameter-services"])
+    assert args.namespace == "/robot2"
+    moved = run_graph.node_arguments(args, "/s.yaml", "paper", 5.0, "/out", "bag")
+    assert set(moved) == {"recorder", "kinematic_cbf", "dynamic_cbf", "simulator"}
+    for name, ros_args in moved.items():
+        pairs = list(zip(ros_args[::2], ros_args[1::2], strict=True))
+        assert ("-r", "__ns:=/robot2") in pairs and ("-r", "/clock:=/robot2/clock") in pairs, name
+        assert ("-p", "parameter_services:=false") in pairs, name
+    assert "--namespace" in _usage_error(["--namespace", "9bad"])
+    assert "needs a --namespace" in _usage_error(["--namespace", "/", "--private-clock"])

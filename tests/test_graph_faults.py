@@ -7,21 +7,24 @@ import sys
 import time
 
 import numpy as np
-from graph_harness import log_text, read_bag, series, stamp, start_graph, wait_for_exit
+from graph_harness import (
+    diagnostics_of,
+    key_values,
+    log_text,
+    read_bag,
+    series,
+    stamp,
+    start_graph,
+    wait_for_exit,
+    wait_for_log,
+)
 from testenv import REPO_ROOT
 
 from uvms_bringup.domain import exclusive_domain, isolated_env
+from uvms_ros_common.diagnostics import Level
 
 TAU_TIMEOUT_S = 0.1
-
-
-def wait_for_log(workdir, name, text, timeout):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if text in log_text(workdir, name):
-            return True
-        time.sleep(0.1)
-    return False
+ERROR, WARN = Level.ERROR, Level.WARN  # rosbags reads the level byte as an int
 
 
 def test_killed_torque_node_triggers_safe_command_and_bag_stays_readable(tmp_path):
@@ -36,6 +39,7 @@ def test_killed_torque_node_triggers_safe_command_and_bag_stays_readable(tmp_pat
         try:
             assert wait_for_log(tmp_path, "simulator", "valid tau received", 60.0)
             time.sleep(3.0)
+            killed_ns = time.time_ns()
             graph.procs["dynamic_cbf"][0].send_signal(signal.SIGKILL)  # a crash, not a clean stop
             sim_code = wait_for_exit(graph, "simulator", 60.0)
         finally:
@@ -58,6 +62,11 @@ def test_killed_torque_node_triggers_safe_command_and_bag_stays_readable(tmp_pat
     assert late and all(e == [0.0, 0.0, 0.0, 0.0] for e in late), "joint efforts not zeroed"
     assert "applying safe command" in log_text(tmp_path, "simulator")
     assert status[-1].lockstep and status[-1].lockstep_timeouts >= 1  # the missing tau was flagged
+    # /diagnostics: the simulator's safe command is an ERROR, never before the kill
+    sim_diag = diagnostics_of(topics["/diagnostics"], "/uvms/simulator")
+    assert sim_diag and not any(s.level == ERROR for t, s in sim_diag if t < killed_ns)
+    safe = [s for t, s in sim_diag if t > killed_ns and key_values(s)["safe_command_active"] == "true"]
+    assert safe and all(s.level == ERROR and s.message.startswith("safe_command") for s in safe)
 
 
 def test_malformed_inputs_are_rejected_and_never_used(tmp_path):
@@ -109,6 +118,17 @@ def test_malformed_inputs_are_rejected_and_never_used(tmp_path):
     kin = [m for _, m in topics["/uvms/kinematic_status"]]
     assert ctrl[-1].rejected_inputs > 0 and kin[-1].rejected_inputs > 0
     assert ctrl[0].rejected_inputs == 0 and kin[0].rejected_inputs == 0
+    # ... and on /diagnostics: each node's windows with rejections count them and are never OK; a window
+    # with nothing else wrong is a WARN (a lockstep period whose state an injected sample displaced from the
+    # depth-1 input queue stalls the graph for lockstep_timeout: those windows are also inputs_stopped)
+    for node in ("simulator", "kinematic_cbf", "dynamic_cbf"):
+        flagged = [
+            s
+            for _, s in diagnostics_of(topics["/diagnostics"], f"/uvms/{node}")
+            if int(key_values(s)["rejected_in_window"]) > 0
+        ]
+        assert flagged and all(s.level >= WARN for s in flagged), node
+        assert any(s.level == WARN for s in flagged), (node, [s.message for s in flagged])
 
 
 def test_every_node_exits_cleanly_on_sigterm_and_the_bag_is_closed(tmp_path):

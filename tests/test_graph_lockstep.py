@@ -35,10 +35,12 @@ def test_lockstep_graph_tau_equals_the_headless_run(tmp_path):
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr
     data = read_bag(tmp_path / "bag")
-    recorded = {int(round(stamp(m.header.stamp) * 100)): np.array(m.tau) for _, m in data[topics.TAU]}
+    recorded = {
+        int(round(stamp(m.header.stamp) * 100)): np.array(m.tau) for _, m in data[topics.absolute(topics.TAU)]
+    }
     ts = run_headless(load_scenario("paper"), duration=DURATION_S)
     ticks = [int(round(t * 100)) for t in ts.t]
-    status = [m for _, m in data[topics.SIM_STATUS]]
+    status = [m for _, m in data[topics.absolute(topics.SIM_STATUS)]]
     missing = sorted(set(ticks) - set(recorded))
     assert not missing, (
         f"no recorded tau for periods {missing[:10]}...; timeouts {status[-1].lockstep_timeouts}"

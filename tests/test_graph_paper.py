@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from graph_harness import read_bag, series, stamp, start_graph, wait_for_exit
 
-from uvms_ros_common.topics import PROJECT_TOPICS
+from uvms_ros_common.topics import PROJECT_TOPICS, absolute
 
 DURATION_S = 30.0
 # OSQP returns slack values of the order of 1e-40 when a row is inactive; anything below this is
@@ -35,8 +35,9 @@ def test_every_node_exits_cleanly(paper_run):
 
 def test_bag_holds_every_project_topic(paper_run):
     _, _, _, topics = paper_run
-    assert set(PROJECT_TOPICS) <= set(topics), set(PROJECT_TOPICS) - set(topics)
-    for topic in PROJECT_TOPICS:
+    names = {absolute(t) for t in PROJECT_TOPICS}  # the default namespace: /uvms/..., /clock, /diagnostics
+    assert names <= set(topics), names - set(topics)
+    for topic in names:
         assert len(topics[topic]) > 0, topic
 
 

@@ -37,7 +37,7 @@ def test_breathing_force_through_the_graph(tmp_path):
     report = json.loads((bag / "report.json").read_text())
     data = read_bag(bag)
     profile = load_scenario("breathing_force").force.f_d
-    ks = [m for _, m in data[topics.KINEMATIC_STATUS]]
+    ks = [m for _, m in data[topics.absolute(topics.KINEMATIC_STATUS)]]
     t = np.array([stamp(m.header.stamp) for m in ks])
     f_desired = np.array([m.f_desired for m in ks])
     assert np.ptp(f_desired) > 0.15  # 15 s of a 21 s period: the reference moved

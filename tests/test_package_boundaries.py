@@ -69,6 +69,7 @@ THIRD_PARTY_KEYS = {
             "nav_msgs",
             "sensor_msgs",
             "rosgraph_msgs",
+            "diagnostic_msgs",
         )
     },
 }

@@ -69,7 +69,7 @@ def test_recorder_records_rosout_and_discovered_topics(tmp_path, ros_env):
         )
         talker = None
         try:
-            assert _wait_for(rec_log, "recording 14 topics", 60), rec_log.read_text()
+            assert _wait_for(rec_log, "recording 15 topics", 60), rec_log.read_text()
             talker = subprocess.Popen(
                 [sys.executable, "-c", TALKER], env=ros_env, stdout=subprocess.PIPE, text=True
             )
@@ -93,7 +93,7 @@ def test_recorder_records_rosout_and_discovered_topics(tmp_path, ros_env):
     assert len(lossy) >= 10 and all(x.startswith("lossy ") for x in lossy), lossy
     said = [m.msg for _, m in data["/rosout"] if m.name == "extra_talker"]
     assert len(said) >= 10 and all(x.startswith("extra talker says ") for x in said), said
-    assert any(m.name == "recorder" and "recording 14 topics" in m.msg for _, m in data["/rosout"])
+    assert any(m.name == "uvms.recorder" and "recording 15 topics" in m.msg for _, m in data["/rosout"])
 
 
 def test_recorder_refuses_a_bad_option(ros_env):

@@ -13,15 +13,27 @@ from rosbags.rosbag2 import Reader
 from testenv import SCENARIO_DIR
 
 from uvms_bringup.bagio import make_typestore
-from uvms_bringup.run_graph import WAIT_FOR_NODES, Graph
+from uvms_bringup.run_graph import WAIT_FOR_NODES, Graph, graph_arguments
 
 LOCKSTEP_TIMEOUT_S = 5.0
 
 
 def start_graph(
-    env, workdir, scenario="paper", duration=10.0, sim_params=(), controller_params=(), lockstep=True
+    env,
+    workdir,
+    scenario="paper",
+    duration=10.0,
+    sim_params=(),
+    controller_params=(),
+    lockstep=True,
+    namespace="/uvms",
+    private_clock=False,
+    scenario_file=None,
 ):
     """Start recorder, kinematic_cbf, dynamic_cbf and simulator; return (graph, bag_path).
+
+    namespace / private_clock: as run_graph --namespace / --private-clock (every node gets
+    run_graph.graph_arguments). scenario_file: a scenario YAML instead of the library's ``scenario``.
 
     lockstep (default): the simulator runs each control period only once its tau has arrived and the
     controllers compute on their inputs, paced at real time: what the graph computes does not depend on
@@ -30,13 +42,15 @@ def start_graph(
     workdir = pathlib.Path(workdir)
     log_dir = workdir / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
-    scenario_file = str(SCENARIO_DIR / f"{scenario}.yaml")
+    scenario_file = str(scenario_file or SCENARIO_DIR / f"{scenario}.yaml")
     bag = workdir / "bag"
     graph = Graph(env, log_dir)
+    names = graph_arguments(namespace, private_clock)
     graph.start(
         "uvms_bringup",
         "recorder",
-        [
+        names
+        + [
             "-p",
             f"output_dir:={workdir}",
             "-p",
@@ -54,11 +68,14 @@ def start_graph(
         # safety net for a dead controller, exercised by the killed-node test)
         sim_params = ["lockstep:=true", f"lockstep_timeout:={LOCKSTEP_TIMEOUT_S}", *sim_params]
     for name in ("kinematic_cbf", "dynamic_cbf"):
-        graph.start("uvms_cbf_control", name, common + [a for p in controller_params for a in ("-p", p)])
+        graph.start(
+            "uvms_cbf_control", name, names + common + [a for p in controller_params for a in ("-p", p)]
+        )
     graph.start(
         "uvms_sim",
         "simulator",
-        [
+        names
+        + [
             "-p",
             f"scenario:={scenario_file}",
             "-p",
@@ -82,6 +99,16 @@ def wait_for_exit(graph, name, timeout):
     return None
 
 
+def wait_for_log(workdir, name, text, timeout):
+    """Wait until node ``name``'s log holds ``text``; True if it did within ``timeout`` s."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if text in log_text(workdir, name):
+            return True
+        time.sleep(0.1)
+    return False
+
+
 def read_bag(bag):
     """{topic: [(log_time_ns, message), ...]} for every topic in the bag."""
     store = make_typestore()
@@ -90,6 +117,17 @@ def read_bag(bag):
         for conn, log_time, raw in reader.messages():
             out.setdefault(conn.topic, []).append((log_time, store.deserialize_cdr(raw, conn.msgtype)))
     return out
+
+
+def diagnostics_of(messages, node):
+    """[(log_time_ns, DiagnosticStatus)] of the node named ``node`` (fully qualified, e.g.
+    /uvms/dynamic_cbf) in a bag's /diagnostics messages."""
+    return [(t, s) for t, m in messages for s in m.status if s.name == node]
+
+
+def key_values(status):
+    """{key: value} of a DiagnosticStatus."""
+    return {kv.key: kv.value for kv in status.values}
 
 
 def stamp(msg_header_stamp):

@@ -103,8 +103,9 @@ def make_series(
     )
 
 
-def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), **kw):
-    """Write a rosbag2 MCAP dir (metadata.yaml, .mcap, scenario.yaml) from make_series() arrays."""
+def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), namespaces=("/uvms",), **kw):
+    """Write a rosbag2 MCAP dir (metadata.yaml, .mcap, scenario.yaml) from make_series() arrays; the
+    project topics once under each of ``namespaces`` (as graphs run with run_graph --namespace)."""
     from rosbags.rosbag2 import StoragePlugin, Writer
 
     s = s or make_series(**kw)
@@ -273,12 +274,14 @@ def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), **kw):
     msgs.sort(key=lambda m: m[0])
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
         conns = {}
-        for log_ns, topic, msg in msgs:
-            if topic in skip_topics:
+        for log_ns, recorded, msg in msgs:
+            if recorded in skip_topics:
                 continue
-            if topic not in conns:
-                conns[topic] = w.add_connection(topic, msg.__msgtype__, typestore=ts)
-            w.write(conns[topic], log_ns, ts.serialize_cdr(msg, msg.__msgtype__))
+            names = [recorded.replace("/uvms/", f"{ns}/", 1) for ns in namespaces]
+            for topic in dict.fromkeys(names):
+                if topic not in conns:
+                    conns[topic] = w.add_connection(topic, msg.__msgtype__, typestore=ts)
+                w.write(conns[topic], log_ns, ts.serialize_cdr(msg, msg.__msgtype__))
     if scenario is not None:
         (path / "scenario.yaml").write_text(yaml.safe_dump(scenario))
     return s
@@ -626,3 +629,26 @@ def test_help_example_echo_safe_is_true(tmp_path):
         r = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, env=env)
         assert r.stdout.strip() == ("safe" if safe else ""), (name, cmd, r.stdout, r.stderr)
         assert json.loads((bag / "report.json").read_text())["safe"] is safe
+
+
+def test_a_bag_recorded_under_another_namespace_gives_the_same_report(good_bag, tmp_path):
+    p, s = good_bag
+    other = tmp_path / "robot2"
+    write_synthetic_bag(other, s, namespaces=("/robot2",))
+    assert analyze.main([str(p), "--no-plots", "--quiet"]) == 0
+    assert analyze.main([str(other), "--no-plots", "--quiet"]) == 0
+    rep, rep2 = (json.loads((d / "report.json").read_text()) for d in (p, other))
+    assert rep["namespace"] == "/uvms" and rep2["namespace"] == "/robot2"
+    assert rep2["message_counts"]["/robot2/tau"] == s["n"] and "/uvms/tau" not in rep2["message_counts"]
+    for key in expected_report(s):
+        assert rep2[key] == rep[key], key
+
+
+def test_a_bag_of_two_graphs_needs_the_namespace(good_bag, tmp_path, capsys):
+    _, s = good_bag
+    both = tmp_path / "both"
+    write_synthetic_bag(both, s, namespaces=("/a", "/b"))
+    _expect_bag_error(both, capsys, "several namespaces", "/a", "/b", "--namespace")
+    assert analyze.main([str(both), "--namespace", "b", "--no-plots", "--quiet"]) == 0
+    rep = json.loads((both / "report.json").read_text())
+    assert rep["namespace"] == "/b" and rep["safe"] is True

@@ -25,6 +25,7 @@ from uvms_scenario.scenario import load_scenario
 # What a headless run does not have (no DDS, no bag): null in its report.json, set in a bag's.
 GRAPH_ONLY = {
     "bag",
+    "namespace",
     "duration_wall_s",
     "tau_rate_hz_wall",
     "tau_period_ms_p50_wall",

@@ -311,6 +311,7 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
     t_last = max(int(s[-1]) for s in stamps)
     rep["duration_s"] = (t_last - t_first) * 1e-9
     rep["duration_wall_s"] = meta.get("duration_wall_s")
+    rep["namespace"] = meta.get("namespace")  # the graph's, in the bag (None: a headless run)
 
     f = c["f"]
     rep["force_min_N"] = float(np.min(f))
@@ -486,10 +487,11 @@ def extract(bag) -> dict:
     return out
 
 
-def load_run(bag_path):
-    """Open, validate and extract a bag: (arrays, params, report). Raises BagError."""
+def load_run(bag_path, namespace=None):
+    """Open, validate and extract a bag: (arrays, params, report). Raises BagError. ``namespace``: the
+    graph's namespace in the bag (default: the one the bag's project topics are in)."""
     bag_path = Path(bag_path)
-    with open_bag(bag_path, required=REQUIRED_TOPICS) as bag:
+    with open_bag(bag_path, required=REQUIRED_TOPICS, namespace=namespace) as bag:
         arrays = extract(bag)
         sc, warn = read_scenario(bag_path)
         scenario, warn_sc = bag_scenario(bag_path) if not warn else (None, None)
@@ -497,6 +499,7 @@ def load_run(bag_path):
             "bag_name": bag_path.resolve().name,
             "bag_path": str(bag_path.resolve()),
             "duration_wall_s": bag.duration_wall_s,
+            "namespace": bag.namespace,
             "message_counts": dict(bag.topic_counts),
             "warnings": [x for x in (warn, warn_sc) if x],
         }
@@ -619,13 +622,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true", help="write report.json only")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.add_argument("--fail-unsafe", action="store_true", help="exit with code 3 when the verdict is UNSAFE")
+    p.add_argument(
+        "--namespace",
+        metavar="NS",
+        default=None,
+        help="the graph's namespace in the bag (default: found from the bag's topics, /uvms for a default "
+        "run; needed only when a bag holds several graphs)",
+    )
     return p
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        arrays, params, report = load_run(args.bag)
+        arrays, params, report = load_run(args.bag, args.namespace)
         out_dir = Path(args.out) if args.out else Path(args.bag)
 
         def writer(tmp: Path):

@@ -2,9 +2,14 @@
 
 One entry point for every analysis tool:
 
-    bag = open_bag(path, required=("/uvms/tau", ...))   # validates, raises BagError
-    data = bag.read(["/uvms/tau", "/uvms/controller_status"])   # {topic: TopicData}
-    data["/uvms/tau"].stamp_s, .log_s, .msgs
+    bag = open_bag(path, required=(topics.TAU, ...))   # validates, raises BagError
+    data = bag.read([topics.TAU, "/uvms/controller_status"])   # {topic as asked: TopicData}
+    data[topics.TAU].stamp_s, .log_s, .msgs
+
+Names: a bag holds absolute topic names. A relative (project) name is resolved in the bag's namespace:
+the one namespace whose topics are the project's (``/uvms`` for a default graph, ``/NS`` for a graph run
+under ``run_graph --namespace NS``), or the one given (``open_bag(path, namespace=...)``, the tools'
+``--namespace``) when a bag holds several graphs. Absolute names are taken as they are.
 
 Times: every TopicData holds both the header stamp (``stamp_ns``: the time the publisher put in the
 message, sim time when ``use_sim_time``) and the bag log time (``log_ns``: when the recorder received
@@ -28,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from uvms_ros_common import topics
 from uvms_ros_common.topics import PLANT_TOPICS  # noqa: F401  (one topic table)
 from uvms_ros_common.topics import PROJECT_TOPICS as TOPIC_TYPES
 
@@ -190,9 +196,18 @@ class Bag:
     """An opened, validated rosbag2 directory. Use open_bag()."""
 
     def __init__(
-        self, path: Path, reader, typestore, topic_counts: dict, topic_types: dict, start_ns: int, end_ns: int
+        self,
+        path: Path,
+        reader,
+        typestore,
+        topic_counts: dict,
+        topic_types: dict,
+        start_ns: int,
+        end_ns: int,
+        namespace: str = topics.DEFAULT_NAMESPACE,
     ):
         self.path = path
+        self.namespace = namespace  # where the relative project names resolve
         self._reader = reader
         self.typestore = typestore
         self.topic_counts = topic_counts  # {topic: message count} (from the bag index)
@@ -208,14 +223,18 @@ class Bag:
     def scenario_path(self) -> Path:
         return self.path / "scenario.yaml"
 
-    def has(self, topic: str) -> bool:
-        return self.topic_counts.get(topic, 0) > 0
+    def name(self, topic: str) -> str:
+        """The absolute name of a topic in this bag (relative names resolved in its namespace)."""
+        return topics.absolute(topic, self.namespace)
 
-    def read(self, topics: Iterable[str]) -> dict:
-        """{topic: TopicData} for each requested topic present in the bag (absent topics are skipped)."""
-        topics = [t for t in topics if t in self.topic_types]
-        conns = [c for c in self._reader.connections if c.topic in topics]
-        buf = {t: ([], [], []) for t in topics}
+    def has(self, topic: str) -> bool:
+        return self.topic_counts.get(self.name(topic), 0) > 0
+
+    def read(self, names: Iterable[str]) -> dict:
+        """{name as asked: TopicData} for each requested topic present in the bag (absent ones skipped)."""
+        asked = {self.name(t): t for t in names if self.name(t) in self.topic_types}
+        conns = [c for c in self._reader.connections if c.topic in asked]
+        buf = {t: ([], [], []) for t in asked}
         try:
             for conn, log_ns, raw in self._reader.messages(connections=conns):
                 msg = self.typestore.deserialize_cdr(raw, conn.msgtype)
@@ -234,7 +253,7 @@ class Bag:
         for t, (lg, st, ms) in buf.items():
             lg_a = np.asarray(lg, dtype=np.int64)
             order = np.argsort(lg_a, kind="stable")
-            out[t] = TopicData(
+            out[asked[t]] = TopicData(
                 t,
                 self.topic_types[t],
                 lg_a[order],
@@ -243,9 +262,10 @@ class Bag:
             )
         return out
 
-    def iter_raw(self, topics: Sequence[str]):
-        """Yield (topic, msgtype, log_ns, raw_cdr_bytes) in log-time order (for replay)."""
-        conns = [c for c in self._reader.connections if c.topic in topics]
+    def iter_raw(self, names: Sequence[str]):
+        """Yield (absolute topic, msgtype, log_ns, raw_cdr_bytes) in log-time order (for replay)."""
+        wanted = {self.name(t) for t in names}
+        conns = [c for c in self._reader.connections if c.topic in wanted]
         try:
             for conn, log_ns, raw in self._reader.messages(connections=conns):
                 yield conn.topic, conn.msgtype, int(log_ns), bytes(raw)
@@ -309,10 +329,25 @@ def _bag_msgdef_types(reader) -> dict:
     return types
 
 
-def open_bag(path, required: Sequence[str] = ()) -> Bag:
+def bag_namespace(topic_types: dict, namespace=None) -> str:
+    """The namespace the project's relative names resolve in (pure): ``namespace`` when given, else the
+    one namespace holding project topics (the default one when there is none); BagError if several."""
+    if namespace is not None:
+        return topics.normalize_namespace(namespace)
+    found = topics.namespaces_of(topic_types)
+    if len(found) > 1:
+        raise BagError(
+            f"the bag holds the project's topics in several namespaces ({', '.join(found)}): "
+            "pick one with --namespace"
+        )
+    return found[0] if found else topics.DEFAULT_NAMESPACE
+
+
+def open_bag(path, required: Sequence[str] = (), namespace=None) -> Bag:
     """Open and validate a rosbag2 MCAP directory; raise BagError naming what is wrong.
 
     required: topics that must be present with at least one message; all missing ones are named.
+    namespace: where relative names resolve (default: found from the bag, see bag_namespace).
     """
     from rosbags.rosbag2 import Reader
 
@@ -344,19 +379,25 @@ def open_bag(path, required: Sequence[str] = ()) -> Bag:
             raise BagError(
                 f"{path}: the bag holds zero messages (recording cut short or nothing was published)"
             )
+        try:
+            ns = bag_namespace(types, namespace)
+        except BagError as exc:
+            raise BagError(f"{path}: {exc}") from None
+        required = [topics.absolute(t, ns) for t in required]
         missing = [t for t in required if counts.get(t, 0) == 0]
         if missing:
             present = ", ".join(f"{t} ({n})" for t, n in sorted(counts.items())) or "none"
             raise BagError(f"{path}: missing required topic(s): {', '.join(missing)}; present: {present}")
+        expected = {topics.absolute(t, ns): type_name for t, type_name in TOPIC_TYPES.items()}
         wrong = [
-            f"{t} is {types[t]}, expected {TOPIC_TYPES[t]}"
+            f"{t} is {types[t]}, expected {expected[t]}"
             for t in required
-            if t in TOPIC_TYPES and types.get(t) != TOPIC_TYPES[t]
+            if t in expected and types.get(t) != expected[t]
         ]
         if wrong:
             raise BagError(f"{path}: wrong message type: " + "; ".join(wrong))
         typestore = make_typestore(_bag_msgdef_types(reader))
-        return Bag(path, reader, typestore, counts, types, int(reader.start_time), int(reader.end_time))
+        return Bag(path, reader, typestore, counts, types, int(reader.start_time), int(reader.end_time), ns)
     except BagError:
         reader.close()
         raise

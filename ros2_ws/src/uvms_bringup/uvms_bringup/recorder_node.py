@@ -9,6 +9,10 @@ Any other topic (the `topics` parameter, or `--topics TOPIC ...` for extra ones,
 recorded too: its type is discovered from the graph (checked every 0.2 s until it appears), its QoS
 follows its publishers (best effort if any publisher is, transient local if all are), and its
 definition comes from the typestore or the installed .msg files.
+
+The project's topics are relative names, resolved in the recorder's namespace (/uvms by default, as
+every node); the bag holds the absolute names (/uvms/tau, ..., /clock, /diagnostics). Its diagnosis
+(uvms_bringup.recorder_diagnostics) goes to /diagnostics once per wall second.
 """
 
 import argparse
@@ -25,9 +29,18 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from uvms_bringup.bagio import make_typestore, register_installed_type
-from uvms_ros_common.node_runtime import NODE_OPTIONS, announce_ready_when_matched, run_node, wants_help
+from uvms_bringup.recorder_diagnostics import RecorderWindow, diagnose_recorder
+from uvms_ros_common.node_runtime import (
+    NODE_OPTIONS,
+    PARAMETER_SERVICES,
+    announce_ready_when_matched,
+    publish_diagnostics,
+    run_node,
+    serve_parameters,
+    wants_help,
+)
 from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
-from uvms_ros_common.topics import PROJECT_TOPICS, message_class
+from uvms_ros_common.topics import DIAGNOSTICS, PROJECT_TOPICS, message_class
 
 DISCOVERY_PERIOD_S = 0.2
 
@@ -45,9 +58,11 @@ PARAMETERS = (
     Param(
         "topics",
         list(PROJECT_TOPICS),
-        "topics to record: the project's (types from the topic table) and any other (type discovered)",
+        "topics to record: the project's (relative names, in the recorder's namespace; types from the "
+        "topic table) and any other (type discovered)",
     ),
     Param("queue_depth", 1000, "subscription history depth (reliable QoS)", low=1, high=100000),
+    PARAMETER_SERVICES,
 )
 
 HELP = render_help(
@@ -95,10 +110,13 @@ class Recorder(Node):
     def __init__(self, extra_topics=()):
         super().__init__("recorder", **NODE_OPTIONS)
         p = declare_all(self, PARAMETERS)
+        serve_parameters(self, p["parameter_services"])
         output_dir, bag_name, scenario_name = p["output_dir"], p["bag_name"], p["scenario_name"]
         scenario_file, depth = p["scenario_file"], p["queue_depth"]
         try:
             topics = list(dict.fromkeys(self.resolve_topic_name(t) for t in [*p["topics"], *extra_topics]))
+            # absolute name -> type, for the project's topics as named in this namespace
+            known = {self.resolve_topic_name(t): type_name for t, type_name in PROJECT_TOPICS.items()}
         except Exception as exc:  # rclpy's InvalidTopicNameException and kin
             raise ParameterValueError(f"topics: {' '.join(str(exc).split())}") from None
         if scenario_file and not pathlib.Path(scenario_file).is_file():
@@ -124,10 +142,13 @@ class Recorder(Node):
         self.received = {t: 0 for t in topics}
         self.written = {t: 0 for t in topics}
         self._subs = []
+        self.diagnostics_topic = self.resolve_topic_name(DIAGNOSTICS)
+        publish_diagnostics(self, self._diagnose)  # before the handshake: /diagnostics has a publisher
+        self.received_mark = 0
         for topic in topics:
-            if topic in PROJECT_TOPICS:
-                self._subscribe(topic, PROJECT_TOPICS[topic], qos)
-        self.pending = [t for t in topics if t not in PROJECT_TOPICS]  # types from the graph
+            if topic in known:
+                self._subscribe(topic, known[topic], qos)
+        self.pending = [t for t in topics if t not in known]  # types from the graph
         self._closed = False
         announce_ready_when_matched(self, list(self._subs))  # the simulator starts sim time after this
         self._discovery = None
@@ -187,6 +208,22 @@ class Recorder(Node):
             self.get_logger().info(f"recording {topic} ({type_name})")
         if not self.pending:
             self._discovery.cancel()
+
+    def _diagnose(self, window_s):
+        """Counts -> uvms_bringup.recorder_diagnostics.diagnose_recorder (the decision); the graph's
+        messages exclude /diagnostics, which the recorder's own report keeps non-empty."""
+        received = sum(n for t, n in self.received.items() if t != self.diagnostics_topic)
+        in_window, self.received_mark = received - self.received_mark, received
+        return diagnose_recorder(
+            RecorderWindow(
+                window_s=window_s,
+                received_in_window=in_window,
+                written_total=sum(self.written.values()),
+                not_written_total=sum(self.received.values()) - sum(self.written.values()),
+                topics_recorded=len(self._subs),
+                topics_pending=len(self.pending),
+            )
+        )
 
     def _make_callback(self, topic, connection):
         def callback(data):

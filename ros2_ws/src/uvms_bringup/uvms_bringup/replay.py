@@ -3,7 +3,8 @@
 Messages are published as the raw CDR bytes stored in the bag (rclpy Publisher.publish(bytes) ->
 publish_raw), on publishers of the recorded type, so they are bit-identical to the recording. Timing:
 message k is published at wall time start + (log_time_k - log_time_0) / rate (bag log times, i.e. when the
-recorder received it). /clock is republished like any other topic, so nodes started with
+recorder received it). Topics keep the absolute names they have in the bag (a relative --topics name is
+resolved in the bag's namespace). /clock is republished like any other topic, so nodes started with
 use_sim_time:=true follow the recorded sim time. QoS: reliable, keep-last 100 (as the controllers).
 Ctrl-C / SIGTERM stop it cleanly (exit 0, no traceback). Arguments after --ros-args are ROS arguments
 of the replay node (rclpy.init), e.g. -r __node:=NAME, -r __ns:=/NS, -r /uvms/wrench:=/other/wrench.
@@ -18,6 +19,8 @@ import sys
 import time
 
 import numpy as np
+
+from uvms_ros_common.topics import DEFAULT_NAMESPACE, absolute
 
 from .bagio import PLANT_TOPICS, BagError, open_bag
 
@@ -45,10 +48,11 @@ def message_class(msgtype: str):
         ) from exc
 
 
-def parse_topics(values, available) -> list:
-    """Topics to replay from --topics (space and/or comma separated); default: the plant topics present."""
+def parse_topics(values, available, namespace=DEFAULT_NAMESPACE) -> list:
+    """Topics to replay from --topics (space and/or comma separated); default: the plant topics present,
+    as named in the bag (its namespace; /clock global)."""
     if not values:
-        return [t for t in PLANT_TOPICS if t in available]
+        return [absolute(t, namespace) for t in PLANT_TOPICS if absolute(t, namespace) in available]
     out = []
     for v in values:
         out += [x.strip() for x in v.split(",") if x.strip()]
@@ -147,7 +151,7 @@ def _main(argv=None) -> int:
         print(f"replay: error: {exc}", file=sys.stderr)
         return 1
     with bag:
-        topics = parse_topics(args.topics, bag.topic_types)
+        topics = [bag.name(t) for t in parse_topics(args.topics, bag.topic_types, bag.namespace)]
         missing = [t for t in topics if not bag.has(t)]
         if missing or not topics:
             print(

@@ -10,6 +10,10 @@ Two kinds of settings, two syntaxes (the same in every tool of the project):
                 --set), --switch an ablation switch (as headless --switch)
   NAME:=VALUE   ROS parameters, as after --ros-args -p: --sim-param (simulator), --ctrl-param (both
                 controllers)
+
+Names: every node runs in the namespace --namespace (default uvms: topics /uvms/...; /clock and
+/diagnostics stay global). Two graphs may share a domain under two namespaces; each then needs its own
+sim time: --private-clock remaps the graph's /clock to /NS/clock in every node of the graph.
 """
 
 import argparse
@@ -28,6 +32,8 @@ import time
 # The recorder only has to keep up on average (deep queues), the controllers and the simulator have
 # deadlines: on a machine with fewer cores than busy nodes the recorder yields to them.
 NICENESS = {"recorder": 5}
+
+DEFAULT_NAMESPACE = "uvms"  # uvms_ros_common.topics.DEFAULT_NAMESPACE, without its slash
 
 # The simulator starts sim time only when these are up, so the bag holds the run from its first tick.
 WAIT_FOR_NODES = "['recorder', 'kinematic_cbf', 'dynamic_cbf']"
@@ -174,6 +180,23 @@ def build_parser():
         default=None,
         help="ROS_DOMAIN_ID, 0..232 (default: a free one); one another run holds is refused",
     )
+    p.add_argument(
+        "--namespace",
+        default=DEFAULT_NAMESPACE,
+        metavar="NS",
+        help="namespace of every node of the graph, recorder included (default uvms: topics /uvms/...)",
+    )
+    p.add_argument(
+        "--private-clock",
+        action="store_true",
+        help="the graph's sim time on /NS/clock instead of the global /clock (every node remapped), so that "
+        "several graphs can share a domain; off by default (ROS tools expect /clock)",
+    )
+    p.add_argument(
+        "--no-parameter-services",
+        action="store_true",
+        help="start the nodes without their parameter services (ros2 param); saves CPU on a loaded machine",
+    )
     p.add_argument("--analyze", action="store_true", help="run the bag analysis afterwards")
     p.add_argument(
         "--fail-unsafe", action="store_true", help="with --analyze: exit with code 3 when the run is UNSAFE"
@@ -209,6 +232,15 @@ def parse_args(argv):
         raise UsageError(f"--domain-id {args.domain_id}: a ROS_DOMAIN_ID is 0..232")
     if args.fail_unsafe and not args.analyze:
         raise UsageError("--fail-unsafe needs --analyze")
+    from rclpy.validate_namespace import validate_namespace
+
+    args.namespace = "/" + "/".join(part for part in args.namespace.split("/") if part)
+    try:
+        validate_namespace(args.namespace)
+    except Exception as exc:  # rclpy's InvalidNamespaceException
+        raise UsageError(f"--namespace {args.namespace!r}: {' '.join(str(exc).split())}") from None
+    if args.private_clock and args.namespace == "/":
+        raise UsageError("--private-clock needs a --namespace (the clock moves to /NS/clock)")
     return args
 
 
@@ -246,8 +278,26 @@ def write_scenario(scenario, directory, argv_text):
     return str(path)
 
 
+def graph_arguments(namespace, private_clock=False, parameter_services=True):
+    """The --ros-args every node of a graph gets (pure): its namespace, the clock remap of a private clock,
+    the parameter-services switch."""
+    out = ["-r", f"__ns:={namespace}"]
+    if private_clock:
+        out += ["-r", f"/clock:={namespace.rstrip('/')}/clock"]
+    if not parameter_services:
+        out += ["-p", "parameter_services:=false"]
+    return out
+
+
 def node_arguments(args, scenario_file, scenario_name, duration, out_dir, bag_name):
     """{node: its --ros-args list} for the four nodes (pure: what run() starts)."""
+    graph = graph_arguments(args.namespace, args.private_clock, not args.no_parameter_services)
+    nodes = graph_node_arguments(args, scenario_file, scenario_name, duration, out_dir, bag_name)
+    return {name: graph + a for name, a in nodes.items()}
+
+
+def graph_node_arguments(args, scenario_file, scenario_name, duration, out_dir, bag_name):
+    """Each node's own --ros-args (without the graph's)."""
     common = ["-p", f"scenario:={scenario_file}", "-p", "use_sim_time:=true"]
     if args.lockstep:
         common += ["-p", "compute_on_inputs:=true"]
@@ -341,8 +391,8 @@ class Graph:
         return {name: self.stop(name) for name in reversed(list(self.procs))}
 
 
-def progress_node(env_domain):
-    """A small rclpy node (in this process, same domain) that keeps the newest SimStatus."""
+def progress_node(env_domain, namespace=DEFAULT_NAMESPACE):
+    """A small rclpy node (in this process, same domain) that keeps the newest SimStatus of the graph."""
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -356,7 +406,7 @@ def progress_node(env_domain):
     latest = {}
     node.create_subscription(
         SimStatus,
-        topics.SIM_STATUS,
+        topics.absolute(topics.SIM_STATUS, namespace),
         lambda m: latest.__setitem__("s", m),
         QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE),
     )
@@ -396,10 +446,11 @@ def run(args, argv_text=""):
         graph = Graph(env, log_dir)
         print(
             f"[run_graph] scenario {scenario.name!r}, {duration:g} s sim time, ROS_DOMAIN_ID "
-            f"{domain} (localhost only), bag {bag}",
+            f"{domain} (localhost only), namespace {args.namespace}"
+            f"{' (private clock)' if args.private_clock else ''}, bag {bag}",
             flush=True,
         )
-        rclpy, node, latest = progress_node(domain)
+        rclpy, node, latest = progress_node(domain, args.namespace)
         code = 0
         wall0 = time.monotonic()
         try:

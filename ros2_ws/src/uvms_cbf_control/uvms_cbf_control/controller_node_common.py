@@ -1,5 +1,6 @@
 """What the kinematic_cbf and dynamic_cbf nodes share: their common parameters, the controller core
-built from the scenario parameter, the plant-input subscriptions and a sim-time control timer.
+built from the scenario parameter, the plant-input subscriptions (QoS from uvms_ros_common.sensor_qos),
+a sim-time control timer and the 1 Hz diagnostics (decided in uvms_cbf_control.diagnostics).
 Shell code only: the core takes every decision."""
 
 import time
@@ -12,16 +13,27 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from uvms_cbf_control.core import DEFAULT_STALE_TIMEOUT_S, ControllerCore, Switches
+from uvms_cbf_control.diagnostics import CycleWindow, diagnose_controller
 from uvms_ros_common import topics
-from uvms_ros_common.node_runtime import NODE_OPTIONS, Throttle, assemble_scenario_parameter
-from uvms_ros_common.params import Param, declare_all
+from uvms_ros_common.node_runtime import (
+    NODE_OPTIONS,
+    PARAMETER_SERVICES,
+    Throttle,
+    assemble_scenario_parameter,
+    publish_diagnostics,
+    serve_parameters,
+)
+from uvms_ros_common.params import Param, ParameterValueError, declare_all
 from uvms_ros_common.plant_inputs import PlantInputs
+from uvms_ros_common.sensor_qos import CHOICES as SENSOR_QOS_CHOICES
+from uvms_ros_common.sensor_qos import SensorQoS, sensor_profile
 
 # Outputs keep a deep history so that a recorder that falls behind for a moment loses nothing.
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 # Inputs keep only the newest sample: a controller that was descheduled for a moment must compute from
 # the latest state, not work through a backlog of old samples one callback at a time (seen on the
-# 2-core machine: the state used grew 10 ms older every two ticks until it went stale).
+# 2-core machine: the state used grew 10 ms older every two ticks until it went stale). zeta_r (the
+# controllers' own topic) stays reliable; the sensor inputs take their reliability from sensor_qos.
 LATEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 SCENARIO_PARAM = Param(
@@ -60,11 +72,22 @@ COMMON_PARAMETERS = (
         low=1e-3,
         high=10.0,
     ),
+    Param(
+        "sensor_qos",
+        SensorQoS.AUTO.value,
+        f"reliability of the {topics.JOINT_STATES}, {topics.ODOM}, {topics.WRENCH} subscriptions: "
+        f"{' | '.join(SENSOR_QOS_CHOICES)}; best_effort matches reliable and best-effort publishers; auto = "
+        "reliable with compute_on_inputs (lockstep needs every message), else best_effort",
+    ),
+    PARAMETER_SERVICES,
 )
 PARAMETERS = (SCENARIO_PARAM,) + COMMON_PARAMETERS
 USE_SIM_TIME_NOTE = (
     "use_sim_time (bool, false) is the standard ROS parameter: set it true in the graph "
-    "so that the control timer runs on /clock."
+    "so that the control timer runs on /clock.\n\n"
+    f"Topic names are relative to the node's namespace ({topics.DEFAULT_NAMESPACE} by default; -r __ns:=/NS "
+    "moves it).\nDiagnostics (uvms_cbf_control.diagnostics) on /diagnostics once per wall second: ERROR on "
+    "a QP failure,\na stale, non-finite or stopped input, WARN on slack, rejected or late inputs."
 )
 
 
@@ -84,6 +107,14 @@ class ControllerNode(Node):
                 "energy_cbf": bool(scenario.dynamic.energy_cbf.enabled),
             },
         )
+        serve_parameters(self, values["parameter_services"])
+        try:
+            sensor_qos = SensorQoS(values["sensor_qos"])
+        except ValueError:
+            raise ParameterValueError(
+                f"parameter 'sensor_qos' = {values['sensor_qos']!r}: expected one of "
+                f"{', '.join(SENSOR_QOS_CHOICES)}"
+            ) from None
         self.stale_timeout = values["stale_timeout"]
         self.compute_on_inputs = values["compute_on_inputs"]
         self.last_computed_ns = -1
@@ -100,13 +131,15 @@ class ControllerNode(Node):
         self.switches = self.core.switches
         self.inputs = PlantInputs()
         self.throttle = Throttle(2.0)
+        sensors = sensor_profile(sensor_qos, self.compute_on_inputs)
+        self.sensor_reliability = sensors.reliability
         self.input_subscriptions = [
-            self.create_subscription(Odometry, topics.ODOM, self._guard(self.inputs.on_odometry), LATEST),
+            self.create_subscription(Odometry, topics.ODOM, self._guard(self.inputs.on_odometry), sensors),
             self.create_subscription(
-                JointState, topics.JOINT_STATES, self._guard(self.inputs.on_joint_state), LATEST
+                JointState, topics.JOINT_STATES, self._guard(self.inputs.on_joint_state), sensors
             ),
             self.create_subscription(
-                WrenchStamped, topics.WRENCH, self._guard(self.inputs.on_wrench), LATEST
+                WrenchStamped, topics.WRENCH, self._guard(self.inputs.on_wrench), sensors
             ),
         ]
         self.rate_hz = float(getattr(scenario.rates, rate_key))
@@ -115,6 +148,11 @@ class ControllerNode(Node):
         self.period = 0.0
         if not self.compute_on_inputs:
             self.create_timer(1.0 / self.rate_hz, self._on_timer)
+        self.cycle_window = CycleWindow(self.stale_timeout)
+        publish_diagnostics(self, self._diagnose)
+
+    def _diagnose(self, window_s):
+        return diagnose_controller(self.cycle_window.close(window_s, self.rejected_total()))
 
     def _guard(self, handler):
         def callback(msg):
@@ -127,7 +165,7 @@ class ControllerNode(Node):
         return callback
 
     def rejected_total(self):
-        """Plant-input messages rejected since start (all topics)."""
+        """Input messages rejected since start (all topics)."""
         return int(sum(self.inputs.rejected.values()))
 
     def wait_message(self, missing):

@@ -35,6 +35,7 @@ HELP = render_help(
     publishes=(
         f"{topics.TAU} (uvms_msgs/GeneralizedForce)",
         f"{topics.CONTROLLER_STATUS} (uvms_msgs/ControllerStatus)",
+        f"{topics.DIAGNOSTICS} (diagnostic_msgs/DiagnosticArray, 1 Hz wall)",
     ),
     notes=USE_SIM_TIME_NOTE
     + "\n\nA non-finite or wrongly sized input is rejected and never used; while an input "
@@ -53,9 +54,8 @@ class DynamicCBFNode(ControllerNode):
         super().__init__("dynamic_cbf", "controller_hz")
         self.pub_tau = self.create_publisher(GeneralizedForce, topics.TAU, RELIABLE)
         self.pub_status = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, RELIABLE)
-        self.input_subscriptions.append(
-            self.create_subscription(ReferenceVelocity, topics.ZETA_R, self._on_zeta_r, LATEST)
-        )
+        self.sub_zeta_r = self.create_subscription(ReferenceVelocity, topics.ZETA_R, self._on_zeta_r, LATEST)
+        self.input_subscriptions.append(self.sub_zeta_r)
         announce_ready_when_matched(self, self.input_subscriptions)
         self.reference = None  # (stamp_s, zeta_r, zeta_r_dot, stamp_msg)
         self.rejected_reference = 0
@@ -74,12 +74,17 @@ class DynamicCBFNode(ControllerNode):
             self.rejected_reference += 1
             if self.throttle.ready("zeta_r"):
                 self.get_logger().warn(
-                    f"rejected {topics.ZETA_R} ({exc}); {self.rejected_reference} rejected so far"
+                    f"rejected {self.sub_zeta_r.topic_name} ({exc}); "
+                    f"{self.rejected_reference} rejected so far"
                 )
             return
         self.reference = (mc.stamp_to_ns(msg.header.stamp), zeta_r, zeta_r_dot, msg.header.stamp)
         if self.compute_on_inputs:
             self.maybe_compute()
+
+    def rejected_total(self):
+        """Input messages rejected since start: plant inputs and zeta_r."""
+        return super().rejected_total() + self.rejected_reference
 
     def ready_stamp_ns(self):
         ns = self.inputs.common_stamp_ns()
@@ -103,6 +108,9 @@ class DynamicCBFNode(ControllerNode):
             reference_age_s=reference_age,
         )
         compute_time = time.perf_counter() - wall0
+        self.cycle_window.record(
+            now_s, res.status, snap.state_age_s, reference_age, res.solve_time_s, res.slack
+        )
         if res.status not in (ControlStatus.OK, ControlStatus.QP_RELAXED) and self.throttle.ready("degraded"):
             self.get_logger().warn(self.describe(res, snap.state_age_s, reference_age))
         self.publish(res, snap, reference_age, now_ns, compute_time)
@@ -151,7 +159,7 @@ class DynamicCBFNode(ControllerNode):
         st.kinematic_cbf_enabled = bool(sw.kinematic_cbf)
         st.velocity_cbf_enabled = bool(sw.velocity_cbf)
         st.energy_cbf_enabled = bool(sw.energy_cbf)
-        st.rejected_inputs = self.rejected_total() + self.rejected_reference
+        st.rejected_inputs = self.rejected_total()
         st.cycle, self.cycle = self.cycle, self.cycle + 1
         st.status = int(res.status)
         st.state_age = float(snap.state_age_s)

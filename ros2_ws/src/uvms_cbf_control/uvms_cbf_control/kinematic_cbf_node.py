@@ -27,6 +27,7 @@ HELP = render_help(
     publishes=(
         f"{topics.ZETA_R} (uvms_msgs/ReferenceVelocity)",
         f"{topics.KINEMATIC_STATUS} (uvms_msgs/KinematicStatus)",
+        f"{topics.DIAGNOSTICS} (diagnostic_msgs/DiagnosticArray, 1 Hz wall)",
     ),
     notes=USE_SIM_TIME_NOTE
     + "\n\nInputs that are non-finite, wrongly sized or in the wrong frame are rejected (throttled warning,\n"
@@ -53,6 +54,7 @@ class KinematicCBFNode(ControllerNode):
             self.wait_message(self.inputs.missing())
             return
         out = self.core.kinematic_step(now_s, snap.q, snap.zeta, snap.wrench_S, snap.state_age_s)
+        self.cycle_window.record(now_s, out.status, snap.state_age_s)
         if out.status is not ControlStatus.OK and self.throttle.ready("degraded"):
             self.get_logger().warn(f"{out.status.name}: state {snap.state_age_s:.3f} s old")
         self.publish(out, snap, now_ns, time.perf_counter() - wall0)

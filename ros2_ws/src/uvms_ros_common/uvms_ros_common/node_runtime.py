@@ -5,6 +5,9 @@
 - ``assemble_scenario_parameter``: the scenario a node was given, loaded and assembled, or a one-line
   ParameterValueError.
 - ``Throttle``: at most one log line per key and period, with a count of what was suppressed.
+- ``serve_parameters``: the standard rcl_interfaces parameter services (``ros2 param list/get/describe``),
+  unless the node's ``parameter_services`` parameter is false.
+- ``publish_diagnostics``: a node's diagnosis on /diagnostics once per wall second.
 """
 
 import gc
@@ -12,9 +15,11 @@ import sys
 import time
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.parameter_service import ParameterService
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from std_msgs.msg import String
@@ -23,14 +28,51 @@ from uvms_scenario.assembly import assemble
 from uvms_scenario.scenario import load_scenario
 from uvms_scenario.schema import ScenarioError
 
-from . import topics
-from .params import ParameterValueError
+from . import diagnostics, topics
+from .params import Param, ParameterValueError
 
-# Every parameter of the project's nodes is read-only and fixed at start-up (declared with
-# ``params.declare_all``), so the six parameter services per node only cost executor time: rclpy rebuilds its
-# wait set from every entity on every spin, and on this 2-core machine the services roughly doubled
-# a controller node's idle overhead. Parameters are still set with --ros-args -p NAME:=VALUE.
-NODE_OPTIONS = dict(start_parameter_services=False)
+# Every node starts in the project's namespace (/uvms; moved with --ros-args -r __ns:=/NS, which rcl
+# applies over this default) and creates its parameter services itself, after reading the
+# ``parameter_services`` parameter (serve_parameters): on by default, as every ROS node; off saves the
+# services' executor time (measured in README "Nodes and parameters").
+NODE_OPTIONS = dict(namespace=topics.DEFAULT_NAMESPACE, start_parameter_services=False)
+
+PARAMETER_SERVICES = Param(
+    "parameter_services",
+    True,
+    "serve the standard parameter services (ros2 param list/get/describe); false saves their executor "
+    "time on a loaded machine (run_graph --no-parameter-services)",
+)
+
+
+def serve_parameters(node, enabled):
+    """Create the node's rcl_interfaces parameter services (what rclpy's start_parameter_services does)."""
+    if enabled:
+        node.parameter_service = ParameterService(node)
+
+
+# /diagnostics: reliable, a few samples (1 Hz), as diagnostic_updater publishes it.
+DIAGNOSTICS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+DIAGNOSTICS_PERIOD_S = 1.0
+
+
+def publish_diagnostics(node, diagnose, period_s=DIAGNOSTICS_PERIOD_S):
+    """Every ``period_s`` of WALL time (steady clock: the report keeps coming when sim time stops, which
+    is when it matters), publish ``diagnose(window_s)`` (a diagnostics.Diagnosis of the last window) on
+    /diagnostics as one DiagnosticStatus named by the node's fully qualified name, stamped with the node's
+    clock (sim time under use_sim_time, so it lines up with the run)."""
+    publisher = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, DIAGNOSTICS_QOS)
+    mark = [time.monotonic()]
+    name = node.get_fully_qualified_name()
+
+    def tick():
+        now = time.monotonic()
+        window, mark[0] = now - mark[0], now
+        status = diagnostics.to_status(diagnose(window), name)
+        publisher.publish(diagnostics.to_array(node.get_clock().now().to_msg(), [status]))
+
+    node.create_timer(period_s, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    return publisher
 
 
 # Latched: a node that starts later (the simulator) still gets every earlier announcement.

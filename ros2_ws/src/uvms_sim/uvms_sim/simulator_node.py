@@ -24,14 +24,18 @@ from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
 from uvms_ros_common.node_runtime import (
     NODE_OPTIONS,
+    PARAMETER_SERVICES,
     READY_QOS,
     Throttle,
     assemble_scenario_parameter,
+    publish_diagnostics,
     request_stop,
     run_node,
+    serve_parameters,
 )
 from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
 from uvms_scenario.assembly import build_plant, build_sensor
+from uvms_sim.diagnostics import SimulatorWindow, diagnose_simulator
 
 PARAMETERS = (
     Param("scenario", "paper", "scenario name (uvms_scenario share/scenarios) or path to a YAML file"),
@@ -93,6 +97,7 @@ PARAMETERS = (
         low=1e-3,
         high=60.0,
     ),
+    PARAMETER_SERVICES,
     Param(
         "hold_until_first_tau",
         True,
@@ -116,6 +121,7 @@ HELP = render_help(
         f"{topics.WRENCH} (geometry_msgs/WrenchStamped, frame ft_sensor, noisy)",
         f"{topics.CONTACT_TRUE} (uvms_msgs/ContactState, noise-free)",
         f"{topics.SIM_STATUS} (uvms_msgs/SimStatus; finished = true in the last one of a run)",
+        f"{topics.DIAGNOSTICS} (diagnostic_msgs/DiagnosticArray, 1 Hz wall)",
     ),
     notes="Rates are decimations of the physics step; the defaults keep four Python nodes and the recorder\n"
     "within two cores; the state of a step is published before its /clock tick, so a controller tick at\n"
@@ -125,7 +131,12 @@ HELP = render_help(
     "so controllers running on /clock never skip a tick.\n\n"
     "Safe command: when no valid tau arrived for tau_timeout (and, with hold_until_first_tau false,\n"
     "before the first one), the simulator applies tau = 0 (thrusters and joint motors off, as a thruster\n"
-    "watchdog would), logs it once per episode and sets safe_command_active in the sim status.",
+    "watchdog would), logs it once per episode and sets safe_command_active in the sim status.\n\n"
+    f"Topic names are relative to the node's namespace ({topics.DEFAULT_NAMESPACE} by default; "
+    "-r __ns:=/NS moves it);\n"
+    f"{topics.CLOCK} and {topics.DIAGNOSTICS} are global. Diagnostics (uvms_sim.diagnostics): ERROR while "
+    "the safe command\nis applied, WARN for rejected or late tau, lockstep timeouts, sim-time slips and "
+    "while waiting.",
 )
 
 # Deep history: a recorder that falls behind for a moment must not lose samples.
@@ -147,6 +158,7 @@ class Simulator(Node):
         super().__init__("simulator", **NODE_OPTIONS)
         log = self.get_logger()
         p = declare_all(self, PARAMETERS)
+        serve_parameters(self, p["parameter_services"])
         self.rtf_target = p["real_time_factor"]
         clock_hz, state_hz = p["clock_rate_hz"], p["state_rate_hz"]
         truth_hz, sensor_hz = p["truth_rate_hz"], p["sensor_rate_hz"]
@@ -186,7 +198,7 @@ class Simulator(Node):
         self.pub_wrench = self.create_publisher(WrenchStamped, topics.WRENCH, RELIABLE)
         self.pub_contact = self.create_publisher(ContactState, topics.CONTACT_TRUE, RELIABLE)
         self.pub_status = self.create_publisher(SimStatus, topics.SIM_STATUS, RELIABLE)
-        self.create_subscription(GeneralizedForce, topics.TAU, self._on_tau, RELIABLE)
+        self.sub_tau = self.create_subscription(GeneralizedForce, topics.TAU, self._on_tau, RELIABLE)
         self.ready_nodes = set()  # nodes that announced their subscriptions matched (start-up handshake)
         self.create_subscription(String, topics.READY, lambda m: self.ready_nodes.add(m.data), READY_QOS)
 
@@ -201,6 +213,8 @@ class Simulator(Node):
         self.safe_active = True
         self.rejected = 0
         self.slips = 0
+        self.accepted_taus = 0  # valid tau since start (diagnostics: rate per window)
+        self.diag_marks = (0, 0, 0, 0, 0.0)  # accepted, rejected, lockstep timeouts, slips, sim t
         self.steps = 0
         self.throttle = Throttle(2.0)
         self.started = False
@@ -219,6 +233,7 @@ class Simulator(Node):
         # 2 ms wall ticks (about two physics steps each): half the executor overhead of a 1 ms timer;
         # a new tau is applied at most 2 ms after it arrives.
         self.timer = self.create_timer(0.002, self._tick)
+        publish_diagnostics(self, self._diagnose)
         log.info(
             f"scenario {scenario.name!r} ({scenario.path}); physics dt {self.dt} s, "
             f"RTF target {self.rtf_target}, tau timeout {self.tau_timeout} s; "
@@ -247,9 +262,12 @@ class Simulator(Node):
         except mc.InputError as exc:
             self.rejected += 1
             if self.throttle.ready("bad_tau"):
-                self.get_logger().warn(f"rejected {topics.TAU} ({exc}); {self.rejected} rejected so far")
+                self.get_logger().warn(
+                    f"rejected {self.sub_tau.topic_name} ({exc}); {self.rejected} rejected so far"
+                )
             return
         self.tau = tau
+        self.accepted_taus += 1
         self.tau_time = self.plant.t
         self.tau_stamp_ns = mc.stamp_to_ns(msg.header.stamp)
         if self.safe_active and self.started:
@@ -357,7 +375,7 @@ class Simulator(Node):
     def _missing_peers(self):
         """What must exist before sim time starts: the wait_for_nodes, the controller outputs, and the
         awaited nodes' subscriptions."""
-        names = set(self.get_node_names())
+        names = {n for n, ns in self.get_node_names_and_namespaces() if ns == self.get_namespace()}
         missing = [n for n in self.wait_for_nodes if n not in names]
         missing += [
             t for t in (topics.TAU, topics.ZETA_R) if self.wait_for_nodes and self.count_publishers(t) == 0
@@ -366,7 +384,11 @@ class Simulator(Node):
         for topic, nodes in self.AWAITED_SUBSCRIPTIONS.items():
             awaited = [n for n in nodes if n in self.wait_for_nodes]
             if awaited:
-                subscribed = {i.node_name for i in self.get_subscriptions_info_by_topic(topic)}
+                subscribed = {
+                    i.node_name
+                    for i in self.get_subscriptions_info_by_topic(topic)
+                    if i.node_namespace == self.get_namespace()
+                }
                 missing += [f"{n} on {topic}" for n in awaited if n not in subscribed]
         return missing
 
@@ -397,6 +419,34 @@ class Simulator(Node):
             self._publish_status()
             self.get_logger().info(f"duration {self.duration} s reached after {self.steps} steps")
             request_stop(self)
+
+    # ------------------------------------------------------------------ diagnostics
+    def _diagnose(self, window_s):
+        """The last window's counts -> uvms_sim.diagnostics.diagnose_simulator (the decision)."""
+        marks = (self.accepted_taus, self.rejected, self.lockstep_timeouts, self.slips, float(self.plant.t))
+        before, self.diag_marks = self.diag_marks, marks
+        taus, rejected, timeouts, slips, sim_advance = (now - then for now, then in zip(marks, before))
+        return diagnose_simulator(
+            SimulatorWindow(
+                window_s=window_s,
+                started=self.started,
+                finished=self.finished,
+                tau_received=self.tau_time is not None,
+                safe_command_active=bool(self.safe_active),
+                tau_age_s=float("inf") if self.tau_time is None else float(self.plant.t - self.tau_time),
+                tau_timeout_s=self.tau_timeout,
+                taus_in_window=taus,
+                rejected_in_window=rejected,
+                rejected_total=self.rejected,
+                lockstep=self.lockstep,
+                lockstep_timeouts_in_window=timeouts,
+                lockstep_timeouts_total=self.lockstep_timeouts,
+                slips_in_window=slips,
+                sim_time_s=float(self.plant.t),
+                sim_advance_s=sim_advance,
+                real_time_factor_target=self.rtf_target,
+            )
+        )
 
     # ------------------------------------------------------------------ outputs
     def _sim_time_fields(self):

@@ -1,0 +1,93 @@
+"""The controllers' diagnosis (uvms_cbf_control.diagnostics): each condition of a window of cycles
+gives its documented level, decided from the ControlStatus of the cycles and numbers."""
+
+import math
+
+import pytest
+
+from uvms_cbf_control.diagnostics import Condition, CycleWindow, diagnose_controller
+from uvms_cbf_control.status import ControlStatus
+from uvms_ros_common.diagnostics import Level
+
+STALE_TIMEOUT = 0.1
+
+
+def window(statuses=(ControlStatus.OK,) * 100, ages=None, rejected_total=0, before=None, **record):
+    """A ControllerWindow of one second of cycles with the given statuses and state ages."""
+    w = before or CycleWindow(STALE_TIMEOUT)
+    for i, status in enumerate(statuses):
+        age = 0.0 if ages is None else ages[i]
+        w.record(0.01 * i, status, age, **record)
+    return w, w.close(1.0, rejected_total)
+
+
+def test_fresh_ok_cycles_are_ok_with_their_counts_and_rate():
+    _, w = window()
+    d = diagnose_controller(w)
+    values = dict(d.values)
+    assert d.level is Level.OK and d.conditions == ()
+    assert values["cycles_in_window"] == 100 and values["cycle_rate_hz"] == pytest.approx(100.0)
+    assert values["status_ok"] == 100 and values["status_qp_failed"] == 0
+    assert values["sim_span_s"] == pytest.approx(0.99) and values["max_state_age_s"] == 0.0
+
+
+@pytest.mark.parametrize(
+    "status, condition",
+    [
+        (ControlStatus.QP_FAILED, Condition.QP_FAILED),
+        (ControlStatus.MODEL_ERROR, Condition.MODEL_ERROR),
+        (ControlStatus.NONFINITE_INPUT, Condition.NONFINITE_INPUT),
+        (ControlStatus.STALE_STATE, Condition.STALE_INPUTS),
+        (ControlStatus.STALE_REFERENCE, Condition.STALE_INPUTS),
+    ],
+)
+def test_one_fallback_cycle_in_the_window_is_an_error(status, condition):
+    _, w = window((ControlStatus.OK,) * 99 + (status,))
+    d = diagnose_controller(w)
+    assert d.level is Level.ERROR and d.conditions == (condition,)
+    assert dict(d.values)[f"status_{status.name.lower()}"] == 1
+
+
+def test_slack_used_is_a_warning_with_the_largest_slack():
+    _, w = window((ControlStatus.QP_RELAXED,), slack=[0.0, 0.25, math.nan])
+    d = diagnose_controller(w)
+    assert d.level is Level.WARN and d.conditions == (Condition.SLACK_USED,)
+    assert dict(d.values)["max_slack"] == 0.25
+
+
+def test_rejected_inputs_in_the_window_warn_and_only_in_that_window():
+    cycles, w = window(rejected_total=3)
+    assert diagnose_controller(w).conditions == (Condition.INPUTS_REJECTED,)
+    assert dict(diagnose_controller(w).values)["rejected_in_window"] == 3
+    _, w2 = window(rejected_total=3, before=cycles)  # no new rejection in the next window
+    assert diagnose_controller(w2).level is Level.OK
+
+
+def test_late_inputs_warn_before_they_are_stale():
+    ages = [0.0] * 99 + [0.6 * STALE_TIMEOUT]
+    d = diagnose_controller(window(ages=ages)[1])
+    assert d.level is Level.WARN and d.conditions == (Condition.INPUTS_LATE,)
+    assert diagnose_controller(window(ages=[0.4 * STALE_TIMEOUT] * 100)[1]).level is Level.OK
+
+
+def test_no_cycle_after_having_run_is_an_error_before_the_first_a_warning():
+    fresh = CycleWindow(STALE_TIMEOUT)
+    d = diagnose_controller(fresh.close(1.0, 0))
+    assert d.level is Level.WARN and d.conditions == (Condition.WAITING_FOR_INPUTS,)
+    ran, _ = window()
+    d = diagnose_controller(ran.close(1.0, 0))  # the next window: no cycle at all
+    assert d.level is Level.ERROR and d.conditions == (Condition.INPUTS_STOPPED,)
+    assert dict(d.values)["cycles_in_window"] == 0 and dict(d.values)["cycles_total"] == 100
+
+
+def test_the_worst_condition_decides_and_comes_first():
+    statuses = (ControlStatus.QP_RELAXED, ControlStatus.QP_FAILED)
+    d = diagnose_controller(window(statuses, rejected_total=1)[1])
+    assert d.level is Level.ERROR
+    assert d.conditions == (Condition.QP_FAILED, Condition.SLACK_USED, Condition.INPUTS_REJECTED)
+
+
+def test_solve_times_are_reported():
+    _, w = window((ControlStatus.OK,) * 3, solve_time_s=0.002)
+    values = dict(diagnose_controller(w).values)
+    assert values["last_solve_time_s"] == 0.002 and values["max_solve_time_s"] == 0.002
