@@ -21,7 +21,7 @@ from graph_harness import (
 from testenv import REPO_ROOT
 
 from uvms_bringup.domain import exclusive_domain, isolated_env
-from uvms_ros_common.diagnostics import Level
+from uvms_ros_common.diagnosis import Level
 
 TAU_TIMEOUT_S = 0.1
 ERROR, WARN = Level.ERROR, Level.WARN  # rosbags reads the level byte as an int

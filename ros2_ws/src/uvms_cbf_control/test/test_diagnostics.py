@@ -7,7 +7,7 @@ import pytest
 
 from uvms_cbf_control.diagnostics import Condition, CycleWindow, diagnose_controller
 from uvms_cbf_control.status import ControlStatus
-from uvms_ros_common.diagnostics import Level
+from uvms_ros_common.diagnosis import Level
 
 STALE_TIMEOUT = 0.1
 

@@ -132,7 +132,6 @@ class ControllerNode(Node):
         self.inputs = PlantInputs()
         self.throttle = Throttle(2.0)
         sensors = sensor_profile(sensor_qos, self.compute_on_inputs)
-        self.sensor_reliability = sensors.reliability
         self.input_subscriptions = [
             self.create_subscription(Odometry, topics.ODOM, self._guard(self.inputs.on_odometry), sensors),
             self.create_subscription(
@@ -165,7 +164,7 @@ class ControllerNode(Node):
         return callback
 
     def rejected_total(self):
-        """Input messages rejected since start (all topics)."""
+        """Plant-input messages rejected since start (all topics; the torque node adds zeta_r's)."""
         return int(sum(self.inputs.rejected.values()))
 
     def wait_message(self, missing):

@@ -7,7 +7,7 @@
 - ``Throttle``: at most one log line per key and period, with a count of what was suppressed.
 - ``serve_parameters``: the standard rcl_interfaces parameter services (``ros2 param list/get/describe``),
   unless the node's ``parameter_services`` parameter is false.
-- ``publish_diagnostics``: a node's diagnosis on /diagnostics once per wall second.
+- ``publish_diagnostics``: a node's diagnosis (diagnosis.Diagnosis) on /diagnostics once per wall second.
 """
 
 import gc
@@ -58,7 +58,7 @@ DIAGNOSTICS_PERIOD_S = 1.0
 
 def publish_diagnostics(node, diagnose, period_s=DIAGNOSTICS_PERIOD_S):
     """Every ``period_s`` of WALL time (steady clock: the report keeps coming when sim time stops, which
-    is when it matters), publish ``diagnose(window_s)`` (a diagnostics.Diagnosis of the last window) on
+    is when it matters), publish ``diagnose(window_s)`` (a diagnosis.Diagnosis of the last window) on
     /diagnostics as one DiagnosticStatus named by the node's fully qualified name, stamped with the node's
     clock (sim time under use_sim_time, so it lines up with the run)."""
     publisher = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, DIAGNOSTICS_QOS)

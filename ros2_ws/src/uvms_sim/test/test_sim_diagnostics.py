@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from uvms_ros_common.diagnostics import Level
+from uvms_ros_common.diagnosis import Level
 from uvms_sim.diagnostics import Condition, SimulatorWindow, diagnose_simulator
 
 RUNNING = SimulatorWindow(
