@@ -6,7 +6,8 @@ the headless run of its scenario and seed exactly; graph B runs another noise se
 from graph A's. If a controller of one graph had computed from the other graph's plant, or a simulator
 had applied the other graph's tau, the recorded tau would no longer equal its own headless run, and a
 bag holding the other graph's messages would have two tau per period. The test also shows that the
-comparison tells the graphs apart (graph A's tau is far from graph B's headless run)."""
+check can fail: it rejects each graph's tau against the other graph's headless run, and the merged tau
+streams of both graphs (what one topic would carry had both graphs run in the same namespace)."""
 
 import numpy as np
 from graph_harness import diagnostics_of, read_bag, stamp, start_graph, wait_for_exit
@@ -21,16 +22,14 @@ DURATION_S = 3.0
 NAMES = ("recorder", "kinematic_cbf", "dynamic_cbf", "simulator")
 
 
-def recorded_tau(bag_topics, namespace):
-    """{tick (10 ms): tau} of a bag, and the number of tau messages."""
-    messages = bag_topics[absolute("tau", namespace)]
-    return {int(round(stamp(m.header.stamp) * 100)): np.array(m.tau) for _, m in messages}, len(messages)
-
-
-def largest_difference(recorded, headless):
+def own_data_only(tau_messages, headless):
+    """The cross-talk check: True when a graph's recorded tau messages are exactly one per period and
+    equal, period by period, to the headless run of the graph's own scenario and seed."""
+    recorded = {int(round(stamp(m.header.stamp) * 100)): np.array(m.tau) for _, m in tau_messages}
     ticks = [int(round(t * 100)) for t in headless.t]
-    assert set(ticks) <= set(recorded), sorted(set(ticks) - set(recorded))[:10]
-    return max(float(np.max(np.abs(recorded[k] - headless.tau[i]))) for i, k in enumerate(ticks))
+    if len(recorded) != len(tau_messages) or not set(ticks) <= set(recorded):
+        return False
+    return max(float(np.max(np.abs(recorded[k] - headless.tau[i]))) for i, k in enumerate(ticks)) <= 1e-9
 
 
 def test_two_graphs_in_one_domain_under_two_namespaces_do_not_cross_talk(tmp_path):
@@ -68,9 +67,10 @@ def test_two_graphs_in_one_domain_under_two_namespaces_do_not_cross_talk(tmp_pat
         assert diagnostics_of(bags[ns]["/diagnostics"], f"{ns}/dynamic_cbf")
 
     headless = {ns: run_headless(scenario, duration=DURATION_S) for ns, scenario in scenarios.items()}
-    for ns in scenarios:
-        recorded, count = recorded_tau(bags[ns], ns)
-        assert count == len(recorded), f"{ns}: more than one tau per period (another graph's tau in the bag)"
-        assert largest_difference(recorded, headless[ns]) <= 1e-9, ns  # its own plant and controllers only
-    # the check tells the graphs apart: graph A's tau is not graph B's
-    assert largest_difference(recorded_tau(bags["/a"], "/a")[0], headless["/b"]) > 1e-6
+    tau = {ns: bags[ns][absolute("tau", ns)] for ns in scenarios}
+    assert own_data_only(tau["/a"], headless["/a"]) and own_data_only(tau["/b"], headless["/b"])
+    # the check can fail: it tells the graphs apart, and the tau a recorder would have seen had both graphs
+    # run in ONE namespace (both graphs' messages on one topic) fails it
+    assert not own_data_only(tau["/a"], headless["/b"]) and not own_data_only(tau["/b"], headless["/a"])
+    both = sorted(tau["/a"] + tau["/b"], key=lambda item: item[0])
+    assert not own_data_only(both, headless["/a"]) and not own_data_only(both, headless["/b"])
