@@ -207,3 +207,18 @@ def test_run_graph_namespace_moves_every_node_and_private_clock_remaps_clock():
         assert ("-p", "parameter_services:=false") in pairs, name
     assert "--namespace" in _usage_error(["--namespace", "9bad"])
     assert "needs a --namespace" in _usage_error(["--namespace", "/", "--private-clock"])
+
+
+def test_shared_domain_holders_coexist_and_exclude_exclusive_ones(tmp_path, monkeypatch):
+    from uvms_bringup import domain as domains
+
+    monkeypatch.setattr(domains, "LOCK_DIR", tmp_path)
+    with exclusive_domain(7, shared=True), exclusive_domain(7, shared=True):  # two graphs, one domain
+        with pytest.raises(domains.DomainBusyError):
+            with exclusive_domain(7):
+                pass
+    with exclusive_domain(7):
+        with pytest.raises(domains.DomainBusyError, match="exclusively"):
+            with exclusive_domain(7, shared=True):
+                pass
+    assert "needs --domain-id" in _usage_error(["--shared-domain"])

@@ -2,7 +2,9 @@
 
 A domain is held by an flock on /tmp/uvms_ros_domains/domain_<id>.lock for as long as the returned
 handle is open, so concurrent graph runs and test sessions never share a domain. Discovery is
-additionally restricted to localhost by ``isolated_env``.
+additionally restricted to localhost by ``isolated_env``. ``shared=True`` (run_graph --shared-domain,
+for graphs under different namespaces in one domain) takes the lock shared: other shared holders of
+that domain are admitted, an exclusive holder is not (and waits for none of them).
 """
 
 import contextlib
@@ -20,10 +22,13 @@ class DomainBusyError(RuntimeError):
 
 
 @contextlib.contextmanager
-def exclusive_domain(preferred=None):
-    """Yield a ROS_DOMAIN_ID (int) nobody else on this machine holds through this module.
+def exclusive_domain(preferred=None, shared=False):
+    """Yield a ROS_DOMAIN_ID (int) nobody else on this machine holds through this module (``shared``:
+    nobody holds exclusively; needs ``preferred``).
 
     DomainBusyError (one-line message) if ``preferred`` is held, or without it if every domain is."""
+    if shared and preferred is None:
+        raise ValueError("a shared domain needs its id")
     LOCK_DIR.mkdir(parents=True, exist_ok=True)
     candidates = (
         [preferred] if preferred is not None else random.sample(list(DOMAIN_RANGE), len(DOMAIN_RANGE))
@@ -31,7 +36,7 @@ def exclusive_domain(preferred=None):
     for domain in candidates:
         handle = open(LOCK_DIR / f"domain_{domain}.lock", "w")
         try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(handle, (fcntl.LOCK_SH if shared else fcntl.LOCK_EX) | fcntl.LOCK_NB)
         except OSError:
             handle.close()
             continue
@@ -44,8 +49,8 @@ def exclusive_domain(preferred=None):
     if preferred is not None:
         lock = LOCK_DIR / f"domain_{preferred}.lock"
         raise DomainBusyError(
-            f"ROS_DOMAIN_ID {preferred} is held by another run (lock {lock}); "
-            "pick another --domain-id or omit it for a free one"
+            f"ROS_DOMAIN_ID {preferred} is held by another run (lock {lock}"
+            f"{', exclusively' if shared else ''}); pick another --domain-id or omit it for a free one"
         )
     raise DomainBusyError(
         f"no free ROS_DOMAIN_ID in {DOMAIN_RANGE.start}..{DOMAIN_RANGE.stop - 1} (all held)"

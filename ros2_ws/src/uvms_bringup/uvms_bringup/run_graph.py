@@ -12,8 +12,9 @@ Two kinds of settings, two syntaxes (the same in every tool of the project):
                 controllers)
 
 Names: every node runs in the namespace --namespace (default uvms: topics /uvms/...; /clock and
-/diagnostics stay global). Two graphs may share a domain under two namespaces; each then needs its own
-sim time: --private-clock remaps the graph's /clock to /NS/clock in every node of the graph.
+/diagnostics stay global). Two graphs may share a domain (--domain-id D --shared-domain) under two
+namespaces; each then needs its own sim time: --private-clock remaps the graph's /clock to /NS/clock in
+every node of the graph.
 """
 
 import argparse
@@ -193,6 +194,12 @@ def build_parser():
         "several graphs can share a domain; off by default (ROS tools expect /clock)",
     )
     p.add_argument(
+        "--shared-domain",
+        action="store_true",
+        help="hold --domain-id shared, not exclusively: other --shared-domain runs may use it at the same "
+        "time (give each its own --namespace and --private-clock)",
+    )
+    p.add_argument(
         "--no-parameter-services",
         action="store_true",
         help="start the nodes without their parameter services (ros2 param); saves CPU on a loaded machine",
@@ -239,6 +246,8 @@ def parse_args(argv):
         validate_namespace(args.namespace)
     except Exception as exc:  # rclpy's InvalidNamespaceException
         raise UsageError(f"--namespace {args.namespace!r}: {' '.join(str(exc).split())}") from None
+    if args.shared_domain and args.domain_id is None:
+        raise UsageError("--shared-domain needs --domain-id (the domain the graphs share)")
     if args.private_clock and args.namespace == "/":
         raise UsageError("--private-clock needs a --namespace (the clock moves to /NS/clock)")
     return args
@@ -431,7 +440,7 @@ def run(args, argv_text=""):
         return 2
     stack = contextlib.ExitStack()
     try:
-        domain = stack.enter_context(exclusive_domain(args.domain_id))
+        domain = stack.enter_context(exclusive_domain(args.domain_id, shared=args.shared_domain))
     except DomainBusyError as exc:
         print(f"run_graph: error: {exc}", file=sys.stderr)
         return 2
