@@ -54,6 +54,9 @@ def test_due_times_pure():
         "/clock",
         "/uvms/wrench",
     ]
+    # a graph run under /robot2 with its private clock (run_graph --namespace robot2 --private-clock)
+    private = {"/robot2/clock": 1, "/robot2/odom": 1, "/robot2/tau": 1}
+    assert replay.parse_topics(None, private, "/robot2") == ["/robot2/clock", "/robot2/odom"]
 
 
 def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypatch, domain):

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from uvms_ros_common.topics import DEFAULT_NAMESPACE, absolute
+from uvms_ros_common.topics import CLOCK, DEFAULT_NAMESPACE, absolute
 
 from .bagio import PLANT_TOPICS, BagError, open_bag
 
@@ -50,9 +50,13 @@ def message_class(msgtype: str):
 
 def parse_topics(values, available, namespace=DEFAULT_NAMESPACE) -> list:
     """Topics to replay from --topics (space and/or comma separated); default: the plant topics present,
-    as named in the bag (its namespace; /clock global)."""
+    as named in the bag (its namespace; /clock global, or NS/clock from a run_graph --private-clock run)."""
     if not values:
-        return [absolute(t, namespace) for t in PLANT_TOPICS if absolute(t, namespace) in available]
+        private_clock = absolute("clock", namespace)
+        names = [absolute(t, namespace) for t in PLANT_TOPICS]  # PLANT_TOPICS[0] is CLOCK
+        if names[0] == CLOCK and CLOCK not in available and private_clock in available:
+            names[0] = private_clock
+        return [t for t in names if t in available]
     out = []
     for v in values:
         out += [x.strip() for x in v.split(",") if x.strip()]
