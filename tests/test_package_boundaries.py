@@ -75,6 +75,7 @@ THIRD_PARTY_KEYS = {
             "tf2_msgs",  # on a full install the real one; here vendor/tf2_msgs (README)
             "launch",  # uvms_bringup/launch/*.launch.py (full installs)
             "launch_ros",
+            "diagnostic_msgs",
         )
     },
 }

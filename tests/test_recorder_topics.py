@@ -97,7 +97,7 @@ def test_recorder_records_rosout_and_discovered_topics(tmp_path, ros_env):
     assert len(lossy) >= 10 and all(x.startswith("lossy ") for x in lossy), lossy
     said = [m.msg for _, m in data["/rosout"] if m.name == "extra_talker"]
     assert len(said) >= 10 and all(x.startswith("extra talker says ") for x in said), said
-    assert any(m.name == "recorder" and RECORDING in m.msg for _, m in data["/rosout"])
+    assert any(m.name == "uvms.recorder" and RECORDING in m.msg for _, m in data["/rosout"])
 
 
 def test_recorder_refuses_a_bad_option(ros_env):
