@@ -208,7 +208,7 @@ def test_run_graph_namespace_moves_every_node_and_private_clock_remaps_clock():
     args = run_graph.parse_args(["--namespace", "robot2/", "--private-clock", "--no-parameter-services"])
     assert args.namespace == "/robot2"
     moved = run_graph.node_arguments(args, "/s.yaml", "paper", 5.0, "/out", "bag")
-    assert set(moved) == {"recorder", "kinematic_cbf", "dynamic_cbf", "simulator"}
+    assert set(moved) == {"recorder", "kinematic_cbf", "dynamic_cbf", "simulator", "scene_publisher"}
     for name, ros_args in moved.items():
         pairs = list(zip(ros_args[::2], ros_args[1::2], strict=True))
         assert ("-r", "__ns:=/robot2") in pairs and ("-r", "/clock:=/robot2/clock") in pairs, name

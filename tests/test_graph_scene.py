@@ -61,7 +61,7 @@ def scene_run(tmp_path_factory):
 
 def test_robot_description_is_the_installed_urdf_latched(scene_run):
     data, qos = scene_run
-    descriptions = [m.data for _, m in data[topics.ROBOT_DESCRIPTION]]
+    descriptions = [m.data for _, m in data[topics.absolute(topics.ROBOT_DESCRIPTION)]]
     assert descriptions == [installed_urdf_path().read_text()]
     for topic in (topics.ROBOT_DESCRIPTION, topics.TF_STATIC):
         assert [q.durability for q in qos[topic]] == [QosDurability.TRANSIENT_LOCAL], topic
@@ -69,7 +69,7 @@ def test_robot_description_is_the_installed_urdf_latched(scene_run):
 
 def test_tf_static_holds_the_fixed_frames(scene_run):
     data, _ = scene_run
-    (message,) = [m for _, m in data[topics.TF_STATIC]]
+    (message,) = [m for _, m in data[topics.absolute(topics.TF_STATIC)]]
     pairs = {(t.header.frame_id, t.child_frame_id) for t in message.transforms}
     assert pairs == {
         (frames.FRAME_WORLD_ENU, frames.FRAME_WORLD),
@@ -83,9 +83,9 @@ def test_tf_static_holds_the_fixed_frames(scene_run):
 def test_tf_follows_the_joint_states_to_the_true_tool_position(scene_run):
     data, _ = scene_run
     tree = KinematicTree.from_urdf(installed_urdf_path().read_text())
-    joint_names = {tuple(m.name) for _, m in data[topics.JOINT_STATES]}
+    joint_names = {tuple(m.name) for _, m in data[topics.absolute(topics.JOINT_STATES)]}
     assert joint_names == {tree.joint_names}  # the simulator's JointState names are the URDF's joints
-    tf = [m for _, m in data[topics.TF]]
+    tf = [m for _, m in data[topics.absolute(topics.TF)]]
     tf_ms = [int(round(stamp(m.transforms[0].header.stamp) * 1e3)) for m in tf]
     assert len(tf) >= 0.9 * DURATION_S * 50  # 50 Hz of sim time: the 20 ms grid of the states
     assert len(set(k // 20 for k in tf_ms)) == len(tf_ms) and tf_ms == sorted(
@@ -94,10 +94,12 @@ def test_tf_follows_the_joint_states_to_the_true_tool_position(scene_run):
     children = {j.child for j in tree.moving_joints}
     for message in tf:
         assert {t.child_frame_id for t in message.transforms} == {frames.FRAME_BASE_FLU, *children}
-    (static,) = [m for _, m in data[topics.TF_STATIC]]
+    (static,) = [m for _, m in data[topics.absolute(topics.TF_STATIC)]]
     statics = [_transform(t) for t in static.transforms]
-    truth = {int(round(stamp(m.header.stamp) * 1e3)): m for _, m in data[topics.CONTACT_TRUE]}
-    odom = {int(round(stamp(m.header.stamp) * 1e3)): m for _, m in data[topics.ODOM]}
+    truth = {
+        int(round(stamp(m.header.stamp) * 1e3)): m for _, m in data[topics.absolute(topics.CONTACT_TRUE)]
+    }
+    odom = {int(round(stamp(m.header.stamp) * 1e3)): m for _, m in data[topics.absolute(topics.ODOM)]}
     checked = 0
     for message in tf[:: max(1, len(tf) // 20)]:
         ms = int(round(stamp(message.transforms[0].header.stamp) * 1e3))
@@ -115,7 +117,7 @@ def test_tf_follows_the_joint_states_to_the_true_tool_position(scene_run):
 
 def test_scene_markers(scene_run):
     data, _ = scene_run
-    arrays = [m for _, m in data[topics.SCENE_MARKERS]]
+    arrays = [m for _, m in data[topics.absolute(topics.SCENE_MARKERS)]]
     assert len(arrays) >= 0.9 * DURATION_S * 10  # 10 Hz of sim time
     last = {m.ns: m for m in arrays[-1].markers}
     assert set(last) == {
@@ -127,7 +129,7 @@ def test_scene_markers(scene_run):
         "force_true",
     }
     assert all(m.header.frame_id == frames.FRAME_WORLD for m in arrays[-1].markers)
-    truth = [m for _, m in data[topics.CONTACT_TRUE]]
+    truth = [m for _, m in data[topics.absolute(topics.CONTACT_TRUE)]]
     start = last["force_true"].points[0]
     assert (
         min(np.linalg.norm(np.subtract([start.x, start.y, start.z], m.tool_position_world)) for m in truth)
