@@ -249,11 +249,13 @@ class DynamicCBF:
             self.gamma_v = min(1.0, self.a_v * self.dt)  # discrete-time CBF rate of the velocity rows
             self.margin_cap = float(dy.velocity_cbf.margin_cap)
             self.group_barriers = prio.GroupBarriers(self.M_lo, self.M_hi, self.eta, self.scales)
+            self.eye = np.eye(N_DOF)
         else:
             self.row_names = ROW_NAMES
             self.rows_on = (bool(self.vel_on), bool(self.en_on))
         self.n_rows = len(self.row_names)
         self.rows_on_arr = np.array(self.rows_on)
+        self.all_rows_on = all(self.rows_on)
         self.W_inv = None  # 1 / W of the QP objective, set with the QP at the first cycle
 
     def reset(self):
@@ -347,11 +349,11 @@ class DynamicCBF:
         f = float(self.plane.n_s_I @ lambda_I[:3])
         f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = self.reference.at(t)
         e = task_errors(f, terms.p_e_I, terms.R_IE, f_d, p_d_t, R_d_IE, self.plane)  # paper eq. (8)
-        b_k, _ = self.soft_min(e)  # paper eq. (28), reported
-        groups = self.group_barriers(e)
+        b_k, grad_e = self.soft_min(e)  # paper eq. (28), reported
+        b_g, grad_g = self.group_barriers.stacked(e)
         x_dot_I = J @ zeta
         vn = float(self.plane.n_s_I @ x_dot_I[:3])
-        dphi_w = self.dphi_lo if groups[0][1][0] * vn > 0.0 else self.dphi_hi  # force group, D11
+        dphi_w = self.dphi_lo if grad_g[0, 0] * vn > 0.0 else self.dphi_hi  # force group, D11
         L = L_matrix(terms.R_IE, R_d_IE)  # derivation note D4
         e_dot = task_error_rates(
             x_dot_I[:3], x_dot_I[3:], terms.R_IE, R_d_IE, self.plane, dphi_w, f_d_dot, p_d_dot_t, omega_d_I, L
@@ -361,12 +363,9 @@ class DynamicCBF:
         common_l = (
             -zeta @ dvec - g @ zeta - lambda_I @ x_dot_I - zeta @ dh + self.delta_bar_rows @ np.abs(zeta)
         )
-        l_energy = [
-            -self.a_d * (-KE + self.gamma_d * b_g) + common_l - self.gamma_d * float(grad_g @ e_dot)
-            for b_g, grad_g in groups
-        ]
+        l_energy = -self.a_d * (-KE + self.gamma_d * b_g) + common_l - self.gamma_d * (grad_g @ e_dot)
         vel = prio.sampled_velocity_rows(
-            solve(M, np.eye(N_DOF)),
+            solve(M, self.eye),  # M^-1, once per step: every velocity row is a row of it
             hJd,
             zeta,
             zeta_r,
@@ -377,7 +376,10 @@ class DynamicCBF:
             self.gamma_v,
             self.margin_cap,
         )
-        a = np.vstack([np.tile(-zeta, (prio.N_ENERGY, 1)), vel.a])
+        a = np.empty((prio.N_ROWS, N_DOF))
+        np.negative(zeta, out=a[0])
+        a[1 : prio.N_ENERGY] = a[0]
+        a[prio.N_ENERGY :] = vel.a
         b_d = -KE + self.gamma_d * b_k
         return dict(
             tau_des=tau_des,
@@ -387,7 +389,7 @@ class DynamicCBF:
             b_v=b_v,
             b_d=b_d,
             b_k=b_k,
-            b_k_dot=float(self.soft_min(e)[1] @ e_dot),
+            b_k_dot=float(grad_e @ e_dot),
             e=e,
             h=h,
             JtL=JtL,
@@ -476,7 +478,7 @@ class DynamicCBF:
         z, s = x[:nz], np.maximum(x[nz:], 0.0)
         if s_floor is not None:
             s = np.maximum(s, s_floor)
-        tau = z[: self.qp.G.shape[0]].copy() if self.qp.g_is_identity else self.qp.G @ z
+        tau = z[:N_DOF].copy() if self.qp.g_is_identity else self.qp.G @ z  # G is (N_DOF, nz)
         margin_n = an @ tau - ln_true  # normalised rows (-inf if off -> +inf margin)
         residual = 0.0
         for j, (m_j, s_j) in enumerate(zip(margin_n.tolist(), s.tolist())):
@@ -594,14 +596,25 @@ class DynamicCBF:
                 **common,
             )
         residual, z, s, tau, margin_n, cz, nb = chk
-        s_list, m_list = s.tolist(), margin_n.tolist()
-        slack_list = [s_j * na_j if on_j else 0.0 for s_j, na_j, on_j in zip(s_list, na, on)]
-        slack_phys = np.array(slack_list)
+        # one pass over the rows: physical slack, active rows (at their bound), relaxed rows (slack > 1e-7)
         names = self.row_names
-        active = [names[j] for j in range(self.n_rows) if on[j] and m_list[j] + s_list[j] < 1e-7]
+        slack_list, active, relaxed_rows = [], [], []
+        for name, s_j, m_j, na_j, on_j in zip(names, s.tolist(), margin_n.tolist(), na, on):
+            if on_j:
+                s_phys = s_j * na_j
+                slack_list.append(s_phys)
+                if m_j + s_j < 1e-7:
+                    active.append(name)
+                if s_phys > 1e-7:
+                    relaxed_rows.append(name)
+            else:
+                slack_list.append(0.0)
+        slack_phys = np.array(slack_list)
         if nb:
             active.append(f"actuator_box:{nb}")
-        row_margin = np.where(self.rows_on_arr, a @ tau - l, np.inf)
+        row_margin = a @ tau - l
+        if not self.all_rows_on:
+            row_margin = np.where(self.rows_on_arr, row_margin, np.inf)
         if residual > self.res_tol:
             res = _unsolved(
                 self.fallback_tau(R["h"], R["JtL"]),
@@ -618,12 +631,11 @@ class DynamicCBF:
             return res
         self.tau_prev = tau.copy()
         thrust = cz[: self.n_thrusters] if self.act else None
-        relaxed_mask = [v > 1e-7 for v in slack_list]
-        relaxed_rows = tuple(name for name, r in zip(names, relaxed_mask) if r)
+        relaxed_rows = tuple(relaxed_rows)
         relaxed = bool(relaxed_rows)
         capped = R.get("margin_capped")
         degraded = (
-            prio.degraded_mode(np.array(relaxed_mask), bool(capped.any()))
+            prio.degraded_mode(np.array([v > 1e-7 for v in slack_list]), bool(capped.any()))
             if self.row_set is RowSet.PRIORITIZED
             else (DegradedMode.VELOCITY if relaxed else DegradedMode.NONE)
         )

@@ -84,12 +84,15 @@ def sampled_velocity_rows(
     rho = np.asarray(rho, float)
     xi = (np.asarray(zeta, float) - np.asarray(zeta_r, float)) / rho
     k = dt / rho
-    p = M_inv * k[:, None]
+    n = len(k)
+    # a = [-p; p] written in place (no stacking copies); -p = M_inv * (-k) exactly (negation is exact)
+    a = np.empty((2 * n, M_inv.shape[1]))
+    p = np.multiply(M_inv, k[:, None], out=a[n:])
+    np.negative(p, out=a[:n])
     c = xi - k * (M_inv @ hJd + np.asarray(zeta_r_dot, float))
     mu = k * (np.abs(M_inv) @ np.asarray(delta_bar, float))
     r = np.sqrt(np.maximum(0.0, 1.0 - (1.0 - gamma) * (1.0 - xi * xi)))
     mu_used = np.minimum(mu, cap * r)
-    a = np.vstack([-p, p])
     l = np.concatenate([c + mu_used - r, -r + mu_used - c])
     return SampledVelocityRows(a=a, l=l, r=r, mu_required=mu, mu_used=mu_used)
 
@@ -113,3 +116,12 @@ class GroupBarriers:
             grad[idx] = g
             out.append((b, grad))
         return out
+
+    def stacked(self, e):
+        """The same as arrays: b_k,g (n_groups,) and the gradients as rows of one (n_groups, 6) matrix."""
+        e = np.asarray(e, float)
+        b = np.empty(len(self.groups))
+        grad = np.zeros((len(self.groups), 6))
+        for j, (idx, sm) in enumerate(zip(self.groups, self.soft_mins)):
+            b[j], grad[j, idx] = sm(e[idx])
+        return b, grad

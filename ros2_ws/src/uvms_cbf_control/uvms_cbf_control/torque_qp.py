@@ -151,7 +151,12 @@ class TorqueQP:
         self.n_resolves = 0
         self._qv = np.empty(self.nx)
         self._qv[self.nz :] = self.q_slack
-        self._GtW = self.G.T * self.W if self.z_scale is None else (self.G.T * self.W) * self.z_scale[:, None]
+        GtW = self.G.T * self.W if self.z_scale is None else (self.G.T * self.W) * self.z_scale[:, None]
+        # -2 G^T W (z_scale) as one C-ordered matrix: q_z = -2 (G^T W tau_des) in one product (the factor -2
+        # is exact in floating point, so this equals -2.0 * (GtW @ tau_des) bit for bit)
+        self._m2GtW = np.ascontiguousarray(-2.0 * GtW)
+        self._slack_upper = (np.inf,) * nr  # the slack upper bounds u[nr:2nr] hold (as floats)
+        self._a_scale = None if self.z_scale is None else self.z_scale[:ng].copy()
         self.solver = None
         self.n_setups = 0
 
@@ -161,13 +166,12 @@ class TorqueQP:
         Returns x = [z; s] in the original (unscaled) coordinates."""
         nr = self.n_rows
         qv = self._qv
-        qv[: self.nz] = -2.0 * (self._GtW @ tau_des)
+        np.dot(self._m2GtW, tau_des, out=qv[: self.nz])
         if self.g_is_identity:  # only the tau columns change (the rest stay 0)
-            if self.z_scale is None:
+            if self._a_scale is None:
                 self.Ax[self._pos_tau] = a_rows.ravel()
             else:
-                ng = a_rows.shape[1]
-                self.Ax[self._pos_tau] = (a_rows * self.z_scale[:ng]).ravel()
+                self.Ax[self._pos_tau] = (a_rows * self._a_scale).ravel()
         else:
             aG = a_rows @ self.G
             if self.z_scale is not None:
@@ -175,13 +179,13 @@ class TorqueQP:
             for j in range(nr):
                 self.Ax[self._pos[j]] = aG[j]
         self.l[:nr] = l_rows
-        su = self.u[nr : 2 * nr]
-        if slack_upper is None:
-            u_changed = not np.all(np.isinf(su))
-            su[:] = np.inf
-        else:
-            u_changed = not np.array_equal(su, slack_upper)
-            su[:] = slack_upper
+        # the slack upper bounds as a tuple of floats: compared without numpy (a 2- or 23-entry array_equal
+        # costs more than the comparison)
+        su_new = (np.inf,) * nr if slack_upper is None else tuple(map(float, slack_upper))
+        u_changed = su_new != self._slack_upper
+        if u_changed:
+            self.u[nr : 2 * nr] = su_new
+            self._slack_upper = su_new
         if self.solver is None:
             self.A.data[:] = self.Ax
             self.solver = LeanOSQP()
