@@ -11,9 +11,12 @@ Measures, on states recorded from a headless paper-scenario run (so the rows are
   osqp_update_solve: TorqueQP.solve alone (OSQP update + one solve, no checks, no re-solve)
   torque_step     : whole 100 Hz ControllerCore.torque_step (sensor->lambda_I, model.terms, rows, QP,
                     checks), wall time around the call in the closed loop
+  torque_step_prioritized: the same with dynamic.row_set = prioritized (23 rows, derivation note D27)
+  *_cpu_us_*      : the same steps in CPU time of the process (time.process_time), not counting the time
+                    the process waits for a core on a busy machine
   naive_osqp_ratio: median(new osqp.OSQP() + setup + solve every cycle) / median(osqp_update_solve),
                   same rows, same settings, same run
-Targets: torque_step p99 < 1 ms, qp_solve p50 < 100 us.
+Targets: torque_step p99 < 1 ms (issue 13: 300 us), kinematic_step p99 < 150 us, qp_solve p50 < 100 us.
 """
 
 from __future__ import annotations
@@ -47,8 +50,10 @@ def _pct(x):
     return float(np.median(x)), float(np.percentile(x, 99))
 
 
-def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
-    sc = load_scenario("paper")
+def closed_loop(row_set: str = "paper", seconds: float = 10.0):
+    """The paper scenario (dynamic.row_set = row_set) closed around the core for `seconds` of sim time:
+    (core, recorded states, kinematic and torque step times: wall s, CPU s of this process)."""
+    sc = load_scenario("paper").with_overrides({"dynamic.row_set": row_set})
     asm = assemble(sc)
     plant, core = build_plant(asm), ControllerCore(asm)
     dt = sc.rates.physics_dt
@@ -56,24 +61,35 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
     rng = np.random.default_rng(0)
     (_, _), (_, f_d_max) = sc.force.f_d.extrema(0.0, sc.duration)  # f_d is a profile (scenario v2)
     sensor = FTSensor(noise_ratio=0.05, force_scale=f_d_max)
-    states, t_kin, t_tq, t_qp, t_naive = [], [], [], [], []
+    states, t_kin, t_tq, c_kin, c_tq = [], [], [], [], []
     tau = np.zeros(10)
     n = int(seconds / dt)
+    wall, cpu = time.perf_counter, time.process_time
     for k in range(n):
         t = k * dt
         if k % r_c == 0:
             q, z = plant.q.copy(), plant.zeta.copy()
             w_S = sensor.measure(true_wrench_in_sensor(asm.model_true, asm.contact, q, plant.lambda_I), rng)
-            t0 = time.perf_counter()
+            c0, t0 = cpu(), wall()
             kin = core.kinematic_step(t, q, z, w_S)
-            t1 = time.perf_counter()
+            t1, c1 = wall(), cpu()
             res = core.torque_step(t, q, z, w_S, kin.zeta_r, kin.zeta_r_dot)
-            t2 = time.perf_counter()
+            t2, c2 = wall(), cpu()
             t_kin.append(t1 - t0)
             t_tq.append(t2 - t1)
+            c_kin.append(c1 - c0)
+            c_tq.append(c2 - c1)
             tau = res.tau
             states.append((t, q, z, w_S, kin))
         plant.step(tau)
+    return core, states, (t_kin, t_tq), (c_kin, c_tq)
+
+
+def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
+    core, states, (t_kin, t_tq), (c_kin, c_tq) = closed_loop("paper", seconds)
+    # the prioritized row set (dynamic.row_set: prioritized, 23 rows, derivation note D27), same loop
+    _, _, (_, t_tq_prio), (_, c_tq_prio) = closed_loop("prioritized", seconds)
+    t_qp, t_naive = [], []
     # QP part (= solve_time_s semantics), OSQP alone, and naive re-creation, on the recorded rows
     dyn = core.dyn
     qp = dyn.qp
@@ -105,6 +121,10 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
     k50, k99 = _pct(t_kin)
     q50, q99 = _pct(t_qp)
     s50, s99 = _pct(t_tq)
+    p50, p99 = _pct(t_tq_prio)
+    kc50, kc99 = _pct(c_kin)
+    sc50, sc99 = _pct(c_tq)
+    pc50, pc99 = _pct(c_tq_prio)
     n50, _ = _pct(t_naive)
     o50, o99 = _pct(t_osqp)
     # qp_solve_us_*: OSQP update + solve (the issue's "QP update+solve"); qp_checked_us_*: the core's
@@ -118,6 +138,16 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
         qp_checked_us_p99=q99,
         torque_step_us_p50=s50,
         torque_step_us_p99=s99,
+        torque_step_prioritized_us_p50=p50,
+        torque_step_prioritized_us_p99=p99,
+        # the same steps in CPU time of this process (time.process_time): without the time the process
+        # waits for a core, so less sensitive to the machine's other load than the wall times above
+        kinematic_step_cpu_us_p50=kc50,
+        kinematic_step_cpu_us_p99=kc99,
+        torque_step_cpu_us_p50=sc50,
+        torque_step_cpu_us_p99=sc99,
+        torque_step_prioritized_cpu_us_p50=pc50,
+        torque_step_prioritized_cpu_us_p99=pc99,
         naive_osqp_ratio=n50 / o50,
         osqp_update_solve_us_p50=o50,
         osqp_update_solve_us_p99=o99,
@@ -130,9 +160,9 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
 
 if __name__ == "__main__":
     r = run()
-    print(f"{'quantity':28s} {'value':>12s}")
+    print(f"{'quantity':36s} {'value':>12s}")
     for k, v in r.items():
-        print(f"{k:28s} {v:12.1f}" if isinstance(v, float) else f"{k:28s} {v:12d}")
+        print(f"{k:36s} {v:12.1f}" if isinstance(v, float) else f"{k:36s} {v:12d}")
     print(
         "targets: torque_step_us_p99 < 1000 ->",
         "MET" if r["torque_step_us_p99"] < 1000 else "NOT MET",

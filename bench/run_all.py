@@ -2,12 +2,17 @@
 
     tools/with_env python bench/run_all.py        (the Makefile's `bench` target)
 
-Runs bench_model.run(), bench_control.run() and bench_headless.run() (their docstrings say what each
-number measures), prints name / median us / p99 us / notes, and writes bench/results.json with flat
+    tools/with_env python bench/run_all.py --quick   (the graph benchmark's short runs)
+
+Runs bench_model.run(), bench_control.run(), bench_headless.run(), bench_graph.run() (the node graph:
+CPU, tau gaps, latency, lockstep real-time factor) and bench_campaign.run() (their docstrings say what
+each number measures), prints name / median us / p99 us / notes, and writes bench/results.json with flat
 numeric keys (plant_rtf_headless, kinematic_step_us_p99, qp_solve_us_p50, qp_solve_us_p99,
-torque_step_us_p99, naive_osqp_ratio, headless_rtf, headless_rtf_min, headless_rtf_max, ...) plus
-machine info. Every ratio is computed from numbers of this same run.
-Targets (issue): qp_solve_us_p50 < 100, torque_step_us_p99 < 1000.
+torque_step_us_p99, torque_step_prioritized_us_p99, naive_osqp_ratio, headless_rtf, headless_rtf_min,
+headless_rtf_max, graph_cpu_percent_total, graph_tau_max_gap_ms, e2e_latency_ms_p99, lockstep_rtf, ...)
+plus machine info. Every ratio is computed from numbers of this same run.
+Targets (issue): qp_solve_us_p50 < 100, torque_step_us_p99 < 1000; issue 13: torque_step_us_p99 <= 300,
+kinematic_step_us_p99 <= 150.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ for p in (HERE, os.path.join(SRC, "uvms_cbf_control"), os.path.join(SRC, "uvms_m
 
 import bench_campaign  # noqa: E402
 import bench_control  # noqa: E402
+import bench_graph  # noqa: E402
 import bench_headless  # noqa: E402
 import bench_model  # noqa: E402
 
@@ -50,19 +56,34 @@ ROWS = [  # (label, median key, p99 key, notes)
         "torque step",
         "torque_step_us_p50",
         "torque_step_us_p99",
-        "whole ControllerCore.torque_step; target p99 < 1000",
+        "whole ControllerCore.torque_step; target p99 < 1000 (issue 13: 300)",
+    ),
+    (
+        "torque step, prioritized",
+        "torque_step_prioritized_us_p50",
+        "torque_step_prioritized_us_p99",
+        "the same, dynamic.row_set: prioritized (23 rows)",
+    ),
+    ("kinematic step, CPU", "kinematic_step_cpu_us_p50", "kinematic_step_cpu_us_p99", "process CPU time"),
+    ("torque step, CPU", "torque_step_cpu_us_p50", "torque_step_cpu_us_p99", "process CPU time"),
+    (
+        "torque step prio., CPU",
+        "torque_step_prioritized_cpu_us_p50",
+        "torque_step_prioritized_cpu_us_p99",
+        "process CPU time",
     ),
     ("naive OSQP (setup/cycle)", "naive_osqp_us_p50", None, "new OSQP object + setup + solve each cycle"),
 ]
 
 
-def main(out_path=os.path.join(HERE, "results.json")) -> dict:
+def main(out_path=os.path.join(HERE, "results.json"), graph_quick: bool = False) -> dict:
     model = bench_model.run(verbose=False)
     ctrl = bench_control.run()
     closed_loop = bench_headless.run(verbose=False)
+    graph = bench_graph.run(quick=graph_quick, verbose=False)
     campaign = bench_campaign.run(verbose=False)  # last: it uses every core
     res = {}
-    for d in (model, ctrl, closed_loop, campaign):
+    for d in (model, ctrl, closed_loop, graph, campaign):
         for k, v in d.items():
             if isinstance(v, bool):
                 continue
@@ -102,6 +123,15 @@ def main(out_path=os.path.join(HERE, "results.json")) -> dict:
         f"{res['campaign_workers']:g} worker(s) (one run {res['campaign_run_wall_s_median']:.1f} s)"
     )
     print(
+        f"{'graph (paced, real time)':26s} {res['graph_cpu_percent_total']:10.1f} {'':>10s}  % of one "
+        f"core, sum of the graph's processes; tau max gap {res['graph_tau_max_gap_ms']:.1f} ms wall, "
+        f"e2e latency p99 {res['e2e_latency_ms_p99']:.2f} ms ({res['graph_paced_sim_s']:g} s run)"
+    )
+    print(
+        f"{'lockstep_rtf':26s} {res['lockstep_rtf']:10.2f} {'':>10s}  x real time, lockstep graph "
+        f"({res['lockstep_sim_s']:g} s run)"
+    )
+    print(
         f"targets: qp_solve_us_p50 < 100 {'MET' if res['qp_target_met'] else 'NOT MET'}; "
         f"torque_step_us_p99 < 1000 {'MET' if res['torque_step_target_met'] else 'NOT MET'} "
         f"(cpu_count {os.cpu_count()}, load {load1:.2f}, python {info['python_version']})"
@@ -113,4 +143,4 @@ def main(out_path=os.path.join(HERE, "results.json")) -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    main(graph_quick="--quick" in sys.argv[1:])

@@ -1,0 +1,190 @@
+"""Benchmark of the node graph (a script, not a test).
+
+    tools/with_env python bench/bench_graph.py [--quick]
+
+Runs the paper scenario through `run_graph` (separate processes, DDS) twice, in a temporary directory:
+
+  paced run  (`run_graph --scenario paper --duration D`, real time, D = 30 s, --quick 10 s): every
+             graph process (recorder, scene_publisher, kinematic_cbf, dynamic_cbf, simulator; not
+             run_graph's own progress node) is sampled with psutil; CPU% = CPU seconds / wall seconds x 100
+             over the steady part of the run, from run_graph's first progress line with sim time > 0 to
+             its last one (start-up imports and the end excluded). Then `analyze`'s report of its bag.
+  lockstep   (`run_graph --scenario paper --lockstep --duration L`, L = 20 s, --quick 5 s, unpaced): sim
+             seconds per wall second, from the recorded /uvms/tau (header stamps = sim time, bag log
+             times = wall time; start-up excluded).
+
+Keys (flat, into bench/results.json through run_all.py):
+  graph_cpu_percent_total      sum of the graph processes' CPU% (100 = one core) in the paced run
+  graph_cpu_percent_<node>     each process's share
+  graph_tau_max_gap_ms         largest wall-clock gap between consecutive /uvms/tau in the paced bag
+                               (analyze: tau_max_gap_ms_wall; the sim-stamp gap is graph_tau_max_gap_ms_sim)
+  e2e_latency_ms_p50 / _p99    analyze's wrench -> tau latency (bag log times) of the paced run
+  lockstep_rtf                 sim s per wall s of the lockstep run
+  graph_paced_sim_s, lockstep_sim_s, graph_cpu_window_s: what was measured
+Absolute numbers depend on the machine's load (a 2-core machine running other work depresses every one
+of them); load_avg_1min is recorded beside them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+
+PACED_S, LOCKSTEP_S = 30.0, 20.0
+QUICK_PACED_S, QUICK_LOCKSTEP_S = 10.0, 5.0
+GRAPH_NODES = ("recorder", "scene_publisher", "kinematic_cbf", "dynamic_cbf", "simulator")
+PROGRESS = re.compile(r"\[run_graph\] t =\s*([0-9.]+)")
+
+
+def run_graph_cmd(out_dir, bag_name, duration, *extra):
+    """The run_graph command line (this Python, so it runs in the caller's environment)."""
+    return [
+        sys.executable,
+        "-m",
+        "uvms_bringup.run_graph",
+        "--scenario",
+        "paper",
+        "--duration",
+        str(duration),
+        "--output-dir",
+        str(out_dir),
+        "--bag-name",
+        bag_name,
+        *extra,
+    ]
+
+
+def node_of(proc) -> str | None:
+    """The graph node a psutil process runs (its executable's name on the command line), or None."""
+    try:
+        cmd = proc.cmdline()
+    except Exception:  # noqa: BLE001 - a process that just left
+        return None
+    for arg in cmd[:3]:
+        base = os.path.basename(arg)
+        if base in GRAPH_NODES:
+            return base
+    return None
+
+
+def cpu_snapshot(root) -> dict:
+    """{node: user + system CPU seconds} of the graph processes below psutil process root."""
+    out = {}
+    for child in root.children(recursive=True):
+        name = node_of(child)
+        if name is None:
+            continue
+        try:
+            t = child.cpu_times()
+        except Exception:  # noqa: BLE001
+            continue
+        out[name] = out.get(name, 0.0) + t.user + t.system
+    return out
+
+
+def paced_run(tmp, duration) -> dict:
+    """CPU% per graph process over the steady part of a real-time run, and analyze's report of its bag."""
+    import psutil
+
+    proc = subprocess.Popen(
+        run_graph_cmd(tmp, "paced", duration),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    root = psutil.Process(proc.pid)
+    first = last = None  # (wall, cpu snapshot) at the first / latest progress line with sim time > 0
+    lines = []
+    for line in proc.stdout:
+        lines.append(line)
+        m = PROGRESS.search(line)
+        if m and float(m.group(1)) > 0.0:
+            snap = (time.monotonic(), cpu_snapshot(root))
+            if first is None:
+                first = snap
+            else:
+                last = snap
+    code = proc.wait()
+    if code != 0 or first is None or last is None:
+        raise RuntimeError(f"paced run_graph failed (exit {code}):\n{''.join(lines[-30:])}")
+    window = last[0] - first[0]
+    res = {"graph_cpu_window_s": window, "graph_paced_sim_s": float(duration)}
+    total = 0.0
+    for name in GRAPH_NODES:
+        if name in last[1] and name in first[1]:
+            pct = 100.0 * (last[1][name] - first[1][name]) / window
+            res[f"graph_cpu_percent_{name}"] = pct
+            total += pct
+    res["graph_cpu_percent_total"] = total
+    from uvms_bringup.analyze import load_run
+
+    _, _, rep = load_run(os.path.join(tmp, "paced"))
+    res["graph_tau_max_gap_ms"] = rep["tau_max_gap_ms_wall"]
+    res["graph_tau_max_gap_ms_sim"] = rep["tau_max_gap_ms"]
+    res["e2e_latency_ms_p50"] = rep["e2e_latency_ms_p50"]
+    res["e2e_latency_ms_p99"] = rep["e2e_latency_ms_p99"]
+    res["e2e_latency_ms_max"] = rep["e2e_latency_ms_max"]
+    return res
+
+
+def tau_rtf(bag_dir) -> float:
+    """Sim seconds per wall second over the recorded /uvms/tau (header stamps / bag log times)."""
+    from uvms_bringup.analyze import load_run
+
+    arrays, _, _ = load_run(bag_dir)
+    s, w = arrays["tau"]["stamp_ns"], arrays["tau"]["log_ns"]
+    return float((s[-1] - s[0]) / (w[-1] - w[0]))
+
+
+def lockstep_run(tmp, duration) -> dict:
+    run = subprocess.run(
+        run_graph_cmd(tmp, "lockstep", duration, "--lockstep", "--quiet"),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    if run.returncode != 0:
+        raise RuntimeError(f"lockstep run_graph failed (exit {run.returncode}):\n{run.stdout}{run.stderr}")
+    return {"lockstep_rtf": tau_rtf(os.path.join(tmp, "lockstep")), "lockstep_sim_s": float(duration)}
+
+
+def run(quick: bool = False, verbose: bool = True) -> dict:
+    paced_s, lock_s = (QUICK_PACED_S, QUICK_LOCKSTEP_S) if quick else (PACED_S, LOCKSTEP_S)
+    t0 = time.monotonic()
+    with tempfile.TemporaryDirectory(prefix="uvms_bench_graph_") as tmp:
+        res = paced_run(tmp, paced_s)
+        res.update(lockstep_run(tmp, lock_s))
+    res["graph_bench_wall_s"] = time.monotonic() - t0
+    res["graph_load_avg_1min"] = os.getloadavg()[0]
+    if verbose:
+        nodes = ", ".join(
+            f"{n} {res[f'graph_cpu_percent_{n}']:.1f}" for n in GRAPH_NODES if f"graph_cpu_percent_{n}" in res
+        )
+        r = res
+        print(
+            f"paced paper run {paced_s:g} s: graph CPU {r['graph_cpu_percent_total']:.1f} % of one core "
+            f"over {r['graph_cpu_window_s']:.1f} s ({nodes}); tau max gap "
+            f"{r['graph_tau_max_gap_ms']:.1f} ms wall; e2e latency p50 {r['e2e_latency_ms_p50']:.2f} ms, "
+            f"p99 {r['e2e_latency_ms_p99']:.2f} ms\n"
+            f"lockstep paper run {lock_s:g} s: {r['lockstep_rtf']:.2f} x real time\n"
+            f"({r['graph_bench_wall_s']:.0f} s wall, load average {r['graph_load_avg_1min']:.2f})"
+        )
+    return res
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument(
+        "--quick", action="store_true", help=f"{QUICK_PACED_S:g} s paced, {QUICK_LOCKSTEP_S:g} s lockstep"
+    )
+    args = p.parse_args(argv)
+    run(quick=args.quick)
+
+
+if __name__ == "__main__":
+    main()
