@@ -98,6 +98,9 @@ def test_malformed_inputs_are_rejected_and_never_used(tmp_path):
     assert np.max(np.diff(t)) < TAU_TIMEOUT_S, "tau stream interrupted"
     status = [m for _, m in topics["/uvms/sim_status"]]
     assert status[-1].rejected_tau > 0
+    # no rejected sample displaced a valid one: every lockstep period got its tau (a lost input stalled the
+    # graph for lockstep_timeout, 5 s here, when the controllers' lockstep inputs kept only one sample)
+    assert status[-1].lockstep_timeouts == 0
     assert not any(m.safe_command_active for m in status if stamp(m.header.stamp) > 1.0)
     # the plant kept following the controller: contact and force limits held throughout
     f = series(topics["/uvms/contact_true"], lambda m: m.f)

@@ -23,6 +23,13 @@ RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 # the latest state, not work through a backlog of old samples one callback at a time (seen on the
 # 2-core machine: the state used grew 10 ms older every two ticks until it went stale).
 LATEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+# ... except in lockstep (compute_on_inputs), which computes once per input stamp and so needs every valid
+# sample: a topic has one history whatever the publisher, and with depth 1 a malformed sample arriving
+# after the period's valid one displaced it before the callback took it; that period's inputs never
+# completed and the simulator waited out lockstep_timeout (test_graph_faults' injector, whose first burst
+# follows the state of t = 1 s: a 5 s stall at t = 1.000 s). The lockstep simulator publishes one state per
+# period and waits for its tau, so there is no backlog to skip; 10 samples bound one if it runs without.
+EVERY_SAMPLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 SCENARIO_PARAM = Param(
     "scenario", "paper", "scenario name (uvms_scenario share/scenarios) or path to a YAML file"
@@ -100,14 +107,14 @@ class ControllerNode(Node):
         self.switches = self.core.switches
         self.inputs = PlantInputs()
         self.throttle = Throttle(2.0)
+        self.input_qos = EVERY_SAMPLE if self.compute_on_inputs else LATEST
+        qos = self.input_qos
         self.input_subscriptions = [
-            self.create_subscription(Odometry, topics.ODOM, self._guard(self.inputs.on_odometry), LATEST),
+            self.create_subscription(Odometry, topics.ODOM, self._guard(self.inputs.on_odometry), qos),
             self.create_subscription(
-                JointState, topics.JOINT_STATES, self._guard(self.inputs.on_joint_state), LATEST
+                JointState, topics.JOINT_STATES, self._guard(self.inputs.on_joint_state), qos
             ),
-            self.create_subscription(
-                WrenchStamped, topics.WRENCH, self._guard(self.inputs.on_wrench), LATEST
-            ),
+            self.create_subscription(WrenchStamped, topics.WRENCH, self._guard(self.inputs.on_wrench), qos),
         ]
         self.rate_hz = float(getattr(scenario.rates, rate_key))
         self.last_tick = None

@@ -9,7 +9,6 @@ status, slack, iterations, solve time and the node's own period.
 import time
 
 from uvms_cbf_control.controller_node_common import (
-    LATEST,
     PARAMETERS,
     RELIABLE,
     USE_SIM_TIME_NOTE,
@@ -54,7 +53,7 @@ class DynamicCBFNode(ControllerNode):
         self.pub_tau = self.create_publisher(GeneralizedForce, topics.TAU, RELIABLE)
         self.pub_status = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, RELIABLE)
         self.input_subscriptions.append(
-            self.create_subscription(ReferenceVelocity, topics.ZETA_R, self._on_zeta_r, LATEST)
+            self.create_subscription(ReferenceVelocity, topics.ZETA_R, self._on_zeta_r, self.input_qos)
         )
         announce_ready_when_matched(self, self.input_subscriptions)
         self.reference = None  # (stamp_s, zeta_r, zeta_r_dot, stamp_msg)
