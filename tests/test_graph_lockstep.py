@@ -15,6 +15,17 @@ DURATION_S = 5.0
 
 
 def test_lockstep_graph_tau_equals_the_headless_run(tmp_path):
+    check_lockstep_run_equals_headless(tmp_path)
+
+
+def test_composed_lockstep_graph_tau_equals_the_headless_run(tmp_path):
+    """run_graph --composed: the same nodes in one process with one executor compute the same tau."""
+    check_lockstep_run_equals_headless(tmp_path, "--composed")
+    assert (tmp_path / "bag" / "logs" / "composed.log").is_file()  # it was the one-process graph
+    assert not (tmp_path / "bag" / "logs" / "simulator.log").exists()
+
+
+def check_lockstep_run_equals_headless(tmp_path, *extra):
     cmd = [
         sys.executable,
         "-m",
@@ -31,6 +42,7 @@ def test_lockstep_graph_tau_equals_the_headless_run(tmp_path):
         "--lockstep",
         "--sim-param",
         "lockstep_timeout:=5.0",  # a stall of the machine up to 5 s wall does not change the run
+        *extra,
     ]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr

@@ -26,6 +26,7 @@ setup(
         "console_scripts": [
             "recorder = uvms_bringup.recorder_node:main",
             "run_graph = uvms_bringup.run_graph:main",
+            "composed = uvms_bringup.composed:main",
             "analyze = uvms_bringup.analyze:main",
             "replay = uvms_bringup.replay:main",
             "regress = uvms_bringup.regress:main",

@@ -206,6 +206,12 @@ def build_parser():
         help=f"also start foxglove_bridge: the graph live in the Foxglove app at ws://localhost:PORT "
         f"(default {FOXGLOVE_PORT}; layout docs/foxglove/uvms.json)",
     )
+    p.add_argument(
+        "--composed",
+        action="store_true",
+        help="run recorder, controllers, scene publisher and simulator in ONE process with one executor "
+        "(uvms_bringup composed, as a component container) instead of one process each",
+    )
     p.add_argument("--analyze", action="store_true", help="run the bag analysis afterwards")
     p.add_argument(
         "--fail-unsafe", action="store_true", help="with --analyze: exit with code 3 when the run is UNSAFE"
@@ -445,7 +451,14 @@ def run(args, argv_text=""):
         code = 0
         wall0 = time.monotonic()
         try:
-            for pkg, name in graph_nodes(args):
+            if args.composed:  # one process: the simulator's end is the process's end
+                from uvms_bringup.composed import container_arguments
+
+                nodes = {name: a for name, a in ros_args.items() if name != "foxglove_bridge"}
+                graph.start("uvms_bringup", "composed", container_arguments(nodes, log_dir))
+                if "foxglove_bridge" in ros_args:
+                    graph.start(*FOXGLOVE_NODE, ros_args["foxglove_bridge"])
+            for pkg, name in () if args.composed else graph_nodes(args):
                 if name in ros_args:
                     graph.start(pkg, name, ros_args[name])
             if args.foxglove is not None:
@@ -459,7 +472,7 @@ def run(args, argv_text=""):
                 t_sim = (
                     0.0 if status is None else status.header.stamp.sec + 1e-9 * status.header.stamp.nanosec
                 )
-                if "simulator" in dead or (status is not None and status.finished):
+                if "simulator" in dead or "composed" in dead or (status is not None and status.finished):
                     break
                 if dead:
                     print(f"[run_graph] node(s) exited early: {dead}; see {log_dir}", flush=True)
@@ -485,7 +498,7 @@ def run(args, argv_text=""):
             # the simulator leaves by itself at the end of a run, once its subscribers have acknowledged
             # the last samples (Simulator.close): a SIGINT now would cut the recorder's end of the run
             with contextlib.suppress(subprocess.TimeoutExpired):
-                graph.procs["simulator"][0].wait(SIMULATOR_EXIT_TIMEOUT_S)
+                graph.procs["composed" if args.composed else "simulator"][0].wait(SIMULATOR_EXIT_TIMEOUT_S)
         except KeyboardInterrupt:
             print("[run_graph] interrupted; stopping the graph", flush=True)
             code = 130

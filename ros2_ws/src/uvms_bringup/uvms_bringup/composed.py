@@ -1,0 +1,170 @@
+"""composed: the graph's nodes (recorder, kinematic_cbf, dynamic_cbf, scene_publisher, simulator) in ONE
+process, spun by one single-threaded executor, as a component container holds components.
+
+    composed --ros-args --params-file FILE
+
+FILE is a ROS 2 parameters file with one section per node (`simulator: {ros__parameters: {...}}`); the
+nodes of its sections are built, each with the parameters of its section, from the same classes the
+separate executables run (nothing of a node is changed or copied). `run_graph --composed` writes FILE
+from the parameters it would give the separate processes (container_arguments below) and starts this
+executable instead of them. Messages between the nodes still go through the middleware (rclpy has no
+intra-process transport), but one process instead of five: one Python interpreter, one DDS participant,
+one executor wait set, no cross-process scheduling on a busy machine.
+
+The run ends as the simulator's does: once its duration is reached the executor keeps spinning until
+every subscriber has acknowledged the simulator's last samples (the recorder is one of them, in this
+process) or ACK_TIMEOUT_S, then the recorder closes its bag. Ctrl-C / SIGTERM stop it cleanly.
+
+Exit codes: 0 the run ended; 1 the simulator failed (non-finite plant state); 2 bad usage or an invalid
+parameter.
+"""
+
+from __future__ import annotations
+
+import gc
+import pathlib
+import sys
+import time
+
+import yaml
+
+# node name -> (module, class) of the node; built in this order (the simulator last, as run_graph starts it)
+NODE_CLASSES = {
+    "recorder": ("uvms_bringup.recorder_node", "Recorder"),
+    "kinematic_cbf": ("uvms_cbf_control.kinematic_cbf_node", "KinematicCBFNode"),
+    "dynamic_cbf": ("uvms_cbf_control.dynamic_cbf_node", "DynamicCBFNode"),
+    "scene_publisher": ("uvms_viz.scene_publisher_node", "ScenePublisher"),
+    "simulator": ("uvms_sim.simulator_node", "Simulator"),
+}
+ACK_TIMEOUT_S = 3.0  # as the separate simulator waits for its subscribers' acknowledgements
+PARAMS_FILE_NAME = "composed_params.yaml"
+
+
+def parameters_of(ros_args) -> dict:
+    """{name: value} from a node's --ros-args list (["-p", "NAME:=VALUE", ...]); VALUE is YAML, as rcl
+    parses it (pure)."""
+    out = {}
+    items = list(ros_args)
+    for flag, item in zip(items[::2], items[1::2]):
+        if flag != "-p" or ":=" not in item:
+            raise ValueError(f"not a parameter assignment: {flag} {item}")
+        name, _, value = item.partition(":=")
+        out[name] = yaml.safe_load(value) if value != "" else ""
+    return out
+
+
+def params_document(node_args) -> dict:
+    """The parameters file's content for {node: its --ros-args list} (pure)."""
+    unknown = sorted(set(node_args) - set(NODE_CLASSES))
+    if unknown:
+        raise ValueError(f"no composable node {unknown}; known: {list(NODE_CLASSES)}")
+    return {name: {"ros__parameters": parameters_of(args)} for name, args in node_args.items()}
+
+
+def container_arguments(node_args, directory) -> list:
+    """Write the parameters file of {node: its --ros-args list} into DIRECTORY; return the ROS arguments
+    that start this executable with it (what run_graph --composed passes)."""
+    path = pathlib.Path(directory) / PARAMS_FILE_NAME
+    path.write_text(yaml.safe_dump(params_document(node_args), sort_keys=False))
+    return ["--params-file", str(path)]
+
+
+def params_file_of(argv) -> str | None:
+    """The --params-file of a command line, or None."""
+    args = list(argv)
+    for flag, value in zip(args, args[1:]):
+        if flag == "--params-file":
+            return value
+    return None
+
+
+HELP = (__doc__ or "").strip()
+
+
+def build_nodes(names):
+    """The node objects, in NODE_CLASSES order, for the given names."""
+    import importlib
+
+    nodes = {}
+    for name, (module, cls) in NODE_CLASSES.items():
+        if name in names:
+            nodes[name] = getattr(importlib.import_module(module), cls)()
+    return nodes
+
+
+def spin_until_acknowledged(executor, simulator, timeout_s):
+    """Spin on until every subscriber acknowledged the simulator's samples (or timeout_s wall)."""
+    from rclpy.duration import Duration
+
+    deadline = time.monotonic() + timeout_s
+    zero = Duration(nanoseconds=0)
+    while time.monotonic() < deadline:
+        if all(pub.wait_for_all_acked(zero) for pub in simulator.publishers):
+            return True
+        executor.spin_once(timeout_sec=0.01)
+    return False
+
+
+def main(args=None) -> int:
+    argv = sys.argv if args is None else args
+    if "-h" in argv[1:] or "--help" in argv[1:]:
+        print(HELP)
+        return 0
+    path = params_file_of(argv)
+    if path is None:
+        print("composed: error: needs --ros-args --params-file FILE (see composed --help)", file=sys.stderr)
+        return 2
+    try:
+        names = set(yaml.safe_load(pathlib.Path(path).read_text()) or {})
+    except (OSError, yaml.YAMLError) as exc:
+        print(f"composed: error: {path}: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 2
+    if "simulator" not in names or not names <= set(NODE_CLASSES):
+        known = list(NODE_CLASSES)
+        print(
+            f"composed: error: {path}: sections {sorted(names)}; need simulator, of {known}", file=sys.stderr
+        )
+        return 2
+
+    import rclpy
+    from rclpy.clock import Clock, ClockType
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    from uvms_ros_common.params import ParameterValueError
+
+    rclpy.init(args=argv)
+    nodes, code = {}, 0
+    try:
+        nodes = build_nodes(names)
+        sim = nodes["simulator"]
+        sim.create_timer(0.5, lambda: None, clock=Clock(clock_type=ClockType.STEADY_TIME))  # heartbeat
+        gc.collect()
+        gc.freeze()  # as run_node: no full collection of the start-up objects in a control cycle
+        executor = SingleThreadedExecutor()
+        for node in nodes.values():
+            executor.add_node(node)
+        while rclpy.ok() and not sim.finished:
+            executor.spin_once(timeout_sec=0.5)
+        if rclpy.ok() and not spin_until_acknowledged(executor, sim, ACK_TIMEOUT_S):
+            sim.get_logger().warn(
+                f"not every subscriber acknowledged the last samples within {ACK_TIMEOUT_S} s"
+            )
+        code = getattr(sim, "exit_code", 0)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ParameterValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        for node in reversed(list(nodes.values())):
+            if node is not nodes.get("simulator"):  # the simulator's close waits for acks: done above
+                close = getattr(node, "close", None)
+                if close is not None:
+                    close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
