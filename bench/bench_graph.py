@@ -2,9 +2,9 @@
 
     tools/with_env python bench/bench_graph.py [--quick]
 
-Runs the paper scenario through `run_graph` (separate processes, DDS) twice, in a temporary directory:
+Runs the paper scenario through `run_graph` three times, in a temporary directory:
 
-  paced run  (`run_graph --scenario paper --duration D`, real time, D = 30 s, --quick 10 s): every
+  paced run  (`run_graph --scenario paper --duration D`, real time, D = 20 s, --quick 10 s): every
              graph process (recorder, scene_publisher, kinematic_cbf, dynamic_cbf, simulator; not
              run_graph's own progress node) is sampled with psutil; CPU% = CPU seconds / wall seconds x 100
              over the steady part of the run, from run_graph's first progress line with sim time > 0 to
@@ -20,6 +20,9 @@ Keys (flat, into bench/results.json through run_all.py):
                                (analyze: tau_max_gap_ms_wall; the sim-stamp gap is graph_tau_max_gap_ms_sim)
   e2e_latency_ms_p50 / _p99    analyze's wrench -> tau latency (bag log times) of the paced run
   lockstep_rtf                 sim s per wall s of the lockstep run
+  composed_cpu_percent_total   the paced run again with `run_graph --composed` (every node in one process,
+                               one executor): that process's CPU%; composed_tau_max_gap_ms,
+                               composed_e2e_latency_ms_p99 as above for that run
   graph_paced_sim_s, lockstep_sim_s, graph_cpu_window_s: what was measured
 Absolute numbers depend on the machine's load (a 2-core machine running other work depresses every one
 of them); load_avg_1min is recorded beside them.
@@ -35,9 +38,9 @@ import sys
 import tempfile
 import time
 
-PACED_S, LOCKSTEP_S = 30.0, 20.0
+PACED_S, LOCKSTEP_S = 20.0, 20.0
 QUICK_PACED_S, QUICK_LOCKSTEP_S = 10.0, 5.0
-GRAPH_NODES = ("recorder", "scene_publisher", "kinematic_cbf", "dynamic_cbf", "simulator")
+GRAPH_NODES = ("recorder", "scene_publisher", "kinematic_cbf", "dynamic_cbf", "simulator", "composed")
 PROGRESS = re.compile(r"\[run_graph\] t =\s*([0-9.]+)")
 
 
@@ -87,12 +90,12 @@ def cpu_snapshot(root) -> dict:
     return out
 
 
-def paced_run(tmp, duration) -> dict:
+def paced_run(tmp, duration, bag="paced", *extra) -> dict:
     """CPU% per graph process over the steady part of a real-time run, and analyze's report of its bag."""
     import psutil
 
     proc = subprocess.Popen(
-        run_graph_cmd(tmp, "paced", duration),
+        run_graph_cmd(tmp, bag, duration, *extra),
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
@@ -123,7 +126,7 @@ def paced_run(tmp, duration) -> dict:
     res["graph_cpu_percent_total"] = total
     from uvms_bringup.analyze import load_run
 
-    _, _, rep = load_run(os.path.join(tmp, "paced"))
+    _, _, rep = load_run(os.path.join(tmp, bag))
     res["graph_tau_max_gap_ms"] = rep["tau_max_gap_ms_wall"]
     res["graph_tau_max_gap_ms_sim"] = rep["tau_max_gap_ms"]
     res["e2e_latency_ms_p50"] = rep["e2e_latency_ms_p50"]
@@ -159,6 +162,11 @@ def run(quick: bool = False, verbose: bool = True) -> dict:
     with tempfile.TemporaryDirectory(prefix="uvms_bench_graph_") as tmp:
         res = paced_run(tmp, paced_s)
         res.update(lockstep_run(tmp, lock_s))
+        # the same paced run with every node in one process (run_graph --composed)
+        comp = paced_run(tmp, paced_s, "composed", "--composed")
+        res["composed_cpu_percent_total"] = comp["graph_cpu_percent_total"]
+        res["composed_tau_max_gap_ms"] = comp["graph_tau_max_gap_ms"]
+        res["composed_e2e_latency_ms_p99"] = comp["e2e_latency_ms_p99"]
     res["graph_bench_wall_s"] = time.monotonic() - t0
     res["graph_load_avg_1min"] = os.getloadavg()[0]
     if verbose:
@@ -172,6 +180,9 @@ def run(quick: bool = False, verbose: bool = True) -> dict:
             f"{r['graph_tau_max_gap_ms']:.1f} ms wall; e2e latency p50 {r['e2e_latency_ms_p50']:.2f} ms, "
             f"p99 {r['e2e_latency_ms_p99']:.2f} ms\n"
             f"lockstep paper run {lock_s:g} s: {r['lockstep_rtf']:.2f} x real time\n"
+            f"composed (one process) paced run {paced_s:g} s: CPU {r['composed_cpu_percent_total']:.1f} % of "
+            f"one core; tau max gap {r['composed_tau_max_gap_ms']:.1f} ms wall; e2e latency p99 "
+            f"{r['composed_e2e_latency_ms_p99']:.2f} ms\n"
             f"({r['graph_bench_wall_s']:.0f} s wall, load average {r['graph_load_avg_1min']:.2f})"
         )
     return res

@@ -9,7 +9,8 @@ CPU, tau gaps, latency, lockstep real-time factor) and bench_campaign.run() (the
 each number measures), prints name / median us / p99 us / notes, and writes bench/results.json with flat
 numeric keys (plant_rtf_headless, kinematic_step_us_p99, qp_solve_us_p50, qp_solve_us_p99,
 torque_step_us_p99, torque_step_prioritized_us_p99, naive_osqp_ratio, headless_rtf, headless_rtf_min,
-headless_rtf_max, graph_cpu_percent_total, graph_tau_max_gap_ms, e2e_latency_ms_p99, lockstep_rtf, ...)
+headless_rtf_max, graph_cpu_percent_total, graph_tau_max_gap_ms, e2e_latency_ms_p99, lockstep_rtf,
+composed_cpu_percent_total, ...)
 plus machine info. Every ratio is computed from numbers of this same run.
 Targets (issue): qp_solve_us_p50 < 100, torque_step_us_p99 < 1000; issue 13: torque_step_us_p99 <= 300,
 kinematic_step_us_p99 <= 150.
@@ -130,6 +131,10 @@ def main(out_path=os.path.join(HERE, "results.json"), graph_quick: bool = False)
     print(
         f"{'lockstep_rtf':26s} {res['lockstep_rtf']:10.2f} {'':>10s}  x real time, lockstep graph "
         f"({res['lockstep_sim_s']:g} s run)"
+    )
+    print(
+        f"{'composed (one process)':26s} {res['composed_cpu_percent_total']:10.1f} {'':>10s}  % of one "
+        f"core, run_graph --composed, same paced run; tau max gap {res['composed_tau_max_gap_ms']:.1f} ms"
     )
     print(
         f"targets: qp_solve_us_p50 < 100 {'MET' if res['qp_target_met'] else 'NOT MET'}; "
