@@ -22,7 +22,8 @@ Keys (flat, into bench/results.json through run_all.py):
   lockstep_rtf                 sim s per wall s of the lockstep run
   composed_cpu_percent_total   the paced run again with `run_graph --composed` (every node in one process,
                                one executor): that process's CPU%; composed_tau_max_gap_ms,
-                               composed_e2e_latency_ms_p99 as above for that run
+                               composed_e2e_latency_ms_p99 as above for that run; composed_lockstep_rtf
+                               the lockstep run with --composed
   graph_paced_sim_s, lockstep_sim_s, graph_cpu_window_s: what was measured
 Absolute numbers depend on the machine's load (a 2-core machine running other work depresses every one
 of them); load_avg_1min is recorded beside them.
@@ -144,16 +145,16 @@ def tau_rtf(bag_dir) -> float:
     return float((s[-1] - s[0]) / (w[-1] - w[0]))
 
 
-def lockstep_run(tmp, duration) -> dict:
+def lockstep_run(tmp, duration, bag="lockstep", *extra) -> dict:
     run = subprocess.run(
-        run_graph_cmd(tmp, "lockstep", duration, "--lockstep", "--quiet"),
+        run_graph_cmd(tmp, bag, duration, "--lockstep", "--quiet", *extra),
         capture_output=True,
         text=True,
         timeout=600,
     )
     if run.returncode != 0:
         raise RuntimeError(f"lockstep run_graph failed (exit {run.returncode}):\n{run.stdout}{run.stderr}")
-    return {"lockstep_rtf": tau_rtf(os.path.join(tmp, "lockstep")), "lockstep_sim_s": float(duration)}
+    return {"lockstep_rtf": tau_rtf(os.path.join(tmp, bag)), "lockstep_sim_s": float(duration)}
 
 
 def run(quick: bool = False, verbose: bool = True) -> dict:
@@ -167,6 +168,9 @@ def run(quick: bool = False, verbose: bool = True) -> dict:
         res["composed_cpu_percent_total"] = comp["graph_cpu_percent_total"]
         res["composed_tau_max_gap_ms"] = comp["graph_tau_max_gap_ms"]
         res["composed_e2e_latency_ms_p99"] = comp["e2e_latency_ms_p99"]
+        res["composed_lockstep_rtf"] = lockstep_run(tmp, lock_s, "composed_lockstep", "--composed")[
+            "lockstep_rtf"
+        ]
     res["graph_bench_wall_s"] = time.monotonic() - t0
     res["graph_load_avg_1min"] = os.getloadavg()[0]
     if verbose:
@@ -182,7 +186,8 @@ def run(quick: bool = False, verbose: bool = True) -> dict:
             f"lockstep paper run {lock_s:g} s: {r['lockstep_rtf']:.2f} x real time\n"
             f"composed (one process) paced run {paced_s:g} s: CPU {r['composed_cpu_percent_total']:.1f} % of "
             f"one core; tau max gap {r['composed_tau_max_gap_ms']:.1f} ms wall; e2e latency p99 "
-            f"{r['composed_e2e_latency_ms_p99']:.2f} ms\n"
+            f"{r['composed_e2e_latency_ms_p99']:.2f} ms; lockstep {r['composed_lockstep_rtf']:.2f} x "
+            "real time\n"
             f"({r['graph_bench_wall_s']:.0f} s wall, load average {r['graph_load_avg_1min']:.2f})"
         )
     return res
