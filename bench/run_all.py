@@ -77,6 +77,9 @@ ROWS = [  # (label, median key, p99 key, notes)
 ]
 
 
+nan = float("nan")
+
+
 def main(out_path=os.path.join(HERE, "results.json"), graph_quick: bool = False) -> dict:
     model = bench_model.run(verbose=False)
     ctrl = bench_control.run()
@@ -123,18 +126,26 @@ def main(out_path=os.path.join(HERE, "results.json"), graph_quick: bool = False)
         f"on "
         f"{res['campaign_workers']:g} worker(s) (one run {res['campaign_run_wall_s_median']:.1f} s)"
     )
+    graph_keys = (
+        "graph_cpu_percent_total",
+        "graph_tau_max_gap_ms",
+        "e2e_latency_ms_p99",
+        "graph_paced_sim_s",
+    )
+    graph_keys += ("lockstep_rtf", "lockstep_sim_s", "composed_cpu_percent_total", "composed_tau_max_gap_ms")
+    g = {k: res.get(k, nan) for k in graph_keys}  # nan: a number analyze could not give (no latency match)
     print(
-        f"{'graph (paced, real time)':26s} {res['graph_cpu_percent_total']:10.1f} {'':>10s}  % of one "
-        f"core, sum of the graph's processes; tau max gap {res['graph_tau_max_gap_ms']:.1f} ms wall, "
-        f"e2e latency p99 {res['e2e_latency_ms_p99']:.2f} ms ({res['graph_paced_sim_s']:g} s run)"
+        f"{'graph (paced, real time)':26s} {g['graph_cpu_percent_total']:10.1f} {'':>10s}  % of one "
+        f"core, sum of the graph's processes; tau max gap {g['graph_tau_max_gap_ms']:.1f} ms wall, "
+        f"e2e latency p99 {g['e2e_latency_ms_p99']:.2f} ms ({g['graph_paced_sim_s']:g} s run)"
     )
     print(
-        f"{'lockstep_rtf':26s} {res['lockstep_rtf']:10.2f} {'':>10s}  x real time, lockstep graph "
-        f"({res['lockstep_sim_s']:g} s run)"
+        f"{'lockstep_rtf':26s} {g['lockstep_rtf']:10.2f} {'':>10s}  x real time, lockstep graph "
+        f"({g['lockstep_sim_s']:g} s run)"
     )
     print(
-        f"{'composed (one process)':26s} {res['composed_cpu_percent_total']:10.1f} {'':>10s}  % of one "
-        f"core, run_graph --composed, same paced run; tau max gap {res['composed_tau_max_gap_ms']:.1f} ms"
+        f"{'composed (one process)':26s} {g['composed_cpu_percent_total']:10.1f} {'':>10s}  % of one "
+        f"core, run_graph --composed, same paced run; tau max gap {g['composed_tau_max_gap_ms']:.1f} ms"
     )
     print(
         f"targets: qp_solve_us_p50 < 100 {'MET' if res['qp_target_met'] else 'NOT MET'}; "
