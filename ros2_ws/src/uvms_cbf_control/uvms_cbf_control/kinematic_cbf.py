@@ -91,14 +91,14 @@ def kinematic_filter(e, e_dot_c, M_lo, M_hi, alpha, f_d_dot=0.0, r_range=(1.0, 1
     Returns (e_dot_star, active (6,) bool).
     """
     # per coordinate in plain floats (6 entries: per-call numpy overhead exceeds the arithmetic)
-    ex, lo, hi, al = _float_list(e), _float_list(M_lo), _float_list(M_hi), _float_list(alpha)
+    ex, lo, hi, al = (np.asarray(v, float).tolist() for v in (e, M_lo, M_hi, alpha))
     b = [(x + m_lo) * (m_hi - x) for x, m_lo, m_hi in zip(ex, lo, hi)]  # paper eq. (15)
     db = [m_hi - m_lo - 2.0 * x for x, m_lo, m_hi in zip(ex, lo, hi)]  # derivation note D5
     rhs = [-a * b_i for a, b_i in zip(al, b)]  # alpha_i(b) = a_i b (linear class-K)
     if f_d_dot != 0.0:
         r_worst = r_range[0] if db[0] * f_d_dot > 0.0 else r_range[1]
         rhs[0] += db[0] * f_d_dot * (1.0 / r_worst - 1.0)
-    out = _float_list(e_dot_c)
+    out = np.array(e_dot_c, float).tolist()
     active = [False] * len(out)
     for i in range(len(out)):
         if db[i] > 0.0:
@@ -112,13 +112,6 @@ def kinematic_filter(e, e_dot_c, M_lo, M_hi, alpha, f_d_dot=0.0, r_range=(1.0, 1
         else:
             active[i] = b[i] < 0.0
     return np.array(out), np.array(active)
-
-
-def _float_list(v) -> list:
-    """A 1-D array-like as a new list of Python floats (a list of floats is copied, not converted)."""
-    if isinstance(v, np.ndarray):
-        return v.astype(float, copy=False).tolist()
-    return [float(x) for x in v]
 
 
 # ---------------------------------------------------------------- pseudo-inverse
@@ -135,14 +128,9 @@ def redundancy_resolution(J, w_diag, mu2, x_dot, zeta_0):
     """zeta_r = J^# x_dot + (I - J^# J) zeta_0 = zeta_0 + J^# (x_dot - J zeta_0)  # paper eq. (20), D6
 
     J^# as in weighted_damped_pinv, applied to one vector (one solve, J^# itself is not formed)."""
-    return redundancy_resolution_w_inv(J, 1.0 / np.asarray(w_diag), mu2, x_dot, zeta_0)
-
-
-def redundancy_resolution_w_inv(J, w_inv, mu2, x_dot, zeta_0):
-    """redundancy_resolution with the inverse weights W^-1 = w_inv (n,) given (the per-step call)."""
-    JWi = J * w_inv  # J W^-1
+    JWi = J * (1.0 / np.asarray(w_diag))  # J W^-1
     A = JWi @ J.T
-    A.reshape(-1)[:: A.shape[0] + 1] += mu2  # the diagonal (a view: A is a fresh C-ordered product)
+    A.flat[:: A.shape[0] + 1] += mu2  # the diagonal
     return zeta_0 + JWi.T @ solve(A, x_dot - J @ zeta_0)
 
 
@@ -156,7 +144,7 @@ def joint_limited_resolution(J, w_diag, mu2, x_dot, zeta_0, lo, hi):
     """eq. (20) with the arm rates kept in [lo, hi] (derivation note D25): a joint whose rate leaves its
     interval is fixed at the bound and the task is resolved again over the other DOFs (at most once per
     joint); a final clip makes the bounds exact. Returns (zeta_r, limited (4,) bool)."""
-    zeta_r = redundancy_resolution_w_inv(J, 1.0 / np.asarray(w_diag), mu2, x_dot, zeta_0)
+    zeta_r = redundancy_resolution(J, w_diag, mu2, x_dot, zeta_0)
     limited = np.zeros(N_DOF - ARM_ZETA.start, bool)
     rates = zeta_r[ARM_ZETA].tolist()
     if all(a <= r <= b for r, a, b in zip(rates, lo.tolist(), hi.tolist())):
@@ -257,8 +245,6 @@ class KinematicCBF:
         )
         self._e_lo = -self.M_lo  # shared by the outputs (read-only)
         self._e_lo.setflags(write=False)
-        # the filter's constants as float lists (kinematic_filter converts arrays on every call otherwise)
-        self._filter_consts = (self.M_lo.tolist(), self.M_hi.tolist(), self.alpha.tolist())
         self.tau_zr = float(k.zeta_r_dot_tau)
         self.tau_f = float(k.force_filter_tau)
         self.L_cond_max = float(k.L_cond_max)
@@ -328,7 +314,7 @@ class KinematicCBF:
                 else (1.0, 1.0)
             )
             e_dot_star, active = kinematic_filter(
-                e, e_dot_c, *self._filter_consts, f_d_dot, r_range
+                e, e_dot_c, self.M_lo, self.M_hi, self.alpha, f_d_dot, r_range
             )  # derivation note D5, D22
         else:
             e_dot_star, active = e_dot_c.copy(), np.zeros(6, bool)
