@@ -6,7 +6,7 @@ import math
 import pytest
 
 from uvms_cbf_control.diagnostics import Condition, CycleWindow, diagnose_controller
-from uvms_cbf_control.status import ControlStatus
+from uvms_cbf_control.status import ControlStatus, DegradedMode
 from uvms_ros_common.diagnosis import Level
 
 STALE_TIMEOUT = 0.1
@@ -53,6 +53,15 @@ def test_slack_used_is_a_warning_with_the_largest_slack():
     d = diagnose_controller(w)
     assert d.level is Level.WARN and d.conditions == (Condition.SLACK_USED,)
     assert dict(d.values)["max_slack"] == 0.25
+
+
+def test_a_capped_robust_margin_warns_and_the_worst_degraded_mode_is_reported():
+    _, w = window(degraded=int(DegradedMode.VELOCITY_MARGIN))
+    d = diagnose_controller(w)
+    assert d.level is Level.WARN and d.conditions == (Condition.ROBUST_MARGIN_CAPPED,)
+    assert dict(d.values)["max_degraded_mode"] == "velocity_margin"
+    _, w = window(degraded=int(DegradedMode.NONE))
+    assert diagnose_controller(w).level is Level.OK
 
 
 def test_rejected_inputs_in_the_window_warn_and_only_in_that_window():

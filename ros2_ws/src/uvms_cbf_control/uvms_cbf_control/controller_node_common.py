@@ -26,7 +26,7 @@ from uvms_ros_common.node_runtime import (
 from uvms_ros_common.params import Param, ParameterValueError, declare_all
 from uvms_ros_common.plant_inputs import PlantInputs
 from uvms_ros_common.sensor_qos import CHOICES as SENSOR_QOS_CHOICES
-from uvms_ros_common.sensor_qos import SensorQoS, sensor_profile
+from uvms_ros_common.sensor_qos import LOCKSTEP_DEPTH, SensorQoS, sensor_profile
 
 # Outputs keep a deep history so that a recorder that falls behind for a moment loses nothing.
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -35,6 +35,13 @@ RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 # 2-core machine: the state used grew 10 ms older every two ticks until it went stale). zeta_r (the
 # controllers' own topic) stays reliable; the sensor inputs take their reliability from sensor_qos.
 LATEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+# ... except in lockstep (compute_on_inputs), which computes once per input stamp and so needs every valid
+# sample: a topic has one history whatever the publisher, and with depth 1 a malformed sample arriving
+# after the period's valid one displaced it before the callback took it; that period's inputs never
+# completed and the simulator waited out lockstep_timeout (test_graph_faults' injector, whose first burst
+# follows the state of t = 1 s: a 5 s stall at t = 1.000 s). The lockstep simulator publishes one state per
+# period and waits for its tau, so there is no backlog to skip; 10 samples bound one if it runs without.
+EVERY_SAMPLE = QoSProfile(depth=LOCKSTEP_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
 
 SCENARIO_PARAM = Param(
     "scenario", "paper", "scenario name (uvms_scenario share/scenarios) or path to a YAML file"
@@ -132,6 +139,7 @@ class ControllerNode(Node):
         self.inputs = PlantInputs()
         self.throttle = Throttle(2.0)
         sensors = sensor_profile(sensor_qos, self.compute_on_inputs)
+        self.input_qos = EVERY_SAMPLE if self.compute_on_inputs else LATEST  # zeta_r (always reliable)
         self.input_subscriptions = [
             self.create_subscription(Odometry, topics.ODOM, self._guard(self.inputs.on_odometry), sensors),
             self.create_subscription(

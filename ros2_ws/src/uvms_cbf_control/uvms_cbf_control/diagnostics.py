@@ -4,7 +4,8 @@ about a controller, from the ControlStatus of each cycle and numbers (ages, slac
   ERROR  a cycle with a safe fallback: QP_FAILED (documented fallback tau), MODEL_ERROR,
          NONFINITE_INPUT, STALE_STATE / STALE_REFERENCE (stale inputs: output held), or no cycle at all
          in the window after the node had computed (its inputs stopped)
-  WARN   QP_RELAXED (slack used: a row's guarantee not kept), inputs rejected in the window (degraded),
+  WARN   QP_RELAXED (slack used: a row's guarantee not kept), a robust velocity margin capped
+         (DegradedMode.VELOCITY_MARGIN, derivation note D27), inputs rejected in the window (degraded),
          inputs late (older than half the stale timeout, not yet stale), or still waiting for the first
          complete set of inputs
   OK     otherwise
@@ -23,7 +24,7 @@ import numpy as np
 
 from uvms_ros_common.diagnosis import Diagnosis, Level, decide
 
-from .status import ControlStatus
+from .status import ControlStatus, DegradedMode
 
 LATE_FRACTION = 0.5  # an input older than this fraction of stale_timeout is late (WARN)
 
@@ -38,6 +39,7 @@ class Condition(enum.Enum):
     INPUTS_REJECTED = 7
     INPUTS_LATE = 8
     WAITING_FOR_INPUTS = 9
+    ROBUST_MARGIN_CAPPED = 10
 
 
 LEVEL = {
@@ -50,6 +52,7 @@ LEVEL = {
     Condition.INPUTS_REJECTED: Level.WARN,
     Condition.INPUTS_LATE: Level.WARN,
     Condition.WAITING_FOR_INPUTS: Level.WARN,
+    Condition.ROBUST_MARGIN_CAPPED: Level.WARN,
 }
 
 STATUS_CONDITION = {
@@ -78,6 +81,7 @@ class ControllerWindow:
     last_solve_time_s: float = math.nan  # torque layer: QP + checks of the last cycle
     max_solve_time_s: float = math.nan
     max_slack: float = math.nan  # largest |slack| over the window's cycles (torque layer)
+    max_degraded_mode: int = 0  # most severe DegradedMode value of the window's cycles (torque layer)
 
 
 class CycleWindow:
@@ -95,8 +99,11 @@ class CycleWindow:
         self.max_reference_age = math.nan
         self.first_t = self.last_t = math.nan
         self.last_solve = self.max_solve = self.max_slack = math.nan
+        self.max_degraded = 0
 
-    def record(self, t_s, status, state_age_s, reference_age_s=math.nan, solve_time_s=math.nan, slack=()):
+    def record(
+        self, t_s, status, state_age_s, reference_age_s=math.nan, solve_time_s=math.nan, slack=(), degraded=0
+    ):
         self.counts[int(status)] += 1
         self.cycles_total += 1
         self.max_state_age = float(np.fmax(self.max_state_age, state_age_s))
@@ -105,6 +112,7 @@ class CycleWindow:
         self.last_t = t_s
         self.last_solve = float(solve_time_s)
         self.max_solve = float(np.fmax(self.max_solve, solve_time_s))
+        self.max_degraded = max(self.max_degraded, int(degraded))
         slack = np.abs(np.asarray(slack, dtype=float))
         if slack.size:
             self.max_slack = float(np.fmax(self.max_slack, np.fmax.reduce(slack)))  # NaN: row off
@@ -123,6 +131,7 @@ class CycleWindow:
             last_solve_time_s=self.last_solve,
             max_solve_time_s=self.max_solve,
             max_slack=self.max_slack,
+            max_degraded_mode=self.max_degraded,
         )
         self._rejected_mark = int(rejected_total)
         self._reset()
@@ -137,6 +146,8 @@ def diagnose_controller(w: ControllerWindow) -> Diagnosis:
         conditions.add(Condition.WAITING_FOR_INPUTS if w.cycles_total == 0 else Condition.INPUTS_STOPPED)
     if w.rejected_in_window > 0:
         conditions.add(Condition.INPUTS_REJECTED)
+    if w.max_degraded_mode == DegradedMode.VELOCITY_MARGIN:  # higher modes used slack: SLACK_USED
+        conditions.add(Condition.ROBUST_MARGIN_CAPPED)
     late = LATE_FRACTION * w.stale_timeout_s
     ages = [a for a in (w.max_state_age_s, w.max_reference_age_s) if not math.isnan(a)]
     if ages and max(ages) > late and Condition.STALE_INPUTS not in conditions:
@@ -157,6 +168,7 @@ def diagnose_controller(w: ControllerWindow) -> Diagnosis:
         ("last_solve_time_s", w.last_solve_time_s),
         ("max_solve_time_s", w.max_solve_time_s),
         ("max_slack", w.max_slack),
+        ("max_degraded_mode", DegradedMode(w.max_degraded_mode).name.lower()),
         ("window_s", w.window_s),
     )
     return Diagnosis(level, message, values, ordered)

@@ -9,7 +9,6 @@ status, slack, iterations, solve time and the node's own period.
 import time
 
 from uvms_cbf_control.controller_node_common import (
-    LATEST,
     PARAMETERS,
     RELIABLE,
     USE_SIM_TIME_NOTE,
@@ -54,7 +53,9 @@ class DynamicCBFNode(ControllerNode):
         super().__init__("dynamic_cbf", "controller_hz")
         self.pub_tau = self.create_publisher(GeneralizedForce, topics.TAU, RELIABLE)
         self.pub_status = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, RELIABLE)
-        self.sub_zeta_r = self.create_subscription(ReferenceVelocity, topics.ZETA_R, self._on_zeta_r, LATEST)
+        self.sub_zeta_r = self.create_subscription(
+            ReferenceVelocity, topics.ZETA_R, self._on_zeta_r, self.input_qos
+        )
         self.input_subscriptions.append(self.sub_zeta_r)
         announce_ready_when_matched(self, self.input_subscriptions)
         self.reference = None  # (stamp_s, zeta_r, zeta_r_dot, stamp_msg)
@@ -109,7 +110,7 @@ class DynamicCBFNode(ControllerNode):
         )
         compute_time = time.perf_counter() - wall0
         self.cycle_window.record(
-            now_s, res.status, snap.state_age_s, reference_age, res.solve_time_s, res.slack
+            now_s, res.status, snap.state_age_s, reference_age, res.solve_time_s, res.slack, int(res.degraded)
         )
         if res.status not in (ControlStatus.OK, ControlStatus.QP_RELAXED) and self.throttle.ready("degraded"):
             self.get_logger().warn(self.describe(res, snap.state_age_s, reference_age))

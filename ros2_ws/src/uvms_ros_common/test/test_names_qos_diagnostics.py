@@ -10,7 +10,7 @@ from rclpy.qos import ReliabilityPolicy
 from uvms_ros_common import topics
 from uvms_ros_common.diagnosis import Diagnosis, Level
 from uvms_ros_common.diagnostics import to_array, to_status
-from uvms_ros_common.sensor_qos import SensorQoS, sensor_profile, sensor_reliability
+from uvms_ros_common.sensor_qos import LOCKSTEP_DEPTH, SensorQoS, sensor_profile, sensor_reliability
 
 
 def test_project_topics_are_relative_and_the_conventional_ones_global():
@@ -48,7 +48,8 @@ def test_namespaces_are_found_from_names_and_types():
 def test_sensor_reliability(mode, compute_on_inputs, expected):
     assert sensor_reliability(mode, compute_on_inputs) == expected
     profile = sensor_profile(mode, compute_on_inputs)
-    assert profile.reliability == expected and profile.depth == 1
+    # the newest sample only, except in lockstep, which needs every sample (LOCKSTEP_DEPTH)
+    assert profile.reliability == expected and profile.depth == (LOCKSTEP_DEPTH if compute_on_inputs else 1)
 
 
 def test_a_diagnosis_becomes_a_diagnostic_status():

@@ -28,7 +28,16 @@ def sensor_reliability(mode: SensorQoS, compute_on_inputs: bool) -> ReliabilityP
     return ReliabilityPolicy.BEST_EFFORT
 
 
+# Lockstep (compute_on_inputs) computes once per input stamp and so needs every valid sample: with depth 1
+# a malformed sample arriving after the period's valid one displaced it before the callback took it, and the
+# simulator waited out lockstep_timeout (tests/test_graph_faults.py). The lockstep simulator publishes one
+# state per period and waits, so there is no backlog; LOCKSTEP_DEPTH bounds one if it runs without.
+LOCKSTEP_DEPTH = 10
+
+
 def sensor_profile(mode: SensorQoS, compute_on_inputs: bool) -> QoSProfile:
     """Keep only the newest sample (a controller descheduled for a moment computes from the latest state
-    instead of working through a backlog), with the reliability above."""
-    return QoSProfile(depth=1, reliability=sensor_reliability(mode, compute_on_inputs))
+    instead of working through a backlog), with the reliability above; in lockstep every sample
+    (LOCKSTEP_DEPTH)."""
+    depth = LOCKSTEP_DEPTH if compute_on_inputs else 1
+    return QoSProfile(depth=depth, reliability=sensor_reliability(mode, compute_on_inputs))
