@@ -67,6 +67,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -141,6 +142,24 @@ def _unsolved(tau, status, qp_status, iterations=0, slack=None, residual=math.in
         residual=residual,
         **values,
     )
+
+
+class CommonRowTerms(NamedTuple):
+    """The per-cycle quantities both row sets share (DynamicCBF.common_rows)."""
+
+    h: np.ndarray  # c + d + g
+    JtL: np.ndarray  # J^T lambda_I
+    hJd: np.ndarray  # h + J^T lambda_I + delta_hat
+    tau_des: np.ndarray
+    xi: np.ndarray  # rho^-1 (zeta - zeta_r)
+    e: np.ndarray  # task errors, paper eq. (8)
+    b_k: float  # soft-min of all scaled barriers
+    grad_e: np.ndarray
+    x_dot_I: np.ndarray  # J zeta
+    f_d_dot: float
+    p_d_dot_t: np.ndarray
+    R_d_IE: np.ndarray
+    omega_d_I: np.ndarray
 
 
 class DynamicCBF:
@@ -278,98 +297,118 @@ class DynamicCBF:
             return self.prioritized_rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms)
         return self.paper_rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms)
 
-    def paper_rows(self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms):
-        """The paper's two rows [velocity, energy] (paper Theorem 1)."""
-        M, cvec, dvec, g, J = terms.M, terms.c, terms.d, terms.g, terms.J
-        h = cvec + dvec + g
+    def common_rows(self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms) -> CommonRowTerms:
+        """What both row sets build on: tau_des, xi, the task errors and their soft-min barrier."""
+        M, J = terms.M, terms.J
+        h = terms.c + terms.d + terms.g
         JtL = lambda_I @ J  # J^T lambda_I
-        hJ = h + JtL  # h + J^T lambda_I, in tau_des and in the velocity row
-        dh = self.delta_hat  # the disturbance estimate (zero without the observer, derivation note D26)
-        hJd = hJ + dh
-        zr, zr_dot = zeta_r, zeta_r_dot
-        dz = zeta - zr
-        tau_des = M @ (zr_dot - self.K_v * dz - self.K_i * self.sigma) + hJd
-        # velocity CBF  # paper eqs. (24), (32b) (+ zeta_r_dot, derivation note D7)
-        xi = dz / self.rho
-        b_v = 0.5 * (1.0 - xi @ xi)
-        xr = xi / self.rho
-        w = solve(M, xr)
-        l_v = -self.a_v * b_v - w @ hJd + self.delta_bar_rows @ np.abs(w) - xr @ zr_dot
-        # energy CBF  # paper eqs. (30), (32a) (+ contact, dissipation, derivation note D9)
+        hJ = h + JtL  # h + J^T lambda_I, in tau_des and in the velocity rows
+        hJd = hJ + self.delta_hat  # + the disturbance estimate (zero without the observer, D26)
+        dz = zeta - zeta_r
+        tau_des = M @ (zeta_r_dot - self.K_v * dz - self.K_i * self.sigma) + hJd  # derivation note D14
         f = float(self.plane.n_s_I @ lambda_I[:3])
         f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = self.reference.at(t)
         e = task_errors(f, terms.p_e_I, terms.R_IE, f_d, p_d_t, R_d_IE, self.plane)  # paper eq. (8)
         b_k, grad_e = self.soft_min(e)  # paper eq. (28), derivation note D10
         x_dot_I = J @ zeta
-        vn = float(self.plane.n_s_I @ x_dot_I[:3])
-        # worst-case Phi' in [dPhi_lo, dPhi_hi] for the force term (derivation note D11)
-        dphi_w = self.dphi_lo if grad_e[0] * vn > 0.0 else self.dphi_hi
-        L = L_matrix(terms.R_IE, R_d_IE)  # derivation note D4
-        e_dot = task_error_rates(
-            x_dot_I[:3], x_dot_I[3:], terms.R_IE, R_d_IE, self.plane, dphi_w, f_d_dot, p_d_dot_t, omega_d_I, L
+        return CommonRowTerms(
+            h,
+            JtL,
+            hJd,
+            tau_des,
+            dz / self.rho,
+            e,
+            b_k,
+            grad_e,
+            x_dot_I,
+            f_d_dot,
+            p_d_dot_t,
+            R_d_IE,
+            omega_d_I,
+        )
+
+    def error_rates(self, c: CommonRowTerms, terms, grad_force) -> np.ndarray:
+        """e_dot with the worst-case Phi' for a barrier whose force gradient is grad_force (D11)."""
+        vn = float(self.plane.n_s_I @ c.x_dot_I[:3])
+        dphi_w = self.dphi_lo if grad_force * vn > 0.0 else self.dphi_hi
+        L = L_matrix(terms.R_IE, c.R_d_IE)  # derivation note D4
+        return task_error_rates(
+            c.x_dot_I[:3],
+            c.x_dot_I[3:],
+            terms.R_IE,
+            c.R_d_IE,
+            self.plane,
+            dphi_w,
+            c.f_d_dot,
+            c.p_d_dot_t,
+            c.omega_d_I,
+            L,
         )  # paper eq. (9), derivation note D4
-        b_k_dot = float(grad_e @ e_dot)
+
+    def energy_row_common(self, zeta, lambda_I, terms, c: CommonRowTerms) -> float:
+        """The part of the prioritized energy rows' bound that is not the barrier's (paper eq. (32a), D9)."""
+        return (
+            -zeta @ terms.d
+            - terms.g @ zeta
+            - lambda_I @ c.x_dot_I
+            - zeta @ self.delta_hat
+            + self.delta_bar_rows @ np.abs(zeta)
+        )
+
+    def paper_rows(self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms):
+        """The paper's two rows [velocity, energy] (paper Theorem 1)."""
+        c = self.common_rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms)
+        M, xi = terms.M, c.xi
+        # velocity CBF  # paper eqs. (24), (32b) (+ zeta_r_dot, derivation note D7)
+        b_v = 0.5 * (1.0 - xi @ xi)
+        xr = xi / self.rho
+        w = solve(M, xr)
+        l_v = -self.a_v * b_v - w @ c.hJd + self.delta_bar_rows @ np.abs(w) - xr @ zeta_r_dot
+        # energy CBF  # paper eqs. (30), (32a) (+ contact, dissipation, derivation note D9)
+        e_dot = self.error_rates(c, terms, c.grad_e[0])
+        b_k_dot = float(c.grad_e @ e_dot)
         KE = 0.5 * zeta @ M @ zeta
-        b_d = -KE + self.gamma_d * b_k
+        b_d = -KE + self.gamma_d * c.b_k
         a = np.empty((N_ROWS, N_DOF))  # rows [a_v; a_d] = [-w; -zeta]
         np.negative(w, out=a[0])
         np.negative(zeta, out=a[1])
-        l_d = (
+        l_d = (  # the terms of energy_row_common, summed in this order (the paper rows' numbers, bit for bit)
             -self.a_d * b_d
-            - zeta @ dvec
-            - g @ zeta
-            - lambda_I @ x_dot_I
-            - zeta @ dh
+            - zeta @ terms.d
+            - terms.g @ zeta
+            - lambda_I @ c.x_dot_I
+            - zeta @ self.delta_hat
             + self.delta_bar_rows @ np.abs(zeta)
             - self.gamma_d * b_k_dot
         )
         return dict(
-            tau_des=tau_des,
+            tau_des=c.tau_des,
             a=a,
             l=np.array([l_v, l_d]),
             xi=xi,
             b_v=b_v,
             b_d=b_d,
-            b_k=b_k,
+            b_k=c.b_k,
             b_k_dot=b_k_dot,
-            e=e,
-            h=h,
-            JtL=JtL,
+            e=c.e,
+            h=c.h,
+            JtL=c.JtL,
         )
 
     def prioritized_rows(self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms):
         """Energy rows per task group, then the sampled-data velocity rows (derivation note D27)."""
-        M, dvec, g, J = terms.M, terms.d, terms.g, terms.J
-        h = terms.c + dvec + g
-        JtL = lambda_I @ J
-        hJ = h + JtL
-        dh = self.delta_hat
-        hJd = hJ + dh
-        dz = zeta - zeta_r
-        tau_des = M @ (zeta_r_dot - self.K_v * dz - self.K_i * self.sigma) + hJd  # derivation note D14
-        xi = dz / self.rho
+        c = self.common_rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms)
+        M, xi = terms.M, c.xi
         b_v = 0.5 * (1.0 - xi @ xi)  # paper eq. (24), reported
-        f = float(self.plane.n_s_I @ lambda_I[:3])
-        f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = self.reference.at(t)
-        e = task_errors(f, terms.p_e_I, terms.R_IE, f_d, p_d_t, R_d_IE, self.plane)  # paper eq. (8)
-        b_k, grad_e = self.soft_min(e)  # paper eq. (28), reported
-        b_g, grad_g = self.group_barriers.stacked(e)
-        x_dot_I = J @ zeta
-        vn = float(self.plane.n_s_I @ x_dot_I[:3])
-        dphi_w = self.dphi_lo if grad_g[0, 0] * vn > 0.0 else self.dphi_hi  # force group, D11
-        L = L_matrix(terms.R_IE, R_d_IE)  # derivation note D4
-        e_dot = task_error_rates(
-            x_dot_I[:3], x_dot_I[3:], terms.R_IE, R_d_IE, self.plane, dphi_w, f_d_dot, p_d_dot_t, omega_d_I, L
-        )  # paper eq. (9)
+        b_g, grad_g = self.group_barriers.stacked(c.e)
+        e_dot = self.error_rates(c, terms, grad_g[0, 0])  # worst-case Phi' of the force group, D11
         KE = 0.5 * zeta @ M @ zeta
         # energy rows: paper eqs. (30), (32a) per group (the same a = -zeta; derivation note D27)
-        common_l = (
-            -zeta @ dvec - g @ zeta - lambda_I @ x_dot_I - zeta @ dh + self.delta_bar_rows @ np.abs(zeta)
-        )
+        common_l = self.energy_row_common(zeta, lambda_I, terms, c)
         l_energy = -self.a_d * (-KE + self.gamma_d * b_g) + common_l - self.gamma_d * (grad_g @ e_dot)
         vel = prio.sampled_velocity_rows(
             solve(M, self.eye),  # M^-1, once per step: every velocity row is a row of it
-            hJd,
+            c.hJd,
             zeta,
             zeta_r,
             zeta_r_dot,
@@ -383,19 +422,19 @@ class DynamicCBF:
         np.negative(zeta, out=a[0])
         a[1 : prio.N_ENERGY] = a[0]
         a[prio.N_ENERGY :] = vel.a
-        b_d = -KE + self.gamma_d * b_k
+        b_d = -KE + self.gamma_d * c.b_k
         return dict(
-            tau_des=tau_des,
+            tau_des=c.tau_des,
             a=a,
             l=np.concatenate([l_energy, vel.l]),
             xi=xi,
             b_v=b_v,
             b_d=b_d,
-            b_k=b_k,
-            b_k_dot=float(grad_e @ e_dot),
-            e=e,
-            h=h,
-            JtL=JtL,
+            b_k=c.b_k,
+            b_k_dot=float(c.grad_e @ e_dot),
+            e=c.e,
+            h=c.h,
+            JtL=c.JtL,
             margin_capped=vel.margin_capped,
         )
 
