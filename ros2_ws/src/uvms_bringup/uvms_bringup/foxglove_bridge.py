@@ -19,11 +19,11 @@ import time
 import foxglove
 from foxglove.websocket import Capability
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 
 from uvms_bringup.bagio import make_typestore, message_definition
 from uvms_bringup.graph_qos import publisher_matching_qos
 from uvms_ros_common import topics
+from uvms_ros_common.graph_node import GraphNode
 from uvms_ros_common.node_runtime import NODE_OPTIONS, run_node
 from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
 from uvms_ros_common.topics import message_class
@@ -78,7 +78,7 @@ def subscriptions_needed(has_sinks, clock_topic=None):
     return needed
 
 
-class FoxgloveBridge(Node):
+class FoxgloveBridge(GraphNode):
     """Raw subscriptions -> Foxglove channels (one per topic) of one WebSocket server."""
 
     def __init__(self):

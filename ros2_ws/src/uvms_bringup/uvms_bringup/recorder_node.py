@@ -30,7 +30,6 @@ import sys
 import time
 
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
@@ -38,6 +37,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from uvms_bringup.bagio import make_typestore, message_definition
 from uvms_bringup.graph_qos import publisher_matching_qos
 from uvms_bringup.recorder_diagnostics import RecorderWindow, diagnose_recorder
+from uvms_ros_common.graph_node import GraphNode
 from uvms_ros_common.node_runtime import (
     NODE_OPTIONS,
     PARAMETER_SERVICES,
@@ -126,7 +126,7 @@ def parse_cli(argv) -> list:
     return extra
 
 
-class Recorder(Node):
+class Recorder(GraphNode):
     """Raw subscriptions -> rosbags MCAP writer, one connection per topic."""
 
     def __init__(self, extra_topics=()):

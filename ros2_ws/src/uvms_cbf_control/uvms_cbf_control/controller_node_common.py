@@ -8,13 +8,13 @@ import time
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from uvms_cbf_control.core import DEFAULT_STALE_TIMEOUT_S, ControllerCore, Switches
 from uvms_cbf_control.diagnostics import CycleWindow, diagnose_controller
 from uvms_ros_common import topics
+from uvms_ros_common.graph_node import GraphNode
 from uvms_ros_common.node_runtime import (
     NODE_OPTIONS,
     PARAMETER_SERVICES,
@@ -98,7 +98,7 @@ USE_SIM_TIME_NOTE = (
 )
 
 
-class ControllerNode(Node):
+class ControllerNode(GraphNode):
     """Base: builds the same ControllerCore the headless loop builds, and keeps validated inputs."""
 
     def __init__(self, name, rate_key):

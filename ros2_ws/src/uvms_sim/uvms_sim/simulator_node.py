@@ -13,7 +13,6 @@ import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.duration import Duration
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -23,6 +22,7 @@ from uvms_model.sensor import true_wrench_in_sensor
 from uvms_msgs.msg import ContactState, GeneralizedForce, SimStatus
 from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
+from uvms_ros_common.graph_node import GraphNode
 from uvms_ros_common.node_runtime import (
     NODE_OPTIONS,
     PARAMETER_SERVICES,
@@ -154,7 +154,7 @@ MAX_LAG_S = 0.02
 ACK_TIMEOUT_S = 3.0
 
 
-class Simulator(Node):
+class Simulator(GraphNode):
     """Plant stepping in a 2 ms wall timer, catching up with several steps when behind."""
 
     def __init__(self):

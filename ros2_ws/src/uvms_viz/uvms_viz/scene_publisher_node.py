@@ -10,7 +10,6 @@ It knows no controller: it reads the simulator's topics only.
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -21,6 +20,7 @@ from uvms_model import frames
 from uvms_msgs.msg import ContactState
 from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
+from uvms_ros_common.graph_node import GraphNode
 from uvms_ros_common.node_runtime import (
     NODE_OPTIONS,
     Throttle,
@@ -82,7 +82,7 @@ RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 INPUT = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
-class ScenePublisher(Node):
+class ScenePublisher(GraphNode):
     def __init__(self):
         super().__init__("scene_publisher", **NODE_OPTIONS)
         p = declare_all(self, PARAMETERS)
