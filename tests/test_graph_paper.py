@@ -151,7 +151,15 @@ def test_analysis_of_the_recorded_run_matches_an_independent_computation(paper_r
         if _stamp_ns(m.source_stamp) in wrench_log
     ]
     assert len(lat) > 0.95 * len(tau)
-    assert rep["e2e_latency_ms_p50"] == pytest.approx(np.median(lat), rel=1e-9)
+    assert rep["e2e_latency_log_ms_p50"] == pytest.approx(np.median(lat), rel=1e-9)
+    # the controller's own latency (wrench publication -> tau publication, one system clock): every cycle
+    # has one, none is negative, and the report's median is theirs
+    e2e = np.array([m.e2e_latency for _, m in topics["/uvms/controller_status"]])
+    assert np.all(np.isfinite(e2e)) and np.all(e2e >= 0.0), (
+        np.nanmin(e2e),
+        np.count_nonzero(~np.isfinite(e2e)),
+    )
+    assert rep["e2e_latency_ms_p50"] == pytest.approx(np.median(e2e) * 1e3, rel=1e-9)
     expected_safe = (
         not rep["contact_lost"]
         and 0.2 <= min(f)

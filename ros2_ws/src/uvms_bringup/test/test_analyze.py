@@ -86,6 +86,10 @@ def make_series(
     qp_ok = np.ones(n, bool)
     qp_ok[list(qp_fail_at)] = False
     solve_time = 1e-6 * (50 + (k % 100))  # 50..149 us
+    # the controller's own wrench-publication -> tau-publication latency (ControllerStatus.e2e_latency):
+    # 1.0 .. 2.0 ms, a NaN where the middleware gave no source timestamp
+    e2e_latency = 1e-3 * (1.0 + (k % 101) / 100.0)
+    e2e_latency[5] = np.nan
     return dict(
         n=n,
         stamp=stamp,
@@ -100,6 +104,7 @@ def make_series(
         slack=slack,
         qp_ok=qp_ok,
         solve_time=solve_time,
+        e2e_latency=e2e_latency,
     )
 
 
@@ -240,6 +245,7 @@ def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), namespa
                     residual=0.0,
                     iterations=10,
                     solve_time=float(s["solve_time"][i]),
+                    e2e_latency=float(s["e2e_latency"][i]),
                     compute_time=2e-4,
                     period=0.01,
                     kinematic_cbf_enabled=True,
@@ -323,6 +329,7 @@ def expected_report(s, f_d=1.0):
     d_sim = [(st[i + 1] - st[i]) / 1e6 for i in range(n - 1)]
     d_wall = [(tau_log[i + 1] - tau_log[i]) / 1e6 for i in range(n - 1)]
     lat = [int(s["latency_ns"][i]) / 1e6 for i in range(n)]
+    e2e_ms = [float(x) * 1e3 for x in s["e2e_latency"] if x == x]  # NaN (no source timestamp) left out
     us = [float(x) * 1e6 for x in s["solve_time"]]
     return {
         "duration_s": (st[-1] - st[0]) / 1e9,
@@ -343,8 +350,12 @@ def expected_report(s, f_d=1.0):
         "tau_rate_hz_wall": (n - 1) / ((tau_log[-1] - tau_log[0]) / 1e9),
         "tau_period_ms_p99_wall": pct(d_wall, 99),
         "tau_max_gap_ms_wall": max(d_wall),
-        "e2e_latency_ms_p50": pct(lat, 50),
-        "e2e_latency_ms_p99": pct(lat, 99),
+        "e2e_latency_log_ms_p50": pct(lat, 50),
+        "e2e_latency_log_ms_p99": pct(lat, 99),
+        "e2e_latency_ms_p50": pct(e2e_ms, 50),
+        "e2e_latency_ms_p99": pct(e2e_ms, 99),
+        "e2e_latency_ms_max": max(e2e_ms),
+        "e2e_latency_ms_min": min(e2e_ms),
     }
 
 

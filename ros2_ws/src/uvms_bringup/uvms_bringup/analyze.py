@@ -30,8 +30,14 @@ Definitions (all computed from the recording; no control math beyond these):
                     velocity, orientation, position, force; derivation note D27).
   qp_solve_us_*     percentiles of controller_status.solve_time in microseconds.
   tau_*             from /uvms/tau header stamps (sim time); *_wall: same from bag log times.
-  e2e_latency_ms_*  tau log time minus log time of the /uvms/wrench message whose header.stamp equals
-                    tau.source_stamp (exact match in ns); unmatched tau messages are counted.
+  e2e_latency_ms_*  end-to-end latency wrench -> tau: controller_status.e2e_latency, from the publication
+                    of the wrench sample a cycle used (its DDS source timestamp) to the publication of that
+                    cycle's tau, one system clock, causal, never negative (cycles without a source timestamp
+                    left out); null for a bag without the field
+  e2e_latency_log_ms_*  the recorder's view: tau log time minus log time of the /uvms/wrench message whose
+                    header.stamp equals tau.source_stamp (exact match in ns; unmatched tau counted in
+                    e2e_latency_matched / _unmatched); adds the recorder's own delays and can be negative
+                    when the recorder takes the tau before the wrench
   safe              contact never lost AND f_min <= f <= f_max (scenario.yaml) AND max_error_ratio < 1
                     AND max_xi < 1 AND min_barrier >= 0 AND slack_max <= SLACK_TOL AND qp_infeasible == 0.
                     An unknown quantity (no scenario f_min/f_max, NaN values) makes the run NOT safe;
@@ -407,15 +413,21 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
 
     if w is not None and w.get("log_ns") is not None and tau.get("log_ns") is not None:
         lat, unmatched = e2e_latencies_ms(tau["source_ns"], tau["log_ns"], w["stamp_ns"], w["log_ns"])
-        rep["e2e_latency_ms_p50"] = percentile(lat, 50)
-        rep["e2e_latency_ms_p99"] = percentile(lat, 99)
-        rep["e2e_latency_ms_max"] = float(np.max(lat)) if lat.size else None
+        rep["e2e_latency_log_ms_p50"] = percentile(lat, 50)
+        rep["e2e_latency_log_ms_p99"] = percentile(lat, 99)
+        rep["e2e_latency_log_ms_max"] = float(np.max(lat)) if lat.size else None
         rep["e2e_latency_matched"] = int(lat.size)
         rep["e2e_latency_unmatched"] = int(unmatched)
     else:
         for k in ("p50", "p99", "max"):
-            rep[f"e2e_latency_ms_{k}"] = None
+            rep[f"e2e_latency_log_ms_{k}"] = None
         rep["e2e_latency_matched"] = rep["e2e_latency_unmatched"] = None
+    e2e = cs.get("e2e_latency")
+    e2e_ms = None if e2e is None else e2e[np.isfinite(e2e)] * 1e3
+    for k, q in (("p50", 50), ("p99", 99)):
+        rep[f"e2e_latency_ms_{k}"] = None if e2e_ms is None or not e2e_ms.size else percentile(e2e_ms, q)
+    rep["e2e_latency_ms_max"] = None if e2e_ms is None or not e2e_ms.size else float(np.max(e2e_ms))
+    rep["e2e_latency_ms_min"] = None if e2e_ms is None or not e2e_ms.size else float(np.min(e2e_ms))
 
     counts = meta.get("message_counts", {})
     rep["message_counts"] = None if counts is None else dict(sorted(counts.items()))
@@ -461,6 +473,10 @@ def extract(bag) -> dict:
             "degraded_mode": cs.field("degraded_mode", int),
             "residual": cs.field("residual"),
             "solve_time": cs.field("solve_time"),
+            # graph runs since issue 13 (None for an older bag without the field)
+            "e2e_latency": cs.field("e2e_latency")
+            if cs.msgs and hasattr(cs.msgs[0], "e2e_latency")
+            else None,
             "inputs_ok": cs.field("inputs_ok", bool),
         },
         "tau": {

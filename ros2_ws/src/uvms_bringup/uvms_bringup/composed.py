@@ -143,8 +143,9 @@ def main(args=None) -> int:
 
     import rclpy
     from rclpy.clock import Clock, ClockType
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
 
+    from uvms_ros_common.lean_executor import LeanExecutor
     from uvms_ros_common.params import ParameterValueError
 
     rclpy.init(args=argv)
@@ -155,7 +156,7 @@ def main(args=None) -> int:
         sim.create_timer(0.5, lambda: None, clock=Clock(clock_type=ClockType.STEADY_TIME))  # heartbeat
         gc.collect()
         gc.freeze()  # as run_node: no full collection of the start-up objects in a control cycle
-        executor = SingleThreadedExecutor()
+        executor = LeanExecutor()
         for node in nodes.values():
             executor.add_node(node)
         while rclpy.ok() and not sim.finished:

@@ -145,9 +145,7 @@ class ControllerNode(GraphNode):
             self.create_subscription(
                 JointState, topics.JOINT_STATES, self._guard(self.inputs.on_joint_state), sensors
             ),
-            self.create_subscription(
-                WrenchStamped, topics.WRENCH, self._guard(self.inputs.on_wrench), sensors
-            ),
+            self.create_subscription(WrenchStamped, topics.WRENCH, self._on_wrench, sensors),
         ]
         self.rate_hz = float(getattr(scenario.rates, rate_key))
         self.last_tick = None
@@ -163,13 +161,19 @@ class ControllerNode(GraphNode):
 
     def _guard(self, handler):
         def callback(msg):
-            problem = handler(msg)
-            if problem and self.throttle.ready(problem.split(":")[0]):
-                self.get_logger().warn(f"rejected input {problem} (counts {self.inputs.rejected})")
-            elif not problem and self.compute_on_inputs:
-                self.maybe_compute()
+            self._after_input(handler(msg))
 
         return callback
+
+    def _on_wrench(self, msg, info):
+        """The wrench with its message info: the publication time for the end-to-end latency."""
+        self._after_input(self.inputs.on_wrench(msg, info.get("source_timestamp") or 0))
+
+    def _after_input(self, problem):
+        if problem and self.throttle.ready(problem.split(":")[0]):
+            self.get_logger().warn(f"rejected input {problem} (counts {self.inputs.rejected})")
+        elif not problem and self.compute_on_inputs:
+            self.maybe_compute()
 
     def rejected_total(self):
         """Plant-input messages rejected since start (all topics; the torque node adds zeta_r's)."""

@@ -130,6 +130,7 @@ class DynamicCBFNode(ControllerNode):
         out.dof_names = list(mc.TAU_NAMES)
         out.tau = [float(v) for v in res.tau]
         out.source_stamp = snap.stamps["wrench"]
+        published_ns = time.time_ns()  # the system clock the wrench's source timestamp was taken on
         self.pub_tau.publish(out)
 
         sc = self.scenario
@@ -162,6 +163,7 @@ class DynamicCBFNode(ControllerNode):
         st.solve_time = float(res.solve_time_s)
         st.compute_time = float(compute_time)
         st.period = float(self.period)
+        st.e2e_latency = mc.e2e_latency_s(snap.wrench_sent_ns, published_ns)
         st.kinematic_cbf_enabled = bool(sw.kinematic_cbf)
         st.velocity_cbf_enabled = bool(sw.velocity_cbf)
         st.energy_cbf_enabled = bool(sw.energy_cbf)

@@ -61,6 +61,11 @@ int32 iterations
 float64 solve_time
 float64 compute_time
 float64 period
+# End-to-end latency (wall s): from the publication of the /uvms/wrench sample this cycle used (its DDS
+# source timestamp, taken by the simulator's middleware) to the publication of this cycle's tau (this
+# node's system clock just before publishing). Both on one system clock and causal: never negative.
+# NaN if the middleware gave no source timestamp.
+float64 e2e_latency
 
 # Disturbance estimate delta_hat (10,) of the momentum observer (N, N m; zeros when it is off) and
 # whether it is on (dynamic.disturbance_observer, derivation note D26).

@@ -55,6 +55,16 @@ def age_s(now_ns, stamp_ns):
     return (int(now_ns) - int(stamp_ns)) * 1e-9
 
 
+def e2e_latency_s(sent_ns, published_ns):
+    """Wall s from the publication of an input sample (sent_ns: its DDS source timestamp, taken by the
+    publisher's middleware on the system clock) to the publication of the output computed from it
+    (published_ns, the same system clock, read just before publishing): causal, so never negative while the
+    system clock is not stepped. NaN if the middleware gave no source timestamp (sent_ns 0)."""
+    if not sent_ns:
+        return math.nan
+    return (int(published_ns) - int(sent_ns)) * 1e-9
+
+
 def stamp_to_sec(stamp):
     """builtin_interfaces/Time -> float seconds."""
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)

@@ -18,7 +18,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.parameter_service import ParameterService
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
@@ -29,6 +29,7 @@ from uvms_scenario.scenario import load_scenario
 from uvms_scenario.schema import ScenarioError
 
 from . import diagnostics, topics
+from .lean_executor import LeanExecutor
 from .params import Param, ParameterValueError
 
 # Every node starts in the project's namespace (/uvms; moved with --ros-args -r __ns:=/NS, which rcl
@@ -169,7 +170,7 @@ def run_node(node_factory, help_text, args=None):
         # more on a busy machine) lands in a control cycle.
         gc.collect()
         gc.freeze()
-        executor = SingleThreadedExecutor()
+        executor = LeanExecutor()  # rclpy's SingleThreadedExecutor, less Python per wake-up (lean_executor)
         executor.add_node(node)
         executor.spin_until_future_complete(_stop_future(node))
     except (KeyboardInterrupt, ExternalShutdownException):

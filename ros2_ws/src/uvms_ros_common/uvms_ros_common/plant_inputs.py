@@ -21,6 +21,9 @@ class Snapshot(NamedTuple):
     wrench_S: np.ndarray  # (6,) in {S}
     stamps: dict  # {'odom', 'joints', 'wrench'} -> builtin_interfaces/Time of the samples
     state_age_s: float  # age of the oldest of the three samples at the tick, s
+    wrench_sent_ns: int = (
+        0  # system time (ns) the wrench sample was published (DDS source timestamp; 0 unknown)
+    )
 
 
 class PlantInputs:
@@ -30,6 +33,7 @@ class PlantInputs:
         self.vehicle = None  # (stamp_ns, p_I, quat_IB, nu_B)
         self.arm = None  # (stamp_ns, q_m, qdot_m)
         self.wrench = None  # (stamp_ns, wrench_S)
+        self.wrench_sent_ns = 0  # the stored wrench's DDS source timestamp (system time, ns; 0 unknown)
         self.stamps = {}  # 'odom' / 'joints' / 'wrench' -> header.stamp of the stored sample
         self.rejected = {"odom": 0, "joint_states": 0, "wrench": 0}
         self.last_error = ""
@@ -58,7 +62,9 @@ class PlantInputs:
         self.stamps["joints"] = msg.header.stamp
         return ""
 
-    def on_wrench(self, msg):
+    def on_wrench(self, msg, sent_ns=0):
+        """Store a valid geometry_msgs/WrenchStamped; sent_ns: its publication time (system clock, ns), from
+        the middleware's message info (source_timestamp), for the end-to-end latency; 0 if unknown."""
         try:
             if msg.header.frame_id and msg.header.frame_id != mc.FRAME_SENSOR:
                 raise mc.InputError(f"frame_id {msg.header.frame_id!r}, expected {mc.FRAME_SENSOR!r}")
@@ -66,6 +72,7 @@ class PlantInputs:
         except mc.InputError as exc:
             return self._reject("wrench", exc)
         self.stamps["wrench"] = msg.header.stamp
+        self.wrench_sent_ns = int(sent_ns or 0)
         return ""
 
     def missing(self):
@@ -90,4 +97,4 @@ class PlantInputs:
         age = mc.age_s(now_ns, min(self.vehicle[0], self.arm[0], self.wrench[0]))
         q = np.concatenate([self.vehicle[1], self.vehicle[2], self.arm[1]])
         zeta = np.concatenate([self.vehicle[3], self.arm[2]])
-        return Snapshot(q, zeta, self.wrench[1], dict(self.stamps), float(age))
+        return Snapshot(q, zeta, self.wrench[1], dict(self.stamps), float(age), self.wrench_sent_ns)
