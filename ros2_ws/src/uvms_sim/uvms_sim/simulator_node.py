@@ -7,6 +7,7 @@ run of one scenario integrate the same plant from the same initial state. The si
 controller: it depends on the model, the scenario and the messages only.
 """
 
+import math
 import time
 
 import numpy as np
@@ -409,7 +410,8 @@ class Simulator(GraphNode):
         else:
             self.plant.step(tau)
         self.steps += 1
-        if not (np.all(np.isfinite(self.plant.q)) and np.all(np.isfinite(self.plant.zeta))):
+        # math.isfinite over the 21 floats: cheaper than two numpy reductions, at every physics step
+        if not all(map(math.isfinite, self.plant.q.tolist() + self.plant.zeta.tolist())):
             self.get_logger().error(f"t = {self.plant.t:.3f} s: plant state is not finite; stopping")
             self.finished = True
             self.exit_code = 1

@@ -95,3 +95,15 @@ def test_marker_array(task):
     assert q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w == pytest.approx(1.0)
     without = scene_markers(ts, scene_state(ts, 1.5, ts.plane.p_s_I, R_IS, None, None, None), "world_ned", 0)
     assert {m.ns for m in without.markers} == {"wall", "desired_path", "desired_point", "position_bounds"}
+
+
+def test_reused_static_markers_give_the_same_array_restamped(task):
+    from uvms_viz.scene_messages import static_markers
+
+    _, ts = task
+    state = scene_state(ts, 1.5, ts.plane.p_s_I, np.eye(3), np.ones(6), ts.plane.p_s_I, np.ones(6))
+    static = static_markers(ts, "world_ned")
+    first = scene_markers(ts, state, "world_ned", 1_000_000_000, static)
+    assert first == scene_markers(ts, state, "world_ned", 1_000_000_000)  # built anew: equal
+    later = scene_markers(ts, state, "world_ned", 2_500_000_000, static)
+    assert all((m.header.stamp.sec, m.header.stamp.nanosec) == (2, 500_000_000) for m in later.markers)

@@ -60,17 +60,27 @@ def _points(array):
     return [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in np.asarray(array, float)]
 
 
-def scene_markers(task: TaskScene, state: SceneState, frame: str, stamp_ns: int) -> MarkerArray:
-    """The wall, the desired path and point, the position-bound box and the two force arrows (those
-    without a sample yet are left out), all in `frame` (world_ned)."""
-    wall = _marker("wall", Marker.CUBE, frame, stamp_ns)
+def static_markers(task: TaskScene, frame: str) -> tuple:
+    """(wall, desired path): what does not change during a run, built once per run (the path has one point
+    per path_step of the whole run); scene_markers restamps them."""
+    wall = _marker("wall", Marker.CUBE, frame, 0)
     p, o = wall.pose.position, wall.pose.orientation
     p.x, p.y, p.z = (float(v) for v in task.wall.centre_I)
     o.x, o.y, o.z, o.w = (float(v) for v in quaternion_from_rotation(task.wall.R_IX))
     wall.scale.x, wall.scale.y, wall.scale.z = (float(v) for v in task.wall.size)
-    path = _marker("desired_path", Marker.LINE_STRIP, frame, stamp_ns)
+    path = _marker("desired_path", Marker.LINE_STRIP, frame, 0)
     path.scale.x = LINE_WIDTH
     path.points = _points(task.path_I)
+    return wall, path
+
+
+def scene_markers(task: TaskScene, state: SceneState, frame: str, stamp_ns: int, static=None) -> MarkerArray:
+    """The wall, the desired path and point, the position-bound box and the two force arrows (those
+    without a sample yet are left out), all in `frame` (world_ned). static: static_markers(task, frame) of
+    an earlier call, reused (restamped) instead of built again."""
+    wall, path = static_markers(task, frame) if static is None else static
+    fill_stamp(wall.header.stamp, stamp_ns)
+    fill_stamp(path.header.stamp, stamp_ns)
     bounds = _marker("position_bounds", Marker.LINE_STRIP, frame, stamp_ns)
     bounds.scale.x = LINE_WIDTH
     bounds.points = _points(state.bounds_I)

@@ -32,7 +32,7 @@ from uvms_ros_common.params import Param, ParameterValueError, declare_all, rend
 from uvms_scenario.robot_description import robot_description
 from uvms_viz.kinematic_tree import KinematicTree, Transform, vehicle_transform
 from uvms_viz.scene_geometry import SceneConfig, TaskScene, scene_state
-from uvms_viz.scene_messages import scene_markers, tf_message
+from uvms_viz.scene_messages import scene_markers, static_markers, tf_message
 
 PARAMETERS = (
     Param("scenario", "paper", "scenario name (uvms_scenario share/scenarios) or path to a YAML file"),
@@ -107,6 +107,7 @@ class ScenePublisher(GraphNode):
         self.odom = self.joints = None  # (stamp_ns, message), newest
         self.wrench_S = self.contact = None  # newest measured wrench (6,); (p_I, lambda_I) ground truth
         self.last_tf_ns = self.last_marker_ns = None
+        self.static_markers = None  # (wall, path) markers, built at the first draw (scene_messages)
 
         self.pub_description = self.create_publisher(String, topics.ROBOT_DESCRIPTION, LATCHED)
         self.pub_static = self.create_publisher(TFMessage, topics.TF_STATIC, LATCHED)
@@ -187,7 +188,9 @@ class ScenePublisher(GraphNode):
         state = scene_state(
             self.task, ns * 1e-9, tool.p_C_P, sensor.R_PC, self.wrench_S, p_contact_I, lambda_I
         )
-        self.pub_markers.publish(scene_markers(self.task, state, frames.FRAME_WORLD, ns))
+        if self.static_markers is None:
+            self.static_markers = static_markers(self.task, frames.FRAME_WORLD)
+        self.pub_markers.publish(scene_markers(self.task, state, frames.FRAME_WORLD, ns, self.static_markers))
 
 
 def main(args=None):
