@@ -18,7 +18,9 @@ Keys (flat, into bench/results.json through run_all.py):
   graph_cpu_percent_<node>     each process's share
   graph_tau_max_gap_ms         largest wall-clock gap between consecutive /uvms/tau in the paced bag
                                (analyze: tau_max_gap_ms_wall; the sim-stamp gap is graph_tau_max_gap_ms_sim)
-  e2e_latency_ms_p50 / _p99    analyze's wrench -> tau latency (bag log times) of the paced run
+  e2e_latency_ms_p50 / _p99    analyze's wrench -> tau latency of the paced run: ControllerStatus.e2e_latency,
+                               wrench publication (DDS source timestamp) -> tau publication, never negative;
+                               e2e_latency_log_ms_p99 the recorder's view (bag log times) beside it
   lockstep_rtf                 sim s per wall s of the lockstep run
   composed_cpu_percent_total   the paced run again with `run_graph --composed` (every node in one process,
                                one executor): that process's CPU%; composed_tau_max_gap_ms,
@@ -133,6 +135,8 @@ def paced_run(tmp, duration, bag="paced", *extra) -> dict:
     res["e2e_latency_ms_p50"] = rep["e2e_latency_ms_p50"]
     res["e2e_latency_ms_p99"] = rep["e2e_latency_ms_p99"]
     res["e2e_latency_ms_max"] = rep["e2e_latency_ms_max"]
+    res["e2e_latency_ms_min"] = rep["e2e_latency_ms_min"]
+    res["e2e_latency_log_ms_p99"] = rep["e2e_latency_log_ms_p99"]
     return res
 
 
