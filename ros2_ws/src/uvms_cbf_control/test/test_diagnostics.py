@@ -5,20 +5,27 @@ import math
 
 import pytest
 
-from uvms_cbf_control.diagnostics import Condition, CycleWindow, diagnose_controller
+from uvms_cbf_control.diagnostics import Condition, CycleWindow, diagnose_controller, missed_ticks
 from uvms_cbf_control.status import ControlStatus, DegradedMode
 from uvms_ros_common.diagnosis import Level
 
 STALE_TIMEOUT = 0.1
 
 
-def window(statuses=(ControlStatus.OK,) * 100, ages=None, rejected_total=0, before=None, **record):
+def window(
+    statuses=(ControlStatus.OK,) * 100,
+    ages=None,
+    rejected_total=0,
+    before=None,
+    ticks_missed_total=0,
+    **record,
+):
     """A ControllerWindow of one second of cycles with the given statuses and state ages."""
     w = before or CycleWindow(STALE_TIMEOUT)
     for i, status in enumerate(statuses):
         age = 0.0 if ages is None else ages[i]
         w.record(0.01 * i, status, age, **record)
-    return w, w.close(1.0, rejected_total)
+    return w, w.close(1.0, rejected_total, ticks_missed_total)
 
 
 def test_fresh_ok_cycles_are_ok_with_their_counts_and_rate():
@@ -100,3 +107,18 @@ def test_solve_times_are_reported():
     _, w = window((ControlStatus.OK,) * 3, solve_time_s=0.002)
     values = dict(diagnose_controller(w).values)
     assert values["last_solve_time_s"] == 0.002 and values["max_solve_time_s"] == 0.002
+
+
+def test_missed_control_ticks_warn_in_their_window_and_are_counted():
+    assert [missed_ticks(ms * 1_000_000, 10_000_000) for ms in (0, 10, 14, 16, 20, 50)] == [0, 0, 0, 1, 1, 4]
+    cycles, w = window()
+    w = cycles.close(1.0, 0, ticks_missed_total=3)  # the node missed 3 ticks since the last window
+    d = diagnose_controller(w)
+    assert d.conditions == (Condition.INPUTS_STOPPED, Condition.TICKS_MISSED)
+    _, w = window(before=cycles, ticks_missed_total=3)
+    assert diagnose_controller(w).level is Level.OK  # none in the next window
+    cycles, _ = window()
+    _, w = window(before=cycles, ticks_missed_total=2)
+    d = diagnose_controller(w)
+    assert d.level is Level.WARN and d.conditions == (Condition.TICKS_MISSED,)
+    assert dict(d.values)["ticks_missed_in_window"] == 2 and dict(d.values)["ticks_missed_total"] == 2

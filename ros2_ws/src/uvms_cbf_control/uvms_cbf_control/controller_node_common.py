@@ -12,7 +12,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from uvms_cbf_control.core import DEFAULT_STALE_TIMEOUT_S, ControllerCore, Switches
-from uvms_cbf_control.diagnostics import CycleWindow, diagnose_controller
+from uvms_cbf_control.diagnostics import CycleWindow, diagnose_controller, missed_ticks
 from uvms_ros_common import topics
 from uvms_ros_common.graph_node import GraphNode
 from uvms_ros_common.node_runtime import (
@@ -94,7 +94,8 @@ USE_SIM_TIME_NOTE = (
     "so that the control timer runs on /clock.\n\n"
     f"Topic names are relative to the node's namespace ({topics.DEFAULT_NAMESPACE} by default; -r __ns:=/NS "
     "moves it).\nDiagnostics (uvms_cbf_control.diagnostics) on /diagnostics once per wall second: ERROR on "
-    "a QP failure,\na stale, non-finite or stopped input, WARN on slack, rejected or late inputs."
+    "a QP failure,\na stale, non-finite or stopped input, WARN on slack, rejected or late inputs and missed "
+    "control\nticks (the cycle after them says how many in its status message)."
 )
 
 
@@ -153,13 +154,18 @@ class ControllerNode(GraphNode):
         self.last_tick = None
         self.cycle = 0  # computed (published) cycles so far
         self.period = 0.0
+        self.period_ns = int(round(1e9 / self.rate_hz))
+        self.missed = 0  # control ticks that never ran between the previous cycle and this one
+        self.ticks_missed_total = 0
         if not self.compute_on_inputs:
             self.create_timer(1.0 / self.rate_hz, self._on_timer)
         self.cycle_window = CycleWindow(self.stale_timeout)
         publish_diagnostics(self, self._diagnose)
 
     def _diagnose(self, window_s):
-        return diagnose_controller(self.cycle_window.close(window_s, self.rejected_total()))
+        return diagnose_controller(
+            self.cycle_window.close(window_s, self.rejected_total(), self.ticks_missed_total)
+        )
 
     def _guard(self, handler):
         def callback(msg):
@@ -184,6 +190,10 @@ class ControllerNode(GraphNode):
 
     def run_cycle(self, now_ns):
         self.period = 0.0 if self.last_tick is None else (now_ns - self.last_tick) * 1e-9
+        # the timer ran late (the node was descheduled, or /clock came in a burst): rcl skipped the ticks
+        # in between; flagged in the cycle's status message and on /diagnostics (TICKS_MISSED)
+        self.missed = 0 if self.last_tick is None else missed_ticks(now_ns - self.last_tick, self.period_ns)
+        self.ticks_missed_total += self.missed
         self.last_tick = now_ns
         wall0 = time.perf_counter()
         self.control_step(now_ns, wall0)
@@ -199,6 +209,10 @@ class ControllerNode(GraphNode):
         if ns is not None and ns > self.last_computed_ns:
             self.last_computed_ns = ns
             self.run_cycle(ns)
+
+    def missed_note(self):
+        """Appended to a cycle's status message when control ticks were missed before it."""
+        return f"; {self.missed} tick(s) missed (period {self.period:.3f} s)" if self.missed else ""
 
     @staticmethod
     def stamp_msg(ns):

@@ -6,8 +6,9 @@ about a controller, from the ControlStatus of each cycle and numbers (ages, slac
          in the window after the node had computed (its inputs stopped)
   WARN   QP_RELAXED (slack used: a row's guarantee not kept), a robust velocity margin capped
          (DegradedMode.VELOCITY_MARGIN, derivation note D27), inputs rejected in the window (degraded),
-         inputs late (older than half the stale timeout, not yet stale), or still waiting for the first
-         complete set of inputs
+         inputs late (older than half the stale timeout, not yet stale), control ticks missed (the timer
+         ran late by more than a period: the node was descheduled or /clock came in a burst; the ticks
+         in between never ran), or still waiting for the first complete set of inputs
   OK     otherwise
 
 ``CycleWindow`` accumulates the cycles (the node calls ``record`` per cycle); ``diagnose_controller`` is
@@ -40,6 +41,7 @@ class Condition(enum.Enum):
     INPUTS_LATE = 8
     WAITING_FOR_INPUTS = 9
     ROBUST_MARGIN_CAPPED = 10
+    TICKS_MISSED = 11
 
 
 LEVEL = {
@@ -53,6 +55,7 @@ LEVEL = {
     Condition.INPUTS_LATE: Level.WARN,
     Condition.WAITING_FOR_INPUTS: Level.WARN,
     Condition.ROBUST_MARGIN_CAPPED: Level.WARN,
+    Condition.TICKS_MISSED: Level.WARN,
 }
 
 STATUS_CONDITION = {
@@ -63,6 +66,12 @@ STATUS_CONDITION = {
     ControlStatus.STALE_REFERENCE: Condition.STALE_INPUTS,
     ControlStatus.QP_RELAXED: Condition.SLACK_USED,
 }
+
+
+def missed_ticks(elapsed_ns, period_ns):
+    """Ticks of a periodic timer that never ran between two that did, ``elapsed_ns`` apart: 0 up to 1.5
+    periods, then round(elapsed / period) - 1."""
+    return max(0, (int(elapsed_ns) + int(period_ns) // 2) // int(period_ns) - 1)
 
 
 @dataclass(frozen=True)
@@ -82,6 +91,8 @@ class ControllerWindow:
     max_solve_time_s: float = math.nan
     max_slack: float = math.nan  # largest |slack| over the window's cycles (torque layer)
     max_degraded_mode: int = 0  # most severe DegradedMode value of the window's cycles (torque layer)
+    ticks_missed_in_window: int = 0  # control ticks that never ran (missed_ticks) in the window
+    ticks_missed_total: int = 0
 
 
 class CycleWindow:
@@ -91,6 +102,7 @@ class CycleWindow:
         self.stale_timeout_s = float(stale_timeout_s)
         self.cycles_total = 0
         self._rejected_mark = 0
+        self._missed_mark = 0
         self._reset()
 
     def _reset(self):
@@ -117,7 +129,7 @@ class CycleWindow:
         if slack.size:
             self.max_slack = float(np.fmax(self.max_slack, np.fmax.reduce(slack)))  # NaN: row off
 
-    def close(self, window_s, rejected_total) -> ControllerWindow:
+    def close(self, window_s, rejected_total, ticks_missed_total=0) -> ControllerWindow:
         out = ControllerWindow(
             window_s=float(window_s),
             status_counts=tuple(int(c) for c in self.counts),
@@ -132,8 +144,11 @@ class CycleWindow:
             max_solve_time_s=self.max_solve,
             max_slack=self.max_slack,
             max_degraded_mode=self.max_degraded,
+            ticks_missed_in_window=int(ticks_missed_total) - self._missed_mark,
+            ticks_missed_total=int(ticks_missed_total),
         )
         self._rejected_mark = int(rejected_total)
+        self._missed_mark = int(ticks_missed_total)
         self._reset()
         return out
 
@@ -146,6 +161,8 @@ def diagnose_controller(w: ControllerWindow) -> Diagnosis:
         conditions.add(Condition.WAITING_FOR_INPUTS if w.cycles_total == 0 else Condition.INPUTS_STOPPED)
     if w.rejected_in_window > 0:
         conditions.add(Condition.INPUTS_REJECTED)
+    if w.ticks_missed_in_window > 0:
+        conditions.add(Condition.TICKS_MISSED)
     if w.max_degraded_mode == DegradedMode.VELOCITY_MARGIN:  # higher modes used slack: SLACK_USED
         conditions.add(Condition.ROBUST_MARGIN_CAPPED)
     late = LATE_FRACTION * w.stale_timeout_s
@@ -165,6 +182,8 @@ def diagnose_controller(w: ControllerWindow) -> Diagnosis:
         ("sim_span_s", w.sim_span_s),
         ("rejected_in_window", w.rejected_in_window),
         ("rejected_total", w.rejected_total),
+        ("ticks_missed_in_window", w.ticks_missed_in_window),
+        ("ticks_missed_total", w.ticks_missed_total),
         ("last_solve_time_s", w.last_solve_time_s),
         ("max_solve_time_s", w.max_solve_time_s),
         ("max_slack", w.max_slack),

@@ -174,7 +174,7 @@ class DynamicCBFNode(ControllerNode):
         st.inputs_ok = res.status not in INPUT_PROBLEMS
         st.message = (
             "ok" if res.status is ControlStatus.OK else self.describe(res, snap.state_age_s, reference_age)
-        )
+        ) + self.missed_note()
         self.pub_status.publish(st)
 
 

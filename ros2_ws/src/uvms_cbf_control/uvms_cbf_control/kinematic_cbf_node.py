@@ -97,6 +97,7 @@ class KinematicCBFNode(ControllerNode):
         st.stale_timeout = float(self.stale_timeout)
         st.inputs_ok = out.status is ControlStatus.OK
         st.message = "ok" if st.inputs_ok else f"{out.status.name}: state {snap.state_age_s:.3f} s old"
+        st.message += self.missed_note()
         st.compute_time = float(compute_time)
         self.pub_status.publish(st)
 
