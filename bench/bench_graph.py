@@ -28,7 +28,9 @@ Keys (flat, into bench/results.json through run_all.py):
                                the lockstep run with --composed
   graph_paced_sim_s, lockstep_sim_s, graph_cpu_window_s: what was measured
 Absolute numbers depend on the machine's load (a 2-core machine running other work depresses every one
-of them); load_avg_1min is recorded beside them.
+of them); load_avg_1min is recorded beside them, and graph_cpu_steal_percent: the share of the machine's CPU
+time the hypervisor gave to other guests during the graph runs (/proc/stat steal; seen 1-10 % here, and the
+latency percentiles and missed ticks follow it).
 """
 
 from __future__ import annotations
@@ -161,9 +163,22 @@ def lockstep_run(tmp, duration, bag="lockstep", *extra) -> dict:
     return {"lockstep_rtf": tau_rtf(os.path.join(tmp, bag)), "lockstep_sim_s": float(duration)}
 
 
+def cpu_times_total() -> list:
+    """The machine's CPU time counters (/proc/stat: user nice system idle iowait irq softirq steal)."""
+    with open("/proc/stat") as f:
+        return [int(v) for v in f.readline().split()[1:9]]
+
+
+def steal_percent(before, after) -> float:
+    """Steal time (the hypervisor running other guests) in % of all CPU time between two cpu_times_total()."""
+    d = [b - a for a, b in zip(before, after)]
+    return 100.0 * d[7] / max(sum(d), 1)
+
+
 def run(quick: bool = False, verbose: bool = True) -> dict:
     paced_s, lock_s = (QUICK_PACED_S, QUICK_LOCKSTEP_S) if quick else (PACED_S, LOCKSTEP_S)
     t0 = time.monotonic()
+    stat0 = cpu_times_total()
     with tempfile.TemporaryDirectory(prefix="uvms_bench_graph_") as tmp:
         res = paced_run(tmp, paced_s)
         res.update(lockstep_run(tmp, lock_s))
@@ -177,6 +192,7 @@ def run(quick: bool = False, verbose: bool = True) -> dict:
         ]
     res["graph_bench_wall_s"] = time.monotonic() - t0
     res["graph_load_avg_1min"] = os.getloadavg()[0]
+    res["graph_cpu_steal_percent"] = steal_percent(stat0, cpu_times_total())
     if verbose:
         nodes = ", ".join(
             f"{n} {res[f'graph_cpu_percent_{n}']:.1f}" for n in GRAPH_NODES if f"graph_cpu_percent_{n}" in res
@@ -192,7 +208,8 @@ def run(quick: bool = False, verbose: bool = True) -> dict:
             f"one core; tau max gap {r['composed_tau_max_gap_ms']:.1f} ms wall; e2e latency p99 "
             f"{r['composed_e2e_latency_ms_p99']:.2f} ms; lockstep {r['composed_lockstep_rtf']:.2f} x "
             "real time\n"
-            f"({r['graph_bench_wall_s']:.0f} s wall, load average {r['graph_load_avg_1min']:.2f})"
+            f"({r['graph_bench_wall_s']:.0f} s wall, load average {r['graph_load_avg_1min']:.2f}, "
+            f"CPU steal {r['graph_cpu_steal_percent']:.1f} %)"
         )
     return res
 

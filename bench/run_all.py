@@ -137,7 +137,8 @@ def main(out_path=os.path.join(HERE, "results.json"), graph_quick: bool = False)
     print(
         f"{'graph (paced, real time)':26s} {g['graph_cpu_percent_total']:10.1f} {'':>10s}  % of one "
         f"core, sum of the graph's processes; tau max gap {g['graph_tau_max_gap_ms']:.1f} ms wall, "
-        f"e2e latency p99 {g['e2e_latency_ms_p99']:.2f} ms ({g['graph_paced_sim_s']:g} s run)"
+        f"e2e latency p99 {g['e2e_latency_ms_p99']:.2f} ms ({g['graph_paced_sim_s']:g} s run; CPU steal "
+        f"{g['graph_cpu_steal_percent']:.1f} %)"
     )
     print(
         f"{'lockstep_rtf':26s} {g['lockstep_rtf']:10.2f} {'':>10s}  x real time, lockstep graph "

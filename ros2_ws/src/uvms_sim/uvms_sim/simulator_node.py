@@ -470,15 +470,18 @@ class Simulator(GraphNode):
         self.pub_clock.publish(msg)
 
     def _publish_all(self):
+        # What the controllers' tick needs first (state, wrench, then the /clock tick that runs their timers),
+        # the ground truth and the status after it: each publication costs the simulator 0.1-0.2 ms, and the
+        # controllers' cycle waits for the /clock tick.
         k = self.steps
         if k % self.every_state == 0:
             self._publish_state()
-        if k % self.every_truth == 0:
-            self._publish_truth()
         if k % self.every_sensor == 0:
             self._publish_wrench()
         if k % self.every_clock == 0:
             self._publish_clock()
+        if k % self.every_truth == 0:
+            self._publish_truth()
         if k % self.status_every == 0:
             self._publish_status()
 
