@@ -198,6 +198,7 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                     solve_time=float(res.solve_time_s),
                     compute_time=0.0,
                     period=0.01,
+                    e2e_latency=0.002,
                     kinematic_cbf_enabled=True,
                     velocity_cbf_enabled=True,
                     delta_hat=np.zeros(10),

@@ -510,14 +510,17 @@ class DynamicCBF:
         res.step_time_s = t2 - t0
         return res
 
-    def check(self, x, an, ln_true, on, s_floor=None):
+    def check(self, x, an, ln_true, on, s_floor=None, slack_upper=None):
         """Re-check every row on the returned tau (derivation note D17). None if x is unusable, else
         (residual, z, s, tau, normalised margins, C_box z or None, number of box rows within 1e-7 of a
-        bound). s_floor: slack of rows the solver did not see (no tau-coefficients, D27)."""
+        bound). s_floor: slack of rows the solver did not see (no tau-coefficients, D27). slack_upper:
+        the slacks' upper bounds of this solve (0: a hard row, D24)."""
         if x is None or not math.isfinite(float(x.sum())):
             return None
         nz = self.qp.nz
         z, s = x[:nz], np.maximum(x[nz:], 0.0)
+        if slack_upper is not None:  # the slack box is exact: OSQP's tolerance residue is not slack (D24)
+            s = np.minimum(s, slack_upper)
         if s_floor is not None:
             s = np.maximum(s, s_floor)
         tau = z[:N_DOF].copy() if self.qp.g_is_identity else self.qp.G @ z  # G is (N_DOF, nz)
@@ -617,12 +620,12 @@ class DynamicCBF:
                     sol, resolved = self.qp.resolve_tight(), True
                     it += int(sol.info.iter)
                 status, x = str(sol.info.status), sol.x
-                chk = self.check(x, an, ln_true, on, s_floor) if status == "solved" else None
+                chk = self.check(x, an, ln_true, on, s_floor, slack_upper) if status == "solved" else None
                 if chk is not None and chk[0] > self.res_tol and not resolved:
                     sol, resolved = self.qp.resolve_tight(), True  # row check failed: tight re-solve
                     status, x = str(sol.info.status), sol.x
                     it += int(sol.info.iter)
-                    chk = self.check(x, an, ln_true, on, s_floor) if status == "solved" else None
+                    chk = self.check(x, an, ln_true, on, s_floor, slack_upper) if status == "solved" else None
                 if chk is not None or last:
                     break
         except Exception as ex:  # noqa: BLE001
