@@ -4,7 +4,7 @@
 
 Runs the paper scenario through `run_graph` three times, in a temporary directory:
 
-  paced run  (`run_graph --scenario paper --duration D`, real time, D = 20 s, --quick 10 s): every
+  paced run  (`run_graph --scenario paper --duration D`, real time, D = 60 s, --quick 10 s): every
              graph process (recorder, scene_publisher, kinematic_cbf, dynamic_cbf, simulator; not
              run_graph's own progress node) is sampled with psutil; CPU% = CPU seconds / wall seconds x 100
              over the steady part of the run, from run_graph's first progress line with sim time > 0 to
@@ -18,14 +18,16 @@ Keys (flat, into bench/results.json through run_all.py):
   graph_cpu_percent_<node>     each process's share
   graph_tau_max_gap_ms         largest wall-clock gap between consecutive /uvms/tau in the paced bag
                                (analyze: tau_max_gap_ms_wall; the sim-stamp gap is graph_tau_max_gap_ms_sim)
+  graph_ticks_missed           control ticks with no tau in the paced bag: over the tau header stamps (sim
+                               time), each gap of more than 1.5 periods counts round(gap / period) - 1
   e2e_latency_ms_p50 / _p99    analyze's wrench -> tau latency of the paced run: ControllerStatus.e2e_latency,
                                wrench publication (DDS source timestamp) -> tau publication, never negative;
                                e2e_latency_log_ms_p99 the recorder's view (bag log times) beside it
   lockstep_rtf                 sim s per wall s of the lockstep run
   composed_cpu_percent_total   the paced run again with `run_graph --composed` (every node in one process,
                                one executor): that process's CPU%; composed_tau_max_gap_ms,
-                               composed_e2e_latency_ms_p99 as above for that run; composed_lockstep_rtf
-                               the lockstep run with --composed
+                               composed_ticks_missed, composed_e2e_latency_ms_p99 as above for that
+                               run; composed_lockstep_rtf the lockstep run with --composed
   graph_paced_sim_s, lockstep_sim_s, graph_cpu_window_s: what was measured
 Absolute numbers depend on the machine's load (a 2-core machine running other work depresses every one
 of them); load_avg_1min is recorded beside them, and graph_cpu_steal_percent: the share of the machine's CPU
@@ -43,8 +45,9 @@ import sys
 import tempfile
 import time
 
-PACED_S, LOCKSTEP_S = 20.0, 20.0
+PACED_S, LOCKSTEP_S = 60.0, 20.0  # the paper scenario's whole 60 s paced (issue 13: no missed tick over 60 s)
 QUICK_PACED_S, QUICK_LOCKSTEP_S = 10.0, 5.0
+CONTROL_PERIOD_S = 0.01  # the paper scenario's control period (100 Hz)
 GRAPH_NODES = ("recorder", "scene_publisher", "kinematic_cbf", "dynamic_cbf", "simulator", "composed")
 PROGRESS = re.compile(r"\[run_graph\] t =\s*([0-9.]+)")
 
@@ -131,15 +134,25 @@ def paced_run(tmp, duration, bag="paced", *extra) -> dict:
     res["graph_cpu_percent_total"] = total
     from uvms_bringup.analyze import load_run
 
-    _, _, rep = load_run(os.path.join(tmp, bag))
+    arrays, _, rep = load_run(os.path.join(tmp, bag))
     res["graph_tau_max_gap_ms"] = rep["tau_max_gap_ms_wall"]
     res["graph_tau_max_gap_ms_sim"] = rep["tau_max_gap_ms"]
+    res["graph_ticks_missed"] = ticks_missed(arrays["tau"]["stamp_ns"])
     res["e2e_latency_ms_p50"] = rep["e2e_latency_ms_p50"]
     res["e2e_latency_ms_p99"] = rep["e2e_latency_ms_p99"]
     res["e2e_latency_ms_max"] = rep["e2e_latency_ms_max"]
     res["e2e_latency_ms_min"] = rep["e2e_latency_ms_min"]
     res["e2e_latency_log_ms_p99"] = rep["e2e_latency_log_ms_p99"]
     return res
+
+
+def ticks_missed(stamp_ns, period_s=CONTROL_PERIOD_S) -> int:
+    """Control ticks with no message in a series of header stamps (ns): each gap of more than 1.5 periods
+    counts round(gap / period) - 1 (the controllers' own count, ControllerStatus.message)."""
+    import numpy as np
+
+    gaps = np.diff(np.asarray(stamp_ns, dtype=np.int64)) * 1e-9 / period_s
+    return int(np.sum(np.where(gaps > 1.5, np.round(gaps) - 1.0, 0.0)))
 
 
 def tau_rtf(bag_dir) -> float:
@@ -186,6 +199,7 @@ def run(quick: bool = False, verbose: bool = True) -> dict:
         comp = paced_run(tmp, paced_s, "composed", "--composed")
         res["composed_cpu_percent_total"] = comp["graph_cpu_percent_total"]
         res["composed_tau_max_gap_ms"] = comp["graph_tau_max_gap_ms"]
+        res["composed_ticks_missed"] = comp["graph_ticks_missed"]
         res["composed_e2e_latency_ms_p99"] = comp["e2e_latency_ms_p99"]
         res["composed_lockstep_rtf"] = lockstep_run(tmp, lock_s, "composed_lockstep", "--composed")[
             "lockstep_rtf"
@@ -201,11 +215,13 @@ def run(quick: bool = False, verbose: bool = True) -> dict:
         print(
             f"paced paper run {paced_s:g} s: graph CPU {r['graph_cpu_percent_total']:.1f} % of one core "
             f"over {r['graph_cpu_window_s']:.1f} s ({nodes}); tau max gap "
-            f"{r['graph_tau_max_gap_ms']:.1f} ms wall; e2e latency p50 {r['e2e_latency_ms_p50']:.2f} ms, "
+            f"{r['graph_tau_max_gap_ms']:.1f} ms wall, {r['graph_ticks_missed']} tick(s) missed; "
+            f"e2e latency p50 {r['e2e_latency_ms_p50']:.2f} ms, "
             f"p99 {r['e2e_latency_ms_p99']:.2f} ms\n"
             f"lockstep paper run {lock_s:g} s: {r['lockstep_rtf']:.2f} x real time\n"
             f"composed (one process) paced run {paced_s:g} s: CPU {r['composed_cpu_percent_total']:.1f} % of "
-            f"one core; tau max gap {r['composed_tau_max_gap_ms']:.1f} ms wall; e2e latency p99 "
+            f"one core; tau max gap {r['composed_tau_max_gap_ms']:.1f} ms wall, "
+            f"{r['composed_ticks_missed']} tick(s) missed; e2e latency p99 "
             f"{r['composed_e2e_latency_ms_p99']:.2f} ms; lockstep {r['composed_lockstep_rtf']:.2f} x "
             "real time\n"
             f"({r['graph_bench_wall_s']:.0f} s wall, load average {r['graph_load_avg_1min']:.2f}, "

@@ -131,12 +131,18 @@ def main(out_path=os.path.join(HERE, "results.json"), graph_quick: bool = False)
         "graph_tau_max_gap_ms",
         "e2e_latency_ms_p99",
         "graph_paced_sim_s",
+        "graph_cpu_steal_percent",
+        "graph_ticks_missed",
+        "composed_ticks_missed",
+        "composed_e2e_latency_ms_p99",
+        "composed_lockstep_rtf",
     )
     graph_keys += ("lockstep_rtf", "lockstep_sim_s", "composed_cpu_percent_total", "composed_tau_max_gap_ms")
     g = {k: res.get(k, nan) for k in graph_keys}  # nan: a number analyze could not give (no latency match)
     print(
         f"{'graph (paced, real time)':26s} {g['graph_cpu_percent_total']:10.1f} {'':>10s}  % of one "
         f"core, sum of the graph's processes; tau max gap {g['graph_tau_max_gap_ms']:.1f} ms wall, "
+        f"{g['graph_ticks_missed']:g} tick(s) missed, "
         f"e2e latency p99 {g['e2e_latency_ms_p99']:.2f} ms ({g['graph_paced_sim_s']:g} s run; CPU steal "
         f"{g['graph_cpu_steal_percent']:.1f} %)"
     )
@@ -146,7 +152,10 @@ def main(out_path=os.path.join(HERE, "results.json"), graph_quick: bool = False)
     )
     print(
         f"{'composed (one process)':26s} {g['composed_cpu_percent_total']:10.1f} {'':>10s}  % of one "
-        f"core, run_graph --composed, same paced run; tau max gap {g['composed_tau_max_gap_ms']:.1f} ms"
+        f"core, run_graph --composed, same paced run; tau max gap {g['composed_tau_max_gap_ms']:.1f} ms, "
+        f"{g['composed_ticks_missed']:g} tick(s) missed, e2e latency p99 "
+        f"{g['composed_e2e_latency_ms_p99']:.2f} ms, "
+        f"lockstep {g['composed_lockstep_rtf']:.2f} x real time"
     )
     print(
         f"targets: qp_solve_us_p50 < 100 {'MET' if res['qp_target_met'] else 'NOT MET'}; "
