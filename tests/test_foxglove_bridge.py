@@ -21,6 +21,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from topic_names import absolute, project_topics
 
 from uvms_bringup import foxglove_bridge, run_graph
+from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
 
 SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]  # what the Foxglove app offers
@@ -144,13 +145,15 @@ def test_the_bridge_serves_every_project_topic_with_ros2msg_schemas(tmp_path):
     ns = [c.sec * 1_000_000_000 + c.nanosec for c in clocks]
     assert ns == sorted(ns) and ns[-1] > 0
     # with use_sim_time the bridge stamps what it forwards with sim time: log time = the clock it carries
-    assert [t for t, _ in received[clock_topic]][-1] == foxglove_bridge.clock_ns(received[clock_topic][-1][1])
+    assert [t for t, _ in received[clock_topic]][-1] == mc.leading_stamp_ns(received[clock_topic][-1][1])
 
 
-def test_clock_ns_reads_both_byte_orders():
+def test_leading_stamp_ns_reads_both_byte_orders():
     little = b"\x00\x01\x00\x00" + struct.pack("<iI", 12, 345)
     big = b"\x00\x00\x00\x00" + struct.pack(">iI", 12, 345)
-    assert foxglove_bridge.clock_ns(little) == foxglove_bridge.clock_ns(big) == 12_000_000_345
+    assert mc.leading_stamp_ns(little) == mc.leading_stamp_ns(big) == 12_000_000_345
+    with pytest.raises(mc.InputError):
+        mc.leading_stamp_ns(little[:11])
 
 
 def test_topics_to_serve_takes_new_single_typed_topics():

@@ -12,7 +12,6 @@ announces the time of /clock (the app's clock then follows sim time) and stamps 
 messages with it.
 """
 
-import struct
 import sys
 import time
 
@@ -22,6 +21,7 @@ from rclpy.clock import Clock, ClockType
 
 from uvms_bringup.bagio import make_typestore, message_definition
 from uvms_bringup.graph_qos import publisher_matching_qos
+from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
 from uvms_ros_common.graph_node import GraphNode
 from uvms_ros_common.node_runtime import NODE_OPTIONS, run_node
@@ -49,14 +49,6 @@ HELP = render_help(
     "On a full ROS 2 install the C++ foxglove_bridge (apt: ros-jazzy-foxglove-bridge) serves the\n"
     "same topics the same way; this node needs only the foxglove-sdk wheel.",
 )
-
-
-def clock_ns(cdr: bytes) -> int:
-    """Sim time (ns) of a serialized rosgraph_msgs/Clock: 4-byte encapsulation header, then
-    builtin_interfaces/Time {int32 sec, uint32 nanosec} in the byte order the header names."""
-    order = "<" if cdr[1] & 1 else ">"
-    sec, nanosec = struct.unpack_from(order + "iI", cdr, 4)
-    return sec * 1_000_000_000 + nanosec
 
 
 def topics_to_serve(graph_topics, wanted, discover, served, failed):
@@ -166,7 +158,7 @@ class FoxgloveBridge(GraphNode):
 
         def forward(data):
             if is_clock and self.sim_time:
-                self.sim_now = clock_ns(data)
+                self.sim_now = mc.leading_stamp_ns(data)
                 self.server.broadcast_time(self.sim_now)
             if channel.has_sinks():
                 channel.log(bytes(data), log_time=self._log_time())

@@ -10,6 +10,7 @@ zeta = [nu_B (6); qdot_m (4)], tau = [F_B (3); M_B (3); tau_m (4)].
 """
 
 import math
+import struct
 
 import numpy as np
 
@@ -63,6 +64,18 @@ def e2e_latency_s(sent_ns, published_ns):
     if not sent_ns:
         return math.nan
     return (int(published_ns) - int(sent_ns)) * 1e-9
+
+
+def leading_stamp_ns(cdr: bytes) -> int:
+    """The time (ns) a serialized message starts with: rosgraph_msgs/Clock's clock, or the header stamp of a
+    message whose first field is a std_msgs/Header (nav_msgs/Odometry, sensor_msgs/JointState, ...). CDR: a
+    4-byte encapsulation header, then builtin_interfaces/Time {int32 sec, uint32 nanosec} in the byte order
+    the header names. Lets a raw subscription decide from the stamp whether to deserialize at all."""
+    if len(cdr) < 12:
+        raise InputError(f"serialized message of {len(cdr)} bytes holds no stamp")
+    order = "<" if cdr[1] & 1 else ">"
+    sec, nanosec = struct.unpack_from(order + "iI", cdr, 4)
+    return sec * 1_000_000_000 + nanosec
 
 
 def stamp_to_sec(stamp):

@@ -11,6 +11,7 @@ import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
@@ -72,7 +73,8 @@ HELP = render_help(
     notes="Frames: world (ENU, for viewers) -> world_ned {I} -> base_link (REP 103, FLU) ->\n"
     "base_link_frd {B} -> arm_base -> link1..link4 -> tool {E}, ft_sensor {S}. A state is drawn once\n"
     "odometry and joint states of one stamp are in; the rates decimate by sim time, so a replayed bag\n"
-    "shows the same.",
+    "shows the same. Inputs arrive serialized and are deserialized (and checked) only when drawn: the\n"
+    "states at tf_rate_hz, the newest wrench and contact at marker_rate_hz.",
 )
 
 LATCHED = QoSProfile(
@@ -104,8 +106,11 @@ class ScenePublisher(GraphNode):
         self.marker_period_ns = int(round(1e9 / p["marker_rate_hz"]))
         self.throttle = Throttle(2.0)
         self.rejected = 0
-        self.odom = self.joints = None  # (stamp_ns, message), newest
-        self.wrench_S = self.contact = None  # newest measured wrench (6,); (p_I, lambda_I) ground truth
+        # The inputs arrive serialized (raw subscriptions) and are deserialized only when drawn: the states
+        # at tf_rate_hz of their 100 Hz, the wrench and the contact at marker_rate_hz of their 100 / 200 Hz.
+        self.odom = self.joints = None  # (stamp_ns, serialized message), newest
+        self.wrench_cdr = self.contact_cdr = None  # serialized, newest, not yet read
+        self.wrench_S = self.contact = None  # newest valid measured wrench (6,); (p_I, lambda_I) ground truth
         self.last_tf_ns = self.last_marker_ns = None
         self.static_markers = None  # (wall, path) markers, built at the first draw (scene_messages)
 
@@ -117,10 +122,10 @@ class ScenePublisher(GraphNode):
         world = Transform(frames.FRAME_WORLD_ENU, frames.FRAME_WORLD, frames.R_ENU_NED, np.zeros(3))
         self.pub_static.publish(tf_message([world, *self.tree.static_transforms()], 0))
         subs = [
-            self.create_subscription(Odometry, topics.ODOM, self._on_odom, INPUT),
-            self.create_subscription(JointState, topics.JOINT_STATES, self._on_joints, INPUT),
-            self.create_subscription(WrenchStamped, topics.WRENCH, self._on_wrench, INPUT),
-            self.create_subscription(ContactState, topics.CONTACT_TRUE, self._on_contact, INPUT),
+            self.create_subscription(Odometry, topics.ODOM, self._on_odom, INPUT, raw=True),
+            self.create_subscription(JointState, topics.JOINT_STATES, self._on_joints, INPUT, raw=True),
+            self.create_subscription(WrenchStamped, topics.WRENCH, self._on_wrench, INPUT, raw=True),
+            self.create_subscription(ContactState, topics.CONTACT_TRUE, self._on_contact, INPUT, raw=True),
         ]
         announce_ready_when_matched(self, subs)
         self.get_logger().info(
@@ -134,28 +139,47 @@ class ScenePublisher(GraphNode):
         if self.throttle.ready(topic):
             self.get_logger().warn(f"rejected {topic} ({exc}); {self.rejected} rejected so far")
 
-    def _on_odom(self, msg):
-        self.odom = (mc.stamp_to_ns(msg.header.stamp), msg)
+    def _stamped(self, topic, cdr):
+        """(stamp_ns, cdr) of a serialized stamped message, None (rejected) if it holds no stamp."""
+        try:
+            return mc.leading_stamp_ns(cdr), cdr
+        except mc.InputError as exc:
+            self._reject(topic, exc)
+            return None
+
+    def _on_odom(self, cdr):
+        self.odom = self._stamped(topics.ODOM, cdr) or self.odom
         self._draw()
 
-    def _on_joints(self, msg):
-        self.joints = (mc.stamp_to_ns(msg.header.stamp), msg)
+    def _on_joints(self, cdr):
+        self.joints = self._stamped(topics.JOINT_STATES, cdr) or self.joints
         self._draw()
 
-    def _on_wrench(self, msg):
-        try:
-            self.wrench_S = mc.wrench_from_msg(msg)
-        except mc.InputError as exc:
-            self._reject(topics.WRENCH, exc)
+    def _on_wrench(self, cdr):
+        self.wrench_cdr = cdr
 
-    def _on_contact(self, msg):
-        try:
-            self.contact = (
-                mc.checked_vector(list(msg.tool_position_world), 3, "tool_position_world"),
-                mc.checked_vector(list(msg.wrench_world), 6, "wrench_world"),
-            )
-        except mc.InputError as exc:
-            self._reject(topics.CONTACT_TRUE, exc)
+    def _on_contact(self, cdr):
+        self.contact_cdr = cdr
+
+    def _read_wrench_and_contact(self):
+        """Deserialize and check the newest wrench and contact received since the last markers; a rejected
+        one leaves the last valid value drawn."""
+        if self.wrench_cdr is not None:
+            try:
+                self.wrench_S = mc.wrench_from_msg(deserialize_message(self.wrench_cdr, WrenchStamped))
+            except mc.InputError as exc:
+                self._reject(topics.WRENCH, exc)
+            self.wrench_cdr = None
+        if self.contact_cdr is not None:
+            msg = deserialize_message(self.contact_cdr, ContactState)
+            try:
+                self.contact = (
+                    mc.checked_vector(list(msg.tool_position_world), 3, "tool_position_world"),
+                    mc.checked_vector(list(msg.wrench_world), 6, "wrench_world"),
+                )
+            except mc.InputError as exc:
+                self._reject(topics.CONTACT_TRUE, exc)
+            self.contact_cdr = None
 
     # ------------------------------------------------------------------ outputs
     def _draw(self):
@@ -168,8 +192,8 @@ class ScenePublisher(GraphNode):
         if self.last_tf_ns is not None and ns // self.tf_period_ns <= self.last_tf_ns // self.tf_period_ns:
             return
         try:
-            p_B_I, quat_IB, _ = mc.vehicle_from_odometry(self.odom[1])
-            q_m, _ = mc.arm_from_joint_state(self.joints[1])
+            p_B_I, quat_IB, _ = mc.vehicle_from_odometry(deserialize_message(self.odom[1], Odometry))
+            q_m, _ = mc.arm_from_joint_state(deserialize_message(self.joints[1], JointState))
         except mc.InputError as exc:
             self._reject(f"{topics.ODOM} / {topics.JOINT_STATES}", exc)
             return
@@ -181,6 +205,7 @@ class ScenePublisher(GraphNode):
         if self.last_marker_ns is not None and ns // period <= self.last_marker_ns // period:
             return
         self.last_marker_ns = ns
+        self._read_wrench_and_contact()
         chain = [*moving, *self.tree.static_transforms()]
         tool = self.tree.lookup(chain, frames.FRAME_WORLD, frames.FRAME_TOOL)
         sensor = self.tree.lookup(chain, frames.FRAME_WORLD, frames.FRAME_SENSOR)
