@@ -16,6 +16,8 @@ Measures, on states recorded from a headless paper-scenario run (so the rows are
                     the process waits for a core on a busy machine
   naive_osqp_ratio: median(new osqp.OSQP() + setup + solve every cycle) / median(osqp_update_solve),
                   same rows, same settings, same run
+kinematic_step and torque_step: the median over REPEATS (3) timings of the paper loop in this run, with
+the range of their p99 (*_p99_min, *_p99_max).
 Targets: torque_step p99 < 1 ms (issue 13: 300 us), kinematic_step p99 < 150 us, qp_solve p50 < 100 us.
 """
 
@@ -43,6 +45,11 @@ from uvms_cbf_control.core import ControllerCore  # noqa: E402
 from uvms_model.sensor import FTSensor, true_wrench_in_sensor  # noqa: E402
 from uvms_scenario.assembly import assemble, build_plant  # noqa: E402
 from uvms_scenario.scenario import load_scenario  # noqa: E402
+
+# The paper loop is timed REPEATS times in one run: this shared 2-core VM's speed drifts (the same code's
+# torque step median moved from 169 to 311 us between two runs minutes apart), so the step keys are the
+# median over the repetitions and *_p99_min / *_p99_max give the range.
+REPEATS = 3
 
 
 def _pct(x):
@@ -85,8 +92,11 @@ def closed_loop(row_set: str = "paper", seconds: float = 10.0):
     return core, states, (t_kin, t_tq), (c_kin, c_tq)
 
 
-def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
-    core, states, (t_kin, t_tq), (c_kin, c_tq) = closed_loop("paper", seconds)
+def run(n_states: int = 1000, seconds: float = 10.0, repeats: int = REPEATS) -> dict:
+    loops = [closed_loop("paper", seconds) for _ in range(repeats)]
+    core, states, (t_kin, t_tq), (c_kin, c_tq) = loops[0]
+    # each repetition's wall-time percentiles (us): kinematic p50, p99, torque p50, p99
+    reps = np.array([[*_pct(k), *_pct(t)] for _, _, (k, t), _ in loops])
     # the prioritized row set (dynamic.row_set: prioritized, 23 rows, derivation note D27), same loop
     _, _, (_, t_tq_prio), (_, c_tq_prio) = closed_loop("prioritized", seconds)
     t_qp, t_naive = [], []
@@ -118,9 +128,8 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
         p.solve(raise_error=False)
         t_naive.append(time.perf_counter() - t0)
     n_resolved = qp.n_resolves - n_res0
-    k50, k99 = _pct(t_kin)
+    k50, k99, s50, s99 = np.median(reps, axis=0).tolist()
     q50, q99 = _pct(t_qp)
-    s50, s99 = _pct(t_tq)
     p50, p99 = _pct(t_tq_prio)
     kc50, kc99 = _pct(c_kin)
     sc50, sc99 = _pct(c_tq)
@@ -138,6 +147,11 @@ def run(n_states: int = 1000, seconds: float = 10.0) -> dict:
         qp_checked_us_p99=q99,
         torque_step_us_p50=s50,
         torque_step_us_p99=s99,
+        kinematic_step_us_p99_min=float(reps[:, 1].min()),
+        kinematic_step_us_p99_max=float(reps[:, 1].max()),
+        torque_step_us_p99_min=float(reps[:, 3].min()),
+        torque_step_us_p99_max=float(reps[:, 3].max()),
+        step_timing_repeats=repeats,
         torque_step_prioritized_us_p50=p50,
         torque_step_prioritized_us_p99=p99,
         # the same steps in CPU time of this process (time.process_time): without the time the process

@@ -114,6 +114,12 @@ def main(out_path=os.path.join(HERE, "results.json"), graph_quick: bool = False)
         med = res.get(km, float("nan"))
         p99 = res.get(kp, float("nan")) if kp else float("nan")
         print(f"{label:26s} {med:10.1f} {p99:10.1f}  {note}")
+    print(
+        f"{'step p99 range':26s} {'':>10s} {'':>10s}  kinematic {res['kinematic_step_us_p99_min']:.0f}-"
+        f"{res['kinematic_step_us_p99_max']:.0f} us, torque {res['torque_step_us_p99_min']:.0f}-"
+        f"{res['torque_step_us_p99_max']:.0f} us over {res['step_timing_repeats']:g} timings of the paper "
+        "loop in this run (the steps above: their median)"
+    )
     print(f"{'plant_rtf_headless':26s} {res['plant_rtf_headless']:10.1f} {'':>10s}  x real time, plant alone")
     print(f"{'naive_osqp_ratio':26s} {res['naive_osqp_ratio']:10.1f} {'':>10s}  naive / persistent, same run")
     print(
