@@ -18,6 +18,10 @@ Measures, on states recorded from a headless paper-scenario run (so the rows are
                   same rows, same settings, same run
 kinematic_step and torque_step: the median over REPEATS (3) timings of the paper loop in this run, with
 the range of their p99 (*_p99_min, *_p99_max).
+  *_after_idle_us_*: the same steps when the process slept IDLE_S before each control step, as a graph
+                  node sleeps between its ticks (the loop above runs them back to back, caches warm); on a
+                  shared VM the first step after a sleep pays for the caches other work evicted meanwhile.
+                  after_idle_ratio: torque_step_after_idle_us_p50 / torque_step_us_p50, this run.
 Targets: torque_step p99 < 1 ms (issue 13: 300 us), kinematic_step p99 < 150 us, qp_solve p50 < 100 us.
 """
 
@@ -50,6 +54,9 @@ from uvms_scenario.scenario import load_scenario  # noqa: E402
 # torque step median moved from 169 to 311 us between two runs minutes apart), so the step keys are the
 # median over the repetitions and *_p99_min / *_p99_max give the range.
 REPEATS = 3
+# A graph node sleeps about this long between its 100 Hz ticks (10 ms period less its own work).
+IDLE_S = 0.008
+IDLE_LOOP_S = 5.0  # sim s of the after-idle loop: 500 control steps, 4 s of sleep
 
 
 def _pct(x):
@@ -57,9 +64,10 @@ def _pct(x):
     return float(np.median(x)), float(np.percentile(x, 99))
 
 
-def closed_loop(row_set: str = "paper", seconds: float = 10.0):
+def closed_loop(row_set: str = "paper", seconds: float = 10.0, idle_s: float = 0.0):
     """The paper scenario (dynamic.row_set = row_set) closed around the core for `seconds` of sim time:
-    (core, recorded states, kinematic and torque step times: wall s, CPU s of this process)."""
+    (core, recorded states, kinematic and torque step times: wall s, CPU s of this process). idle_s > 0:
+    sleep that long (untimed) before each control step."""
     sc = load_scenario("paper").with_overrides({"dynamic.row_set": row_set})
     asm = assemble(sc)
     plant, core = build_plant(asm), ControllerCore(asm)
@@ -77,6 +85,8 @@ def closed_loop(row_set: str = "paper", seconds: float = 10.0):
         if k % r_c == 0:
             q, z = plant.q.copy(), plant.zeta.copy()
             w_S = sensor.measure(true_wrench_in_sensor(asm.model_true, asm.contact, q, plant.lambda_I), rng)
+            if idle_s > 0.0:
+                time.sleep(idle_s)
             c0, t0 = cpu(), wall()
             kin = core.kinematic_step(t, q, z, w_S)
             t1, c1 = wall(), cpu()
@@ -99,6 +109,8 @@ def run(n_states: int = 1000, seconds: float = 10.0, repeats: int = REPEATS) -> 
     reps = np.array([[*_pct(k), *_pct(t)] for _, _, (k, t), _ in loops])
     # the prioritized row set (dynamic.row_set: prioritized, 23 rows, derivation note D27), same loop
     _, _, (_, t_tq_prio), (_, c_tq_prio) = closed_loop("prioritized", seconds)
+    # the same steps after a sleep each, as in the graph (IDLE_S, module docstring)
+    _, _, (t_kin_idle, t_tq_idle), _ = closed_loop("paper", IDLE_LOOP_S, idle_s=IDLE_S)
     t_qp, t_naive = [], []
     # QP part (= solve_time_s semantics), OSQP alone, and naive re-creation, on the recorded rows
     dyn = core.dyn
@@ -135,6 +147,8 @@ def run(n_states: int = 1000, seconds: float = 10.0, repeats: int = REPEATS) -> 
     sc50, sc99 = _pct(c_tq)
     pc50, pc99 = _pct(c_tq_prio)
     n50, _ = _pct(t_naive)
+    ki50, ki99 = _pct(t_kin_idle)
+    ti50, ti99 = _pct(t_tq_idle)
     o50, o99 = _pct(t_osqp)
     # qp_solve_us_*: OSQP update + solve (the issue's "QP update+solve"); qp_checked_us_*: the core's
     # solve_time_s, i.e. that plus a tight re-solve when needed and the post-solve row checks.
@@ -152,6 +166,12 @@ def run(n_states: int = 1000, seconds: float = 10.0, repeats: int = REPEATS) -> 
         torque_step_us_p99_min=float(reps[:, 3].min()),
         torque_step_us_p99_max=float(reps[:, 3].max()),
         step_timing_repeats=repeats,
+        kinematic_step_after_idle_us_p50=ki50,
+        kinematic_step_after_idle_us_p99=ki99,
+        torque_step_after_idle_us_p50=ti50,
+        torque_step_after_idle_us_p99=ti99,
+        after_idle_ratio=ti50 / s50,
+        idle_s=IDLE_S,
         torque_step_prioritized_us_p50=p50,
         torque_step_prioritized_us_p99=p99,
         # the same steps in CPU time of this process (time.process_time): without the time the process

@@ -23,6 +23,9 @@ Keys (flat, into bench/results.json through run_all.py):
   e2e_latency_ms_p50 / _p99    analyze's wrench -> tau latency of the paced run: ControllerStatus.e2e_latency,
                                wrench publication (DDS source timestamp) -> tau publication, never negative;
                                e2e_latency_log_ms_p99 the recorder's view (bag log times) beside it
+  torque_compute_ms_p50 / _p99 analyze's torque_compute_ms_*: the torque cycle's own wall time in the paced
+                               run (ControllerStatus.compute_time), the part of e2e_latency that is the
+                               core's step; compare bench_control's torque_step_after_idle_us_*
   lockstep_rtf                 sim s per wall s of the lockstep run
   composed_cpu_percent_total   the paced run again with `run_graph --composed` (every node in one process,
                                one executor): that process's CPU%; composed_tau_max_gap_ms,
@@ -143,6 +146,8 @@ def paced_run(tmp, duration, bag="paced", *extra) -> dict:
     res["e2e_latency_ms_max"] = rep["e2e_latency_ms_max"]
     res["e2e_latency_ms_min"] = rep["e2e_latency_ms_min"]
     res["e2e_latency_log_ms_p99"] = rep["e2e_latency_log_ms_p99"]
+    res["torque_compute_ms_p50"] = rep["torque_compute_ms_p50"]
+    res["torque_compute_ms_p99"] = rep["torque_compute_ms_p99"]
     return res
 
 
@@ -217,7 +222,8 @@ def run(quick: bool = False, verbose: bool = True) -> dict:
             f"over {r['graph_cpu_window_s']:.1f} s ({nodes}); tau max gap "
             f"{r['graph_tau_max_gap_ms']:.1f} ms wall, {r['graph_ticks_missed']} tick(s) missed; "
             f"e2e latency p50 {r['e2e_latency_ms_p50']:.2f} ms, "
-            f"p99 {r['e2e_latency_ms_p99']:.2f} ms\n"
+            f"p99 {r['e2e_latency_ms_p99']:.2f} ms (of which the torque cycle's compute p50 "
+            f"{r['torque_compute_ms_p50']:.2f}, p99 {r['torque_compute_ms_p99']:.2f} ms)\n"
             f"lockstep paper run {lock_s:g} s: {r['lockstep_rtf']:.2f} x real time\n"
             f"composed (one process) paced run {paced_s:g} s: CPU {r['composed_cpu_percent_total']:.1f} % of "
             f"one core; tau max gap {r['composed_tau_max_gap_ms']:.1f} ms wall, "

@@ -65,6 +65,18 @@ ROWS = [  # (label, median key, p99 key, notes)
         "torque_step_prioritized_us_p99",
         "the same, dynamic.row_set: prioritized (23 rows)",
     ),
+    (
+        "kinematic step after idle",
+        "kinematic_step_after_idle_us_p50",
+        "kinematic_step_after_idle_us_p99",
+        "after an 8 ms sleep each, as a graph node",
+    ),
+    (
+        "torque step after idle",
+        "torque_step_after_idle_us_p50",
+        "torque_step_after_idle_us_p99",
+        "after an 8 ms sleep each, as a graph node",
+    ),
     ("kinematic step, CPU", "kinematic_step_cpu_us_p50", "kinematic_step_cpu_us_p99", "process CPU time"),
     ("torque step, CPU", "torque_step_cpu_us_p50", "torque_step_cpu_us_p99", "process CPU time"),
     (
@@ -142,6 +154,8 @@ def main(out_path=os.path.join(HERE, "results.json"), graph_quick: bool = False)
         "composed_ticks_missed",
         "composed_e2e_latency_ms_p99",
         "composed_lockstep_rtf",
+        "torque_compute_ms_p50",
+        "torque_compute_ms_p99",
     )
     graph_keys += ("lockstep_rtf", "lockstep_sim_s", "composed_cpu_percent_total", "composed_tau_max_gap_ms")
     g = {k: res.get(k, nan) for k in graph_keys}  # nan: a number analyze could not give (no latency match)
@@ -149,7 +163,9 @@ def main(out_path=os.path.join(HERE, "results.json"), graph_quick: bool = False)
         f"{'graph (paced, real time)':26s} {g['graph_cpu_percent_total']:10.1f} {'':>10s}  % of one "
         f"core, sum of the graph's processes; tau max gap {g['graph_tau_max_gap_ms']:.1f} ms wall, "
         f"{g['graph_ticks_missed']:g} tick(s) missed, "
-        f"e2e latency p99 {g['e2e_latency_ms_p99']:.2f} ms ({g['graph_paced_sim_s']:g} s run; CPU steal "
+        f"e2e latency p99 {g['e2e_latency_ms_p99']:.2f} ms (torque cycle compute p50 "
+        f"{g['torque_compute_ms_p50']:.2f}, p99 {g['torque_compute_ms_p99']:.2f} ms; "
+        f"{g['graph_paced_sim_s']:g} s run; CPU steal "
         f"{g['graph_cpu_steal_percent']:.1f} %)"
     )
     print(

@@ -90,6 +90,7 @@ def make_series(
     # 1.0 .. 2.0 ms, a NaN where the middleware gave no source timestamp
     e2e_latency = 1e-3 * (1.0 + (k % 101) / 100.0)
     e2e_latency[5] = np.nan
+    compute_time = 1e-6 * (200 + (k % 50))  # the torque cycle's own wall time: 200..249 us
     return dict(
         n=n,
         stamp=stamp,
@@ -105,6 +106,7 @@ def make_series(
         qp_ok=qp_ok,
         solve_time=solve_time,
         e2e_latency=e2e_latency,
+        compute_time=compute_time,
     )
 
 
@@ -246,7 +248,7 @@ def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), namespa
                     iterations=10,
                     solve_time=float(s["solve_time"][i]),
                     e2e_latency=float(s["e2e_latency"][i]),
-                    compute_time=2e-4,
+                    compute_time=float(s["compute_time"][i]),
                     period=0.01,
                     kinematic_cbf_enabled=True,
                     velocity_cbf_enabled=True,
@@ -331,6 +333,7 @@ def expected_report(s, f_d=1.0):
     lat = [int(s["latency_ns"][i]) / 1e6 for i in range(n)]
     e2e_ms = [float(x) * 1e3 for x in s["e2e_latency"] if x == x]  # NaN (no source timestamp) left out
     us = [float(x) * 1e6 for x in s["solve_time"]]
+    compute_ms = [float(x) * 1e3 for x in s["compute_time"]]
     return {
         "duration_s": (st[-1] - st[0]) / 1e9,
         "force_min_N": min(s["f"]),
@@ -356,6 +359,8 @@ def expected_report(s, f_d=1.0):
         "e2e_latency_ms_p99": pct(e2e_ms, 99),
         "e2e_latency_ms_max": max(e2e_ms),
         "e2e_latency_ms_min": min(e2e_ms),
+        "torque_compute_ms_p50": pct(compute_ms, 50),
+        "torque_compute_ms_p99": pct(compute_ms, 99),
     }
 
 

@@ -40,6 +40,8 @@ GRAPH_ONLY = {
     "e2e_latency_log_ms_max",
     "e2e_latency_matched",
     "e2e_latency_unmatched",
+    "torque_compute_ms_p50",
+    "torque_compute_ms_p99",
     "message_counts",
 }
 OFF = ["--switch", "kinematic_cbf=false", "--switch", "velocity_cbf=false", "--switch", "energy_cbf=false"]

@@ -38,6 +38,9 @@ Definitions (all computed from the recording; no control math beyond these):
                     header.stamp equals tau.source_stamp (exact match in ns; unmatched tau counted in
                     e2e_latency_matched / _unmatched); adds the recorder's own delays and can be negative
                     when the recorder takes the tau before the wrench
+  torque_compute_ms_*  controller_status.compute_time: the torque cycle's own wall time (callback start ->
+                    tau ready) in the graph, the part of e2e_latency that is not messaging or waiting for
+                    a core; null for a headless run
   safe              contact never lost AND f_min <= f <= f_max (scenario.yaml) AND max_error_ratio < 1
                     AND max_xi < 1 AND min_barrier >= 0 AND slack_max <= SLACK_TOL AND qp_infeasible == 0.
                     An unknown quantity (no scenario f_min/f_max, NaN values) makes the run NOT safe;
@@ -428,6 +431,13 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
         rep[f"e2e_latency_ms_{k}"] = None if e2e_ms is None or not e2e_ms.size else percentile(e2e_ms, q)
     rep["e2e_latency_ms_max"] = None if e2e_ms is None or not e2e_ms.size else float(np.max(e2e_ms))
     rep["e2e_latency_ms_min"] = None if e2e_ms is None or not e2e_ms.size else float(np.min(e2e_ms))
+    # the part of that latency the torque cycle itself took (timer callback start -> tau ready)
+    compute = cs.get("compute_time")
+    compute_ms = None if compute is None else compute[np.isfinite(compute)] * 1e3
+    for k, q in (("p50", 50), ("p99", 99)):
+        rep[f"torque_compute_ms_{k}"] = (
+            None if compute_ms is None or not compute_ms.size else percentile(compute_ms, q)
+        )
 
     counts = meta.get("message_counts", {})
     rep["message_counts"] = None if counts is None else dict(sorted(counts.items()))
@@ -473,6 +483,7 @@ def extract(bag) -> dict:
             "degraded_mode": cs.field("degraded_mode", int),
             "residual": cs.field("residual"),
             "solve_time": cs.field("solve_time"),
+            "compute_time": cs.field("compute_time"),
             # graph runs since issue 13 (None for an older bag without the field)
             "e2e_latency": cs.field("e2e_latency")
             if cs.msgs and hasattr(cs.msgs[0], "e2e_latency")
@@ -585,6 +596,7 @@ SUMMARY_ROWS = (
     ("tau_max_gap_ms_wall", "ms", None),
     ("e2e_latency_ms_p50", "ms", None),
     ("e2e_latency_ms_p99", "ms", None),
+    ("torque_compute_ms_p99", "ms", None),
 )
 
 

@@ -18,7 +18,8 @@ the scenario's time origin, as in the graph):
                           time (the F/T sensor is sampled at that tick)
 Graph-only quantities a headless run does not have are null in report.json: duration_wall_s (bag log
 time span), tau_rate_hz_wall / tau_period_ms_*_wall / tau_max_gap_ms_wall (bag log times),
-e2e_latency_* (wrench -> tau over DDS), message_counts (no messages), bag (no bag), namespace (no graph).
+e2e_latency_* (wrench -> tau over DDS), torque_compute_ms_* (the graph's torque cycle), message_counts
+(no messages), bag (no bag), namespace (no graph).
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ PROGRESS_WALL_S = 5.0  # a progress line at most this often (wall seconds)
 
 GRAPH_ONLY_NOTE = (
     "headless run (no DDS, no bag): graph-only values are null: duration_wall_s, tau_*_wall, "
-    "e2e_latency_*, message_counts, bag, namespace"
+    "e2e_latency_*, torque_compute_ms_*, message_counts, bag, namespace"
 )
 
 EPILOG = """\
