@@ -32,6 +32,9 @@ Keys (flat, into bench/results.json through run_all.py):
                                composed_ticks_missed, composed_e2e_latency_ms_p99 as above for that
                                run; composed_lockstep_rtf the lockstep run with --composed
   graph_paced_sim_s, lockstep_sim_s, graph_cpu_window_s: what was measured
+Before/after: run this script in an older checkout's environment (`cd OLD && tools/with_env python
+/path/to/this/bench/bench_graph.py`): it measures that checkout's graph the same way; a key its analyze
+does not report is null (n/a).
 Absolute numbers depend on the machine's load (a 2-core machine running other work depresses every one
 of them); load_avg_1min is recorded beside them, and graph_cpu_steal_percent: the share of the machine's CPU
 time the hypervisor gave to other guests during the graph runs (/proc/stat steal; seen 1-10 % here, and the
@@ -138,16 +141,20 @@ def paced_run(tmp, duration, bag="paced", *extra) -> dict:
     from uvms_bringup.analyze import load_run
 
     arrays, _, rep = load_run(os.path.join(tmp, bag))
-    res["graph_tau_max_gap_ms"] = rep["tau_max_gap_ms_wall"]
-    res["graph_tau_max_gap_ms_sim"] = rep["tau_max_gap_ms"]
     res["graph_ticks_missed"] = ticks_missed(arrays["tau"]["stamp_ns"])
-    res["e2e_latency_ms_p50"] = rep["e2e_latency_ms_p50"]
-    res["e2e_latency_ms_p99"] = rep["e2e_latency_ms_p99"]
-    res["e2e_latency_ms_max"] = rep["e2e_latency_ms_max"]
-    res["e2e_latency_ms_min"] = rep["e2e_latency_ms_min"]
-    res["e2e_latency_log_ms_p99"] = rep["e2e_latency_log_ms_p99"]
-    res["torque_compute_ms_p50"] = rep["torque_compute_ms_p50"]
-    res["torque_compute_ms_p99"] = rep["torque_compute_ms_p99"]
+    # rep.get: an older checkout's analyze (module docstring, before/after) lacks the newer keys
+    for key, rep_key in (
+        ("graph_tau_max_gap_ms", "tau_max_gap_ms_wall"),
+        ("graph_tau_max_gap_ms_sim", "tau_max_gap_ms"),
+        ("e2e_latency_ms_p50", "e2e_latency_ms_p50"),
+        ("e2e_latency_ms_p99", "e2e_latency_ms_p99"),
+        ("e2e_latency_ms_max", "e2e_latency_ms_max"),
+        ("e2e_latency_ms_min", "e2e_latency_ms_min"),
+        ("e2e_latency_log_ms_p99", "e2e_latency_log_ms_p99"),
+        ("torque_compute_ms_p50", "torque_compute_ms_p50"),
+        ("torque_compute_ms_p99", "torque_compute_ms_p99"),
+    ):
+        res[key] = rep.get(rep_key)
     return res
 
 
@@ -213,27 +220,36 @@ def run(quick: bool = False, verbose: bool = True) -> dict:
     res["graph_load_avg_1min"] = os.getloadavg()[0]
     res["graph_cpu_steal_percent"] = steal_percent(stat0, cpu_times_total())
     if verbose:
-        nodes = ", ".join(
-            f"{n} {res[f'graph_cpu_percent_{n}']:.1f}" for n in GRAPH_NODES if f"graph_cpu_percent_{n}" in res
-        )
-        r = res
-        print(
-            f"paced paper run {paced_s:g} s: graph CPU {r['graph_cpu_percent_total']:.1f} % of one core "
-            f"over {r['graph_cpu_window_s']:.1f} s ({nodes}); tau max gap "
-            f"{r['graph_tau_max_gap_ms']:.1f} ms wall, {r['graph_ticks_missed']} tick(s) missed; "
-            f"e2e latency p50 {r['e2e_latency_ms_p50']:.2f} ms, "
-            f"p99 {r['e2e_latency_ms_p99']:.2f} ms (of which the torque cycle's compute p50 "
-            f"{r['torque_compute_ms_p50']:.2f}, p99 {r['torque_compute_ms_p99']:.2f} ms)\n"
-            f"lockstep paper run {lock_s:g} s: {r['lockstep_rtf']:.2f} x real time\n"
-            f"composed (one process) paced run {paced_s:g} s: CPU {r['composed_cpu_percent_total']:.1f} % of "
-            f"one core; tau max gap {r['composed_tau_max_gap_ms']:.1f} ms wall, "
-            f"{r['composed_ticks_missed']} tick(s) missed; e2e latency p99 "
-            f"{r['composed_e2e_latency_ms_p99']:.2f} ms; lockstep {r['composed_lockstep_rtf']:.2f} x "
-            "real time\n"
-            f"({r['graph_bench_wall_s']:.0f} s wall, load average {r['graph_load_avg_1min']:.2f}, "
-            f"CPU steal {r['graph_cpu_steal_percent']:.1f} %)"
-        )
+        print(summary(res, paced_s, lock_s))
     return res
+
+
+def fmt(value, spec=".2f") -> str:
+    """A number as spec, or n/a for a key the measured checkout does not report (None)."""
+    return "n/a" if value is None else format(value, spec)
+
+
+def summary(r, paced_s, lock_s) -> str:
+    """The printed summary of run()'s result r."""
+    nodes = ", ".join(
+        f"{n} {r[f'graph_cpu_percent_{n}']:.1f}" for n in GRAPH_NODES if f"graph_cpu_percent_{n}" in r
+    )
+    return (
+        f"paced paper run {paced_s:g} s: graph CPU {r['graph_cpu_percent_total']:.1f} % of one core "
+        f"over {r['graph_cpu_window_s']:.1f} s ({nodes}); tau max gap "
+        f"{fmt(r['graph_tau_max_gap_ms'], '.1f')} ms wall, {r['graph_ticks_missed']} tick(s) missed; "
+        f"e2e latency p50 {fmt(r['e2e_latency_ms_p50'])} ms, "
+        f"p99 {fmt(r['e2e_latency_ms_p99'])} ms (of which the torque cycle's compute p50 "
+        f"{fmt(r['torque_compute_ms_p50'])}, p99 {fmt(r['torque_compute_ms_p99'])} ms)\n"
+        f"lockstep paper run {lock_s:g} s: {r['lockstep_rtf']:.2f} x real time\n"
+        f"composed (one process) paced run {paced_s:g} s: CPU {r['composed_cpu_percent_total']:.1f} % of "
+        f"one core; tau max gap {fmt(r['composed_tau_max_gap_ms'], '.1f')} ms wall, "
+        f"{r['composed_ticks_missed']} tick(s) missed; e2e latency p99 "
+        f"{fmt(r['composed_e2e_latency_ms_p99'])} ms; lockstep {r['composed_lockstep_rtf']:.2f} x "
+        "real time\n"
+        f"({r['graph_bench_wall_s']:.0f} s wall, load average {r['graph_load_avg_1min']:.2f}, "
+        f"CPU steal {r['graph_cpu_steal_percent']:.1f} %)"
+    )
 
 
 def main(argv=None):
