@@ -24,8 +24,9 @@ Keys (flat, into bench/results.json through run_all.py):
                                wrench publication (DDS source timestamp) -> tau publication, never negative;
                                e2e_latency_log_ms_p99 the recorder's view (bag log times) beside it
   torque_compute_ms_p50 / _p99 analyze's torque_compute_ms_*: the torque cycle's own wall time in the paced
-                               run (ControllerStatus.compute_time), the part of e2e_latency that is the
-                               core's step; compare bench_control's torque_step_after_idle_us_*
+                               run (ControllerStatus.compute_time: input snapshot and core step), the part
+                               of e2e_latency spent in the cycle; compare bench_control's
+                               torque_step_after_idle_us_*
   lockstep_rtf                 sim s per wall s of the lockstep run
   composed_cpu_percent_total   the paced run again with `run_graph --composed` (every node in one process,
                                one executor): that process's CPU%; composed_tau_max_gap_ms,

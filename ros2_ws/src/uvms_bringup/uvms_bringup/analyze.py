@@ -38,9 +38,9 @@ Definitions (all computed from the recording; no control math beyond these):
                     header.stamp equals tau.source_stamp (exact match in ns; unmatched tau counted in
                     e2e_latency_matched / _unmatched); adds the recorder's own delays and can be negative
                     when the recorder takes the tau before the wrench
-  torque_compute_ms_*  controller_status.compute_time: the torque cycle's own wall time (callback start ->
-                    tau ready) in the graph, the part of e2e_latency that is not messaging or waiting for
-                    a core; null for a headless run
+  torque_compute_ms_*  controller_status.compute_time: the torque cycle's own wall time in the graph (its
+                    start -> tau ready: input snapshot and core step, with any time the node waited for a
+                    core meanwhile), the part of e2e_latency spent in the cycle; null for a headless run
   safe              contact never lost AND f_min <= f <= f_max (scenario.yaml) AND max_error_ratio < 1
                     AND max_xi < 1 AND min_barrier >= 0 AND slack_max <= SLACK_TOL AND qp_infeasible == 0.
                     An unknown quantity (no scenario f_min/f_max, NaN values) makes the run NOT safe;
