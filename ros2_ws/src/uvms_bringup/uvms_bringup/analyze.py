@@ -211,6 +211,11 @@ def percentile(x, q):
     return float(np.percentile(x, q)) if x.size else None
 
 
+def finite_ms(seconds):
+    """The finite entries of an array of seconds, in ms; None for None (a field the bag lacks)."""
+    return None if seconds is None else seconds[np.isfinite(seconds)] * 1e3
+
+
 def finite_or_none(v):
     if v is None:
         return None
@@ -425,15 +430,13 @@ def compute_report(a: dict, params: dict, meta: dict) -> dict:
         for k in ("p50", "p99", "max"):
             rep[f"e2e_latency_log_ms_{k}"] = None
         rep["e2e_latency_matched"] = rep["e2e_latency_unmatched"] = None
-    e2e = cs.get("e2e_latency")
-    e2e_ms = None if e2e is None else e2e[np.isfinite(e2e)] * 1e3
+    e2e_ms = finite_ms(cs.get("e2e_latency"))
     for k, q in (("p50", 50), ("p99", 99)):
         rep[f"e2e_latency_ms_{k}"] = None if e2e_ms is None or not e2e_ms.size else percentile(e2e_ms, q)
     rep["e2e_latency_ms_max"] = None if e2e_ms is None or not e2e_ms.size else float(np.max(e2e_ms))
     rep["e2e_latency_ms_min"] = None if e2e_ms is None or not e2e_ms.size else float(np.min(e2e_ms))
-    # the part of that latency the torque cycle itself took (timer callback start -> tau ready)
-    compute = cs.get("compute_time")
-    compute_ms = None if compute is None else compute[np.isfinite(compute)] * 1e3
+    # the part of that latency the torque cycle itself took (cycle start -> tau ready)
+    compute_ms = finite_ms(cs.get("compute_time"))
     for k, q in (("p50", 50), ("p99", 99)):
         rep[f"torque_compute_ms_{k}"] = (
             None if compute_ms is None or not compute_ms.size else percentile(compute_ms, q)
