@@ -5,7 +5,13 @@ import math
 
 import pytest
 
-from uvms_cbf_control.diagnostics import Condition, CycleWindow, diagnose_controller, missed_ticks
+from uvms_cbf_control.diagnostics import (
+    Condition,
+    CycleWindow,
+    TickCounter,
+    diagnose_controller,
+    missed_ticks,
+)
 from uvms_cbf_control.status import ControlStatus, DegradedMode
 from uvms_ros_common.diagnosis import Level
 
@@ -122,3 +128,24 @@ def test_missed_control_ticks_warn_in_their_window_and_are_counted():
     d = diagnose_controller(w)
     assert d.level is Level.WARN and d.conditions == (Condition.TICKS_MISSED,)
     assert dict(d.values)["ticks_missed_in_window"] == 2 and dict(d.values)["ticks_missed_total"] == 2
+
+
+def test_ticks_are_counted_between_cycles_and_the_first_cycle_reports_none():
+    """The first gap of a run has no previous stamp: a tick that ran while the node waited for inputs is
+    not a cycle, so the first cycle reports 0 missed ticks whatever came before it (the free-running graph
+    under a CPU hog: cycle 0 at 30 ms said 1 missed tick, after a waiting tick at 10 ms)."""
+    ms = 1_000_000
+    ticks = TickCounter(10 * ms)
+    assert ticks.before_cycle(30 * ms) == (0.0, 0)  # no previous cycle, whatever the waiting ticks were
+    ticks.count_cycle(30 * ms, 0)
+    period, missed = ticks.before_cycle(40 * ms)
+    assert missed == 0 and abs(period - 0.010) < 1e-12
+    ticks.count_cycle(40 * ms, missed)
+    period, missed = ticks.before_cycle(70 * ms)  # ticks at 50 and 60 ms never ran
+    assert missed == 2 and abs(period - 0.030) < 1e-12
+    assert ticks.total == 0  # counted only once the cycle is computed
+    ticks.count_cycle(70 * ms, missed)
+    assert ticks.total == 2
+    # a tick that did not become a cycle (before_cycle without count_cycle) leaves the count alone
+    ticks.before_cycle(90 * ms)
+    assert ticks.before_cycle(100 * ms)[1] == 2 and ticks.total == 2

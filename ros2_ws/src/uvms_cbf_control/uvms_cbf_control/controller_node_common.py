@@ -12,7 +12,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from uvms_cbf_control.core import DEFAULT_STALE_TIMEOUT_S, ControllerCore, Switches
-from uvms_cbf_control.diagnostics import CycleWindow, diagnose_controller, missed_ticks
+from uvms_cbf_control.diagnostics import CycleWindow, TickCounter, diagnose_controller
 from uvms_ros_common import topics
 from uvms_ros_common.graph_node import GraphNode
 from uvms_ros_common.node_runtime import (
@@ -149,21 +149,17 @@ class ControllerNode(GraphNode):
             self.create_subscription(WrenchStamped, topics.WRENCH, self._on_wrench, sensors),
         ]
         self.rate_hz = float(getattr(scenario.rates, rate_key))
-        self.last_tick = None
         self.cycle = 0  # computed (published) cycles so far
-        self.period = 0.0
-        self.period_ns = int(round(1e9 / self.rate_hz))
+        self.period = 0.0  # s since the previous cycle (0 for the first)
+        self.ticks = TickCounter(round(1e9 / self.rate_hz))
         self.missed = 0  # control ticks that never ran between the previous cycle and this one
-        self.ticks_missed_total = 0
         if not self.compute_on_inputs:
             self.create_timer(1.0 / self.rate_hz, self._on_timer)
         self.cycle_window = CycleWindow(self.stale_timeout)
         publish_diagnostics(self, self._diagnose)
 
     def _diagnose(self, window_s):
-        return diagnose_controller(
-            self.cycle_window.close(window_s, self.rejected_total(), self.ticks_missed_total)
-        )
+        return diagnose_controller(self.cycle_window.close(window_s, self.rejected_total(), self.ticks.total))
 
     def _guard(self, handler):
         def callback(msg):
@@ -193,14 +189,13 @@ class ControllerNode(GraphNode):
         self.run_cycle(self.get_clock().now().nanoseconds)
 
     def run_cycle(self, now_ns):
-        self.period = 0.0 if self.last_tick is None else (now_ns - self.last_tick) * 1e-9
         # the timer ran late (the node was descheduled, or /clock came in a burst): rcl skipped the ticks
         # in between; flagged in the cycle's status message and on /diagnostics (TICKS_MISSED)
-        self.missed = 0 if self.last_tick is None else missed_ticks(now_ns - self.last_tick, self.period_ns)
-        self.ticks_missed_total += self.missed
-        self.last_tick = now_ns
-        wall0 = time.perf_counter()
-        self.control_step(now_ns, wall0)
+        self.period, self.missed = self.ticks.before_cycle(now_ns)
+        cycles = self.cycle
+        self.control_step(now_ns, time.perf_counter())
+        if self.cycle > cycles:  # computed and published, not still waiting for inputs
+            self.ticks.count_cycle(now_ns, self.missed)
 
     def ready_stamp_ns(self):
         """compute_on_inputs: the stamp (int ns) of a complete set of inputs, or None. Here the three plant

@@ -74,6 +74,30 @@ def missed_ticks(elapsed_ns, period_ns):
     return max(0, (int(elapsed_ns) + int(period_ns) // 2) // int(period_ns) - 1)
 
 
+class TickCounter:
+    """The control ticks missed between consecutive cycles (computed and published cycles; a tick that
+    ran while the node still waited for its first complete set of inputs is not a cycle). The first cycle
+    has no previous one and so reports 0 missed ticks and period 0: what came before it is the wait for
+    inputs (Condition.WAITING_FOR_INPUTS), not a gap in the cycles' stamps."""
+
+    def __init__(self, period_ns):
+        self.period_ns = int(period_ns)
+        self.last_cycle_ns = None
+        self.total = 0  # ticks missed between cycles since start
+
+    def before_cycle(self, now_ns):
+        """(period_s since the previous cycle, ticks missed before a cycle at now_ns); 0, 0 for the first."""
+        if self.last_cycle_ns is None:
+            return 0.0, 0
+        elapsed = int(now_ns) - self.last_cycle_ns
+        return elapsed * 1e-9, missed_ticks(elapsed, self.period_ns)
+
+    def count_cycle(self, now_ns, missed):
+        """A cycle at now_ns was computed, ``missed`` ticks after the previous one (before_cycle's)."""
+        self.last_cycle_ns = int(now_ns)
+        self.total += int(missed)
+
+
 @dataclass(frozen=True)
 class ControllerWindow:
     """What one window of a controller's cycles amounts to (numbers only)."""
