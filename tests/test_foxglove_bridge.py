@@ -57,11 +57,14 @@ async def foxglove_session(port, wanted, deadline):
     assert ws.selected_subprotocol in SUBPROTOCOLS
     info = json.loads(await ws.read_message())
     assert info["op"] == "serverInfo"
-    channels, received, subscribed, next_id = {}, {}, {}, [1]
+    # topic_of: every subscription id ever sent (a re-subscription takes a new id, and data of the old one
+    # may still be on its way); a frame of an id never sent is an error of the server, said as such
+    channels, received, subscribed, topic_of, next_id = {}, {}, {}, {}, [1]
 
     async def subscribe(names):
         for t in names:
             subscribed[t], next_id[0] = next_id[0], next_id[0] + 1
+            topic_of[subscribed[t]] = t
         subs = [{"id": subscribed[t], "channelId": channels[t]["id"]} for t in names]
         await ws.write_message(json.dumps({"op": "subscribe", "subscriptions": subs}))
 
@@ -86,7 +89,8 @@ async def foxglove_session(port, wanted, deadline):
                 await subscribe([t for t in subscribed if t not in received])
         elif msg[0] == MESSAGE_DATA:
             sub_id, log_time = struct.unpack_from("<IQ", msg, 1)
-            topic = next(t for t, i in subscribed.items() if i == sub_id)
+            assert sub_id in topic_of, f"messageData for subscription id {sub_id}, never subscribed"
+            topic = topic_of[sub_id]
             received.setdefault(topic, []).append((log_time, bytes(msg[13:])))
             if all(len(received.get(t, ())) >= 3 for t in wanted):
                 break
