@@ -452,13 +452,16 @@ def progress_node(env_domain, namespace=DEFAULT_NAMESPACE):
     """A small rclpy node (in this process, same domain) that keeps the newest SimStatus of the graph."""
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
 
     from uvms_msgs.msg import SimStatus
     from uvms_ros_common import topics
 
     os.environ["ROS_DOMAIN_ID"] = str(env_domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    rclpy.init(args=[])
+    # no rclpy signal handler: Ctrl-C is run_graph's own (KeyboardInterrupt: stop the graph, exit 130);
+    # with rclpy's, a SIGINT during spin_once shut the context down and ended in a traceback
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node("run_graph_progress")
     latest = {}
     node.create_subscription(
