@@ -17,6 +17,7 @@ from graph_harness import (
     start_graph,
     wait_for_exit,
     wait_for_log,
+    wait_for_sim_time,
 )
 from testenv import REPO_ROOT
 
@@ -24,21 +25,23 @@ from uvms_bringup.domain import exclusive_domain, isolated_env
 from uvms_ros_common.diagnosis import Level
 
 TAU_TIMEOUT_S = 0.1
+PERIOD_S = 0.01  # the paper scenario's control period
+STATUS_PERIOD_S = 0.1  # SimStatus at 10 Hz
+KILL_AT_S = 2.5  # sim s: the torque node is killed once the run's own clock has passed this
 ERROR, WARN = Level.ERROR, Level.WARN  # rosbags reads the level byte as an int
 
 
 def test_killed_torque_node_triggers_safe_command_and_bag_stays_readable(tmp_path):
+    duration = 8.0
     with exclusive_domain() as domain:
+        env = isolated_env(domain)
         graph, bag = start_graph(
-            isolated_env(domain),
-            tmp_path,
-            "paper",
-            duration=7.0,
-            sim_params=[f"tau_timeout:={TAU_TIMEOUT_S}"],
+            env, tmp_path, "paper", duration, sim_params=[f"tau_timeout:={TAU_TIMEOUT_S}"]
         )
         try:
             assert wait_for_log(tmp_path, "simulator", "valid tau received", 60.0)
-            time.sleep(3.0)
+            t_seen = wait_for_sim_time(env, KILL_AT_S, 120.0)
+            assert t_seen is not None, f"sim time never reached {KILL_AT_S} s; logs in {tmp_path}"
             killed_ns = time.time_ns()
             graph.procs["dynamic_cbf"][0].send_signal(signal.SIGKILL)  # a crash, not a clean stop
             sim_code = wait_for_exit(graph, "simulator", 60.0)
@@ -49,9 +52,15 @@ def test_killed_torque_node_triggers_safe_command_and_bag_stays_readable(tmp_pat
     assert codes["dynamic_cbf"] == -signal.SIGKILL
     topics = read_bag(bag)  # readable: metadata and summary were written
     t_last_tau = series(topics["/uvms/tau"], lambda m: stamp(m.header.stamp)).max()
-    assert 2.0 < t_last_tau < 6.0, t_last_tau
     status = [m for _, m in topics["/uvms/sim_status"]]
     t_status = np.array([stamp(m.header.stamp) for m in status])
+    # The window comes from the run's own stamps. Lockstep: a /clock of t_seen means every period before it
+    # ran with its tau, so tau flowed until at least t_seen - one period, and the kill came after that.
+    assert t_last_tau >= t_seen - PERIOD_S - 1e-9, (t_last_tau, t_seen)
+    # The run went on long enough after the last tau to show the timeout and the safe command in at least
+    # five statuses (paced at real time, sim time runs no faster than the wall clock, so the 5.5 s of sim
+    # left after KILL_AT_S take at least 5.5 s of wall, more than the kill takes once t_seen was seen).
+    assert t_last_tau + TAU_TIMEOUT_S + 0.05 + 5 * STATUS_PERIOD_S < t_status[-1], (t_last_tau, t_status[-1])
     active = np.array([m.safe_command_active for m in status])
     running = (t_status > 0.5) & (t_status < t_last_tau - 0.05)
     assert not active[running].any(), "safe command while tau was flowing"
@@ -80,7 +89,8 @@ def test_malformed_inputs_are_rejected_and_never_used(tmp_path):
             stderr=subprocess.PIPE,
             text=True,
         )
-        time.sleep(3.0)  # the injector's imports are done before the graph runs
+        # the graph starts once the injector's imports are done (its start-up costs no CPU during the run)
+        assert inj.stdout.readline().strip() == "ready", inj.stderr.read()
         graph, bag = start_graph(env, tmp_path, "paper", duration=8.0)
         try:
             out, err = inj.communicate(timeout=120)
@@ -136,10 +146,12 @@ def test_malformed_inputs_are_rejected_and_never_used(tmp_path):
 
 def test_every_node_exits_cleanly_on_sigterm_and_the_bag_is_closed(tmp_path):
     with exclusive_domain() as domain:
-        graph, bag = start_graph(isolated_env(domain), tmp_path, "paper", duration=0.0)  # runs on
+        env = isolated_env(domain)
+        graph, bag = start_graph(env, tmp_path, "paper", duration=0.0)  # runs on
         try:
             assert wait_for_log(tmp_path, "simulator", "valid tau received", 60.0)
-            time.sleep(1.5)
+            t_seen = wait_for_sim_time(env, 1.5, 120.0)  # the run's own clock, not a wall interval
+            assert t_seen is not None, f"sim time never reached 1.5 s; logs in {tmp_path}"
             for name in ("simulator", "dynamic_cbf", "kinematic_cbf", "recorder"):
                 graph.procs[name][0].send_signal(signal.SIGTERM)
             codes = {name: wait_for_exit(graph, name, 20.0) for name in graph.procs}
@@ -150,4 +162,7 @@ def test_every_node_exits_cleanly_on_sigterm_and_the_bag_is_closed(tmp_path):
         assert "Traceback" not in log_text(tmp_path, name), name
     assert "closed" in log_text(tmp_path, "recorder")
     topics = read_bag(bag)
-    assert len(topics["/uvms/tau"]) > 100
+    t_tau = series(topics["/uvms/tau"], lambda m: stamp(m.header.stamp))
+    # the bag is complete up to the stop: lockstep, so every period up to the clock seen had its tau
+    assert t_tau.max() >= t_seen - PERIOD_S - 1e-9, (t_tau.max(), t_seen)
+    assert len(t_tau) >= round((t_seen - t_tau.min()) / PERIOD_S) > 100, (len(t_tau), t_tau.min(), t_seen)

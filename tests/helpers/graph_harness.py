@@ -6,11 +6,13 @@ integration tests check the recording independently of uvms_bringup.analyze.
 """
 
 import pathlib
+import subprocess
+import sys
 import time
 
 import numpy as np
 from rosbags.rosbag2 import Reader
-from testenv import SCENARIO_DIR
+from testenv import REPO_ROOT, SCENARIO_DIR
 
 from uvms_bringup.bagio import make_typestore
 from uvms_bringup.run_graph import WAIT_FOR_NODES, Graph, graph_arguments
@@ -97,6 +99,27 @@ def wait_for_exit(graph, name, timeout):
             return proc.returncode
         time.sleep(0.2)
     return None
+
+
+def wait_for_sim_time(env, t_s, timeout, clock_topic="/clock"):
+    """Wait until the graph's sim time (its ``clock_topic``) has reached ``t_s``; return the first clock
+    value >= t_s that was seen (s), or None if none came within ``timeout`` wall s. A test that must act
+    at a point of the run waits for it here, on the run's own clock, not for a wall-clock interval (under
+    load the graph's sim time runs slower than the wall clock)."""
+    helper = REPO_ROOT / "tests" / "helpers" / "sim_clock.py"
+    proc = subprocess.Popen(
+        [sys.executable, str(helper), repr(float(t_s)), clock_topic],
+        env=env,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.communicate()
+        return None
+    return float(out.split()[-1]) if proc.returncode == 0 and out.startswith("sim time") else None
 
 
 def wait_for_log(workdir, name, text, timeout):

@@ -2,7 +2,8 @@
 quaternions) on every input topic of every node, for the robustness test.
 
     python inject_bad.py SECONDS
-It starts idle (so its own start-up costs no CPU while the graph runs), waits until it has seen
+It prints "ready" once its imports are done and its endpoints exist (the test starts the graph then, so
+the injector's start-up costs no CPU while the graph runs), waits until it has seen
 100 tau messages from the controller (1 s of control), then injects for SECONDS.
 Every injected message carries header.frame_id 'injected' where it has a header, except where the
 frame itself is the defect, so the test can tell injected samples from the graph's own in the bag.
@@ -86,6 +87,7 @@ def main(seconds):
         lambda m: seen.__setitem__(0, seen[0] + (m.header.frame_id != "injected")),
         qos,
     )
+    print("ready", flush=True)  # imports done, endpoints created: the test starts the graph now
     wait_until = time.monotonic() + 120.0
     while seen[0] < 100 and time.monotonic() < wait_until:
         rclpy.spin_once(node, timeout_sec=0.1)
