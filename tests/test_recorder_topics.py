@@ -28,17 +28,21 @@ chatter = node.create_publisher(String, "/extra/chatter", 10)
 lossy = node.create_publisher(String, "/extra/best_effort", QoSProfile(depth=10,
     reliability=ReliabilityPolicy.BEST_EFFORT))
 print("talker up", flush=True)
-i = 0
+i = matched = 0
 try:
     while rclpy.ok():
         chatter.publish(String(data=f"chatter {i}"))
         lossy.publish(String(data=f"lossy {i}"))
         node.get_logger().info(f"extra talker says {i}")
         i += 1
+        matched += chatter.get_subscription_count() > 0 and lossy.get_subscription_count() > 0
+        if matched == MATCHED:
+            print(f"published {MATCHED} to the recorder", flush=True)
         time.sleep(0.1)
 except KeyboardInterrupt:
     pass
 """
+MATCHED = 20  # the talker is stopped once it has published this many messages to a matched recorder
 
 
 def _wait_for(proc_log, needle, timeout):
@@ -72,14 +76,20 @@ def test_recorder_records_rosout_and_discovered_topics(tmp_path, ros_env):
             stderr=subprocess.STDOUT,
         )
         talker = None
+        talker_log = tmp_path / "talker.log"
         try:
             assert _wait_for(rec_log, RECORDING, 60), rec_log.read_text()
-            talker = subprocess.Popen(
-                [sys.executable, "-c", TALKER], env=ros_env, stdout=subprocess.PIPE, text=True
-            )
+            with open(talker_log, "w") as out:
+                talker = subprocess.Popen(
+                    [sys.executable, "-c", TALKER.replace("MATCHED", str(MATCHED))],
+                    env=ros_env,
+                    stdout=out,
+                    stderr=subprocess.STDOUT,
+                )
             for topic in ("/extra/chatter", "/extra/best_effort"):
                 assert _wait_for(rec_log, f"recording {topic} (std_msgs/msg/String)", 60), rec_log.read_text()
-            time.sleep(2.0)
+            # stopped after MATCHED messages to the matched recorder, not after a wall-clock interval
+            assert _wait_for(talker_log, f"published {MATCHED} to the recorder", 120), talker_log.read_text()
         finally:
             if talker is not None:
                 talker.send_signal(signal.SIGINT)
