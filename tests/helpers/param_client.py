@@ -3,7 +3,9 @@
 
     python param_client.py NODE NAME [NAME ...]      (NODE fully qualified, e.g. /uvms/kinematic_cbf)
 Output: {"services": bool, "list": [...], "get": {name: value}, "describe": {name: {...}},
-         "diagnostics": {key: value}}   ("services": false and nothing else if none answered in 30 s)
+         "diagnostics": {key: value}}   ("services": false and no list/get/describe if none answered
+         within 30 s, or --wait=S, of the node's first /diagnostics report; diagnostics {} if no report came
+         within 120 s)
 """
 
 import json
@@ -46,6 +48,11 @@ def main(target, names, wait_s=30.0):
         "get": node.create_client(GetParameters, f"{target}/get_parameters"),
         "describe": node.create_client(DescribeParameters, f"{target}/describe_parameters"),
     }
+    # first the node's own report on /diagnostics (1 Hz): the node is up and running, whatever its
+    # start-up took, so that a missing service is missing and not merely not yet there
+    deadline = time.monotonic() + 120.0
+    while not report and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.2)
     out = {"services": all(c.wait_for_service(timeout_sec=wait_s) for c in clients.values())}
     if out["services"]:
         out["list"] = sorted(call(node, clients["list"], ListParameters.Request()).result.names)
@@ -66,9 +73,6 @@ def main(target, names, wait_s=30.0):
             }
             for d in descriptors
         }
-    deadline = time.monotonic() + 10.0
-    while not report and time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.2)
     out["diagnostics"] = report
     print(json.dumps(out), flush=True)
     node.destroy_node()

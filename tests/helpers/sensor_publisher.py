@@ -2,8 +2,9 @@
 (as a sensor driver would), and count the controller's statuses computed from those wrench samples.
 
     python sensor_publisher.py SECONDS
-Publishes odometry and joint states (reliable) and the F/T wrench (best effort) of the paper scenario's
-initial state at 50 Hz, stamped with the wall clock, in the /uvms namespace. Prints JSON:
+Once the controller's status publisher is discovered, publishes odometry and joint states (reliable) and
+the F/T wrench (best effort) of the paper scenario's initial state at 50 Hz for SECONDS, stamped with the
+wall clock, in the /uvms namespace. Prints JSON:
 {"published": n, "statuses": kinematic statuses received, "matched": statuses whose wrench_stamp is one
 of ours, "wrench_subscriptions": subscriptions matched to the best-effort wrench publisher}.
 """
@@ -40,6 +41,14 @@ def main(seconds):
         seen["matched"] += mc.stamp_to_ns(msg.wrench_stamp) in sent
 
     node.create_subscription(KinematicStatus, "kinematic_status", on_status, reliable)
+    # the SECONDS of feeding start once the controller is up (its status publisher is discovered), however
+    # long its start-up took on a busy machine
+    up_by = time.monotonic() + 120.0
+    while node.count_publishers("kinematic_status") == 0 and time.monotonic() < up_by:
+        rclpy.spin_once(node, timeout_sec=0.1)
+    if node.count_publishers("kinematic_status") == 0:
+        print("the controller never came up", file=sys.stderr)
+        return 1
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:
         stamp = node.get_clock().now().to_msg()
