@@ -72,10 +72,12 @@ def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypat
     rclpy.init()
     node = rclpy.create_node("replay_test_sub")
     got = []
-    node.create_subscription(
+    node.create_subscription(  # (publication time by the replay's middleware, ns; f; stamp)
         ContactState,
         "/uvms/contact_true",
-        lambda m: got.append((time.monotonic(), m.f, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)),
+        lambda m, info: got.append(
+            (info["source_timestamp"], m.f, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
+        ),
         QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE),
     )
     clocks = []
@@ -121,10 +123,12 @@ def test_replay_publishes_recorded_values_with_scaled_timing(tmp_path, monkeypat
     assert [g[1] for g in got] == pytest.approx(list(s["f"]))
     assert [g[2] for g in got] == [int(x) for x in s["stamp"]]
     assert clocks == [int(x) for x in s["stamp"]]
-    # bag log-time span of /uvms/contact_true is (wall[-1] - wall[0]); at rate 2 it takes half as long
+    # bag log-time span of /uvms/contact_true is (wall[-1] - wall[0]); at rate 2 the replay publishes it in
+    # half that time (its own publication times, as its middleware stamped them: the receiver's scheduling
+    # under load does not enter; the replay's late wake-ups do, a few ms each)
     span_bag = (int(s["wall"][-1]) - int(s["wall"][0])) * 1e-9
-    span_rx = got[-1][0] - got[0][0]
-    assert span_rx == pytest.approx(span_bag / 2, rel=0.25), (span_rx, span_bag)
+    span_pub = (got[-1][0] - got[0][0]) * 1e-9
+    assert span_pub == pytest.approx(span_bag / 2, rel=0.25), (span_pub, span_bag)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
@@ -132,18 +136,20 @@ def test_replay_sigint_is_clean(tmp_path, sig, domain):
     p = tmp_path / "bag"
     write_synthetic_bag(p)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "0.05"],
+        [sys.executable, "-m", "uvms_bringup.replay", str(p), "--rate", "0.05", "--wait", "0"],
         env=_env(domain),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(2.0)
+    # signalled once playback has started (its first line), however long the start-up took
+    first = proc.stdout.readline()
+    assert first.startswith("replay: playing "), first + proc.stderr.read()
     proc.send_signal(sig)
-    out, err = proc.communicate(timeout=10)
+    out, err = proc.communicate(timeout=30)
     assert proc.returncode == 0, err
     assert "Traceback" not in err
-    assert "interrupted" in out
+    assert "replay: interrupted after" in out, out
 
 
 def test_replay_errors(tmp_path, domain):

@@ -198,6 +198,8 @@ def _run(bag, topics, classes, args) -> int:
             p.get_subscription_count() > 0 for p in pubs.values()
         ):
             time.sleep(0.05)
+        if not args.quiet:
+            print(f"replay: playing {len(topics)} topic(s) of {bag.path} at rate {args.rate:g}", flush=True)
         t_start = time.monotonic()
         last_report = t_start
         for topic, _msgtype, log_ns, raw in bag.iter_raw(topics):
