@@ -8,7 +8,6 @@ import re
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 from testenv import REPO_ROOT
@@ -99,15 +98,13 @@ def test_run_starts_what_ros2_run_starts():
 
 def test_topic_list_echo_and_hz_against_a_publisher(publisher):
     env = publisher
-    # A fresh participant sees its peers after 0.05-3 s here (Fast DDS's periodic announcements; ros2cli
-    # hides that behind its daemon): the publisher's start-up and a late discovery are retried.
-    for argv, line in ((["-t"], f"{TOPIC} [std_msgs/msg/String]"), ([], TOPIC)):
-        deadline = time.monotonic() + 20
-        while True:
-            r = ros2("topic", "list", *argv, env=env)
-            assert r.returncode == 0 and all(t.startswith("/") for t in r.stdout.splitlines()), r.stderr
-            if line in r.stdout.splitlines() or time.monotonic() > deadline:
-                break
+    # A fresh participant sees its peers after 0.05-3 s (Fast DDS's announcements; ros2cli hides that
+    # behind its daemon): `topic list` waits until the graph has settled, so every call of a running
+    # graph lists its topics, without a retry (the publisher is up: its first echo came).
+    assert ros2("topic", "echo", TOPIC, "--once", env=env).returncode == 0
+    for argv, line in ((["-t"], f"{TOPIC} [std_msgs/msg/String]"), ([], TOPIC)) * 2:
+        r = ros2("topic", "list", *argv, env=env)
+        assert r.returncode == 0 and all(t.startswith("/") for t in r.stdout.splitlines()), r.stderr
         assert line in r.stdout.splitlines(), r.stdout + r.stderr
 
     r = ros2("topic", "echo", TOPIC, "--once", env=env)
@@ -117,12 +114,14 @@ def test_topic_list_echo_and_hz_against_a_publisher(publisher):
     hz = subprocess.Popen(
         [str(ROS2), "topic", "hz", TOPIC], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
-    time.sleep(4.5)
+    # stopped after its third report (each is two lines), however long its start-up and discovery took
+    lines = [hz.stdout.readline() for _ in range(6)]
     hz.send_signal(signal.SIGINT)
-    out, err = hz.communicate(timeout=10)
+    out, err = hz.communicate(timeout=30)
+    out = "".join(lines) + out
     assert hz.returncode == 0, err
     rates = [float(m) for m in HZ_LINE.findall(out)]
-    assert rates, out + err
+    assert len(rates) >= 3, out + err
     assert 10.0 < rates[-1] < 30.0, out  # published at 20 Hz
 
 

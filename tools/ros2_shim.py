@@ -25,7 +25,8 @@ import time
 PROG = "ros2"
 FULL = "install ROS 2 Jazzy for the full ros2 command (ros2cli)"
 SUPPORTED = "run, pkg executables, topic list | echo | hz"
-DISCOVERY_S = 1.0  # how long topic verbs wait for the graph, as ros2cli without its daemon
+DISCOVERY_S = 1.0  # topic list answers once the graph has not changed for this long (s) ...
+DISCOVERY_MAX_S = 6.0  # ... or after this long with no other node in the domain (Fast DDS: 3 s announcements)
 HZ_WINDOW = 10000  # ros2cli's default window
 
 USAGE = f"""\
@@ -201,20 +202,25 @@ def spin_for(node, seconds):
 
 
 def discover(node):
-    """The graph's [(topic, types)] after spinning until the topic set has been stable for DISCOVERY_S,
-    at least DISCOVERY_S and at most 4 x DISCOVERY_S. ros2cli asks its daemon, which has listened all
-    along; a fresh participant sees a peer after 0.05-3 s (measured here: Fast DDS announces
-    periodically), so a topic can still be missed, as with ros2cli's --no-daemon."""
+    """The graph's [(topic, types)] once discovery has settled: after the first other participant's node
+    has appeared, spin until neither the nodes nor the topics have changed for DISCOVERY_S; with nobody
+    else in the domain, give up after DISCOVERY_MAX_S. ros2cli asks its daemon, which has listened all
+    along. A fresh participant sees its peers after 0.05-3 s (measured here: Fast DDS answers a new
+    participant's announcements or announces itself every 3 s), and its own two topics (/rosout,
+    /parameter_events) stay unchanged for a second before that, so "stable for a second" alone answered
+    with those two while a graph was running (2 of 3 calls)."""
     start = time.monotonic()
+    own = (node.get_name(), node.get_namespace())
     last, changed = None, start
-    while time.monotonic() - start < 4 * DISCOVERY_S:
+    while time.monotonic() - start < DISCOVERY_MAX_S:
         spin_for(node, 0.1)
-        now_topics = sorted(node.get_topic_names_and_types())
-        if now_topics != last:
-            last, changed = now_topics, time.monotonic()
-        if time.monotonic() - start >= DISCOVERY_S and time.monotonic() - changed >= DISCOVERY_S:
+        nodes = sorted(n for n in node.get_node_names_and_namespaces() if n != own)
+        graph = (nodes, sorted(node.get_topic_names_and_types()))
+        if graph != last:
+            last, changed = graph, time.monotonic()
+        if nodes and time.monotonic() - changed >= DISCOVERY_S:
             break
-    return last or []
+    return last[1] if last else []
 
 
 def topic_list(node, types):
