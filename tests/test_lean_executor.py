@@ -56,7 +56,10 @@ def test_lean_executor_runs_subscriptions_timers_sim_time_and_stops_on_the_futur
     stop = Future()
     sim_ns = [0]
 
+    drives = [0]
+
     def drive():  # 20 ms of wall per 100 ms of sim time; stop after 1 s of sim time
+        drives[0] += 1
         pub.publish(String(data="a"))
         sim_ns[0] += 100_000_000
         clock_pub.publish(ClockMsg(clock=rclpy.time.Time(nanoseconds=sim_ns[0]).to_msg()))
@@ -66,13 +69,13 @@ def test_lean_executor_runs_subscriptions_timers_sim_time_and_stops_on_the_futur
     node.create_timer(0.02, drive, clock=Clock(clock_type=ClockType.STEADY_TIME))
     executor = LeanExecutor(context=context)
     executor.add_node(node)
-    t0 = time.monotonic()
-    executor.spin_until_future_complete(stop)
-    wall = time.monotonic() - t0
-    assert stop.done() and wall < 5.0
+    executor.spin_until_future_complete(stop, timeout_sec=120.0)  # a bound for a hang, not a speed check
+    assert stop.done()
     assert got["plain"] >= 8 and len(got["info"]) == got["plain"]  # every message, to both callbacks
     assert all(i["source_timestamp"] > 0 for i in got["info"])
-    assert got["steady"] >= 0.5 * wall / 0.01
+    # the 10 ms steady timer ran beside the 20 ms one (twice as often when nothing is late; a late executor
+    # skips missed periods of both alike): a ratio within the run, whatever the machine's load
+    assert got["steady"] >= 0.5 * drives[0], (got["steady"], drives[0])
     # the sim-time timer fired on /clock: its ticks are sim times, 100 ms apart
     assert len(got["sim"]) >= 8 and all(t % 100_000_000 == 0 for t in got["sim"])
     assert executor.fallbacks == 0
@@ -96,14 +99,15 @@ def test_lean_executor_answers_parameter_services_and_propagates_exceptions(cont
         result = {}
 
         def ask():
-            assert cli.wait_for_service(timeout_sec=10.0)
+            # bounds for a hang, not speed checks: discovery takes 0.05-3 s here, more on a busy machine
+            assert cli.wait_for_service(timeout_sec=60.0)
             future = cli.call_async(GetParameters.Request(names=["answer"]))
-            client_exec.spin_until_future_complete(future, timeout_sec=10.0)
+            client_exec.spin_until_future_complete(future, timeout_sec=60.0)
             result["value"] = future.result().values[0].integer_value if future.done() else None
 
         asker = threading.Thread(target=ask)
         asker.start()
-        deadline = time.monotonic() + 15.0
+        deadline = time.monotonic() + 150.0
         while asker.is_alive() and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.1)
         asker.join(timeout=1.0)
