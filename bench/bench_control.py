@@ -124,16 +124,16 @@ def run(n_states: int = 1000, seconds: float = 10.0, repeats: int = REPEATS) -> 
         dyn.solve_rows(R)
         t1 = time.perf_counter()
         t_qp.append(t1 - t0)
-        na = np.maximum(np.linalg.norm(R["a"], axis=1), 1e-9)
-        an, ln = R["a"] / na[:, None], R["l"] / na
-        ln = np.where(ln < -(1e3 + 10 * np.linalg.norm(R["tau_des"])), -np.inf, ln)
+        na = np.maximum(np.linalg.norm(R.a, axis=1), 1e-9)
+        an, ln = R.a / na[:, None], R.l / na
+        ln = np.where(ln < -(1e3 + 10 * np.linalg.norm(R.tau_des)), -np.inf, ln)
         t0 = time.perf_counter()
-        qp.solve(R["tau_des"], an, ln)
+        qp.solve(R.tau_des, an, ln)
         t_osqp.append(time.perf_counter() - t0)
         # naive: a fresh OSQP object with the same data, every cycle
         A = qp.A.copy()
         A.data[:] = qp.Ax
-        qv = np.concatenate([-2.0 * (qp.G.T @ (qp.W * R["tau_des"])), qp.q_slack])
+        qv = np.concatenate([-2.0 * (qp.G.T @ (qp.W * R.tau_des)), qp.q_slack])
         t0 = time.perf_counter()
         p = osqp.OSQP()
         p.setup(qp.P, qv, A, qp.l.copy(), qp.u.copy(), **qp.settings)

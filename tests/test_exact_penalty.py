@@ -11,6 +11,8 @@ from scipy.optimize import linprog
 
 import uvms_cbf_control.dynamic_cbf as dynamic_cbf
 from uvms_bringup.headless import run_headless
+from uvms_cbf_control.paper_rows import ROW_NAMES
+from uvms_cbf_control.status import ControlStatus
 from uvms_scenario.scenario import load_scenario
 
 # The paper scenario in campaign sample 0's current (rounded): 0.38 m/s sinusoid at 0.17 rad/s with a
@@ -38,10 +40,10 @@ def hard_margin(dyn, R) -> float:
     nz = G.shape[1]
     A_ub, b_ub = [], []
     for j in range(len(dyn.rows_on)):
-        nr = float(np.linalg.norm(R["a"][j]))
+        nr = float(np.linalg.norm(R.a[j]))
         if dyn.rows_on[j] and nr > 1e-9:
-            A_ub.append(np.concatenate([-(R["a"][j] @ G) / nr, [1.0]]))
-            b_ub.append(-R["l"][j] / nr)
+            A_ub.append(np.concatenate([-(R.a[j] @ G) / nr, [1.0]]))
+            b_ub.append(-R.l[j] / nr)
     if C is not None:
         for i in range(C.shape[0]):
             A_ub += [np.concatenate([C[i], [0.0]]), np.concatenate([-C[i], [0.0]])]
@@ -91,5 +93,5 @@ def test_the_staged_policy_uses_slack_only_where_no_solution_keeps_the_rows(monk
     relaxed = [r for m, r in cycles if r.ok and np.max(r.slack) > 1e-7]
     assert relaxed, "the run never needed slack: the check above would be vacuous"
     for r in relaxed:  # declared: which rows, and the status
-        assert r.relaxed_rows and all(r.slack[dynamic_cbf.ROW_NAMES.index(n)] > 1e-7 for n in r.relaxed_rows)
-        assert r.status is dynamic_cbf.ControlStatus.QP_RELAXED
+        assert r.relaxed_rows and all(r.slack[ROW_NAMES.index(n)] > 1e-7 for n in r.relaxed_rows)
+        assert r.status is ControlStatus.QP_RELAXED

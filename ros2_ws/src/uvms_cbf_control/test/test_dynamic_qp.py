@@ -108,8 +108,8 @@ def _run_random(act, n=150):
         r = dyn.step(0.0, q, zeta, lam, *_kin(zr, zrd))
         assert r.ok, r.status
         R = dyn.rows(0.0, zeta, lam, *_kin(zr, zrd), model.terms(q, zeta, None))
-        na = np.linalg.norm(R["a"], axis=1)
-        margin = (R["a"] @ r.tau - R["l"]) / np.maximum(na, 1e-12)
+        na = np.linalg.norm(R.a, axis=1)
+        margin = (R.a @ r.tau - R.l) / np.maximum(na, 1e-12)
         slack_n = r.slack / np.maximum(na, 1e-12)
         # every row holds up to its slack
         assert np.all(margin + slack_n >= -1e-6), (margin, slack_n)
@@ -119,7 +119,7 @@ def _run_random(act, n=150):
             assert np.all(r.thrust >= thr.f_min - 1e-6) and np.all(r.thrust <= thr.f_max + 1e-6)
             assert np.allclose(thr.B @ r.thrust, r.tau[:6], atol=1e-6)
         n_active += bool(r.active)
-        if _feasible(R["a"], R["l"], thr, dyn.tau_m_max, act):
+        if _feasible(R.a, R.l, thr, dyn.tau_m_max, act):
             n_feas += 1
             assert np.max(slack_n) < 1e-7, (k, slack_n, r.status)  # normalised rows
             assert r.status is ControlStatus.OK and r.qp_status == "solved"
@@ -149,7 +149,7 @@ def test_infeasible_instance_is_flagged_not_raised():
     r = dyn.step(0.0, q, zeta, _lam(1.0), *_kin(np.zeros(10), np.zeros(10)))
     # rows: a_d = -zeta = 0 -> row is 0 >= l_d; construct a state where l_d > 0
     R = dyn.rows(0.0, zeta, _lam(1.0), *_kin(np.zeros(10), np.zeros(10)), model.terms(q, zeta, None))
-    assert R["l"][1] <= 0 or r.slack[1] > 0
+    assert R.l[1] <= 0 or r.slack[1] > 0
     # force a clearly infeasible energy row: error beyond the bound -> b_d < 0 with zero authority
     r2 = dyn.step(0.0, q, zeta, _lam(1.6), *_kin(np.zeros(10), np.zeros(10)))
     assert r2.slack[1] > 1e-3

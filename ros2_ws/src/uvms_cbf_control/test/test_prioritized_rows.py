@@ -87,14 +87,12 @@ def prioritized_dyn():
 def _conflict(dyn, R, high, low, gap=10.0):
     """R with every row off except `high` (a = +e_0) and `low` (a = -e_0) asking for surge force
     tau_0 >= tau_des_0 + gap/2 and tau_0 <= tau_des_0 - gap/2: they cannot both hold."""
-    R = dict(R)
     a = np.zeros((prio.N_ROWS, N))
     l = np.full(prio.N_ROWS, -1e12)
-    t0 = float(R["tau_des"][0])
+    t0 = float(R.tau_des[0])
     a[high, 0], l[high] = 1.0, t0 + gap / 2
     a[low, 0], l[low] = -1.0, -t0 + gap / 2
-    R["a"], R["l"] = a, l
-    return R
+    return R._replace(a=a, l=l)
 
 
 ORIENT, POS, FORCE = (prio.ROW_NAMES.index(f"energy_cbf.{g}") for g in ("orientation", "position", "force"))
@@ -116,19 +114,17 @@ def test_conflicting_rows_relax_the_lower_priority_one(prioritized_dyn, high, lo
     assert res.ok and res.status is ControlStatus.QP_RELAXED
     assert res.relaxed_rows == (prio.ROW_NAMES[low],)
     assert res.slack[high] < 1e-9 and res.slack[low] == pytest.approx(10.0, rel=1e-3)
-    assert res.tau[0] >= R["tau_des"][0] + 5.0 - 1e-6  # the higher-priority row holds exactly
+    assert res.tau[0] >= R.tau_des[0] + 5.0 - 1e-6  # the higher-priority row holds exactly
     assert res.degraded is mode
 
 
 def test_a_velocity_row_beyond_the_actuator_box_is_relaxed_last_and_reported(prioritized_dyn):
     dyn, R = prioritized_dyn
-    R = dict(R)
     a = np.zeros((prio.N_ROWS, N))
     l = np.full(prio.N_ROWS, -1e12)
     a[VEL_U, 0], l[VEL_U] = 1.0, 1.0e4  # 10 kN of surge force: beyond the thrusters
     a[FORCE, 0], l[FORCE] = 1.0, 0.0
-    R["a"], R["l"] = a, l
-    res = dyn.solve_rows(R)
+    res = dyn.solve_rows(R._replace(a=a, l=l))
     assert res.ok and res.relaxed_rows == (prio.ROW_NAMES[VEL_U],)
     assert res.degraded is DegradedMode.VELOCITY
     assert res.slack[FORCE] < 1e-9
@@ -139,7 +135,7 @@ def test_exact_penalty_holds_in_the_inertia_metric_and_fails_in_the_tau_norm(pri
     the 9 N m effort box): its multiplier in the tau-norm is ~2 x 0.5 / M_99 = 1.7e4 > the 1e3 weight,
     so that QP buys slack; normalised in the inertia metric the multiplier is 2 x 0.5 / sqrt(M_99) = 130."""
     dyn, R = prioritized_dyn
-    tau_des = np.asarray(R["tau_des"], float)
+    tau_des = np.asarray(R.tau_des, float)
     a = np.zeros((1, N))
     a[0, 9] = 1.0
     l = np.array([tau_des[9] + 0.5])
@@ -178,5 +174,5 @@ def test_the_paper_rows_report_their_relaxation_as_a_degraded_mode_too():
         a = np.zeros((2, N))
         l = np.full(2, -1e12)
         a[row, 0], l[row] = 1.0, 1.0e4  # 10 kN of surge force: beyond the thrusters
-        res = dyn.solve_rows({**R, "a": a, "l": l})
+        res = dyn.solve_rows(R._replace(a=a, l=l))
         assert res.ok and res.relaxed_rows == (dyn.row_names[row],) and res.degraded is mode

@@ -62,14 +62,14 @@ def test_velocity_and_energy_rows_vs_fd():
             e = task_errors(f, p, Rm, f_d, p_d, R_d, plane)
             bk, _ = soft_min_barrier(e, sc.M_lo, sc.M_hi, dyn.eta)
             Ms = m.terms(qs, zs, np.zeros(3)).M
-            xi = (zs - (zr + s * zr_dot)) / dyn.rho
-            return 0.5 * (1 - xi @ xi), -0.5 * zs @ Ms @ zs + dyn.gamma_d * bk
+            xi = (zs - (zr + s * zr_dot)) / dyn.prologue.rho
+            return 0.5 * (1 - xi @ xi), -0.5 * zs @ Ms @ zs + dyn.prologue.gamma_d * bk
 
         bp, bm = barrier_values(h), barrier_values(-h)
         fd_v, fd_d = (bp[0] - bm[0]) / (2 * h), (bp[1] - bm[1]) / (2 * h)
-        a, l = R["a"], R["l"]
-        pred_v = a[0] @ tau - l[0] - dyn.a_v * R["b_v"]
-        pred_d = a[1] @ tau - l[1] - dyn.a_d * R["b_d"]
+        a, l = R.a, R.l
+        pred_v = a[0] @ tau - l[0] - dyn.row_strategy.a_v * R.b_v
+        pred_d = a[1] @ tau - l[1] - dyn.prologue.a_d * R.b_d
         scale_v = abs(a[0]) @ abs(tau) + abs(l[0]) + 1e-3
         scale_d = abs(a[1]) @ abs(tau) + abs(l[1]) + 1e-3
         assert abs(pred_v - fd_v) < 1e-5 * scale_v, (trial, pred_v, fd_v)

@@ -18,16 +18,25 @@ sample rate:
   (the worst-case disturbance moves xi_i by more than the interval in one period); the DOF is then
   reported as margin_capped (its robust guarantee is not kept at this rate), not turned into slack.
 
+The QP is solved in u = W^1/2 tau (TorqueQP z_scale) with every row normalised to unit norm in u, and
+the rows are relaxed in one solve, in the order of their slack weights (dynamic.slack_priority_weights).
+
 Pure numpy; every function returns new arrays.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from uvms_scenario.scenario import Scenario
+from uvms_scenario.schema import N_DOF
+
 from .errors import SoftMinBarrier
+from .linalg import solve
+from .row_common import CommonRowTerms, NormalisedRows, RowLayout, RowPrologue, Rows
 from .status import DegradedMode
 
 # Task groups of the energy rows, in priority order (highest first): indices into e = (f, y, z, o1, o2, o3).
@@ -125,3 +134,106 @@ class GroupBarriers:
         for j, (idx, sm) in enumerate(zip(self.groups, self.soft_mins)):
             b[j], grad[j, idx] = sm(e[idx])
         return b, grad
+
+
+@dataclass(frozen=True, eq=False)
+class PrioritizedRows:
+    """Energy rows per task group, then the sampled-data velocity rows (derivation note D27); a
+    RowSetStrategy."""
+
+    prologue: RowPrologue
+    layout: RowLayout
+    slack_lin: np.ndarray  # slack_weights of dynamic.slack_priority_weights
+    dt: float  # the controller period
+    gamma_v: float  # discrete-time CBF rate of the velocity rows
+    margin_cap: float  # dynamic.velocity_cbf.margin_cap
+    group_barriers: GroupBarriers
+    stages: tuple = (None,)  # one solve: the priority weights order the relaxation (derivation note D27)
+    identity: np.ndarray = field(default_factory=lambda: np.eye(N_DOF), repr=False)
+
+    @classmethod
+    def of(cls, scenario: Scenario, prologue: RowPrologue, vel_on: bool, en_on: bool) -> PrioritizedRows:
+        dy = scenario.dynamic
+        w = dy.slack_priority_weights
+        dt = 1.0 / float(scenario.rates.controller_hz)
+        sm = prologue.soft_min
+        return cls(
+            prologue=prologue,
+            layout=RowLayout(ROW_NAMES, (bool(en_on),) * N_ENERGY + (bool(vel_on),) * (N_ROWS - N_ENERGY)),
+            slack_lin=slack_weights(
+                {
+                    DegradedMode.VELOCITY: w[0],
+                    DegradedMode.FORCE: w[1],
+                    DegradedMode.POSITION: w[2],
+                    DegradedMode.ORIENTATION: w[3],
+                }
+            ),
+            dt=dt,
+            gamma_v=min(1.0, float(dy.velocity_cbf.alpha) * dt),
+            margin_cap=float(dy.velocity_cbf.margin_cap),
+            group_barriers=GroupBarriers(sm.M_lo, sm.M_hi, sm.eta, sm.scales),
+        )
+
+    def rows(self, c: CommonRowTerms, zeta, lambda_I, zeta_r, zeta_r_dot, terms) -> Rows:
+        """Energy rows per task group, then the velocity rows, on the prologue's terms c."""
+        p = self.prologue
+        b_g, grad_g = self.group_barriers.stacked(c.e)
+        e_dot = p.error_rates(c, terms, grad_g[0, 0])  # worst-case Phi' of the force group, D11
+        # energy rows: paper eqs. (30), (32a) per group (the same a = -zeta; derivation note D27)
+        common_l = p.energy_row_common(zeta, lambda_I, terms, c)
+        l_energy = -p.a_d * (-c.KE + p.gamma_d * b_g) + common_l - p.gamma_d * (grad_g @ e_dot)
+        vel = sampled_velocity_rows(
+            solve(terms.M, self.identity),  # M^-1, once per step: every velocity row is a row of it
+            c.hJd,
+            zeta,
+            zeta_r,
+            zeta_r_dot,
+            p.rho,
+            self.dt,
+            p.delta_bar_rows,
+            self.gamma_v,
+            self.margin_cap,
+        )
+        a = np.empty((N_ROWS, N_DOF))
+        np.negative(zeta, out=a[0])
+        a[1:N_ENERGY] = a[0]
+        a[N_ENERGY:] = vel.a
+        return Rows(
+            tau_des=c.tau_des,
+            a=a,
+            l=np.concatenate([l_energy, vel.l]),
+            xi=c.xi,
+            b_v=c.b_v,  # paper eq. (24), reported
+            b_d=c.b_d,
+            b_k=c.b_k,
+            b_k_dot=float(c.grad_e @ e_dot),
+            e=c.e,
+            h=c.h,
+            JtL=c.JtL,
+            margin_capped=vel.margin_capped,
+        )
+
+    def normalised(self, tau_des, a, l, W_inv) -> NormalisedRows:
+        """Rows scaled to unit norm in the QP's metric u = W^1/2 tau, so a row's multiplier is twice its
+        violation whatever the inertia spread (derivation note D27)."""
+        na = np.sqrt((a * a) @ W_inv)
+        small = na < 1e-9  # e.g. the energy rows at zeta = 0 (derivation note D12): 0 >= l
+        na[small] = 1.0
+        an = a / na[:, None]
+        an[small] = 0.0
+        on = self.layout.on_mask
+        ln_true = np.where(on, l / na, -np.inf)
+        far = -(1e3 + 10.0 * math.sqrt(float((tau_des * tau_des) @ (1.0 / W_inv))))
+        # a row without tau-coefficients is not the solver's business: its slack is max(0, l) (D12, D27)
+        ln = np.where((ln_true < far) | small, -np.inf, ln_true)
+        s_floor = np.where(small & on, np.maximum(ln_true, 0.0), 0.0)
+        return NormalisedRows(na.tolist(), an, ln_true, ln, s_floor)
+
+    def z_scale(self, W_inv, nz: int) -> np.ndarray:
+        """Solve in u = W^1/2 tau (derivation note D27): z_scale = W^-1/2 on tau, 1 on the rest of z."""
+        z_scale = np.ones(nz)
+        z_scale[:N_DOF] = np.sqrt(W_inv)
+        return z_scale
+
+    def degraded(self, relaxed: list, margin_capped: np.ndarray) -> DegradedMode:
+        return degraded_mode(np.array(relaxed), bool(margin_capped.any()))
