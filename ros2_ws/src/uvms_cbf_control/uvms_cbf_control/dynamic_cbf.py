@@ -154,6 +154,33 @@ class StagedSolution(NamedTuple):
     check: RowCheck | None  # None: no solved stage (the fallback is used)
 
 
+def qp_variables(thrusters, tau_m_max: float):
+    """The QP's variable with actuator limits (derivation note D13): z = [tau (10), y (2)], thrust
+    f = B^+ tau_B + N_B y (N_B: null space of B, 8 thrusters, 6 DOF). Returns (G, C_box, z_lo, z_hi,
+    reg_diag): tau = G z, z_lo <= C_box z = [f; tau_m] <= z_hi, eps_y = 1e-6 on y."""
+    n_vehicle, n_arm = N_VEHICLE, N_DOF - N_VEHICLE
+    B = np.asarray(thrusters.B, float)
+    n_thr = B.shape[1]
+    Bp = np.linalg.pinv(B)
+    _, sv, Vt = np.linalg.svd(B)
+    NB = Vt[np.sum(sv > 1e-9 * sv[0]) :].T  # (8, 8 - rank)
+    ny = NB.shape[1]
+    G = np.hstack([np.eye(N_DOF), np.zeros((N_DOF, ny))])
+    C = np.zeros((n_thr + n_arm, N_DOF + ny))
+    C[:n_thr, :n_vehicle] = Bp
+    C[:n_thr, N_DOF:] = NB
+    C[n_thr:, n_vehicle:N_DOF] = np.eye(n_arm)
+    z_lo = np.concatenate([np.asarray(thrusters.f_min, float), -tau_m_max * np.ones(n_arm)])
+    z_hi = np.concatenate([np.asarray(thrusters.f_max, float), tau_m_max * np.ones(n_arm)])
+    reg = np.concatenate([np.zeros(N_DOF), 1e-6 * np.ones(ny)])
+    return G, C, z_lo, z_hi, reg
+
+
+def unconstrained_qp_variables():
+    """The QP's variable without actuator limits: z = tau, G = I, no box (qp_variables' tuple)."""
+    return np.eye(N_DOF), None, None, None, np.zeros(N_DOF)
+
+
 class DynamicCBF:
     """100 Hz torque layer. step(t, q, zeta, lambda_I, zeta_r, zeta_r_dot) -> TorqueResult; never raises."""
 
@@ -196,27 +223,10 @@ class DynamicCBF:
         self.res_tol = float(dy.residual_tol)
         self.current = current if (current is not None and dy.controller_knows_current) else None
         o = dy.osqp
-        n_vehicle, n_arm = N_VEHICLE, N_DOF - N_VEHICLE
-        if act:
-            # z = [tau (10), y (2)], thrust f = B^+ tau_B + N_B y (N_B: null space of B, 8 thrusters, 6 DOF)
-            B = np.asarray(thrusters.B, float)
-            n_thr = B.shape[1]
-            Bp = np.linalg.pinv(B)
-            _, sv, Vt = np.linalg.svd(B)
-            NB = Vt[np.sum(sv > 1e-9 * sv[0]) :].T  # (8, 8 - rank)
-            ny = NB.shape[1]
-            G = np.hstack([np.eye(N_DOF), np.zeros((N_DOF, ny))])
-            C = np.zeros((n_thr + n_arm, N_DOF + ny))
-            C[:n_thr, :n_vehicle] = Bp
-            C[:n_thr, N_DOF:] = NB
-            C[n_thr:, n_vehicle:N_DOF] = np.eye(n_arm)
-            z_lo = np.concatenate([np.asarray(thrusters.f_min, float), -self.tau_m_max * np.ones(n_arm)])
-            z_hi = np.concatenate([np.asarray(thrusters.f_max, float), self.tau_m_max * np.ones(n_arm)])
-            reg = np.concatenate([np.zeros(N_DOF), 1e-6 * np.ones(ny)])
-            self.n_thrusters = n_thr
-        else:
-            G, C, z_lo, z_hi, reg = np.eye(N_DOF), None, None, None, np.zeros(N_DOF)
-            self.n_thrusters = 0
+        G, C, z_lo, z_hi, reg = (
+            qp_variables(thrusters, self.tau_m_max) if act else unconstrained_qp_variables()
+        )
+        self.n_thrusters = np.shape(thrusters.B)[1] if act else 0
         self.act = act
         self.qp = None
         self.qp_args = (G, C, z_lo, z_hi, reg)
