@@ -14,7 +14,7 @@ from uvms_model.initial import solve_initial_contact
 from uvms_model.model import UVMSModel
 from uvms_model.params import default_params_path, params_from_dict
 from uvms_model.plant import Plant
-from uvms_model.reference import RigidBodyOracle, quat_to_R
+from uvms_model.rnea_oracle import RigidBodyOracle, quat_to_R
 
 
 def _neutral_raw(link_drag=True, link_added_mass=True, quadratic_damping=True):
@@ -82,7 +82,7 @@ def _exp_oracle(q, dz):
 
 def test_current_inertia_force_matches_independent_computation(params, model):
     """tau_c = [M_A,lin (R^T a_c - omega x R^T v_c); 0; 0] + sum_k J_cob,k^T m_a,k a_c against numpy: R from
-    the quaternion (reference.quat_to_R), m_a,k = ca rho V_k from the parameters, and J_cob,k^T a_c as
+    the quaternion (rnea_oracle.quat_to_R), m_a,k = ca rho V_k from the parameters, and J_cob,k^T a_c as
     central differences (h = 1e-6) of a_c . p_cob,k(q (+) h e_j) with the numpy oracle's kinematics.
     30 random states, 1e-9 abs. Consistency: forward_dynamics(..., a_current_I) satisfies
     M zeta_dot + c + d + g + J^T lambda = tau with terms(..., a_current_I) (residual < 1e-9)."""

@@ -4,7 +4,7 @@ import numpy as np
 from uvms_model_testutil import random_config, random_velocity
 
 from uvms_model.model import UVMSModel
-from uvms_model.reference import RigidBodyOracle
+from uvms_model.rnea_oracle import RigidBodyOracle
 
 
 def test_mass_matrix_spd(model):
@@ -157,7 +157,7 @@ def test_forward_dynamics_consistent(model):
 
 def _integrate_oracle(q, dz):
     """Independent SE(3) x R^4 update for the oracle checks (exp map of a constant body twist, numpy)."""
-    from uvms_model.reference import quat_to_R
+    from uvms_model.rnea_oracle import quat_to_R
 
     v, w = dz[:3], dz[3:6]
     th = np.linalg.norm(w)
@@ -183,7 +183,7 @@ def test_drag_matches_independent_computation(params, model):
     """d(q, zeta_rel) vs an independent evaluation: vehicle Fossen linear+quadratic on nu_r plus, for each
     link, F = -0.5 rho Cd A |v| v (per link axis) at the COB with the COB velocity and the generalized force
     from central finite differences of the numpy-oracle kinematics (h = 1e-6). Tolerance 1e-6 abs."""
-    from uvms_model.reference import RigidBodyOracle
+    from uvms_model.rnea_oracle import RigidBodyOracle
 
     oracle = RigidBodyOracle(params)
     rng = np.random.default_rng(8)
@@ -193,7 +193,7 @@ def test_drag_matches_independent_computation(params, model):
         q, z = random_config(rng), random_velocity(rng, 0.5)
         vc = rng.normal(scale=0.2, size=3)
         t = model.terms(q, z, vc)
-        from uvms_model.reference import quat_to_R
+        from uvms_model.rnea_oracle import quat_to_R
 
         zc = np.zeros(10)
         zc[:3] = quat_to_R(q[3:7]).T @ vc

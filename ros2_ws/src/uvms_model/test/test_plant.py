@@ -97,7 +97,7 @@ def test_vehicle_drifts_with_current():
     pl = Plant(m, current=ConstantCurrent([0.1, 0.0, 0.0]), dt=2e-3)
     for _ in range(20000):
         pl.step(np.zeros(10))
-    from uvms_model.reference import quat_to_R
+    from uvms_model.rnea_oracle import quat_to_R
 
     v_I = quat_to_R(pl.q[3:7]) @ pl.zeta[:3]
     assert np.linalg.norm(v_I - [0.1, 0.0, 0.0]) < 0.01
@@ -196,7 +196,7 @@ def test_spatial_momentum_conserved(conservative_model):
     h_B = (M zeta)[:6] is the system momentum in {B} about o_B (added mass included); P_I = R_IB h_lin,
     L_I = R_IB h_ang + p_IB x P_I. RK4, 5 s at 1 kHz: drift < 1e-6 relative. This checks the sign and
     form of the added-mass Coriolis term (energy alone cannot: any skew term conserves energy)."""
-    from uvms_model.reference import quat_to_R
+    from uvms_model.rnea_oracle import quat_to_R
 
     m = conservative_model
 
@@ -221,7 +221,7 @@ def test_spatial_momentum_conserved(conservative_model):
 
 def test_momentum_check_detects_wrong_added_mass_coriolis(conservative_model):
     """Non-vacuity of the momentum test: flipping the sign of C_A breaks conservation (> 1e-4 relative)."""
-    from uvms_model.reference import quat_to_R
+    from uvms_model.rnea_oracle import quat_to_R
 
     m = conservative_model.fork()
     orig = m._added_mass_coriolis
