@@ -1,0 +1,123 @@
+"""The lumped disturbance of the last control period, measured one period late, and the bound of the next
+period's (derivation note D30), pure numpy.
+
+Over a period [t_{k-1}, t_k] with tau held (zero-order hold), define the period's disturbance delta_k by
+the nominal one-step prediction (paper eq. (7) integrated with the rectangle rule at t_{k-1}):
+    M_{k-1} (zeta_k - zeta_{k-1}) = dt (tau_{k-1} - (h + J^T lambda)_{k-1} - delta_k).
+It lumps everything the nominal model and the rectangle rule do not capture (current drag, model error,
+the contact force's estimation error, the variation of h within the period) and is known exactly at t_k,
+from zeta_k. The next period's delta_{k+1} is what the rows at t_k must bound: its best prediction is
+delta_k (the momentum observer of derivation note D26 with the gain 1 / dt, its observed error added
+back), and its error delta_{k+1} - delta_k is one period's change of the disturbance, bounded by the
+design's rate (DisturbanceDesign.increment, per DOF) plus the change of the contact force's estimation
+error along J^T n_s (2 eps_f, derivation note D29). At the first cycle nothing has been measured: the
+prediction is 0 and the error is the disturbance itself, bounded by the design's initial set (the drag
+of the design current at rest at its corners, scaled by the model error, plus the restoring error).
+
+Every cycle checks the last cycle's claim: the measured delta_k against the prediction and the bound the
+rows used (`DisturbanceTracker.update` returns whether it held).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+CHECK_ATOL = 1e-8  # N, N m: rounding of the measured disturbance (its terms are of order 1-100)
+
+
+@dataclass(frozen=True)
+class DisturbanceDesign:
+    """What the rows may assume of the disturbance (the design envelope: uvms_scenario.design_envelope)."""
+
+    increment: np.ndarray  # (n,) per-DOF bound of one period's change of delta (box, N / N m)
+    initial_vectors: np.ndarray  # (m, n) the initial set's vertices: delta at rest at the design's corners
+    initial_box: np.ndarray  # (n,) per-DOF box added to every vertex (e.g. the restoring error)
+    # (n,) model error x one period's acceleration change: M_true = (1 + e) M with |e| <= model error turns
+    # an acceleration change dzeta_dot into the disturbance change e M dzeta_dot
+    inertia_step: np.ndarray
+
+
+@dataclass(frozen=True)
+class DisturbanceClaim:
+    """What the rows of one cycle assume of the next period's delta: prediction + error set, the error set
+    being conv(vertices) + a per-DOF box + s force_direction (|s| <= force_scale) + M a (|a_i| <=
+    inertia_step_i: the inertia's model error on the change of acceleration)."""
+
+    prediction: np.ndarray  # (n,) known part
+    vertices: np.ndarray  # (m, n): the initial set's vertices at the first cycle, else one zero vertex
+    box: np.ndarray  # (n,)
+    force_direction: np.ndarray  # (n,) J^T n_s
+    force_scale: float  # N: bound of the force estimate's error (its change, after the first cycle)
+    inertia_step: np.ndarray  # (n,) acceleration units
+    first: bool  # nothing measured yet: the error set is the design's initial set
+
+    def hull(self, M) -> np.ndarray:
+        """Per-DOF bound of |error| (the box hull of the error set)."""
+        return (
+            np.abs(self.vertices).max(axis=0)
+            + self.box
+            + np.abs(self.force_direction) * self.force_scale
+            + np.abs(M) @ self.inertia_step
+        )
+
+    def accel_bound(self, M_inv) -> np.ndarray:
+        """Per-DOF bound of |(M^-1 error)_i| over the error set (the velocity rows' margin x rho / dt)."""
+        return (
+            np.abs(self.vertices @ M_inv.T).max(axis=0)
+            + np.abs(M_inv) @ self.box
+            + np.abs(M_inv @ self.force_direction) * self.force_scale
+            + self.inertia_step
+        )
+
+    def power_bound(self, v, M) -> float:
+        """Bound of |v^T error| over the error set (the energy row's robust term for direction v)."""
+        v = np.asarray(v, float)
+        return float(
+            np.abs(self.vertices @ v).max()
+            + np.abs(v) @ self.box
+            + abs(float(v @ self.force_direction)) * self.force_scale
+            + np.abs(M @ v) @ self.inertia_step
+        )
+
+
+class DisturbanceTracker:
+    """update(t, M, zeta, tau_applied, hJ, J_t_n, eps_f) -> (claim for the next period, held) once per cycle.
+
+    tau_applied: the command that acted since the previous update; hJ: h + J^T lambda (nominal model, the
+    contact force the controller uses) now; J_t_n: J^T n_s (10,) now; eps_f: the force estimate's bound
+    now. held: whether the last cycle's claim contained the delta measured now (None at the first cycle)."""
+
+    def __init__(self, design: DisturbanceDesign):
+        self.design = design
+        self.reset()
+
+    def reset(self):
+        self.prev = None  # (t, M, zeta, hJ) of the last cycle
+        self.claim = None
+        self.delta = None  # the last measured delta (n,)
+        self.eps_prev = None
+
+    def update(self, t, M, zeta, tau_applied, hJ, J_t_n, eps_f):
+        n = len(zeta)
+        held = None
+        if self.prev is not None and t > self.prev[0]:
+            t0, M0, z0, hJ0 = self.prev
+            self.delta = tau_applied - hJ0 - M0 @ (zeta - z0) / (t - t0)
+            err = self.delta - self.claim.prediction
+            held = bool(np.all(np.abs(err) <= self.claim.hull(M0) * (1.0 + 1e-9) + CHECK_ATOL))
+        self.prev = (t, M, np.array(zeta, float), np.array(hJ, float))
+        d = self.design
+        J_t_n = np.array(J_t_n, float)
+        if self.delta is None:  # nothing measured yet: the error is the disturbance itself
+            self.claim = DisturbanceClaim(
+                np.zeros(n), d.initial_vectors, d.initial_box, J_t_n, float(eps_f), d.inertia_step, True
+            )
+        else:  # one period's change: the design's rate, and the force error's change (this + next cycle's)
+            scale = float(eps_f) + (self.eps_prev if self.eps_prev is not None else float(eps_f))
+            self.claim = DisturbanceClaim(
+                self.delta.copy(), np.zeros((1, n)), d.increment, J_t_n, scale, d.inertia_step, False
+            )
+        self.eps_prev = float(eps_f)
+        return self.claim, held
