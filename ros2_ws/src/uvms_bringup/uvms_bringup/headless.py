@@ -54,6 +54,8 @@ ROW_KEYS = (
     "kin_residual",
     "kin_active",
     "degraded",
+    "uncertified",
+    "force_bound",
 )
 
 
@@ -148,6 +150,8 @@ def run_headless(
                     kin.residual,
                     kin.active,
                     int(res.degraded),
+                    int(res.uncertified),
+                    res.force_bound,
                 )
             )
         plant.step(tau)

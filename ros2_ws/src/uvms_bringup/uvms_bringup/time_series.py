@@ -41,6 +41,8 @@ class TimeSeries:
     kin_residual: np.ndarray
     kin_active: np.ndarray
     degraded: np.ndarray  # DegradedMode value per controller tick (uvms_cbf_control.status)
+    uncertified: np.ndarray  # Uncertified flags (int) per controller tick (derivation note D28)
+    force_bound: np.ndarray  # N: the torque layer's force-estimate bound per tick (NaN: none, paper)
     t_phys: np.ndarray
     f_phys: np.ndarray
     q0: np.ndarray = field(default_factory=lambda: np.zeros(11))

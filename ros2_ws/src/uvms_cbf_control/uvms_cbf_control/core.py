@@ -24,13 +24,14 @@ import numpy as np
 
 from uvms_model.thrusters import ThrusterAllocation
 from uvms_scenario.assembly import Assembly, current_model
-from uvms_scenario.scenario import ContactWrenchMode
+from uvms_scenario.scenario import ContactWrenchMode, RowSet
 from uvms_scenario.schema import N_DOF
 
 from .dynamic_cbf import DynamicCBF, TorqueResult
 from .finite import all_finite
 from .kinematic_cbf import KinematicCBF, KinematicOutput
-from .status import ControlStatus
+from .robust_design import robust_design
+from .status import ControlStatus, Uncertified
 
 SWITCH_NAMES = ("kinematic_cbf", "velocity_cbf", "energy_cbf", "actuator_limits")
 DEFAULT_STALE_TIMEOUT_S = 0.1
@@ -88,8 +89,15 @@ class ControllerCore:
         self.stale_timeout_s = float(stale_timeout_s)
         self.reference_timeout_s = self.stale_timeout_s + 1.0 / sc.rates.kinematic_hz
         dphi_bounds = (assembly.dphi_lo, assembly.dphi_hi)
+        robust = robust_design(assembly) if sc.dynamic.row_set is RowSet.ROBUST else None  # D28-D31
         self.kin = KinematicCBF(
-            sc, self.model, self.plane, self.reference, dphi_bounds, cbf_enabled=switches.kinematic_cbf
+            sc,
+            self.model,
+            self.plane,
+            self.reference,
+            dphi_bounds,
+            cbf_enabled=switches.kinematic_cbf,
+            force_estimate=None if robust is None else robust.force,
         )
         self.dyn = DynamicCBF(
             sc,
@@ -103,6 +111,7 @@ class ControllerCore:
             energy_cbf=switches.energy_cbf,
             actuator_limits=switches.actuator_limits,
             current=current_model(sc),
+            robust=robust,
         )
         self.switches = Switches(self.kin.cbf_enabled, self.dyn.vel_on, self.dyn.en_on, self.dyn.act)
         self._measured = (None, None)  # (input bytes, lambda_I) of the last measured_lambda_I
@@ -151,4 +160,5 @@ class ControllerCore:
         res = self.dyn.step(t, q, zeta, self.lambda_I_used(q, wrench_S), zeta_r, zeta_r_dot)
         if reference_stale and res.ok:
             res.status = ControlStatus.STALE_REFERENCE
+            res.uncertified |= Uncertified.INPUTS
         return res

@@ -59,17 +59,21 @@ from uvms_scenario.scenario import QPWeighting, RowSet, Scenario
 from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane
 
+from .certificate import status_flags, torque_certificate
 from .disturbance_observer import MomentumObserver
 from .finite import all_finite
+from .force_estimate import ForceEstimate, ForceEstimator
 from .paper_rows import N_ROWS, PaperRows
+from .period_disturbance import DisturbanceTracker
 from .prioritized_rows import PrioritizedRows
+from .robust_rows import RobustCycle, RobustRows
 from .row_common import NormalisedRows, RowPrologue, Rows, RowSetStrategy
-from .status import ControlStatus, DegradedMode
+from .status import ControlStatus, DegradedMode, Uncertified
 from .torque_qp import TorqueQP
 
 N_VEHICLE = 6  # vehicle body DOFs at the front of zeta and tau
 # The strategy of each row set (derivation note D27), built once from the scenario and the RowPrologue.
-ROW_SETS = {RowSet.PAPER: PaperRows, RowSet.PRIORITIZED: PrioritizedRows}
+ROW_SETS = {RowSet.PAPER: PaperRows, RowSet.PRIORITIZED: PrioritizedRows, RowSet.ROBUST: RobustRows}
 
 
 @dataclass
@@ -98,6 +102,14 @@ class TorqueResult:
     relaxed_rows: tuple = ()  # row names that needed slack (derivation notes D24, D27)
     degraded: DegradedMode = DegradedMode.NONE  # how far the guarantee was left (D27)
     margin_capped: np.ndarray | None = None  # row_set prioritized: (10,) velocity rows with a capped margin
+    uncertified: Uncertified = Uncertified(0)  # the cycle's certificate (derivation note D28)
+    force_estimate: float = math.nan  # N: the normal force the rows used (robust: D29's estimate)
+    force_bound: float = math.nan  # N: its stated error bound (robust), NaN otherwise
+    disturbance_bound: np.ndarray | None = None  # robust: (10,) the box hull of the claimed error set (D30)
+
+    @property
+    def certified(self) -> bool:
+        return not self.uncertified
 
 
 def _unsolved(tau, status, qp_status, iterations=0, slack=None, residual=math.inf, **values) -> TorqueResult:
@@ -197,8 +209,10 @@ class DynamicCBF:
         energy_cbf=None,
         actuator_limits=None,
         current=None,
+        robust=None,
     ):
         self.model = model
+        self.plane = plane
         dy = scenario.dynamic
         self.vel_on = dy.velocity_cbf.enabled if velocity_cbf is None else bool(velocity_cbf)
         self.en_on = dy.energy_cbf.enabled if energy_cbf is None else bool(energy_cbf)
@@ -244,6 +258,14 @@ class DynamicCBF:
         self.z_lo, self.z_hi = z_lo, z_hi
         self.tau_prev = np.zeros(N_DOF)
         self.W_inv = None  # 1 / W of the QP objective, set with the QP at the first cycle
+        self.robust = dy.row_set is RowSet.ROBUST
+        if self.robust and robust is None:
+            raise ValueError("row_set robust needs its design (uvms_cbf_control.robust_design)")
+        self.force_estimator = ForceEstimator(robust.force) if self.robust else None  # derivation note D29
+        self.tracker = DisturbanceTracker(robust.disturbance) if self.robust else None  # derivation note D30
+        self.M_prev = None
+        self.force = None  # robust: this cycle's ForceEstimate
+        self.held = None  # robust: whether the last cycle's disturbance claim held (D30)
 
     @property
     def row_names(self) -> tuple[str, ...]:
@@ -265,15 +287,56 @@ class DynamicCBF:
         self.sigma = np.zeros(N_DOF)
         self.t_last = None
         self.tau_prev = np.zeros(N_DOF)
+        if self.robust:
+            self.force_estimator.reset()
+            self.tracker.reset()
+        self.M_prev = None
 
     # ------------------------------------------------------------ row construction (pure, testable)
-    def rows(self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms) -> Rows:
+    def rows(self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms, cycle=None, soft_min=None) -> Rows:
         """The scenario's row set on this cycle: tau_des, a (n_rows, 10) raw tau-coefficients, l (n_rows,)
-        raw lower bounds and the barrier values. Row j is satisfied iff a[j] @ tau >= l[j]."""
+        raw lower bounds and the barrier values. Row j is satisfied iff a[j] @ tau >= l[j]. cycle,
+        soft_min: the robust rows' RobustCycle and tightened barrier (robust_inputs)."""
         c = self.prologue.common_rows(
-            t, zeta, lambda_I, zeta_r, zeta_r_dot, terms, self.sigma, self.delta_hat
+            t, zeta, lambda_I, zeta_r, zeta_r_dot, terms, self.sigma, self.delta_hat, soft_min
         )
-        return self.row_strategy.rows(c, zeta, lambda_I, zeta_r, zeta_r_dot, terms)
+        return self.row_strategy.rows(c, zeta, lambda_I, zeta_r, zeta_r_dot, terms, cycle)
+
+    def robust_inputs(self, t, zeta, lambda_I, terms, dt_step):
+        """The robust rows' inputs of this cycle: lambda_I along the normal at the force estimate (D29),
+        the disturbance claim for the next period with the last one checked (D30), M_dot, and the soft-min
+        barrier with the force bounds tightened by the estimate's bound. Returns (lambda_I, RobustCycle,
+        soft_min); the estimate and the check are kept for the certificate."""
+        n = self.plane.n_s_I
+        f_measured = float(n @ lambda_I[:3])
+        chi = float(n @ (terms.p_e_I - self.plane.p_s_I))
+        v_n = float(n @ (terms.J[:3] @ zeta))
+        est = self.force_estimator.update(f_measured, chi, v_n, dt_step)
+        self.force = est
+        lam = np.zeros(6)
+        lam[:3] = n * est.f_hat
+        J_t_n = terms.J[:3].T @ n  # J^T [n; 0]: the direction of a normal-force error in tau
+        hJ = terms.c + terms.d + terms.g + J_t_n * est.f_hat
+        claim, self.held = self.tracker.update(t, terms.M, zeta, self.tau_cmd, hJ, J_t_n, est.eps)
+        self.delta_hat = claim.prediction
+        M_dot = None if self.M_prev is None or not dt_step > 0 else (terms.M - self.M_prev) / dt_step
+        self.M_prev = terms.M
+        eps = np.zeros(6)
+        eps[0] = est.eps
+        return lam, RobustCycle(claim, M_dot), self.prologue.soft_min.tightened(eps)
+
+    def certify(self, res: TorqueResult, R: Rows, lambda_I, cycle) -> None:
+        """The cycle's certificate (derivation note D28) and what it rests on, into res."""
+        if not self.robust:
+            res.uncertified = torque_certificate(res.status, False)
+            res.force_estimate = float(self.plane.n_s_I @ lambda_I[:3])
+            return
+        est: ForceEstimate = self.force
+        res.force_estimate, res.force_bound = est.f_hat, est.eps
+        res.disturbance_bound = cycle.claim.hull(self.M_prev)
+        res.uncertified = torque_certificate(
+            res.status, True, res.margin_capped, self.held, est.evidence, R.b_k
+        )
 
     def terms(self, t, q, zeta):
         vc = self.current(t) if self.current is not None else None  # None: zero current (zeta_rel = zeta)
@@ -293,7 +356,9 @@ class DynamicCBF:
 
     def hold(self, status: ControlStatus, qp_status: str) -> TorqueResult:
         """The previous accepted tau (or zero), flagged: inputs unusable, the model is not evaluated."""
-        return _unsolved(self.tau_prev.copy(), status, qp_status)
+        res = _unsolved(self.tau_prev.copy(), status, qp_status)
+        res.uncertified = status_flags(status) | (Uncertified(0) if self.robust else Uncertified.NOT_ROBUST)
+        return res
 
     def step(self, t, q, zeta, lambda_I, zeta_r, zeta_r_dot) -> TorqueResult:
         t0 = time.perf_counter()
@@ -315,16 +380,22 @@ class DynamicCBF:
             self.tau_cmd = res.tau
             return res
         # integral of the velocity error (rectangle rule over the controller period)
+        dt_step = 0.0 if self.t_last is None else t - self.t_last
         if self.t_last is not None and t > self.t_last:
             sigma = self.sigma + (t - self.t_last) * (zeta - zeta_r)
             self.sigma = np.minimum(np.maximum(sigma, -self.sigma_max), self.sigma_max)  # = np.clip, cheaper
         self.t_last = t
+        robust_cycle = None
         try:
             terms = self.terms(t, q, zeta)
-            if self.observer is not None:  # derivation note D26
-                hJ_now = terms.c + terms.d + terms.g + terms.J.T @ lambda_I
-                self.delta_hat = self.observer.update(t, terms.M, zeta, self.tau_cmd, hJ_now).copy()
-            R = self.rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms)
+            if self.robust:  # derivation notes D29, D30
+                lambda_I, robust_cycle, soft_min = self.robust_inputs(t, zeta, lambda_I, terms, dt_step)
+                R = self.rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms, robust_cycle, soft_min)
+            else:
+                if self.observer is not None:  # derivation note D26
+                    hJ_now = terms.c + terms.d + terms.g + terms.J.T @ lambda_I
+                    self.delta_hat = self.observer.update(t, terms.M, zeta, self.tau_cmd, hJ_now).copy()
+                R = self.rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms)
         except Exception as ex:  # noqa: BLE001 - never raise in the loop
             res = self.hold(ControlStatus.MODEL_ERROR, f"fallback:model_error:{type(ex).__name__}")
             res.step_time_s = time.perf_counter() - t0
@@ -336,6 +407,7 @@ class DynamicCBF:
         res = self.solve_rows(R)
         t2 = time.perf_counter()
         res.delta_hat = self.delta_hat
+        self.certify(res, R, lambda_I, robust_cycle)
         self.tau_cmd = res.tau
         res.solve_time_s = t2 - t1
         res.step_time_s = t2 - t0
@@ -470,7 +542,7 @@ class DynamicCBF:
             status=ControlStatus.QP_RELAXED if relaxed else ControlStatus.OK,
             qp_status="solved_with_slack" if relaxed else "solved",
             relaxed_rows=relaxed_rows,
-            degraded=self.row_strategy.degraded(relaxed_mask, R.margin_capped),
+            degraded=self.row_strategy.degraded(relaxed_mask, R.margin_capped, R),
             margin_capped=R.margin_capped,
             ok=True,
             slack=slack_phys,

@@ -154,6 +154,14 @@ class SoftMinBarrier:
         grad_e = np.array([wi / sw * (hi - lo - 2.0 * xi) / s for wi, xi, (lo, hi, s) in zip(w, x, coef)])
         return b_k, grad_e
 
+    def tightened(self, eps) -> SoftMinBarrier:
+        """The same barrier with every bound moved in by eps (6,) (Mlo_i - eps_i, Mhi_i - eps_i), the scales
+        kept: the barrier of an estimate whose error is at most eps keeps the true errors inside the
+        original bounds (derivation note D29)."""
+        eps = np.asarray(eps, float)
+        s = barrier_scales(self.M_lo, self.M_hi) if self.scales is None else self.scales
+        return SoftMinBarrier(self.M_lo - eps, self.M_hi - eps, self.eta, s)
+
 
 def _floats(x) -> list:
     """A 1-D array-like as a list of Python floats."""

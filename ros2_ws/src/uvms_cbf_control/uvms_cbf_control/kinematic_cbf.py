@@ -43,10 +43,12 @@ from uvms_scenario.scenario import ContactLaw, Scenario
 from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane, task_errors
 
+from .certificate import kinematic_certificate, status_flags
 from .errors import L_condition_number, L_matrix, SoftMinBarrier, barrier_scales, barriers
 from .finite import all_finite
+from .force_estimate import ForceEstimator
 from .linalg import solve
-from .status import ControlStatus
+from .status import ControlStatus, Uncertified
 
 ARM_Q = slice(7, 11)  # arm joint angles in q = [p_I (3), quat_IB (4), q_m (4)]
 ARM_ZETA = slice(6, N_DOF)  # arm joint rates in zeta = [nu_B (6), qdot_m (4)]
@@ -199,6 +201,8 @@ class KinematicOutput:
     b_k: float  # soft-min of the scaled barriers (eta of the energy row), as the torque layer sees it
     status: ControlStatus = ControlStatus.OK
     joint_limited: np.ndarray | None = None  # (4,) bool: the joint-limit row bounds this arm rate (D25)
+    uncertified: Uncertified = Uncertified(0)  # the cycle's certificate (derivation note D28)
+    force_bound: float = math.nan  # N: the force estimate's stated bound (robust, D29), NaN otherwise
 
     @property
     def ok(self) -> bool:
@@ -216,8 +220,11 @@ class KinematicCBF:
         reference: Reference,
         dphi_bounds: tuple[float, float],
         cbf_enabled: bool | None = None,
+        force_estimate=None,
     ):
         self.model = model
+        # the robust profile: the force estimate with a stated bound (derivation note D29), else None
+        self.force_estimator = None if force_estimate is None else ForceEstimator(force_estimate)
         self.plane = plane
         self.reference = reference
         self.M_lo, self.M_hi = scenario.M_lo, scenario.M_hi
@@ -256,6 +263,8 @@ class KinematicCBF:
         self.zr_dot = np.zeros(N_DOF)
         self.f_filt = None
         self.last = None
+        if self.force_estimator is not None:
+            self.force_estimator.reset()
 
     # -- secondary tasks
     def zeta_0(self, q):
@@ -287,18 +296,28 @@ class KinematicCBF:
         q = np.asarray(q, float)
         if not (all_finite(q) and math.isfinite(f_measured) and math.isfinite(t)):
             return self.hold(t, ControlStatus.NONFINITE_INPUT)
-        # force (optional first-order filter of the noisy measurement)
-        if self.f_filt is None or self.tau_f <= 0.0 or self.t_prev is None:
-            f = float(f_measured)
+        p_e_I, R_IE, J = self.model.tool_pose_and_jacobian(q)
+        M_lo, M_hi, soft_min, est = self.M_lo, self.M_hi, self.soft_min, None
+        if self.force_estimator is not None:  # the estimate with its stated bound (derivation note D29)
+            n = self.plane.n_s_I
+            dt = 0.0 if self.t_prev is None else max(t - self.t_prev, 0.0)
+            chi = float(n @ (p_e_I - self.plane.p_s_I))
+            v_n = float(n @ (J[:3] @ np.asarray(zeta, float)))
+            est = self.force_estimator.update(float(f_measured), chi, v_n, dt)
+            f = est.f_hat
+            tighten = np.zeros(N_TASK)
+            tighten[0] = est.eps
+            M_lo, M_hi, soft_min = M_lo - tighten, M_hi - tighten, self.soft_min.tightened(tighten)
+        elif self.f_filt is None or self.tau_f <= 0.0 or self.t_prev is None:
+            f = float(f_measured)  # force (optional first-order filter of the noisy measurement)
         else:
             dt = max(t - self.t_prev, 0.0)
             f = self.f_filt + dt / (self.tau_f + dt) * (float(f_measured) - self.f_filt)
         self.f_filt = f
 
-        p_e_I, R_IE, J = self.model.tool_pose_and_jacobian(q)
         f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = self.reference.at(t)
         e = task_errors(f, p_e_I, R_IE, f_d, p_d_t, R_d_IE, self.plane)  # paper eq. (8)
-        b = barriers(e, self.M_lo, self.M_hi)  # paper eq. (15)
+        b = barriers(e, M_lo, M_hi)  # paper eq. (15), bounds tightened by the force bound (D29)
         e_dot_c = -self.gamma * e  # paper eq. (12)
         L = L_matrix(R_IE, R_d_IE)  # derivation note D4
         if not self.feedforward:
@@ -314,8 +333,8 @@ class KinematicCBF:
                 else (1.0, 1.0)
             )
             e_dot_star, active = kinematic_filter(
-                e, e_dot_c, self.M_lo, self.M_hi, self.alpha, f_d_dot, r_range
-            )  # derivation note D5, D22
+                e, e_dot_c, M_lo, M_hi, self.alpha, f_d_dot, r_range
+            )  # derivation note D5, D22 (D29: bounds tightened by the force bound)
         else:
             e_dot_star, active = e_dot_c.copy(), np.zeros(6, bool)
 
@@ -349,7 +368,11 @@ class KinematicCBF:
             a = 1.0 if self.tau_zr <= 0 else dt / (self.tau_zr + dt)
             self.zr_dot = self.zr_dot + a * (raw - self.zr_dot)
         self.zr_prev, self.t_prev = zeta_r.copy(), t
-        b_k, _ = self.soft_min(e)  # paper eq. (28), derivation note D10
+        b_k, _ = soft_min(e)  # paper eq. (28), derivation note D10
+        robust = est is not None
+        uncertified = kinematic_certificate(
+            ControlStatus.OK, robust, est.evidence if robust else 0, float(np.min(b)) if robust else math.nan
+        )
         out = KinematicOutput(
             t=float(t),
             zeta_r=zeta_r,
@@ -371,6 +394,8 @@ class KinematicCBF:
             chi_hat=float(self.law.chi_from_force(max(f, 0.0))),
             b_k=b_k,
             joint_limited=joint_limited,
+            uncertified=uncertified,
+            force_bound=est.eps if robust else math.nan,
         )
         self.last = out
         return out
@@ -400,6 +425,7 @@ class KinematicCBF:
                 chi_hat=o.chi_hat,
                 b_k=o.b_k,
                 status=status,
+                uncertified=self.held_flags(status),
             )
         z = np.zeros(N_TASK)
         return KinematicOutput(
@@ -423,4 +449,9 @@ class KinematicCBF:
             chi_hat=0.0,
             b_k=0.0,
             status=status,
+            uncertified=self.held_flags(status),
         )
+
+    def held_flags(self, status: ControlStatus) -> Uncertified:
+        """The certificate of a held cycle: its status's flags (and NOT_ROBUST for the paper profile)."""
+        return status_flags(status) | (Uncertified(0) if self.force_estimator else Uncertified.NOT_ROBUST)

@@ -75,7 +75,7 @@ class PaperRows:
             slack_lin=float(dy.slack_weight_linear),
         )
 
-    def rows(self, c: CommonRowTerms, zeta, lambda_I, zeta_r, zeta_r_dot, terms) -> Rows:
+    def rows(self, c: CommonRowTerms, zeta, lambda_I, zeta_r, zeta_r_dot, terms, cycle=None) -> Rows:
         """Rows [velocity, energy] on the prologue's terms c."""
         p = self.prologue
         # velocity CBF  # paper eqs. (24), (32b) (+ zeta_r_dot, derivation note D7)
@@ -137,6 +137,6 @@ class PaperRows:
         """None: the QP is solved in tau."""
         return None
 
-    def degraded(self, relaxed: list, margin_capped=None) -> DegradedMode:
+    def degraded(self, relaxed: list, margin_capped=None, rows: Rows | None = None) -> DegradedMode:
         """PAPER_ROW_MODES of the relaxed rows, the most severe (derivation note D27)."""
         return max((m for m, r in zip(PAPER_ROW_MODES, relaxed) if r), default=DegradedMode.NONE)

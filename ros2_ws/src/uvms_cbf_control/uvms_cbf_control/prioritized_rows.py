@@ -26,7 +26,6 @@ Pure numpy; every function returns new arrays.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -36,7 +35,15 @@ from uvms_scenario.schema import N_DOF
 
 from .errors import SoftMinBarrier
 from .linalg import solve
-from .row_common import CommonRowTerms, NormalisedRows, RowLayout, RowPrologue, Rows
+from .row_common import (
+    CommonRowTerms,
+    NormalisedRows,
+    RowLayout,
+    RowPrologue,
+    Rows,
+    metric_z_scale,
+    normalised_in_metric,
+)
 from .status import DegradedMode
 
 # Task groups of the energy rows, in priority order (highest first): indices into e = (f, y, z, o1, o2, o3).
@@ -87,9 +94,30 @@ class SampledVelocityRows:
 def sampled_velocity_rows(
     M_inv, hJd, zeta, zeta_r, zeta_r_dot, rho, dt, delta_bar, gamma, cap
 ) -> SampledVelocityRows:
+    """Rows of |xi_i(k+1)| <= r_i for every DOF i (derivation note D27) against a per-DOF box
+    |delta_j| <= delta_bar_j: velocity_rows_with_margin with the acceleration bound |M^-1| delta_bar."""
+    return velocity_rows_with_margin(
+        M_inv,
+        hJd,
+        zeta,
+        zeta_r,
+        zeta_r_dot,
+        rho,
+        dt,
+        np.abs(M_inv) @ np.asarray(delta_bar, float),
+        gamma,
+        cap,
+    )
+
+
+def velocity_rows_with_margin(
+    M_inv, hJd, zeta, zeta_r, zeta_r_dot, rho, dt, accel_bound, gamma, cap
+) -> SampledVelocityRows:
     """Rows of |xi_i(k+1)| <= r_i for every DOF i (derivation note D27), a tau >= l form:
     upper: -p_i tau >= c_i + mu_i - r_i,  lower: p_i tau >= -r_i + mu_i - c_i,
-    p_i = (dt/rho_i) M^-1_i, c_i = xi_i - (dt/rho_i)(M^-1_i . hJd + zeta_r_dot_i)."""
+    p_i = (dt/rho_i) M^-1_i, c_i = xi_i - (dt/rho_i)(M^-1_i . hJd + zeta_r_dot_i),
+    mu_i = (dt/rho_i) accel_bound_i: the disturbance's worst acceleration of DOF i over the period.
+    gamma: the discrete-time CBF rate, a scalar or one per DOF."""
     rho = np.asarray(rho, float)
     xi = (np.asarray(zeta, float) - np.asarray(zeta_r, float)) / rho
     k = dt / rho
@@ -99,7 +127,7 @@ def sampled_velocity_rows(
     p = np.multiply(M_inv, k[:, None], out=a[n:])
     np.negative(p, out=a[:n])
     c = xi - k * (M_inv @ hJd + np.asarray(zeta_r_dot, float))
-    mu = k * (np.abs(M_inv) @ np.asarray(delta_bar, float))
+    mu = k * accel_bound
     r = np.sqrt(np.maximum(0.0, 1.0 - (1.0 - gamma) * (1.0 - xi * xi)))
     mu_used = np.minimum(mu, cap * r)
     l = np.concatenate([c + mu_used - r, -r + mu_used - c])
@@ -174,7 +202,7 @@ class PrioritizedRows:
             group_barriers=GroupBarriers(sm.M_lo, sm.M_hi, sm.eta, sm.scales),
         )
 
-    def rows(self, c: CommonRowTerms, zeta, lambda_I, zeta_r, zeta_r_dot, terms) -> Rows:
+    def rows(self, c: CommonRowTerms, zeta, lambda_I, zeta_r, zeta_r_dot, terms, cycle=None) -> Rows:
         """Energy rows per task group, then the velocity rows, on the prologue's terms c."""
         p = self.prologue
         b_g, grad_g = self.group_barriers.stacked(c.e)
@@ -214,26 +242,12 @@ class PrioritizedRows:
         )
 
     def normalised(self, tau_des, a, l, W_inv) -> NormalisedRows:
-        """Rows scaled to unit norm in the QP's metric u = W^1/2 tau, so a row's multiplier is twice its
-        violation whatever the inertia spread (derivation note D27)."""
-        na = np.sqrt((a * a) @ W_inv)
-        small = na < 1e-9  # e.g. the energy rows at zeta = 0 (derivation note D12): 0 >= l
-        na[small] = 1.0
-        an = a / na[:, None]
-        an[small] = 0.0
-        on = self.layout.on_mask
-        ln_true = np.where(on, l / na, -np.inf)
-        far = -(1e3 + 10.0 * math.sqrt(float((tau_des * tau_des) @ (1.0 / W_inv))))
-        # a row without tau-coefficients is not the solver's business: its slack is max(0, l) (D12, D27)
-        ln = np.where((ln_true < far) | small, -np.inf, ln_true)
-        s_floor = np.where(small & on, np.maximum(ln_true, 0.0), 0.0)
-        return NormalisedRows(na.tolist(), an, ln_true, ln, s_floor)
+        """Rows scaled to unit norm in the QP's metric u = W^1/2 tau (derivation note D27)."""
+        return normalised_in_metric(self.layout.on_mask, tau_des, a, l, W_inv)
 
     def z_scale(self, W_inv, nz: int) -> np.ndarray:
-        """Solve in u = W^1/2 tau (derivation note D27): z_scale = W^-1/2 on tau, 1 on the rest of z."""
-        z_scale = np.ones(nz)
-        z_scale[:N_DOF] = np.sqrt(W_inv)
-        return z_scale
+        """Solve in u = W^1/2 tau (derivation note D27)."""
+        return metric_z_scale(W_inv, nz)
 
-    def degraded(self, relaxed: list, margin_capped: np.ndarray) -> DegradedMode:
+    def degraded(self, relaxed: list, margin_capped: np.ndarray, rows: Rows | None = None) -> DegradedMode:
         return degraded_mode(np.array(relaxed), bool(margin_capped.any()))

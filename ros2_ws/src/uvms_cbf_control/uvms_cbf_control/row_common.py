@@ -18,6 +18,7 @@ Pure numpy; every method returns new values.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from typing import NamedTuple, Protocol
@@ -69,7 +70,8 @@ class Rows(NamedTuple):
     e: np.ndarray
     h: np.ndarray  # c + d + g (the fallback's tau, with JtL)
     JtL: np.ndarray
-    margin_capped: np.ndarray | None = None  # prioritized: (10,) velocity rows with a capped margin
+    margin_capped: np.ndarray | None = None  # prioritized, robust: (10,) velocity rows with a capped margin
+    energy_mode: DegradedMode | None = None  # robust: the mode a relaxed energy row means (its binding group)
 
 
 class NormalisedRows(NamedTuple):
@@ -138,9 +140,12 @@ class RowPrologue:
             gamma_d=float(dy.energy_cbf.gamma_d),
         )
 
-    def common_rows(self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms, sigma, delta_hat) -> CommonRowTerms:
+    def common_rows(
+        self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms, sigma, delta_hat, soft_min=None
+    ) -> CommonRowTerms:
         """What both row sets build on: tau_des, xi, the task errors, their soft-min barrier, b_v, b_d.
-        sigma: the integral of the velocity error; delta_hat: the disturbance estimate (D26)."""
+        sigma: the integral of the velocity error; delta_hat: the disturbance estimate (D26); soft_min:
+        the barrier of this cycle if not the prologue's (the robust rows' tightened one, D29)."""
         M, J = terms.M, terms.J
         h = terms.c + terms.d + terms.g
         JtL = lambda_I @ J  # J^T lambda_I
@@ -151,7 +156,7 @@ class RowPrologue:
         f = float(self.plane.n_s_I @ lambda_I[:3])
         f_d, f_d_dot, p_d_t, p_d_dot_t, R_d_IE, omega_d_I = self.reference.at(t)
         e = task_errors(f, terms.p_e_I, terms.R_IE, f_d, p_d_t, R_d_IE, self.plane)  # paper eq. (8)
-        b_k, grad_e = self.soft_min(e)  # paper eq. (28), derivation note D10
+        b_k, grad_e = (soft_min or self.soft_min)(e)  # paper eq. (28), derivation note D10
         x_dot_I = J @ zeta
         xi = dz / self.rho
         b_v = 0.5 * (1.0 - xi @ xi)  # paper eq. (24)
@@ -216,8 +221,9 @@ class RowSetStrategy(Protocol):
     stages: tuple  # slack upper bounds of each solve stage, run in order while none has a solution (D24)
     slack_lin: float | np.ndarray  # the linear slack weight(s) of the QP (TorqueQP slack_lin)
 
-    def rows(self, c: CommonRowTerms, zeta, lambda_I, zeta_r, zeta_r_dot, terms) -> Rows:
-        """The cycle's rows on the prologue's terms c."""
+    def rows(self, c: CommonRowTerms, zeta, lambda_I, zeta_r, zeta_r_dot, terms, cycle=None) -> Rows:
+        """The cycle's rows on the prologue's terms c; cycle: what a row set needs beyond them (the robust
+        rows' RobustCycle; None for the others)."""
         ...
 
     def normalised(self, tau_des, a, l, W_inv) -> NormalisedRows:
@@ -228,6 +234,32 @@ class RowSetStrategy(Protocol):
         """TorqueQP's z_scale (None: the solver works in z)."""
         ...
 
-    def degraded(self, relaxed: list, margin_capped: np.ndarray | None) -> DegradedMode:
-        """The cycle's DegradedMode from which rows needed slack (bool per row)."""
+    def degraded(
+        self, relaxed: list, margin_capped: np.ndarray | None, rows: Rows | None = None
+    ) -> DegradedMode:
+        """The cycle's DegradedMode from which rows needed slack (bool per row); rows: the cycle's Rows."""
         ...
+
+
+def normalised_in_metric(on, tau_des, a, l, W_inv) -> NormalisedRows:
+    """Rows scaled to unit norm in the QP's metric u = W^1/2 tau, so a row's multiplier is twice its
+    violation whatever the inertia spread (derivation note D27). on: bool mask of the rows enforced."""
+    na = np.sqrt((a * a) @ W_inv)
+    small = na < 1e-9  # e.g. an energy row at zero tau-coefficients (derivation note D12): 0 >= l
+    na[small] = 1.0
+    an = a / na[:, None]
+    an[small] = 0.0
+    ln_true = np.where(on, l / na, -np.inf)
+    far = -(1e3 + 10.0 * math.sqrt(float((tau_des * tau_des) @ (1.0 / W_inv))))
+    # a row without tau-coefficients is not the solver's business: its slack is max(0, l) (D12, D27)
+    ln = np.where((ln_true < far) | small, -np.inf, ln_true)
+    s_floor = np.where(small & on, np.maximum(ln_true, 0.0), 0.0)
+    return NormalisedRows(na.tolist(), an, ln_true, ln, s_floor)
+
+
+def metric_z_scale(W_inv, nz: int) -> np.ndarray:
+    """TorqueQP's z_scale for solving in u = W^1/2 tau: W^-1/2 on tau (its first len(W_inv) entries), 1 on
+    the rest of z (derivation note D27)."""
+    z_scale = np.ones(nz)
+    z_scale[: len(W_inv)] = np.sqrt(W_inv)
+    return z_scale

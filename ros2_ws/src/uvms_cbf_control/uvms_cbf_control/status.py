@@ -29,3 +29,25 @@ class DegradedMode(enum.IntEnum):
     POSITION = 3  # a position energy row needed slack
     FORCE = 4  # the force energy row (contact, f_min, f_max) needed slack
     VELOCITY = 5  # a velocity row needed slack (relaxed last: it bounds every DOF's acceleration)
+
+
+class Uncertified(enum.IntFlag):
+    """Why a cycle is not certified: which of its layer's stated conditions did not hold (derivation note
+    D28). Values equal the UNCERTIFIED_* constants of uvms_msgs/KinematicStatus and ControllerStatus. A
+    cycle is certified when none holds (Uncertified(0))."""
+
+    SLACK = 1  # a CBF row needed slack
+    QP_FAILED = 2  # no checked QP solution: fallback tau
+    INPUTS = 4  # stale, non-finite or rejected inputs, or the model could not be evaluated: output held
+    MARGIN = 8  # a robust velocity margin did not fit in its interval (capped)
+    DISTURBANCE = 16  # the last period's disturbance left the set the rows assumed (checked one period late)
+    FORCE_ESTIMATE = 32  # the F/T measurement contradicts the force estimate's noise bound or rate model
+    STIFFNESS = 64  # the force seen through the kinematics is not in k_range
+    BARRIER = 128  # the state is outside the certified set: a task barrier <= 0 on the force estimate
+    DELAY = 256  # an input older than the delay the rows were designed for, or a missed deadline
+    NOT_ROBUST = 512  # the paper profile: its rows take no force-estimate bound and no disturbance set
+
+
+def reasons_text(flags: Uncertified) -> str:
+    """'slack+margin' for people (the flags themselves travel as the integer)."""
+    return "+".join(f.name.lower() for f in Uncertified if f in flags) or "certified"

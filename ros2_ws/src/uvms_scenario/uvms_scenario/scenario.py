@@ -64,6 +64,8 @@ class RowSet(enum.Enum):
     PAPER = "paper"  # the paper's two rows: velocity on ||xi||, energy on the soft-min of all barriers
     PRIORITIZED = "prioritized"  # per-group energy rows + sampled-data per-DOF velocity rows, priority
     # slack weights, QP in the inertia metric (derivation note D27)
+    ROBUST = "robust"  # tracking-error energy row + sampled velocity rows on the measured disturbance and
+    # its rate bound, on a force estimate with a stated bound; certified per cycle (derivation notes D28-D31)
 
 
 class QPWeighting(enum.Enum):

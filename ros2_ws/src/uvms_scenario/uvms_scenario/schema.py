@@ -257,10 +257,12 @@ SCHEMA = {
     ),
     "dynamic.row_set": Key(
         str,
-        ("paper", "prioritized"),
+        ("paper", "prioritized", "robust"),
         "paper",
-        "torque-QP CBF rows: 'paper' (velocity row on ||xi||, one energy row) or 'prioritized' (energy rows "
-        "per task group, sampled-data velocity rows per DOF, relaxed in priority order; derivation note D27)",
+        "torque-QP CBF rows: 'paper' (velocity row on ||xi||, one energy row), 'prioritized' (energy rows "
+        "per task group, sampled-data velocity rows per DOF, relaxed in priority order; derivation note D27) "
+        "or 'robust' (tracking-error energy row, velocity rows on the measured disturbance, force estimate "
+        "with a bound, certified per cycle; derivation notes D28-D31)",
     ),
     "dynamic.slack_priority_weights": Key(
         list,
