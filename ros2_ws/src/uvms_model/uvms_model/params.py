@@ -19,6 +19,10 @@ import yaml
 _DEFAULT_FILE = "bluerov2_heavy_alpha5.yaml"
 
 
+class ModelParamsError(ValueError):
+    """A model parameter file (with its overrides) that cannot be loaded; the message is one line."""
+
+
 def _arr(x, shape, name):
     a = np.asarray(x, dtype=float)
     if a.shape != shape:
@@ -283,10 +287,23 @@ def load_model_params(path: str | None = None, overrides: Mapping[str, Any] | No
     path: YAML file (default: package-data nominal file). A file may contain ``base:`` (relative to itself)
     and ``overrides:`` to derive from another file (see perturbed_plant.yaml).
     overrides: nested dict merged onto the file, e.g. {"vehicle": {"mass": 14.0}}; unknown keys raise.
-    Raises ValueError with the failed condition on invalid data.
+    Raises ModelParamsError (a ValueError, one line naming the file) for a file that cannot be read or
+    parsed and for invalid data (the failed condition, or the missing or malformed field).
     """
     p = path or default_params_path()
-    raw = _read(p)
-    if overrides:
-        raw = _merge(raw, overrides)
-    return params_from_dict(raw, source=p)
+    try:
+        raw = _read(p)
+    except OSError as exc:
+        raise ModelParamsError(f"{p}: cannot read ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise ModelParamsError(f"{p}: YAML syntax error ({' '.join(str(exc).split())})") from None
+    except (ValueError, TypeError) as exc:  # not UTF-8, not a mapping, a bad base: file
+        raise ModelParamsError(f"{p}: {' '.join(str(exc).split())}") from None
+    try:
+        if overrides:
+            raw = _merge(raw, overrides)
+        return params_from_dict(raw, source=p)
+    except (ValueError, KeyError, TypeError, AttributeError, IndexError) as exc:
+        # a field missing (KeyError), or of the wrong kind (a number where a section or list belongs)
+        what = f"missing field {exc}" if isinstance(exc, KeyError) else " ".join(str(exc).split())
+        raise ModelParamsError(f"{p}{' with overrides' if overrides else ''}: {what}") from None

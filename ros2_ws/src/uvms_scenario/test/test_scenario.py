@@ -6,8 +6,8 @@ import pytest
 import yaml
 
 from uvms_scenario.assembly import check_initial_errors
-from uvms_scenario.scenario import load_scenario, scenario_dir
-from uvms_scenario.schema import ScenarioError, validate_dict
+from uvms_scenario.scenario import load_scenario, scenario_dir, validate_dict
+from uvms_scenario.schema import ScenarioError
 
 D = scenario_dir()
 

@@ -1,26 +1,43 @@
 """The loaded Scenario is typed and immutable; derived values live in the assembly, computed once."""
 
 import dataclasses
+import typing
 
 import numpy as np
 import pytest
 
 from uvms_scenario.assembly import assemble
 from uvms_scenario.scenario import (
+    SCHEMA,
     ContactLaw,
     ContactWrenchMode,
     Scenario,
     TrajectoryShape,
-    field_paths,
     load_scenario,
     resolve_scenario_path,
     scenario_dir,
 )
-from uvms_scenario.schema import SCHEMA, ScenarioError
+from uvms_scenario.schema import OPTIONAL, ScenarioError, key_field, schema_of
 
 
-def test_every_schema_key_is_a_typed_field():
-    assert sorted(field_paths(Scenario)) == sorted(SCHEMA)
+def leaf_paths(cls, prefix=""):
+    """Dotted attribute paths of every leaf field of the typed tree (path and source excluded)."""
+    out = []
+    for fld in dataclasses.fields(cls):
+        if fld.name in ("path", "source"):
+            continue
+        hint = typing.get_type_hints(cls)[fld.name]
+        nested = dataclasses.is_dataclass(hint)
+        out += leaf_paths(hint, f"{prefix}{fld.name}.") if nested else [prefix + fld.name]
+    return out
+
+
+def test_every_typed_field_is_a_scenario_key_declared_once():
+    # SCHEMA is collected from the fields' key_field() declarations: every leaf field is a key, no other
+    assert list(SCHEMA) == leaf_paths(Scenario)
+    assert SCHEMA["contact.law"].range == tuple(m.value for m in ContactLaw)  # choices from the enum
+    assert SCHEMA["dynamic.rho"].type is list and SCHEMA["dynamic.rho"].length == 10
+    assert SCHEMA["contact.k_range"].default is OPTIONAL
     sc = load_scenario("paper")
     for key in SCHEMA:  # the attribute path reads the file's (completed) value
         obj = sc
@@ -37,6 +54,16 @@ def test_every_schema_key_is_a_typed_field():
             assert obj is None and raw == "auto"
         elif not isinstance(raw, tuple) and not hasattr(raw, "keys"):
             assert obj == raw, key
+
+
+def test_a_field_without_its_key_declaration_is_refused():
+    @dataclasses.dataclass(frozen=True)
+    class Section:
+        a: float = key_field("declared", 1.0)
+        b: float  # not declared
+
+    with pytest.raises(TypeError, match="Section.b: a field without default needs key_field"):
+        schema_of(Section)
 
 
 def test_choices_are_enums():

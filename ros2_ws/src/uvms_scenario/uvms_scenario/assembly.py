@@ -24,7 +24,13 @@ from uvms_model.contact import ContactModel
 from uvms_model.current import SeaCurrent
 from uvms_model.initial import solve_initial_contact
 from uvms_model.model import UVMSModel
-from uvms_model.params import ModelParams, default_params_path, load_model_params, perturbed_params_path
+from uvms_model.params import (
+    ModelParams,
+    ModelParamsError,
+    default_params_path,
+    load_model_params,
+    perturbed_params_path,
+)
 from uvms_model.plant import Plant
 from uvms_model.sensor import NoisyFTSensor
 
@@ -54,10 +60,21 @@ class Assembly:
     dphi_hi: float
 
 
-def model_params(file_key: str, overrides) -> ModelParams:
-    """'default' | 'perturbed' | a path, with ModelParams overrides."""
+def model_params(file_key: str, overrides, which: str = "nominal") -> ModelParams:
+    """'default' | 'perturbed' | a path, with ModelParams overrides; a file or overrides the model cannot
+    be built from is a ScenarioError on plant.<which>_params_file or plant.<which>_overrides."""
     path = {"default": default_params_path(), "perturbed": perturbed_params_path()}.get(file_key, file_key)
-    return load_model_params(path, overrides=thaw(overrides) or None)
+    try:
+        return load_model_params(path, overrides=thaw(overrides) or None)
+    except ModelParamsError as exc:
+        blamed = f"plant.{which}_params_file"
+        if overrides:  # the file alone loads: the overrides broke it
+            try:
+                load_model_params(path)
+                blamed = f"plant.{which}_overrides"
+            except ModelParamsError:
+                pass
+        raise ScenarioError(f"parameter '{blamed}': {exc}", blamed) from None
 
 
 def resolve_plane(scenario: Scenario, model_nominal: UVMSModel) -> Plane:
@@ -161,8 +178,8 @@ def assemble(scenario: Scenario) -> Assembly:
 
 def _assemble(scenario: Scenario) -> Assembly:
     pc = scenario.plant
-    p_nom = model_params(pc.nominal_params_file, pc.nominal_overrides)
-    p_true = model_params(pc.true_params_file, pc.true_overrides)
+    p_nom = model_params(pc.nominal_params_file, pc.nominal_overrides, "nominal")
+    p_true = model_params(pc.true_params_file, pc.true_overrides, "true")
     m_nom, m_true = UVMSModel(p_nom), UVMSModel(p_true)
     plane = resolve_plane(scenario, m_nom)
     c = scenario.contact

@@ -1,8 +1,15 @@
-"""The typed, immutable scenario: what a validated scenario file says, as frozen dataclasses.
+"""The typed, immutable scenario: what a validated scenario file says, as frozen dataclasses, and the one
+declaration of the scenario language.
 
-load_scenario(path_or_name) -> Scenario. Every key of uvms_scenario.schema.SCHEMA is one field here
-(dotted key = attribute path, e.g. ``dynamic.energy_cbf.gamma_d``); lists become read-only numpy
-arrays, choices become enums, mappings become read-only mappings. Nothing derived from a model (the
+Every scenario key is declared once, on its field here: ``rho: np.ndarray = key_field("velocity bounds ...",
+range=POS, length=N_DOF)`` (uvms_scenario.schema.key_field: description, default, range or, for an enum field,
+the enum's values as choices, list length or matrix shape). The dotted key is the attribute path (e.g.
+``dynamic.energy_cbf.gamma_d``); SCHEMA ({dotted key: Key}) is collected from these fields, the
+validation (uvms_scenario.schema) walks it, and the typed objects are built from the same fields.
+To add a key: add the field with its key_field(); nothing else lists the keys.
+
+load_scenario(path_or_name) -> Scenario. Lists become read-only numpy arrays, choices become enums,
+mappings become read-only mappings. Nothing derived from a model (the
 contact plane of ``p_s_I: auto``, the initial state, the reference's start point) is stored here:
 uvms_scenario.assembly computes those once and holds them.
 
@@ -15,6 +22,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import enum
+import math
 import os
 import types
 import typing
@@ -25,7 +33,23 @@ import numpy as np
 import yaml
 
 from .force_profile import ForceProfile, parse_force_profile
-from .schema import SCHEMA, ScenarioError, dphi_interval, set_dotted, validate_dict
+from .schema import (
+    ANY,
+    KEY,
+    N_DOF,
+    N_JOINTS,
+    N_TASK,
+    NONNEG,
+    OPTIONAL,
+    POS,
+    ScenarioError,
+    check_conditions,
+    dphi_interval,
+    key_field,
+    schema_of,
+    set_dotted,
+    validate_against,
+)
 
 
 class ContactLaw(enum.Enum):
@@ -75,54 +99,87 @@ class QPWeighting(enum.Enum):
 
 @dataclass(frozen=True)
 class Rates:
-    physics_dt: float  # plant integration step, s
-    controller_hz: float  # torque layer rate, Hz
-    kinematic_hz: float  # kinematic layer rate, Hz
+    physics_dt: float = key_field("plant integration step, s", 0.001, range=(0.0, 0.01, False))
+    controller_hz: float = key_field("torque (dynamic CBF) layer rate, Hz", 100.0, range=(1.0, 2000.0, True))
+    kinematic_hz: float = key_field("kinematic CBF layer rate, Hz", 100.0, range=(1.0, 2000.0, True))
 
 
 @dataclass(frozen=True)
 class PlaneSpec:
-    p_s_I: np.ndarray | None  # (3,) point on the plane in {I}; None = 'auto' (EE at plant.q_guess)
-    n_s_I: np.ndarray  # (3,) inward normal in {I}
-    t1_I: np.ndarray  # (3,) tangent direction of e_y
-    t2_I: np.ndarray  # (3,) tangent direction of e_z
+    p_s_I: np.ndarray | None = key_field(  # (3,) None = 'auto'
+        "[x,y,z] or 'auto' = EE position at plant.q_guess",
+        "auto",
+        type=(list, str),
+        length=3,
+        words=("auto",),
+    )
+    n_s_I: np.ndarray = key_field("inward normal in {I}", [1.0, 0.0, 0.0], length=3)
+    t1_I: np.ndarray = key_field("tangent direction of e_y", [0.0, 1.0, 0.0], length=3)
+    t2_I: np.ndarray = key_field("tangent direction of e_z", [0.0, 0.0, 1.0], length=3)
 
 
 @dataclass(frozen=True)
 class ContactConfig:
-    law: ContactLaw
-    k: float  # true stiffness (plant), N/m^p
-    k_hat: float  # controller's estimate, N/m^p
-    dphi_lo: float | None  # given lower bound of Phi'(chi) on the safe set, N/m (None: derived)
-    dphi_hi: float | None  # given upper bound, N/m (None: derived)
-    k_range: np.ndarray | None  # (2,) [lo, hi] true stiffness the controller is designed for
-    k_schedule: tuple  # ((t, k), ...): the true stiffness is k from t on
-    allow_k_outside_range: bool
-    friction: float
+    law: ContactLaw = key_field("force law Phi", "quadratic")
+    k: float = key_field("true stiffness (plant), N/m^p", range=POS)
+    k_hat: float = key_field("controller's stiffness estimate, N/m^p", range=POS)
+    dphi_lo: float | None = key_field(
+        "lower bound of Phi'(chi) on the safe set, N/m (paper Section III-A); default derived from k_range",
+        OPTIONAL,
+        range=POS,
+    )
+    dphi_hi: float | None = key_field(
+        "upper bound of Phi'(chi) on the safe set, N/m (paper Section III-A); default derived from k_range",
+        OPTIONAL,
+        range=POS,
+    )
+    k_range: np.ndarray | None = key_field(
+        "[lo, hi] interval of the true stiffness the controller is designed for, N/m^p",
+        OPTIONAL,
+        range=POS,
+        length=2,
+    )
+    k_schedule: tuple = key_field(  # ((t, k), ...)
+        "[[t, k], ...]: the true stiffness is k from time t on (a softer or harder patch of wall)", []
+    )
+    allow_k_outside_range: bool = key_field(
+        "accept a true k (or scheduled k) outside k_range (robustness studies)", False
+    )
+    friction: float = key_field("Coulomb-like friction coefficient of the plant contact", 0.0, range=NONNEG)
     plane: PlaneSpec
 
 
 @dataclass(frozen=True)
 class ForceConfig:
-    f0: float  # initial normal force, N
-    f_d: ForceProfile = dataclasses.field(metadata={"parse": parse_force_profile})  # f_d(t), N
-    f_min: float  # lower force limit, N
-    f_max: float  # upper force limit, N
+    f0: float = key_field("initial normal force f(0), N", range=POS)
+    f_d: ForceProfile = key_field(
+        "desired normal force: a number (N, constant) or a profile {type: constant|ramp|sine|steps, ...}",
+        type=(float, dict),
+        parse=parse_force_profile,
+    )
+    f_min: float = key_field("lower force limit f_min (paper f*_lo), N", range=POS)
+    f_max: float = key_field("upper force limit f_max (paper f*_hi), N", range=POS)
 
 
 @dataclass(frozen=True)
 class Bounds:
-    M_lo: np.ndarray  # (6,) lower error bounds: -M_lo < e
-    M_hi: np.ndarray  # (6,) upper error bounds: e < M_hi
+    M_lo: np.ndarray = key_field(
+        "lower error bounds Mlo for [f,y,z,o1,o2,o3] (paper eq. (11))", range=POS, length=N_TASK
+    )
+    M_hi: np.ndarray = key_field(
+        "upper error bounds Mhi for [f,y,z,o1,o2,o3] (paper eq. (11))", range=POS, length=N_TASK
+    )
 
 
 @dataclass(frozen=True)
 class TrajectoryConfig:
-    type: TrajectoryShape
-    amplitude: np.ndarray  # (2,) m along (t1, t2)
-    period: float  # s
-    ramp: float  # s
-    R_d_IE: np.ndarray  # (3, 3) desired end-effector orientation
+    type: TrajectoryShape = key_field("in-plane reference shape", "figure8")
+    amplitude: np.ndarray = key_field(
+        "in-plane amplitudes along (t1, t2), m", [0.03, 0.02], range=NONNEG, length=2
+    )
+    period: float = key_field("period of the in-plane reference, s", 40.0, range=POS)
+    ramp: float = key_field("smooth start (C1 ramp of the amplitude), s", 5.0, range=NONNEG)
+    R_d_IE: np.ndarray = key_field("desired EE orientation", [[1, 0, 0], [0, 1, 0], [0, 0, 1]], shape=(3, 3))
 
 
 def _omega3(value) -> np.ndarray:
@@ -134,144 +191,250 @@ def _omega3(value) -> np.ndarray:
 
 @dataclass(frozen=True)
 class GustsConfig:
-    std: np.ndarray  # (3,) stationary std per {I} axis, m/s
-    tau: float  # correlation time, s
-    seed: int
+    std: np.ndarray = key_field(
+        "stationary std of the Gauss-Markov gusts per {I} axis, m/s", [0.0, 0.0, 0.0], range=NONNEG, length=3
+    )
+    tau: float = key_field("correlation time of the gusts, s", 10.0, range=POS)
+    seed: int = key_field("seed of the gust generator", 0, range=NONNEG)
 
 
 @dataclass(frozen=True)
 class CurrentConfig:
     """v_current_I(t) = bias + amplitude sin(omega t + phase) + gusts(t), per {I} axis."""
 
-    amplitude: np.ndarray  # (3,) m/s
-    omega: np.ndarray = dataclasses.field(metadata={"parse": _omega3})  # (3,) rad/s
-    phase: np.ndarray  # (3,) rad
-    bias: np.ndarray  # (3,) m/s
+    amplitude: np.ndarray = key_field(
+        "sea current amplitude per {I} axis, m/s", [0.1, 0.1, 0.1], range=ANY, length=3
+    )
+    omega: np.ndarray = key_field(  # (3,)
+        "angular frequency of the sinusoid, rad/s: scalar or one per {I} axis [3]",
+        math.pi / 25.0,
+        range=NONNEG,
+        length=3,
+        type=(float, list),
+        parse=_omega3,
+    )
+    phase: np.ndarray = key_field(
+        "phase of the sinusoid per {I} axis, rad", [0.0, 0.0, 0.0], range=ANY, length=3
+    )
+    bias: np.ndarray = key_field(
+        "constant part of the current per {I} axis, m/s", [0.0, 0.0, 0.0], range=ANY, length=3
+    )
     gusts: GustsConfig
 
 
 @dataclass(frozen=True)
 class SensorConfig:
-    noise_rel: float  # F/T noise std as a fraction of the largest f_d of the run
-    noise_abs: float  # additional absolute std, N (N m on torques)
-    bias: np.ndarray  # (6,) constant bias in {S}, [N; N m]
+    noise_rel: float = key_field(
+        "F/T noise std as a fraction of the largest f_d of the run (forces; x lever on torques)",
+        0.05,
+        range=(0.0, 1.0, True),
+    )
+    noise_abs: float = key_field("additional absolute F/T noise std, N", 0.0, range=NONNEG)
+    bias: np.ndarray = key_field(
+        "constant F/T bias [N, N, N, N m, N m, N m] in the sensor frame", [0.0] * 6, range=ANY, length=6
+    )
 
 
 @dataclass(frozen=True)
 class JointLimitCBFConfig:
-    enabled: bool  # hard joint-limit rows on zeta_r (derivation note D25)
-    alpha: float  # 1/s: q_dot >= -alpha (q - q_min), q_dot <= alpha (q_max - q)
+    enabled: bool = key_field("hard joint-limit rows on the arm rates of zeta_r (derivation note D25)", True)
+    alpha: float = key_field(
+        "joint-limit rows: q_dot >= -alpha (q - q_min), q_dot <= alpha (q_max - q), 1/s", 1.0, range=POS
+    )
 
 
 @dataclass(frozen=True)
 class KinematicConfig:
-    cbf_enabled: bool
-    gamma: float
-    nominal_feedforward: bool
-    robust_force_channel: bool
-    alpha: np.ndarray  # (6,)
-    force_filter_tau: float
-    w_vehicle_lin: float
-    w_vehicle_ang: float
-    w_arm: float
-    damping: float
-    k_joint_limit: float
-    k_manip: float
-    k_level: float
-    zeta_r_dot_tau: float
-    joint_min: np.ndarray  # (4,) rad
-    joint_max: np.ndarray  # (4,) rad
+    cbf_enabled: bool = key_field("switch: kinematic CBF (ablation)", True)
+    gamma: float = key_field("nominal e_dot_c = -gamma e (paper eq. (12))", range=POS)
+    nominal_feedforward: bool = key_field(
+        "nominal task velocity includes the reference rates f_d_dot, p_d_dot, omega_d (paper eq. (12)); "
+        "false = pure regulator -gamma e (harder variant: tracking lag ~ |p_d_dot|/gamma)",
+        True,
+    )
+    robust_force_channel: bool = key_field(
+        "force row of the kinematic filter robust over Phi' in [dphi_lo, dphi_hi] (derivation note "
+        "D22); false: the constant-f_d form",
+        True,
+    )
+    alpha: np.ndarray = key_field("class-K gains a_i: alpha_i(b) = a_i b", range=POS, length=N_TASK)
+    force_filter_tau: float = key_field("1st-order filter on measured f, s (0: off)", 0.0, range=NONNEG)
+    w_vehicle_lin: float = key_field("pseudo-inverse weight, vehicle linear DOFs", 10.0, range=POS)
+    w_vehicle_ang: float = key_field("pseudo-inverse weight, vehicle angular DOFs", 20.0, range=POS)
+    w_arm: float = key_field("pseudo-inverse weight, arm joints", 1.0, range=POS)
+    damping: float = key_field("damping mu^2 of the pseudo-inverse", 0.0001, range=NONNEG)
+    k_joint_limit: float = key_field("null-space gain, joint-limit avoidance", 0.05, range=NONNEG)
+    k_manip: float = key_field("null-space gain, manipulability gradient", 0.0, range=NONNEG)
+    k_level: float = key_field("null-space gain, vehicle roll/pitch levelling", 0.5, range=NONNEG)
+    zeta_r_dot_tau: float = key_field("filter time constant of d/dt zeta_r, s", 0.05, range=NONNEG)
+    joint_min: np.ndarray = key_field(
+        "arm joint lower limits, rad (Reach Alpha 5 SDK)", [0.0] * 4, range=ANY, length=N_JOINTS
+    )
+    joint_max: np.ndarray = key_field(
+        "arm joint upper limits, rad (Reach Alpha 5 SDK)", [6.3, 3.8, 3.5, 6.2], range=ANY, length=N_JOINTS
+    )
     joint_limit_cbf: JointLimitCBFConfig
-    L_cond_max: float
+    L_cond_max: float = key_field("guard: damped solve with L if cond(L) exceeds this", 1000.0, range=POS)
 
 
 @dataclass(frozen=True)
 class VelocityCBFConfig:
-    enabled: bool
-    alpha: float
-    margin_cap: float  # prioritized rows: robust margin used up to margin_cap x the interval (D27)
+    enabled: bool = key_field("switch: velocity CBF row", True)
+    alpha: float = key_field("alpha_v(b) = a_v b", range=POS)
+    margin_cap: float = key_field(
+        "row_set prioritized: a velocity row's robust margin is used up to margin_cap x its interval "
+        "radius; beyond, the DOF is reported margin-capped (derivation note D27)",
+        0.5,
+        range=(0.0, 1.0, False),
+    )
 
 
 @dataclass(frozen=True)
 class EnergyCBFConfig:
-    enabled: bool
-    alpha: float
-    gamma_d: float
-    eta: float
+    enabled: bool = key_field("switch: energy CBF row", True)
+    alpha: float = key_field("alpha_d(b) = a_d b", range=POS)
+    gamma_d: float = key_field("gamma of b_d (paper eq. (30))", range=POS)
+    eta: float = key_field(
+        "soft-min sharpness (derivation note D10: >= 50)", 50.0, range=(50.0, math.inf, True)
+    )
 
 
 @dataclass(frozen=True)
 class OSQPConfig:
-    eps_abs: float
-    eps_rel: float
-    max_iter: int
-    polishing: bool
-    eps_fast: float
-    check_termination: int
+    eps_abs: float = key_field("OSQP eps_abs (derivation note D17)", 1e-08, range=POS)
+    eps_rel: float = key_field("OSQP eps_rel (derivation note D17)", 1e-08, range=POS)
+    max_iter: int = key_field("OSQP iteration cap", 10000, range=POS)
+    polishing: bool = key_field("OSQP polishing (derivation note D17)", True)
+    eps_fast: float = key_field(
+        "first-pass OSQP eps_abs = eps_rel (with polishing); re-solved at eps_abs/eps_rel if polishing "
+        "fails or a row check fails (derivation note D17)",
+        1e-05,
+        range=POS,
+    )
+    check_termination: int = key_field("OSQP check_termination interval (iterations)", 10, range=POS)
 
 
 @dataclass(frozen=True)
 class DisturbanceConfig:
-    current_max: np.ndarray | None  # (3,) m/s per {I} axis the derived bound covers; None: 'auto' (own peak)
-    model_error: float  # relative model error added to the bound
+    current_max: np.ndarray | None = key_field(  # (3,); None: 'auto' (the scenario's own peak)
+        "largest current speed per {I} axis the disturbance bound covers, m/s; 'auto': the scenario's own "
+        "current peak |bias| + |amplitude| + 3 gust std (a controller told this run's current bound)",
+        OPTIONAL,
+        range=NONNEG,
+        length=3,
+        type=(list, str),
+        words=("auto",),
+    )
+    model_error: float = key_field(
+        "relative model error added to the bound (fraction of drag and restoring terms)",
+        0.0,
+        range=(0.0, 10.0, True),
+    )
 
 
 @dataclass(frozen=True)
 class DisturbanceObserverConfig:
-    enabled: bool  # momentum-based estimate of delta in tau_des and the rows (derivation note D26)
-    gain: float  # observer bandwidth K_O, 1/s
-    margin: float  # fraction of delta_bar the robust rows keep for the estimation error
+    enabled: bool = key_field(
+        "switch: momentum-based disturbance estimate in tau_des and the CBF rows (derivation note D26)", False
+    )
+    gain: float = key_field("observer bandwidth K_O, 1/s", 2.0, range=POS)
+    margin: float = key_field(
+        "with the observer on, the robust rows use margin x delta_bar for the estimation error",
+        0.5,
+        range=(0.0, 1.0, True),
+    )
 
 
 @dataclass(frozen=True)
 class DynamicConfig:
-    K_v: np.ndarray  # (10,) 1/s
-    K_i: np.ndarray  # (10,) 1/s^2
-    sigma_max: float
-    rho: np.ndarray  # (10,)
-    delta_bar: np.ndarray | None  # (10,) per-DOF disturbance bounds (None: derived at assembly)
+    K_v: np.ndarray = key_field("velocity-error gain of tau_des (10,), 1/s", range=POS, length=N_DOF)
+    K_i: np.ndarray = key_field(
+        "integral gain on the velocity error (10,), 1/s^2", [0.0] * 10, range=NONNEG, length=N_DOF
+    )
+    sigma_max: float = key_field("clamp of the velocity-error integral (m, rad)", 0.2, range=POS)
+    rho: np.ndarray = key_field("velocity bounds rho (10,) (paper eq. (22))", range=POS, length=N_DOF)
+    delta_bar: np.ndarray | None = key_field(  # None: derived at assembly
+        "per-DOF disturbance bounds |delta_i| (10,); default derived from dynamic.disturbance "
+        "(derivation note D8)",
+        OPTIONAL,
+        range=NONNEG,
+        length=N_DOF,
+    )
     disturbance: DisturbanceConfig
     disturbance_observer: DisturbanceObserverConfig
     velocity_cbf: VelocityCBFConfig
     energy_cbf: EnergyCBFConfig
-    slack_weight: float
-    slack_weight_linear: float
-    actuator_limits: bool
-    joint_effort_max: float  # N m
-    contact_wrench: ContactWrenchMode
-    qp_weighting: QPWeighting
-    slack_policy: SlackPolicy
-    row_set: RowSet
-    slack_priority_weights: np.ndarray  # (4,) linear slack weights [velocity, force, position, orientation]
-    controller_knows_current: bool
+    slack_weight: float = key_field("quadratic weight of CBF-row slacks", 1.0, range=POS)
+    slack_weight_linear: float = key_field(
+        "linear (exact-penalty) weight of CBF-row slacks", 1000.0, range=POS
+    )
+    actuator_limits: bool = key_field("thrust box (via B f) and joint effort rows", True)
+    joint_effort_max: float = key_field("joint effort limit, N m", 9.0, range=POS)
+    contact_wrench: ContactWrenchMode = key_field("lambda_I used by the torque layer", "normal")
+    qp_weighting: QPWeighting = key_field("QP objective weight W (see dynamic_cbf)", "inertia")
+    slack_policy: SlackPolicy = key_field(
+        "CBF-row slack: 'penalty' (one solve, exact-penalty weights; slack is also bought where the rows "
+        "could hold, derivation note D24) or 'staged' (rows hard, slack only when no solution keeps them, "
+        "the velocity row relaxed before the energy row)",
+        "penalty",
+    )
+    row_set: RowSet = key_field(
+        "torque-QP CBF rows: 'paper' (velocity row on ||xi||, one energy row) or 'prioritized' (energy rows "
+        "per task group, sampled-data velocity rows per DOF, relaxed in priority order; derivation note D27)",
+        "paper",
+    )
+    slack_priority_weights: np.ndarray = key_field(
+        "row_set prioritized: linear slack weights of the [velocity, force, position, orientation] rows "
+        "(decreasing: the lowest-priority rows are relaxed first; derivation note D27)",
+        [2.0e3, 1.5e3, 1.25e3, 1.0e3],
+        range=POS,
+        length=4,
+    )
+    controller_knows_current: bool = key_field("nominal d uses the true current (else 0)", False)
     osqp: OSQPConfig
-    residual_tol: float
+    residual_tol: float = key_field(
+        "max accepted row violation after solve (else fallback)", 1e-06, range=POS
+    )
 
 
 @dataclass(frozen=True)
 class PlantConfig:
-    q_guess: np.ndarray  # (11,)
-    nominal_overrides: Mapping
-    true_overrides: Mapping
-    nominal_params_file: str  # 'default', 'perturbed' or a path
-    true_params_file: str
+    q_guess: np.ndarray = key_field(
+        "initial configuration guess (11,) for solve_initial_contact", length=N_DOF + 1
+    )
+    nominal_overrides: Mapping = key_field("ModelParams overrides for the controller's model", {})
+    true_overrides: Mapping = key_field("ModelParams overrides for the simulated (true) plant", {})
+    nominal_params_file: str = key_field("controller model YAML: 'default', 'perturbed' or a path", "default")
+    true_params_file: str = key_field("simulated plant YAML: 'default', 'perturbed' or a path", "perturbed")
 
 
 @dataclass(frozen=True)
 class InitialConfig:
-    position_error: np.ndarray  # (2,) [e_y, e_z](0), m
-    orientation_error: np.ndarray  # (3,) rotation vector phi in {I}, rad: R_IE(0) = exp(-S(phi)) R_d
-    velocity: np.ndarray  # (10,) zeta(0)
+    position_error: np.ndarray = key_field(
+        "initial in-plane position error [e_y, e_z], m", [0.0, 0.0], range=ANY, length=2
+    )
+    orientation_error: np.ndarray = key_field(  # R_IE(0) = exp(-S(phi)) R_d
+        "initial tool orientation error, rotation vector in {I}, rad (e_o(0) = sin|phi| phi/|phi|)",
+        [0.0, 0.0, 0.0],
+        range=ANY,
+        length=3,
+    )
+    velocity: np.ndarray = key_field(
+        "initial generalized velocity zeta(0) (10,): body twist, joint rates",
+        [0.0] * 10,
+        range=ANY,
+        length=N_DOF,
+    )
 
 
 @dataclass(frozen=True)
 class Scenario:
     """A validated scenario file. ``source`` is the completed (defaults filled) mapping, read-only."""
 
-    name: str
-    description: str
-    duration: float
-    seed: int
+    name: str = key_field("scenario name")
+    description: str = key_field("free text", "")
+    duration: float = key_field("simulated time, s", range=POS)
+    seed: int = key_field("RNG seed (sensor noise)", 0, range=NONNEG)
     rates: Rates
     contact: ContactConfig
     force: ForceConfig
@@ -353,8 +516,9 @@ def _build(cls, section: Mapping):
         if fld.name in ("path", "source"):
             continue
         hint, value = hints[fld.name], section[fld.name]
-        if "parse" in fld.metadata:
-            kwargs[fld.name] = fld.metadata["parse"](value)
+        spec = fld.metadata.get(KEY)
+        if spec is not None and spec.parse is not None:
+            kwargs[fld.name] = spec.parse(value)
         elif dataclasses.is_dataclass(hint):
             kwargs[fld.name] = _build(hint, value)
         elif isinstance(hint, type) and issubclass(hint, enum.Enum):
@@ -372,28 +536,21 @@ def _build(cls, section: Mapping):
     return cls(**kwargs)
 
 
+# Every scenario key, from the declaration above: {dotted key: schema.Key}.
+SCHEMA = types.MappingProxyType(schema_of(Scenario))
+
+
+def validate_dict(raw: dict) -> dict:
+    """The completed copy of a raw scenario mapping (defaults filled, OPTIONAL keys None), checked against
+    SCHEMA and the conditions of uvms_scenario.schema; ScenarioError naming the first problem."""
+    return validate_against(SCHEMA, raw, check_conditions)
+
+
 def scenario_from_dict(raw: dict, path: str = "") -> Scenario:
-    """Validate a raw mapping (uvms_scenario.schema) and build the typed Scenario."""
+    """Validate a raw mapping (SCHEMA, uvms_scenario.schema's conditions) and build the typed Scenario."""
     completed = validate_dict(raw)
     scenario = _build(Scenario, completed)
     return dataclasses.replace(scenario, path=os.fspath(path), source=freeze(completed))
-
-
-def field_paths(cls=Scenario, prefix="") -> list[str]:
-    """Dotted attribute paths of every leaf field (the SCHEMA keys, by construction)."""
-    hints = typing.get_type_hints(cls)
-    out = []
-    for fld in dataclasses.fields(cls):
-        if fld.name in ("path", "source"):
-            continue
-        if dataclasses.is_dataclass(hints[fld.name]):
-            out += field_paths(hints[fld.name], f"{prefix}{fld.name}.")
-        else:
-            out.append(prefix + fld.name)
-    return out
-
-
-assert sorted(field_paths()) == sorted(SCHEMA), "Scenario dataclasses and SCHEMA disagree"
 
 
 # ---------------------------------------------------------------- files
@@ -449,24 +606,50 @@ def _line_of(key, lines) -> int | None:
     return None
 
 
+def one_line(text: str) -> str:
+    """A message on one line: line breaks (e.g. inside a quoted YAML key) written as \\n."""
+    return str(text).replace("\r", "\\r").replace("\n", "\\n")
+
+
+def _located(path: str, exc: ScenarioError, lines) -> ScenarioError:
+    line = _line_of(exc.key, lines) if exc.key else None
+    where = f"{path}:{line}" if line else path
+    return ScenarioError(f"{where}: {one_line(exc)}", exc.key)
+
+
+def read_text(path: str) -> str:
+    """A scenario file's text (UTF-8); ScenarioError 'FILE[:LINE]: ...' if it cannot be read or decoded."""
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read()
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise ScenarioError(
+            f"{path}:{line}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})"
+        ) from None
+    return text.replace("\r\n", "\n").replace("\r", "\n")  # universal newlines, as open() in text mode
+
+
 def locate_error(path: str, exc: ScenarioError) -> ScenarioError:
     """The same error as 'FILE:LINE: message' (the line of exc.key in the file; FILE: alone without it)."""
     if not path or str(exc).startswith(f"{path}:"):
         return exc
     try:
-        with open(path) as fh:
-            line = _line_of(exc.key, key_lines(fh.read())) if exc.key else None
-    except (OSError, yaml.YAMLError):
-        line = None
-    return ScenarioError(f"{path}:{line}: {exc}" if line else f"{path}: {exc}", exc.key)
+        lines = key_lines(read_text(path)) if exc.key else {}
+    except (ScenarioError, yaml.YAMLError):
+        lines = {}
+    return _located(path, exc, lines)
 
 
 def load_scenario(path_or_name) -> Scenario:
     """Load and validate a scenario YAML; raises ScenarioError with one line 'FILE:LINE: what is wrong'."""
     path = resolve_scenario_path(path_or_name)
+    text = read_text(path)
     try:
-        with open(path) as fh:
-            text = fh.read()
         raw = yaml.safe_load(text)
         lines = key_lines(text) if raw else {}
     except yaml.YAMLError as exc:
@@ -474,10 +657,7 @@ def load_scenario(path_or_name) -> Scenario:
         where = f"{path}:{mark.line + 1}" if mark is not None else path
         problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
         raise ScenarioError(f"{where}: YAML syntax error ({problem})") from None
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read ({exc.strerror})") from None
     try:
         return scenario_from_dict(raw, path)
     except ScenarioError as exc:
-        line = _line_of(exc.key, lines) if exc.key else None
-        raise ScenarioError(f"{path}:{line}: {exc}" if line else f"{path}: {exc}", exc.key) from None
+        raise _located(path, exc, lines) from None

@@ -1,11 +1,14 @@
-"""Scenario file schema: every key with its type, range, default and description, and the validation
-of a raw (YAML) mapping against it, including every condition that the file alone decides.
+"""How a scenario key is declared and validated, and every condition that the file alone decides.
 
-validate_dict(raw) -> completed copy (defaults filled) or ScenarioError naming the failed condition and,
-in ScenarioError.key, the dotted key it concerns (load_scenario turns that into file:line).
+The keys themselves are declared once, on the typed dataclass fields of uvms_scenario.scenario
+(``key_field(desc, default, range=..., length=...)`` below); schema_of() collects them as {dotted key: Key}
+(uvms_scenario.scenario.SCHEMA) and validate_against(schema, raw, check_conditions) returns the completed
+copy (defaults filled) or raises ScenarioError naming the failed condition and, in ScenarioError.key,
+the dotted key it concerns (load_scenario turns that into file:line).
 
 Validated conditions (paper Section III-A, derivation note D18):
-  * types, list lengths, ranges and choices of every key; unknown keys (with a did-you-mean);
+  * types, list lengths (a vector's entries are finite numbers), matrix shapes, ranges and choices of
+    every key; a section given a value; unknown keys (with a did-you-mean);
   * rates consistent (physics_dt divides the controller periods);
   * force, for every t in [0, duration] of the f_d profile (exact extrema of the profile):
         f_d(t) - Mlo_f > f_min > 0   ("contact loss is excluded")
@@ -16,6 +19,9 @@ Validated conditions (paper Section III-A, derivation note D18):
     contact.allow_k_outside_range;
   * a disturbance bound: dynamic.delta_bar given, or dynamic.disturbance to derive it from (checked
     against the scenario's own current once the model is known: uvms_scenario.assembly);
+  * the contact plane's vectors: a non-zero normal, t1 not parallel to it, t2 off the plane of both;
+  * the model parameter files: 'default', 'perturbed' or an existing file (their contents are checked
+    when uvms_scenario.assembly loads them);
   * the initial errors (with the initial: offsets) strictly inside their bounds: uvms_scenario.assembly,
     once the initial state is solved.
 """
@@ -23,8 +29,13 @@ Validated conditions (paper Section III-A, derivation note D18):
 from __future__ import annotations
 
 import copy
+import dataclasses
 import difflib
+import enum
 import math
+import os
+import typing
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,265 +62,92 @@ N_JOINTS = 4
 
 @dataclass(frozen=True)
 class Key:
+    """What one scenario key accepts: the YAML type, range or choices, default, description and shape."""
+
     type: type | tuple  # float, int, bool, str, list, dict, or a tuple of alternatives
     range: tuple | None  # (lo, hi, lo_inclusive) for numbers (each entry of a list); choices for str
     default: object  # a value, REQUIRED or OPTIONAL
     desc: str
-    length: int | None = None  # required length of a list
+    length: int | None = None  # required length of a list (a vector: its entries are finite numbers)
+    shape: tuple | None = None  # (rows, cols) of a matrix (a list of lists of finite numbers)
+    words: tuple = ()  # the words a (list, str) key accepts besides its list, e.g. ('auto',)
+    parse: typing.Callable | None = None  # builds the typed value from the validated one (else: by type)
 
 
-SCHEMA = {
-    "name": Key(str, None, REQUIRED, "scenario name"),
-    "description": Key(str, None, "", "free text"),
-    "duration": Key(float, POS, REQUIRED, "simulated time, s"),
-    "seed": Key(int, NONNEG, 0, "RNG seed (sensor noise)"),
-    "rates.physics_dt": Key(float, (0.0, 0.01, False), 0.001, "plant integration step, s"),
-    "rates.controller_hz": Key(float, (1.0, 2000.0, True), 100.0, "torque (dynamic CBF) layer rate, Hz"),
-    "rates.kinematic_hz": Key(float, (1.0, 2000.0, True), 100.0, "kinematic CBF layer rate, Hz"),
-    "contact.law": Key(str, ("quadratic", "hertz", "linear"), "quadratic", "force law Phi"),
-    "contact.k": Key(float, POS, REQUIRED, "true stiffness (plant), N/m^p"),
-    "contact.k_hat": Key(float, POS, REQUIRED, "controller's stiffness estimate, N/m^p"),
-    "contact.dphi_lo": Key(
-        float,
-        POS,
-        OPTIONAL,
-        "lower bound of Phi'(chi) on the safe set, N/m (paper Section III-A); default derived from k_range",
-    ),
-    "contact.dphi_hi": Key(
-        float,
-        POS,
-        OPTIONAL,
-        "upper bound of Phi'(chi) on the safe set, N/m (paper Section III-A); default derived from k_range",
-    ),
-    "contact.k_range": Key(
-        list,
-        POS,
-        OPTIONAL,
-        "[lo, hi] interval of the true stiffness the controller is designed for, N/m^p",
-        2,
-    ),
-    "contact.k_schedule": Key(
-        list,
-        None,
-        [],
-        "[[t, k], ...]: the true stiffness is k from time t on (a softer or harder patch of wall)",
-    ),
-    "contact.allow_k_outside_range": Key(
-        bool, None, False, "accept a true k (or scheduled k) outside k_range (robustness studies)"
-    ),
-    "contact.friction": Key(float, NONNEG, 0.0, "Coulomb-like friction coefficient of the plant contact"),
-    "contact.plane.p_s_I": Key((list, str), None, "auto", "[x,y,z] or 'auto' = EE position at plant.q_guess"),
-    "contact.plane.n_s_I": Key(list, None, [1.0, 0.0, 0.0], "inward normal in {I}", 3),
-    "contact.plane.t1_I": Key(list, None, [0.0, 1.0, 0.0], "tangent direction of e_y", 3),
-    "contact.plane.t2_I": Key(list, None, [0.0, 0.0, 1.0], "tangent direction of e_z", 3),
-    "force.f0": Key(float, POS, REQUIRED, "initial normal force f(0), N"),
-    "force.f_d": Key(
-        (float, dict),
-        None,
-        REQUIRED,
-        "desired normal force: a number (N, constant) or a profile {type: constant|ramp|sine|steps, ...}",
-    ),
-    "force.f_min": Key(float, POS, REQUIRED, "lower force limit f_min (paper f*_lo), N"),
-    "force.f_max": Key(float, POS, REQUIRED, "upper force limit f_max (paper f*_hi), N"),
-    "bounds.M_lo": Key(
-        list, POS, REQUIRED, "lower error bounds Mlo for [f,y,z,o1,o2,o3] (paper eq. (11))", N_TASK
-    ),
-    "bounds.M_hi": Key(
-        list, POS, REQUIRED, "upper error bounds Mhi for [f,y,z,o1,o2,o3] (paper eq. (11))", N_TASK
-    ),
-    "trajectory.type": Key(str, ("hold", "circle", "figure8"), "figure8", "in-plane reference shape"),
-    "trajectory.amplitude": Key(list, NONNEG, [0.03, 0.02], "in-plane amplitudes along (t1, t2), m", 2),
-    "trajectory.period": Key(float, POS, 40.0, "period of the in-plane reference, s"),
-    "trajectory.ramp": Key(float, NONNEG, 5.0, "smooth start (C1 ramp of the amplitude), s"),
-    "trajectory.R_d_IE": Key(list, None, [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "desired EE orientation"),
-    "current.amplitude": Key(list, ANY, [0.1, 0.1, 0.1], "sea current amplitude per {I} axis, m/s", 3),
-    "current.omega": Key(
-        (float, list),
-        NONNEG,
-        math.pi / 25.0,
-        "angular frequency of the sinusoid, rad/s: scalar or one per {I} axis [3]",
-    ),
-    "current.phase": Key(list, ANY, [0.0, 0.0, 0.0], "phase of the sinusoid per {I} axis, rad", 3),
-    "current.bias": Key(list, ANY, [0.0, 0.0, 0.0], "constant part of the current per {I} axis, m/s", 3),
-    "current.gusts.std": Key(
-        list, NONNEG, [0.0, 0.0, 0.0], "stationary std of the Gauss-Markov gusts per {I} axis, m/s", 3
-    ),
-    "current.gusts.tau": Key(float, POS, 10.0, "correlation time of the gusts, s"),
-    "current.gusts.seed": Key(int, NONNEG, 0, "seed of the gust generator"),
-    "sensor.noise_rel": Key(
-        float,
-        (0.0, 1.0, True),
-        0.05,
-        "F/T noise std as a fraction of the largest f_d of the run (forces; x lever on torques)",
-    ),
-    "sensor.noise_abs": Key(float, NONNEG, 0.0, "additional absolute F/T noise std, N"),
-    "sensor.bias": Key(
-        list, ANY, [0.0] * 6, "constant F/T bias [N, N, N, N m, N m, N m] in the sensor frame", 6
-    ),
-    "kinematic.cbf_enabled": Key(bool, None, True, "switch: kinematic CBF (ablation)"),
-    "kinematic.gamma": Key(float, POS, REQUIRED, "nominal e_dot_c = -gamma e (paper eq. (12))"),
-    "kinematic.nominal_feedforward": Key(
-        bool,
-        None,
-        True,
-        "nominal task velocity includes the reference rates f_d_dot, p_d_dot, omega_d (paper eq. (12)); "
-        "false = pure regulator -gamma e (harder variant: tracking lag ~ |p_d_dot|/gamma)",
-    ),
-    "kinematic.robust_force_channel": Key(
-        bool,
-        None,
-        True,
-        "force row of the kinematic filter robust over Phi' in [dphi_lo, dphi_hi] (derivation note "
-        "D22); false: the constant-f_d form",
-    ),
-    "kinematic.alpha": Key(list, POS, REQUIRED, "class-K gains a_i: alpha_i(b) = a_i b", N_TASK),
-    "kinematic.force_filter_tau": Key(float, NONNEG, 0.0, "1st-order filter on measured f, s (0: off)"),
-    "kinematic.w_vehicle_lin": Key(float, POS, 10.0, "pseudo-inverse weight, vehicle linear DOFs"),
-    "kinematic.w_vehicle_ang": Key(float, POS, 20.0, "pseudo-inverse weight, vehicle angular DOFs"),
-    "kinematic.w_arm": Key(float, POS, 1.0, "pseudo-inverse weight, arm joints"),
-    "kinematic.damping": Key(float, NONNEG, 0.0001, "damping mu^2 of the pseudo-inverse"),
-    "kinematic.k_joint_limit": Key(float, NONNEG, 0.05, "null-space gain, joint-limit avoidance"),
-    "kinematic.k_manip": Key(float, NONNEG, 0.0, "null-space gain, manipulability gradient"),
-    "kinematic.k_level": Key(float, NONNEG, 0.5, "null-space gain, vehicle roll/pitch levelling"),
-    "kinematic.zeta_r_dot_tau": Key(float, NONNEG, 0.05, "filter time constant of d/dt zeta_r, s"),
-    "kinematic.joint_min": Key(
-        list, ANY, [0.0, 0.0, 0.0, 0.0], "arm joint lower limits, rad (Reach Alpha 5 SDK)", N_JOINTS
-    ),
-    "kinematic.joint_max": Key(
-        list, ANY, [6.3, 3.8, 3.5, 6.2], "arm joint upper limits, rad (Reach Alpha 5 SDK)", N_JOINTS
-    ),
-    "kinematic.joint_limit_cbf.enabled": Key(
-        bool, None, True, "hard joint-limit rows on the arm rates of zeta_r (derivation note D25)"
-    ),
-    "kinematic.joint_limit_cbf.alpha": Key(
-        float, POS, 1.0, "joint-limit rows: q_dot >= -alpha (q - q_min), q_dot <= alpha (q_max - q), 1/s"
-    ),
-    "kinematic.L_cond_max": Key(float, POS, 1000.0, "guard: damped solve with L if cond(L) exceeds this"),
-    "dynamic.K_v": Key(list, POS, REQUIRED, "velocity-error gain of tau_des (10,), 1/s", N_DOF),
-    "dynamic.K_i": Key(list, NONNEG, [0.0] * 10, "integral gain on the velocity error (10,), 1/s^2", N_DOF),
-    "dynamic.sigma_max": Key(float, POS, 0.2, "clamp of the velocity-error integral (m, rad)"),
-    "dynamic.rho": Key(list, POS, REQUIRED, "velocity bounds rho (10,) (paper eq. (22))", N_DOF),
-    "dynamic.delta_bar": Key(
-        list,
-        NONNEG,
-        OPTIONAL,
-        "per-DOF disturbance bounds |delta_i| (10,); default derived from dynamic.disturbance "
-        "(derivation note D8)",
-        N_DOF,
-    ),
-    "dynamic.disturbance.current_max": Key(
-        (list, str),
-        NONNEG,
-        OPTIONAL,
-        "largest current speed per {I} axis the disturbance bound covers, m/s; 'auto': the scenario's own "
-        "current peak |bias| + |amplitude| + 3 gust std (a controller told this run's current bound)",
-        3,
-    ),
-    "dynamic.disturbance.model_error": Key(
-        float,
-        (0.0, 10.0, True),
-        0.0,
-        "relative model error added to the bound (fraction of drag and restoring terms)",
-    ),
-    "dynamic.disturbance_observer.enabled": Key(
-        bool,
-        None,
-        False,
-        "switch: momentum-based disturbance estimate in tau_des and the CBF rows (derivation note D26)",
-    ),
-    "dynamic.disturbance_observer.gain": Key(float, POS, 2.0, "observer bandwidth K_O, 1/s"),
-    "dynamic.disturbance_observer.margin": Key(
-        float,
-        (0.0, 1.0, True),
-        0.5,
-        "with the observer on, the robust rows use margin x delta_bar for the estimation error",
-    ),
-    "dynamic.velocity_cbf.enabled": Key(bool, None, True, "switch: velocity CBF row"),
-    "dynamic.velocity_cbf.alpha": Key(float, POS, REQUIRED, "alpha_v(b) = a_v b"),
-    "dynamic.velocity_cbf.margin_cap": Key(
-        float,
-        (0.0, 1.0, False),
-        0.5,
-        "row_set prioritized: a velocity row's robust margin is used up to margin_cap x its interval "
-        "radius; beyond, the DOF is reported margin-capped (derivation note D27)",
-    ),
-    "dynamic.energy_cbf.enabled": Key(bool, None, True, "switch: energy CBF row"),
-    "dynamic.energy_cbf.alpha": Key(float, POS, REQUIRED, "alpha_d(b) = a_d b"),
-    "dynamic.energy_cbf.gamma_d": Key(float, POS, REQUIRED, "gamma of b_d (paper eq. (30))"),
-    "dynamic.energy_cbf.eta": Key(
-        float, (50.0, math.inf, True), 50.0, "soft-min sharpness (derivation note D10: >= 50)"
-    ),
-    "dynamic.slack_weight": Key(float, POS, 1.0, "quadratic weight of CBF-row slacks"),
-    "dynamic.slack_weight_linear": Key(float, POS, 1000.0, "linear (exact-penalty) weight of CBF-row slacks"),
-    "dynamic.actuator_limits": Key(bool, None, True, "thrust box (via B f) and joint effort rows"),
-    "dynamic.joint_effort_max": Key(float, POS, 9.0, "joint effort limit, N m"),
-    "dynamic.contact_wrench": Key(str, ("normal", "full"), "normal", "lambda_I used by the torque layer"),
-    "dynamic.qp_weighting": Key(
-        str, ("inertia", "identity"), "inertia", "QP objective weight W (see dynamic_cbf)"
-    ),
-    "dynamic.slack_policy": Key(
-        str,
-        ("penalty", "staged"),
-        "penalty",
-        "CBF-row slack: 'penalty' (one solve, exact-penalty weights; slack is also bought where the rows "
-        "could hold, derivation note D24) or 'staged' (rows hard, slack only when no solution keeps them, "
-        "the velocity row relaxed before the energy row)",
-    ),
-    "dynamic.row_set": Key(
-        str,
-        ("paper", "prioritized"),
-        "paper",
-        "torque-QP CBF rows: 'paper' (velocity row on ||xi||, one energy row) or 'prioritized' (energy rows "
-        "per task group, sampled-data velocity rows per DOF, relaxed in priority order; derivation note D27)",
-    ),
-    "dynamic.slack_priority_weights": Key(
-        list,
-        POS,
-        [2.0e3, 1.5e3, 1.25e3, 1.0e3],
-        "row_set prioritized: linear slack weights of the [velocity, force, position, orientation] rows "
-        "(decreasing: the lowest-priority rows are relaxed first; derivation note D27)",
-        4,
-    ),
-    "dynamic.controller_knows_current": Key(bool, None, False, "nominal d uses the true current (else 0)"),
-    "dynamic.osqp.eps_abs": Key(float, POS, 1e-08, "OSQP eps_abs (derivation note D17)"),
-    "dynamic.osqp.eps_rel": Key(float, POS, 1e-08, "OSQP eps_rel (derivation note D17)"),
-    "dynamic.osqp.max_iter": Key(int, POS, 10000, "OSQP iteration cap"),
-    "dynamic.osqp.polishing": Key(bool, None, True, "OSQP polishing (derivation note D17)"),
-    "dynamic.osqp.eps_fast": Key(
-        float,
-        POS,
-        1e-05,
-        "first-pass OSQP eps_abs = eps_rel (with polishing); re-solved at eps_abs/eps_rel if polishing "
-        "fails or a row check fails (derivation note D17)",
-    ),
-    "dynamic.osqp.check_termination": Key(int, POS, 10, "OSQP check_termination interval (iterations)"),
-    "dynamic.residual_tol": Key(float, POS, 1e-06, "max accepted row violation after solve (else fallback)"),
-    "plant.q_guess": Key(
-        list, None, REQUIRED, "initial configuration guess (11,) for solve_initial_contact", N_DOF + 1
-    ),
-    "plant.nominal_overrides": Key(dict, None, {}, "ModelParams overrides for the controller's model"),
-    "plant.true_overrides": Key(dict, None, {}, "ModelParams overrides for the simulated (true) plant"),
-    "plant.nominal_params_file": Key(
-        str, None, "default", "controller model YAML: 'default', 'perturbed' or a path"
-    ),
-    "plant.true_params_file": Key(
-        str, None, "perturbed", "simulated plant YAML: 'default', 'perturbed' or a path"
-    ),
-    "initial.position_error": Key(list, ANY, [0.0, 0.0], "initial in-plane position error [e_y, e_z], m", 2),
-    "initial.orientation_error": Key(
-        list,
-        ANY,
-        [0.0, 0.0, 0.0],
-        "initial tool orientation error, rotation vector in {I}, rad (e_o(0) = sin|phi| phi/|phi|)",
-        3,
-    ),
-    "initial.velocity": Key(
-        list, ANY, [0.0] * 10, "initial generalized velocity zeta(0) (10,): body twist, joint rates", N_DOF
-    ),
+def key_field(
+    desc: str,
+    default=REQUIRED,
+    *,
+    range=None,  # noqa: A002 - the name the Key field has
+    length=None,
+    shape=None,
+    words=(),
+    type=None,  # noqa: A002 - the YAML type when it is not the one the annotation implies
+    parse=None,
+):
+    """A scenario key declared on its typed field: ``rho: np.ndarray = key_field("...", length=10)``.
+
+    The YAML type follows from the field's annotation (float, int, bool, str; an enum: str with the
+    enum's values as choices; np.ndarray: list; Mapping: dict; tuple: list) unless ``type`` gives it;
+    schema_of() collects every field's Key under its dotted attribute path."""
+    spec = Key(type, range, default, desc, length, shape, tuple(words), parse)
+    return dataclasses.field(metadata={KEY: spec})
+
+
+KEY = "uvms_scenario.key"  # the field metadata entry that holds a field's Key
+_ANNOTATION_TYPES = {
+    float: float,
+    int: int,
+    bool: bool,
+    str: str,
+    np.ndarray: list,
+    Mapping: dict,
+    tuple: list,
 }
 
 
-SECTIONS = frozenset(".".join(key.split(".")[:i]) for key in SCHEMA for i in range(1, key.count(".") + 1))
+def _yaml_type(hint):
+    """The YAML type a field annotation implies (``X | None``: that of X)."""
+    args = [a for a in typing.get_args(hint) if a is not type(None)]
+    if args and len(args) == 1:
+        hint = args[0]
+    if isinstance(hint, type) and issubclass(hint, enum.Enum):
+        return str
+    if hint in _ANNOTATION_TYPES:
+        return _ANNOTATION_TYPES[hint]
+    raise TypeError(f"no YAML type for the annotation {hint}; give key_field(type=...)")  # a declaration bug
+
+
+def _completed(spec: Key, hint) -> Key:
+    """A field's Key with the YAML type (from the annotation) and an enum's choices filled in."""
+    typ = spec.type if spec.type is not None else _yaml_type(hint)
+    rng = spec.range
+    if isinstance(hint, type) and issubclass(hint, enum.Enum):
+        rng = tuple(m.value for m in hint)
+    return dataclasses.replace(spec, type=typ, range=rng)
+
+
+def schema_of(cls, prefix: str = "") -> dict:
+    """{dotted key: Key} of every field of a dataclass tree whose fields are declared with key_field() (nested
+    dataclasses are sections); fields without a Key (Scenario.path, .source) are not scenario keys."""
+    hints = typing.get_type_hints(cls)
+    out = {}
+    for fld in dataclasses.fields(cls):
+        hint = hints[fld.name]
+        if dataclasses.is_dataclass(hint):
+            out.update(schema_of(hint, f"{prefix}{fld.name}."))
+        elif KEY in fld.metadata:
+            out[prefix + fld.name] = _completed(fld.metadata[KEY], hint)
+        elif fld.default is dataclasses.MISSING and fld.default_factory is dataclasses.MISSING:
+            raise TypeError(f"{cls.__name__}.{fld.name}: a field without default needs key_field(...)")
+    return out
+
+
+def sections_of(schema) -> frozenset:
+    """Every dotted section (a key's proper prefix) of a schema."""
+    return frozenset(".".join(k.split(".")[:i]) for k in schema for i in range(1, k.count(".") + 1))
+
+
 TYPE_NAMES = {
     float: "a number",
     int: "an integer",
@@ -337,12 +175,12 @@ def set_dotted(d, dotted, v):
     cur[ks[-1]] = v
 
 
-def walk(d, prefix=""):
-    """(dotted key, value) of every leaf of a raw mapping, descending only into schema sections."""
+def walk(d, sections, prefix=""):
+    """(dotted key, value) of every leaf of a raw mapping, descending only into the given sections."""
     for k, v in d.items():
         key = f"{prefix}{k}"
-        if isinstance(v, dict) and key in SECTIONS:
-            yield from walk(v, key + ".")
+        if isinstance(v, dict) and key in sections:
+            yield from walk(v, sections, key + ".")
         else:
             yield key, v
 
@@ -374,40 +212,71 @@ def _coerce(key: str, spec: Key, v):
     return v
 
 
+def _check_number(key: str, spec: Key, x, rng) -> None:
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise ScenarioError(f"parameter '{key}' entries must be numbers, got {x!r}", key)
+    if not math.isfinite(x):
+        raise ScenarioError(f"parameter '{key}' must be finite, got {x}", key)
+    lo, hi, lo_inc = rng
+    if x < lo or (x == lo and not lo_inc) or x > hi:
+        cond = f"{'>=' if lo_inc else '>'} {lo}" + (f" and <= {hi}" if math.isfinite(hi) else "")
+        raise ScenarioError(f"parameter '{key}' = {x} violates range: must be {cond} ({spec.desc})", key)
+
+
 def _check_range(key: str, spec: Key, v):
     rng = spec.range
+    if isinstance(v, str) and spec.words:  # the word of a (list, str) key, e.g. 'auto'
+        if v not in spec.words:
+            words = " or ".join(repr(w) for w in spec.words)
+            raise ScenarioError(
+                f"parameter '{key}' must be a list [{spec.length}] or {words}, got {v!r}", key
+            )
+        return
     if isinstance(v, list) and spec.length is not None and len(v) != spec.length:
         raise ScenarioError(f"parameter '{key}' must have {spec.length} entries, got {len(v)}", key)
-    if rng is None or isinstance(v, dict):
+    if isinstance(v, list) and spec.shape is not None:
+        rows, cols = spec.shape
+        if len(v) != rows or any(not isinstance(r, list) or len(r) != cols for r in v):
+            raise ScenarioError(
+                f"parameter '{key}' must be a {rows}x{cols} matrix ({rows} lists of {cols} numbers), "
+                f"got {v!r}",
+                key,
+            )
+        for row in v:
+            for x in row:
+                _check_number(key, spec, x, ANY)
         return
-    if isinstance(rng[0], str):
+    if rng is None and not (isinstance(v, list) and spec.length is not None) or isinstance(v, dict):
+        return
+    if rng is not None and isinstance(rng[0], str):
         if v not in rng:
             raise ScenarioError(
                 f"parameter '{key}' = {v!r} must be one of {', '.join(rng)}{did_you_mean(str(v), rng)}", key
             )
         return
-    if isinstance(v, str):  # the word of a (list, str) key, e.g. 'auto': checked in check_conditions
-        return
-    lo, hi, lo_inc = rng
-    for x in v if isinstance(v, list) else [v]:
-        if isinstance(x, bool) or not isinstance(x, (int, float)):
-            raise ScenarioError(f"parameter '{key}' entries must be numbers, got {x!r}", key)
-        if not math.isfinite(x):
-            raise ScenarioError(f"parameter '{key}' must be finite, got {x}", key)
-        if x < lo or (x == lo and not lo_inc) or x > hi:
-            cond = f"{'>=' if lo_inc else '>'} {lo}" + (f" and <= {hi}" if math.isfinite(hi) else "")
-            raise ScenarioError(f"parameter '{key}' = {x} violates range: must be {cond} ({spec.desc})", key)
+    for x in v if isinstance(v, list) else [v]:  # a vector without a range: finite numbers (ANY)
+        _check_number(key, spec, x, rng or ANY)
 
 
-def validate_dict(raw: dict) -> dict:
-    """Return a completed copy of raw (defaults filled, OPTIONAL keys None) or raise ScenarioError."""
+def validate_against(schema, raw, conditions) -> dict:
+    """A completed copy of raw (defaults filled, OPTIONAL keys None) checked against ``schema`` ({dotted
+    key: Key}) and then by ``conditions(completed)``; ScenarioError naming the first problem."""
     if not isinstance(raw, dict):
         raise ScenarioError("scenario file must be a mapping")
-    for key, _ in walk(raw):
-        if key not in SCHEMA:
-            raise ScenarioError(f"unknown parameter '{key}'{did_you_mean(key, SCHEMA)}", key)
+    sections = sections_of(schema)
+    raw = _without_empty_sections(raw, sections)
+    for key, v in walk(raw, sections):
+        if key in sections:  # a section given a value: `dynamic: x`
+            inner = sorted({k[len(key) + 1 :].split(".")[0] for k in schema if k.startswith(key + ".")})
+            raise ScenarioError(
+                f"parameter '{key}' must be a mapping (a section: {', '.join(inner)}), got "
+                f"{type(v).__name__} {v!r}",
+                key,
+            )
+        if key not in schema:
+            raise ScenarioError(f"unknown parameter '{key}'{did_you_mean(key, schema)}", key)
     out = copy.deepcopy(raw)
-    for key, spec in SCHEMA.items():
+    for key, spec in schema.items():
         v, present = get_dotted(raw, key)
         if not present or (v is None and spec.default is OPTIONAL):
             if spec.default is REQUIRED:
@@ -417,7 +286,18 @@ def validate_dict(raw: dict) -> dict:
         v = _coerce(key, spec, v)
         _check_range(key, spec, v)
         set_dotted(out, key, v)
-    check_conditions(out)
+    conditions(out)
+    return out
+
+
+def _without_empty_sections(raw: dict, sections, prefix: str = "") -> dict:
+    """raw without the sections given as null (`osqp:` with nothing below it): absent, so defaults apply."""
+    out = {}
+    for k, v in raw.items():
+        dotted = f"{prefix}{k}"
+        if dotted in sections and v is None:
+            continue
+        out[k] = _without_empty_sections(v, sections, dotted + ".") if isinstance(v, dict) else v
     return out
 
 
@@ -435,7 +315,10 @@ def _check_force(d):
     from .force_profile import parse_force_profile  # noqa: PLC0415 - the profile module imports ScenarioError
 
     f = d["force"]
-    profile = parse_force_profile(f["f_d"], "force.f_d")
+    try:
+        profile = parse_force_profile(f["f_d"], "force.f_d")
+    except ScenarioError as exc:  # the profile's own message names the field; the line is force.f_d's
+        raise ScenarioError(str(exc), exc.key or "force.f_d") from None
     f_min, f_max, f0 = f["f_min"], f["f_max"], f["f0"]
     M_lo, M_hi = d["bounds"]["M_lo"], d["bounds"]["M_hi"]
     if not f_min < f_max:
@@ -536,19 +419,10 @@ def check_conditions(d):
         raise ScenarioError(
             "dynamic: give dynamic.delta_bar, or dynamic.disturbance.current_max to derive it from", "dynamic"
         )
-    current_max = dyn["disturbance"]["current_max"]
-    if isinstance(current_max, str) and current_max != "auto":
-        raise ScenarioError(
-            f"parameter 'dynamic.disturbance.current_max' must be a list [3] or 'auto', got {current_max!r}",
-            "dynamic.disturbance.current_max",
-        )
-    omega = d["current"]["omega"]
-    if isinstance(omega, list):
-        _check_range("current.omega", Key(list, NONNEG, None, "rad/s", 3), omega)
     for key in ("rates.controller_hz", "rates.kinematic_hz"):
         hz = get_dotted(d, key)[0]
         ratio = 1.0 / (hz * d["rates"]["physics_dt"])
-        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+        if not math.isfinite(ratio) or abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
             raise ScenarioError(
                 f"condition '{key}' period is a multiple of physics_dt fails (ratio {ratio})", key
             )
@@ -558,6 +432,43 @@ def check_conditions(d):
     amp = np.abs(np.array(d["trajectory"]["amplitude"]))
     if np.any(amp > 1.0):  # a reference beyond 1 m leaves the arm's workspace around the contact point
         raise ScenarioError("condition trajectory amplitude <= 1 m fails", "trajectory.amplitude")
-    n = np.array(d["contact"]["plane"]["n_s_I"], float)
+    _check_plane(d["contact"]["plane"])
+    for which in ("nominal", "true"):
+        _check_params_file(f"plant.{which}_params_file", d["plant"][f"{which}_params_file"])
+
+
+PARAMS_FILE_WORDS = ("default", "perturbed")  # the model parameter files of uvms_model's package data
+
+
+def _check_params_file(key: str, value: str) -> None:
+    """'default', 'perturbed' or the path of an existing file (relative to the working directory)."""
+    if value in PARAMS_FILE_WORDS or ("\0" not in value and os.path.isfile(value)):
+        return
+    raise ScenarioError(
+        f"parameter '{key}' = {value!r}: no such file (give 'default', 'perturbed' or the path of a model "
+        f"parameter file){did_you_mean(value, PARAMS_FILE_WORDS)}",
+        key,
+    )
+
+
+def _check_plane(plane) -> None:
+    """The plane's vectors give what uvms_scenario.task.Plane builds: a normal, a tangent t1 off the normal,
+    and a t2 that decides the sign of the second tangent n x t1 (the same tolerances as Plane)."""
+    n = np.array(plane["n_s_I"], float)
     if np.linalg.norm(n) < 1e-9:
         raise ScenarioError("condition contact.plane.n_s_I non-zero fails", "contact.plane.n_s_I")
+    n = n / np.linalg.norm(n)
+    t1 = np.array(plane["t1_I"], float)
+    t1 = t1 - n * (n @ t1)
+    if np.linalg.norm(t1) < 1e-9:
+        raise ScenarioError(
+            "condition contact.plane.t1_I not parallel to contact.plane.n_s_I fails (nor zero)",
+            "contact.plane.t1_I",
+        )
+    t2 = np.cross(n, t1 / np.linalg.norm(t1))
+    if abs(float(t2 @ np.array(plane["t2_I"], float))) < 1e-9:
+        raise ScenarioError(
+            "condition contact.plane.t2_I has a component along n_s_I x t1_I fails (it decides the sign of "
+            "the second tangent)",
+            "contact.plane.t2_I",
+        )
