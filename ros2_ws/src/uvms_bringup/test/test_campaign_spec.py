@@ -219,11 +219,24 @@ def test_a_sample_the_validator_rejects_is_a_row_with_its_reason(tmp_path):
     assert row["safe"] is None and row["max_error_ratio"] is None
 
 
-def test_a_run_that_raises_is_a_row_with_its_error(tmp_path):
+def test_a_model_override_the_parameter_file_lacks_is_a_rejected_row(tmp_path):
     _, tasks = _tasks(tmp_path, vary="  plant.true_overrides.vehicle.no_such_param: {choice: [1.0]}")
     row = execute(tasks[0])
+    assert row["status"] == RunStatus.REJECTED.value and row["safe"] is None
+    assert "plant.true_overrides" in row["reason"] and "no_such_param" in row["reason"]
+
+
+def test_a_run_that_raises_is_a_row_with_its_error(tmp_path, monkeypatch):
+    from uvms_bringup import headless
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("the plant exploded")
+
+    monkeypatch.setattr(headless, "run_headless", boom)
+    _, tasks = _tasks(tmp_path)
+    row = execute(tasks[0])
     assert row["status"] == RunStatus.ERROR.value and row["safe"] is False
-    assert "ValueError" in row["reason"] and "no_such_param" in row["reason"]
+    assert "RuntimeError" in row["reason"] and "the plant exploded" in row["reason"]
 
 
 def test_a_completed_run_row_carries_the_report_metrics(tmp_path):

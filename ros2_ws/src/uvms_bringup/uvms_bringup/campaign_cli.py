@@ -2,6 +2,7 @@
 
     campaign run SPEC --out DIR [--workers N | --scheduler tcp://HOST:8786] [--runs N] [--set KEY=VALUE]
     campaign plan SPEC [--runs N] [--set KEY=VALUE]      samples, runs, which samples the validator rejects
+    campaign check SPEC [--runs N] [--set KEY=VALUE]     the spec and its base: 'OK ...' or one line
     campaign report DIR                                  DIR/summary.json, figures, worst-10 table
     campaign repro DIR RUN_ID [-o FILE]                  the exact scenario file of one run
 
@@ -19,6 +20,7 @@ examples:
   campaign run campaigns/envelope.yaml --out bags/campaigns/envelope          # all cores
   campaign run campaigns/envelope.yaml --out /tmp/ci --runs 6 --set duration=10
   campaign run campaigns/envelope.yaml --out DIR --scheduler tcp://10.0.0.5:8786   # a Dask cluster
+  campaign check campaigns/envelope.yaml                                      # OK, or FILE:LINE: what
   campaign report bags/campaigns/envelope
   campaign repro bags/campaigns/envelope 00042-cbf -o /tmp/run42.yaml
   headless /tmp/run42.yaml                                                     # replay it headless
@@ -52,7 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    sub = p.add_subparsers(dest="command", metavar="{run,plan,report,repro}")
+    sub = p.add_subparsers(dest="command", metavar="{run,plan,check,report,repro}")
 
     def spec_args(q):
         q.add_argument("spec", help="campaign spec YAML (see campaigns/*.yaml)")
@@ -87,6 +89,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser("plan", help="print samples and runs; validate every sample without running it")
     spec_args(pl)
+
+    ck = sub.add_parser(
+        "check",
+        help="validate the spec, its base scenario, its keys, set values and pairs (no sample is drawn "
+        "beyond the first); 'OK ...' or one 'FILE:LINE: what' line",
+    )
+    spec_args(ck)
 
     rep = sub.add_parser("report", help="write DIR/summary.json, the figures and the worst-10 table")
     rep.add_argument("dir", help="campaign directory")
@@ -197,6 +206,29 @@ def cmd_plan(args) -> int:
     return 0
 
 
+def cmd_check(args) -> int:
+    from uvms_scenario.scenario import SCHEMA, validate_dict  # noqa: PLC0415
+    from uvms_scenario.schema import ScenarioError  # noqa: PLC0415
+
+    from .campaign_runner import base_source_of  # noqa: PLC0415
+    from .campaign_sampler import spec_problem  # noqa: PLC0415
+    from .campaign_spec import located  # noqa: PLC0415
+
+    spec = _spec(args)
+    try:
+        base = base_source_of(spec)
+    except ScenarioError as exc:
+        raise UsageError(located(spec.path, f"base: scenario {exc}")) from None
+    problem = spec_problem(spec, base, SCHEMA, validate_dict)
+    if problem:
+        raise UsageError(located(spec.path, problem))
+    print(
+        f"OK {spec.path}: {spec.samples} samples x {len(spec.labels)} pair(s) = "
+        f"{spec.samples * len(spec.labels)} runs of {spec.base}"
+    )
+    return 0
+
+
 def cmd_report(args) -> int:
     from .campaign_report import write_report  # noqa: PLC0415
     from .campaign_store import StoreError  # noqa: PLC0415
@@ -262,9 +294,8 @@ def main(argv=None) -> int:
         if args.command is None:
             parser.print_help()
             return 2
-        return {"run": cmd_run, "plan": cmd_plan, "report": cmd_report, "repro": cmd_repro}[args.command](
-            args
-        )
+        commands = {"run": cmd_run, "plan": cmd_plan, "check": cmd_check, "report": cmd_report}
+        return {**commands, "repro": cmd_repro}[args.command](args)
     except UsageError as exc:
         print(f"campaign: error: {exc}", file=sys.stderr)
         return 2

@@ -23,6 +23,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from uvms_scenario.scenario import thaw
+from uvms_scenario.schema import ScenarioError, did_you_mean
 
 from .campaign_spec import CampaignSpec, Distribution, Law
 
@@ -177,3 +178,64 @@ def _child(cur, part: str, key: str, prefix: list):
         if nxt is None or isinstance(nxt, (dict, list)):
             return nxt
     raise OverrideError(f"{key}: {'.'.join(prefix)!r} is a value, not a section or a list")
+
+
+def _related(a: str, b: str) -> bool:
+    """One dotted key is the other, or a section or entry of it."""
+    return a == b or a.startswith(b + ".") or b.startswith(a + ".")
+
+
+def _owner(spec: CampaignSpec, key: str, labels=()) -> str:
+    """The spec entry an override key comes from: 'pair.LABEL', 'vary.KEY' or 'set.KEY' ('set' if none)."""
+    for label in labels:
+        if any(_related(key, k) for k in spec.pairs[label]):
+            return f"pair.{label}"
+    for d in spec.vary:
+        if _related(key, d.key):
+            return f"vary.{d.key}"
+    for k in spec.set:
+        if _related(key, k):
+            return f"set.{k}"
+    return "set"
+
+
+def unknown_key(key: str, schema) -> str | None:
+    """None if a dotted override key addresses the scenario: a key, a section, an entry of a list key or a
+    field inside a mapping key (`force.f_d.amplitude`, `plant.true_overrides.vehicle.mass`); else why not."""
+    parts = key.split(".")
+    if any(".".join(parts[:i]) in schema for i in range(1, len(parts) + 1)):
+        return None
+    if any(k.startswith(key + ".") for k in schema):
+        return None  # a section
+    return f"{key!r} is not a scenario key{did_you_mean(key, schema)}"
+
+
+def spec_problem(spec: CampaignSpec, base_source: Mapping, schema, validate) -> str | None:
+    """The first problem of a spec against its base scenario as 'SPEC_KEY: what', or None: a dotted key
+    that is not a scenario key, an override that cannot be applied to sample 0, or a `set` value (alone,
+    then with each pair's switches) that ``validate`` (a raw scenario mapping -> ScenarioError) rejects.
+    The drawn values are not judged: a sample the validator rejects is a result (campaign plan)."""
+    entries = [(f"set.{k}", k) for k in spec.set] + [(f"vary.{d.key}", d.key) for d in spec.vary]
+    entries += [(f"pair.{label}", k) for label, sw in spec.pairs.items() for k in sw]
+    for owner, key in entries:
+        problem = unknown_key(key, schema)
+        if problem:
+            return f"{owner}: {problem}"
+    first = sample(spec, 0)
+    for label in spec.labels:
+        try:
+            apply_overrides(base_source, run_overrides(spec, first, label))
+        except OverrideError as exc:
+            return f"{_owner(spec, str(exc).split(':', 1)[0], (label,))}: {exc}"
+    fixed = {k: thaw(v) for k, v in spec.set.items()}
+    for labels in [()] + [(label,) for label in spec.labels]:
+        overrides = dict(fixed)
+        for label in labels:
+            overrides.update({k: thaw(v) for k, v in spec.pairs[label].items()})
+        try:
+            validate(apply_overrides(base_source, overrides))
+        except ScenarioError as exc:
+            fallback = f"pair.{labels[0]}" if labels else "set"
+            owner = _owner(spec, exc.key, labels) if exc.key else fallback
+            return f"{owner}: the scenario validator rejects it ({' '.join(str(exc).split())})"
+    return None

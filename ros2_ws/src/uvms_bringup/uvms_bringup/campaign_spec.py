@@ -35,6 +35,7 @@ import json
 import math
 import os
 import re
+import sys
 import types
 from collections.abc import Mapping
 
@@ -170,7 +171,9 @@ def _freeze(v):
 
 
 def _number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    return abs(v) <= sys.float_info.max if isinstance(v, int) else math.isfinite(v)  # no OverflowError
 
 
 def _dotted(key, where: str) -> str:
@@ -267,23 +270,48 @@ def load_campaign_spec(path, runs: int | None = None, set_overrides: Mapping | N
     """Parse and validate a spec file. runs / set_overrides replace `runs` and extend `set` (command line
     overrides, e.g. the CI's 6-sample version). CampaignError with 'FILE:LINE: what' on any problem."""
     path = os.path.abspath(os.fspath(path))
+    text = _read_text(path)
     try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
         raw = yaml.load(text, Loader=SpecLoader)  # noqa: S506 - a SafeLoader subclass
-    except OSError as exc:
-        raise CampaignError(f"{path}: cannot read ({exc.strerror})") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"{path}:{mark.line + 1}" if mark is not None else path
-        raise CampaignError(f"{where}: YAML syntax error ({getattr(exc, 'problem', None) or exc})") from None
-    lines = _key_lines(text)
+        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
+        raise CampaignError(f"{where}: YAML syntax error ({problem})") from None
     try:
         return _spec_from_dict(raw, path, runs, set_overrides)
     except CampaignError as exc:
-        msg = str(exc)
-        where = next((lines[k] for k in _candidates(msg) if k in lines), None)
-        raise CampaignError(f"{path}:{where}: {msg}" if where else f"{path}: {msg}") from None
+        raise CampaignError(located(path, str(exc), text)) from None
+
+
+def _read_text(path: str) -> str:
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read()
+    except OSError as exc:
+        raise CampaignError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise CampaignError(
+            f"{path}:{line}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})"
+        ) from None
+    return text.replace("\r\n", "\n").replace("\r", "\n")  # universal newlines, as open() in text mode
+
+
+def located(path: str, msg: str, text: str | None = None) -> str:
+    """'FILE:LINE: msg' with the line of the spec key the message starts with ('vary.contact.k: ...'),
+    'FILE: msg' where the file has no such key; on one line."""
+    if text is None:
+        try:
+            text = _read_text(path)
+        except CampaignError:
+            text = ""
+    msg = msg.replace("\r", "\\r").replace("\n", "\\n")
+    lines = _key_lines(text)
+    where = next((lines[k] for k in _candidates(msg) if k in lines), None)
+    return f"{path}:{where}: {msg}" if where else f"{path}: {msg}"
 
 
 def _candidates(msg: str):
@@ -303,7 +331,7 @@ def _spec_from_dict(raw, path: str, runs, set_overrides) -> CampaignSpec:
         raise CampaignError("base: the base scenario file (relative to the spec) is required")
     base_path = base if os.path.isabs(base) else os.path.join(os.path.dirname(path), base)
     base_path = os.path.normpath(base_path)
-    if not os.path.isfile(base_path):
+    if "\0" in base_path or not os.path.isfile(base_path):
         raise CampaignError(f"base: scenario file {base_path} does not exist")
     n = raw.get("runs") if runs is None else runs
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:

@@ -170,7 +170,7 @@ def execute(task: RunTask) -> dict:
     except (ScenarioError, OverrideError) as exc:
         row.update(status=RunStatus.REJECTED.value, reason=_one_line(exc), wall_s=time.perf_counter() - t0)
         return row
-    except Exception as exc:  # noqa: BLE001 - e.g. a model-parameter override the parameter file lacks
+    except Exception as exc:  # noqa: BLE001 - a bug below the validator (a bad input is a ScenarioError)
         row.update(status=RunStatus.ERROR.value, reason=_one_line(exc), safe=False)
         row["wall_s"] = time.perf_counter() - t0
         return row

@@ -15,12 +15,17 @@ from uvms_scenario.schema import ScenarioError
 
 def check(path) -> str | None:
     """None if the file is valid, else the one-line reason (with FILE:LINE where the key is known)."""
+    return checked(path)[1]
+
+
+def checked(path) -> tuple[str | None, str | None]:
+    """(scenario name, None) if the file is valid, else (None, the one-line reason)."""
     try:
         scenario = load_scenario(path)
         assemble(scenario)
     except ScenarioError as exc:
-        return str(exc)
-    return None
+        return None, str(exc)
+    return scenario.name, None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -30,7 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="examples:\n  check_scenario ros2_ws/src/uvms_scenario/scenarios/*.yaml\n"
         "  check_scenario paper\n"
-        "output: 'OK <name>' or the reason, one line per file\n"
+        "output: 'OK <name>' (stdout) or the reason (stderr), one line per file\n"
         "exit codes: 0 every file valid, 2 at least one invalid (or bad usage)",
     )
 
@@ -43,12 +48,12 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     bad = 0
     for path in args.files:
-        problem = check(path)
+        name, problem = checked(path)
         if problem is None:
-            print(f"OK {load_scenario(path).name}")
+            print(f"OK {name}")
         else:
             bad += 1
-            print(problem)
+            print(problem, file=sys.stderr)
     return 2 if bad else 0
 
 
