@@ -22,7 +22,7 @@ from uvms_model.contact import ContactModel  # noqa: E402
 from uvms_model.current import paper_current  # noqa: E402
 from uvms_model.initial import solve_initial_contact  # noqa: E402
 from uvms_model.model import UVMSModel  # noqa: E402
-from uvms_model.params import load_model_params  # noqa: E402
+from uvms_model.model_params import load_model_params  # noqa: E402
 from uvms_model.plant import Plant  # noqa: E402
 
 

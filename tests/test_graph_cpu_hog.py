@@ -36,7 +36,7 @@ import time
 import numpy as np
 from graph_harness import diagnostics_of, key_values, read_bag, start_graph, wait_for_exit
 
-from uvms_ros_common.diagnosis import Level
+from uvms_ros_common.diagnostic_levels import Level
 
 DURATION_S = 15.0  # sim s; the run takes 21-25 s wall under the hog (start-up included)
 PERIOD_NS = 10_000_000  # the paper scenario's controller rate, 100 Hz

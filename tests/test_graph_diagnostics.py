@@ -11,7 +11,7 @@ from graph_harness import diagnostics_of, key_values, read_bag, start_graph, wai
 
 from uvms_bringup.domain import exclusive_domain, isolated_env
 from uvms_bringup.run_graph import write_scenario
-from uvms_ros_common.diagnosis import Level
+from uvms_ros_common.diagnostic_levels import Level
 from uvms_scenario.scenario import load_scenario
 
 ERROR, WARN, OK = Level.ERROR, Level.WARN, Level.OK  # rosbags reads the level byte as an int

@@ -22,7 +22,7 @@ from graph_harness import (
 from testenv import REPO_ROOT
 
 from uvms_bringup.domain import exclusive_domain, isolated_env
-from uvms_ros_common.diagnosis import Level
+from uvms_ros_common.diagnostic_levels import Level
 
 TAU_TIMEOUT_S = 0.1
 PERIOD_S = 0.01  # the paper scenario's control period

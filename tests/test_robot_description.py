@@ -9,7 +9,7 @@ import xml.etree.ElementTree as ET
 import yaml
 from testenv import REPO_ROOT, SCENARIO_DIR
 
-from uvms_model.params import default_params_path
+from uvms_model.model_params import default_params_path
 from uvms_ros_common.msg_conversions import JOINT_NAMES
 from uvms_scenario.robot_description import (
     DEFAULT_SCENARIO,

@@ -3,7 +3,7 @@
 import dataclasses
 
 from uvms_bringup.recorder_diagnostics import Condition, RecorderWindow, diagnose_recorder
-from uvms_ros_common.diagnosis import Level
+from uvms_ros_common.diagnostic_levels import Level
 
 RECORDING = RecorderWindow(
     window_s=2.0,

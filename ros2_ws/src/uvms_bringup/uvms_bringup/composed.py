@@ -146,7 +146,7 @@ def main(args=None) -> int:
     from rclpy.executors import ExternalShutdownException
 
     from uvms_ros_common.lean_executor import LeanExecutor
-    from uvms_ros_common.params import ParameterValueError
+    from uvms_ros_common.parameter_schema import ParameterValueError
 
     rclpy.init(args=argv)
     nodes, code = {}, 0

@@ -25,7 +25,7 @@ from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
 from uvms_ros_common.graph_node import GraphNode
 from uvms_ros_common.node_runtime import NODE_OPTIONS, run_node
-from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
+from uvms_ros_common.parameter_schema import Param, ParameterValueError, declare_all, render_help
 from uvms_ros_common.topics import message_class
 
 DISCOVERY_PERIOD_S = 0.5  # new topics of the graph

@@ -11,7 +11,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass
 
-from uvms_ros_common.diagnosis import Diagnosis, Level, decide
+from uvms_ros_common.diagnostic_levels import Diagnosis, Level, decide
 
 
 class Condition(enum.Enum):

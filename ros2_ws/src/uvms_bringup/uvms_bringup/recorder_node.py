@@ -47,7 +47,7 @@ from uvms_ros_common.node_runtime import (
     serve_parameters,
     wants_help,
 )
-from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
+from uvms_ros_common.parameter_schema import Param, ParameterValueError, declare_all, render_help
 from uvms_ros_common.topics import DIAGNOSTICS, LATCHED_TOPICS, PROJECT_TOPICS, SCENE_TOPICS, message_class
 
 DISCOVERY_PERIOD_S = 0.2

@@ -1,11 +1,11 @@
-"""The controllers' diagnosis (uvms_cbf_control.diagnostics): each condition of a window of cycles
+"""The controllers' diagnosis (uvms_cbf_control.controller_diagnostics): each condition of a window of cycles
 gives its documented level, decided from the ControlStatus of the cycles and numbers."""
 
 import math
 
 import pytest
 
-from uvms_cbf_control.diagnostics import (
+from uvms_cbf_control.controller_diagnostics import (
     Condition,
     CycleWindow,
     TickCounter,
@@ -13,7 +13,7 @@ from uvms_cbf_control.diagnostics import (
     missed_ticks,
 )
 from uvms_cbf_control.status import ControlStatus, DegradedMode
-from uvms_ros_common.diagnosis import Level
+from uvms_ros_common.diagnostic_levels import Level
 
 STALE_TIMEOUT = 0.1
 

@@ -38,7 +38,7 @@ class StubModel:
 
 def _thrusters():
     try:
-        from uvms_model.params import load_model_params
+        from uvms_model.model_params import load_model_params
         from uvms_model.thrusters import ThrusterAllocation
 
         return ThrusterAllocation(load_model_params())

@@ -20,7 +20,7 @@ def _setup():
     from uvms_model.contact import ContactModel
     from uvms_model.initial import solve_initial_contact
     from uvms_model.model import UVMSModel
-    from uvms_model.params import load_model_params
+    from uvms_model.model_params import load_model_params
 
     sc = load_scenario("paper")
     sc = sc.with_overrides({"dynamic.delta_bar": [0.0] * 10, "trajectory.ramp": 0.0})

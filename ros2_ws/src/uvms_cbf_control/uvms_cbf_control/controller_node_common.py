@@ -1,6 +1,6 @@
 """What the kinematic_cbf and dynamic_cbf nodes share: their common parameters, the controller core
 built from the scenario parameter, the plant-input subscriptions (QoS from uvms_ros_common.sensor_qos),
-a sim-time control timer and the 1 Hz diagnostics (decided in uvms_cbf_control.diagnostics).
+a sim-time control timer and the 1 Hz diagnostics (decided in uvms_cbf_control.controller_diagnostics).
 Shell code only: the core takes every decision."""
 
 import time
@@ -11,8 +11,8 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
+from uvms_cbf_control.controller_diagnostics import CycleWindow, TickCounter, diagnose_controller
 from uvms_cbf_control.core import DEFAULT_STALE_TIMEOUT_S, ControllerCore, Switches
-from uvms_cbf_control.diagnostics import CycleWindow, TickCounter, diagnose_controller
 from uvms_ros_common import topics
 from uvms_ros_common.graph_node import GraphNode
 from uvms_ros_common.node_runtime import (
@@ -23,7 +23,7 @@ from uvms_ros_common.node_runtime import (
     publish_diagnostics,
     serve_parameters,
 )
-from uvms_ros_common.params import Param, ParameterValueError, declare_all
+from uvms_ros_common.parameter_schema import Param, ParameterValueError, declare_all
 from uvms_ros_common.plant_inputs import PlantInputs
 from uvms_ros_common.sensor_qos import CHOICES as SENSOR_QOS_CHOICES
 from uvms_ros_common.sensor_qos import LOCKSTEP_DEPTH, SensorQoS, sensor_profile
@@ -93,7 +93,8 @@ USE_SIM_TIME_NOTE = (
     "use_sim_time (bool, false) is the standard ROS parameter: set it true in the graph "
     "so that the control timer runs on /clock.\n\n"
     f"Topic names are relative to the node's namespace ({topics.DEFAULT_NAMESPACE} by default; -r __ns:=/NS "
-    "moves it).\nDiagnostics (uvms_cbf_control.diagnostics) on /diagnostics once per wall second: ERROR on "
+    "moves it).\nDiagnostics (uvms_cbf_control.controller_diagnostics) on /diagnostics once per wall second: "
+    "ERROR on "
     "a QP failure,\na stale, non-finite or stopped input, WARN on slack, rejected or late inputs and missed "
     "control\nticks (the cycle after them says how many in its status message)."
 )

@@ -20,7 +20,7 @@ from uvms_msgs.msg import ControllerStatus, GeneralizedForce, ReferenceVelocity
 from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
 from uvms_ros_common.node_runtime import announce_ready_when_matched, run_node
-from uvms_ros_common.params import render_help
+from uvms_ros_common.parameter_schema import render_help
 from uvms_scenario.scenario import RowSet
 
 HELP = render_help(

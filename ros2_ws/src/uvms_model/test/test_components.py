@@ -7,7 +7,7 @@ import pytest
 
 from uvms_model.contact import ContactModel
 from uvms_model.current import ConstantCurrent, FunctionCurrent, paper_current
-from uvms_model.params import load_model_params, perturbed_params_path
+from uvms_model.model_params import load_model_params, perturbed_params_path
 from uvms_model.sensor import FTSensor
 from uvms_model.thrusters import ThrusterAllocation
 
@@ -174,11 +174,11 @@ def test_params_bad_link_inertia():
     p = load_model_params()
     import yaml
 
-    from uvms_model.params import default_params_path
+    from uvms_model.model_params import default_params_path
 
     raw = yaml.safe_load(open(default_params_path()))
     raw["arm"]["bodies"][3]["inertia"] = [1e-6, 1e-6, 1e-6, 5e-6, 0, 0]
-    from uvms_model.params import params_from_dict
+    from uvms_model.model_params import params_from_dict
 
     with pytest.raises(ValueError, match=r"arm.bodies\[3\]\(elbow\).inertia"):
         params_from_dict(raw)

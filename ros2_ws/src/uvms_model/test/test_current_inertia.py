@@ -12,7 +12,7 @@ from uvms_model.contact import ContactModel
 from uvms_model.current import ConstantCurrent, FunctionCurrent, SinusoidalCurrent
 from uvms_model.initial import solve_initial_contact
 from uvms_model.model import UVMSModel
-from uvms_model.params import default_params_path, params_from_dict
+from uvms_model.model_params import default_params_path, params_from_dict
 from uvms_model.plant import Plant
 from uvms_model.reference import RigidBodyOracle, quat_to_R
 

@@ -7,7 +7,7 @@ from uvms_model.contact import ContactModel
 from uvms_model.current import ConstantCurrent, paper_current
 from uvms_model.initial import solve_initial_contact
 from uvms_model.model import UVMSModel
-from uvms_model.params import load_model_params
+from uvms_model.model_params import load_model_params
 from uvms_model.plant import Plant
 
 
@@ -64,7 +64,7 @@ def test_neutral_vehicle_stays_at_rest():
     p = load_model_params()
     import yaml
 
-    from uvms_model.params import default_params_path, params_from_dict
+    from uvms_model.model_params import default_params_path, params_from_dict
 
     raw = yaml.safe_load(open(default_params_path()))
     raw["vehicle"]["r_b_B"] = raw["vehicle"]["r_g_B"]

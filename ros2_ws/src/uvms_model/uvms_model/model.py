@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from .frames import JOINT_NAMES
-from .params import ModelParams
+from .model_params import ModelParams
 
 NQ = 11
 NV = 10

@@ -37,7 +37,7 @@ from .frames import (
     R_FLU_FRD,
 )
 from .model import R_A_VENDOR0, arm_geometry
-from .params import ModelParams
+from .model_params import ModelParams
 
 ROBOT_NAME = "bluerov2_heavy_alpha5"
 # [ours] display-only sizes the parameter file does not give

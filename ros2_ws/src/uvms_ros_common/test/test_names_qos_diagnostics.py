@@ -8,8 +8,8 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.qos import ReliabilityPolicy
 
 from uvms_ros_common import topics
-from uvms_ros_common.diagnosis import Diagnosis, Level
-from uvms_ros_common.diagnostics import to_array, to_status
+from uvms_ros_common.diagnostic_levels import Diagnosis, Level
+from uvms_ros_common.diagnostic_messages import to_array, to_status
 from uvms_ros_common.sensor_qos import LOCKSTEP_DEPTH, SensorQoS, sensor_profile, sensor_reliability
 
 

@@ -7,7 +7,8 @@
 - ``Throttle``: at most one log line per key and period, with a count of what was suppressed.
 - ``serve_parameters``: the standard rcl_interfaces parameter services (``ros2 param list/get/describe``),
   unless the node's ``parameter_services`` parameter is false.
-- ``publish_diagnostics``: a node's diagnosis (diagnosis.Diagnosis) on /diagnostics once per wall second.
+- ``publish_diagnostics``: a node's diagnosis (diagnostic_levels.Diagnosis) on /diagnostics once per wall
+  second.
 """
 
 import gc
@@ -28,9 +29,9 @@ from uvms_scenario.assembly import assemble
 from uvms_scenario.scenario import load_scenario
 from uvms_scenario.schema import ScenarioError
 
-from . import diagnostics, topics
+from . import diagnostic_messages, topics
 from .lean_executor import LeanExecutor
-from .params import Param, ParameterValueError
+from .parameter_schema import Param, ParameterValueError
 
 # Every node starts in the project's namespace (/uvms; moved with --ros-args -r __ns:=/NS, which rcl
 # applies over this default) and creates its parameter services itself, after reading the
@@ -59,7 +60,7 @@ DIAGNOSTICS_PERIOD_S = 1.0
 
 def publish_diagnostics(node, diagnose, period_s=DIAGNOSTICS_PERIOD_S):
     """Every ``period_s`` of WALL time (steady clock: the report keeps coming when sim time stops, which
-    is when it matters), publish ``diagnose(window_s)`` (a diagnosis.Diagnosis of the last window) on
+    is when it matters), publish ``diagnose(window_s)`` (a diagnostic_levels.Diagnosis of the last window) on
     /diagnostics as one DiagnosticStatus named by the node's fully qualified name, stamped with the node's
     clock (sim time under use_sim_time, so it lines up with the run)."""
     publisher = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, DIAGNOSTICS_QOS)
@@ -69,8 +70,8 @@ def publish_diagnostics(node, diagnose, period_s=DIAGNOSTICS_PERIOD_S):
     def tick():
         now = time.monotonic()
         window, mark[0] = now - mark[0], now
-        status = diagnostics.to_status(diagnose(window), name)
-        publisher.publish(diagnostics.to_array(node.get_clock().now().to_msg(), [status]))
+        status = diagnostic_messages.to_status(diagnose(window), name)
+        publisher.publish(diagnostic_messages.to_array(node.get_clock().now().to_msg(), [status]))
 
     node.create_timer(period_s, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
     return publisher

@@ -24,7 +24,7 @@ from uvms_model.contact import ContactModel
 from uvms_model.current import SeaCurrent
 from uvms_model.initial import solve_initial_contact
 from uvms_model.model import UVMSModel
-from uvms_model.params import (
+from uvms_model.model_params import (
     ModelParams,
     ModelParamsError,
     default_params_path,

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from uvms_model.frames import JOINT_NAMES
-from uvms_model.params import ModelParams
+from uvms_model.model_params import ModelParams
 from uvms_model.urdf import JointLimits, generate_urdf
 
 from .assembly import model_params

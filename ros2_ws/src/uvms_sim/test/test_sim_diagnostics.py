@@ -1,12 +1,12 @@
-"""The simulator's diagnosis (uvms_sim.diagnostics): each condition gives its documented level."""
+"""The simulator's diagnosis (uvms_sim.simulator_diagnostics): each condition gives its documented level."""
 
 import dataclasses
 import math
 
 import pytest
 
-from uvms_ros_common.diagnosis import Level
-from uvms_sim.diagnostics import Condition, SimulatorWindow, diagnose_simulator
+from uvms_ros_common.diagnostic_levels import Level
+from uvms_sim.simulator_diagnostics import Condition, SimulatorWindow, diagnose_simulator
 
 RUNNING = SimulatorWindow(
     window_s=1.0,

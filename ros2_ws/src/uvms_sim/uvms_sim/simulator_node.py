@@ -35,9 +35,9 @@ from uvms_ros_common.node_runtime import (
     run_node,
     serve_parameters,
 )
-from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
+from uvms_ros_common.parameter_schema import Param, ParameterValueError, declare_all, render_help
 from uvms_scenario.assembly import build_plant, build_sensor
-from uvms_sim.diagnostics import SimulatorWindow, diagnose_simulator
+from uvms_sim.simulator_diagnostics import SimulatorWindow, diagnose_simulator
 
 PARAMETERS = (
     Param("scenario", "paper", "scenario name (uvms_scenario share/scenarios) or path to a YAML file"),
@@ -136,7 +136,8 @@ HELP = render_help(
     "watchdog would), logs it once per episode and sets safe_command_active in the sim status.\n\n"
     f"Topic names are relative to the node's namespace ({topics.DEFAULT_NAMESPACE} by default; "
     "-r __ns:=/NS moves it);\n"
-    f"{topics.CLOCK} and {topics.DIAGNOSTICS} are global. Diagnostics (uvms_sim.diagnostics): ERROR while "
+    f"{topics.CLOCK} and {topics.DIAGNOSTICS} are global. Diagnostics (uvms_sim.simulator_diagnostics): "
+    "ERROR while "
     "the safe command\nis applied, WARN for rejected or late tau, lockstep timeouts, sim-time slips and "
     "while waiting.",
 )
@@ -427,7 +428,7 @@ class Simulator(GraphNode):
 
     # ------------------------------------------------------------------ diagnostics
     def _diagnose(self, window_s):
-        """The last window's counts -> uvms_sim.diagnostics.diagnose_simulator (the decision)."""
+        """The last window's counts -> uvms_sim.simulator_diagnostics.diagnose_simulator (the decision)."""
         marks = (self.accepted_taus, self.rejected, self.lockstep_timeouts, self.slips, float(self.plant.t))
         before, self.diag_marks = self.diag_marks, marks
         taus, rejected, timeouts, slips, sim_advance = (now - then for now, then in zip(marks, before))

@@ -29,7 +29,7 @@ from uvms_ros_common.node_runtime import (
     assemble_scenario_parameter,
     run_node,
 )
-from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
+from uvms_ros_common.parameter_schema import Param, ParameterValueError, declare_all, render_help
 from uvms_scenario.robot_description import robot_description
 from uvms_viz.kinematic_tree import KinematicTree, Transform, vehicle_transform
 from uvms_viz.scene_geometry import SceneConfig, TaskScene, scene_state

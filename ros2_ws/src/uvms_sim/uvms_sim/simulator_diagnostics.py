@@ -15,7 +15,7 @@ import enum
 import math
 from dataclasses import dataclass
 
-from uvms_ros_common.diagnosis import Diagnosis, Level, decide
+from uvms_ros_common.diagnostic_levels import Diagnosis, Level, decide
 
 LATE_FRACTION = 0.5  # a tau older than this fraction of tau_timeout is late (WARN)
 

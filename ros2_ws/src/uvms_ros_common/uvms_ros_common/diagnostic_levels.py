@@ -1,8 +1,9 @@
 """What a node's diagnosis is: a level (the diagnostic_msgs levels), a message and key values (pure).
 
-Each node's level decision is a pure function in the node's own package (uvms_cbf_control.diagnostics,
-uvms_sim.diagnostics, uvms_bringup.recorder_diagnostics) that returns a ``Diagnosis``, decided from enums
-and numbers, never from text; uvms_ros_common.diagnostics converts it to the ROS message.
+Each node's level decision is a pure function in the node's own package
+(uvms_cbf_control.controller_diagnostics, uvms_sim.simulator_diagnostics,
+uvms_bringup.recorder_diagnostics) that returns a ``Diagnosis``, decided from enums and numbers, never
+from text; uvms_ros_common.diagnostic_messages converts it to the ROS message.
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uvms_ros_common.diagnosis import Diagnosis, Level, decide
+from uvms_ros_common.diagnostic_levels import Diagnosis, Level, decide
 
 from .status import ControlStatus, DegradedMode
 

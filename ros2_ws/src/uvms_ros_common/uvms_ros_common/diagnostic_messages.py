@@ -1,8 +1,8 @@
-"""A node's diagnosis (uvms_ros_common.diagnosis) as diagnostic_msgs messages."""
+"""A node's diagnosis (uvms_ros_common.diagnostic_levels) as diagnostic_msgs messages."""
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from .diagnosis import Diagnosis, format_value
+from .diagnostic_levels import Diagnosis, format_value
 
 
 def to_status(diagnosis: Diagnosis, name: str, hardware_id: str = "") -> DiagnosticStatus:
