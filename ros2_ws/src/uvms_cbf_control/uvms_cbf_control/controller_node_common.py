@@ -23,7 +23,7 @@ from uvms_ros_common.node_runtime import (
     publish_diagnostics,
     serve_parameters,
 )
-from uvms_ros_common.parameter_schema import Param, ParameterValueError, declare_all
+from uvms_ros_common.parameter_schema import Param, declare_all
 from uvms_ros_common.plant_inputs import PlantInputs
 from uvms_ros_common.sensor_qos import CHOICES as SENSOR_QOS_CHOICES
 from uvms_ros_common.sensor_qos import LOCKSTEP_DEPTH, SensorQoS, sensor_profile
@@ -85,6 +85,7 @@ COMMON_PARAMETERS = (
         f"reliability of the {topics.JOINT_STATES}, {topics.ODOM}, {topics.WRENCH} subscriptions: "
         f"{' | '.join(SENSOR_QOS_CHOICES)}; best_effort matches reliable and best-effort publishers; auto = "
         "reliable with compute_on_inputs (lockstep needs every message), else best_effort",
+        choices=SENSOR_QOS_CHOICES,
     ),
     PARAMETER_SERVICES,
 )
@@ -117,13 +118,7 @@ class ControllerNode(GraphNode):
             },
         )
         serve_parameters(self, values["parameter_services"])
-        try:
-            sensor_qos = SensorQoS(values["sensor_qos"])
-        except ValueError:
-            raise ParameterValueError(
-                f"parameter 'sensor_qos' = {values['sensor_qos']!r}: expected one of "
-                f"{', '.join(SENSOR_QOS_CHOICES)}"
-            ) from None
+        sensor_qos = SensorQoS(values["sensor_qos"])  # one of the Param's choices (declare_all)
         self.stale_timeout = values["stale_timeout"]
         self.compute_on_inputs = values["compute_on_inputs"]
         self.last_computed_ns = -1

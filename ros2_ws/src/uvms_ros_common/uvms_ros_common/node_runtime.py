@@ -1,7 +1,8 @@
 """Shell-side helpers every node of the project uses (rclpy; no control math here).
 
 - ``run_node``: ``main()`` body with ``--help``, clean exit on Ctrl-C and SIGTERM (no traceback),
-  and an exit code of 2 with a one-line message when a parameter is invalid.
+  and an exit code of 2 with a one-line message when a parameter is invalid (a value, a --params-file
+  that cannot be read or parsed or has no section for the node, ROS arguments rcl refuses).
 - ``assemble_scenario_parameter``: the scenario a node was given, loaded and assembled, or a one-line
   ParameterValueError.
 - ``Throttle``: at most one log line per key and period, with a count of what was suppressed.
@@ -31,7 +32,13 @@ from uvms_scenario.schema import ScenarioError
 
 from . import diagnostic_messages, topics
 from .lean_executor import LeanExecutor
-from .parameter_schema import Param, ParameterValueError
+from .parameter_schema import (
+    Param,
+    ParameterValueError,
+    parameter_file_problem,
+    parameter_files,
+    read_parameter_file,
+)
 
 # Every node starts in the project's namespace (/uvms; moved with --ros-args -r __ns:=/NS, which rcl
 # applies over this default) and creates its parameter services itself, after reading the
@@ -157,11 +164,26 @@ def run_node(node_factory, help_text, args=None):
     if wants_help(argv):
         print(help_text)
         return 0
-    rclpy.init(args=argv)
+    try:  # the --params-file files, before rcl reads them (rcl's parse errors are not one line)
+        files = {path: read_parameter_file(path) for path in parameter_files(argv)}
+    except ParameterValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        rclpy.init(args=argv)
+    except RCLError as exc:  # a --ros-args rcl refuses (e.g. a parameters file it cannot parse)
+        reason = " ".join(str(exc).split(", at /")[0].split())
+        print(f"error: invalid ROS arguments ({reason})", file=sys.stderr)
+        return 2
     node = None
     code = 0
     try:
         node = node_factory()
+        declared = node.get_parameters_by_prefix("")
+        for path, sections in files.items():
+            problem = parameter_file_problem(path, sections, node.get_fully_qualified_name(), declared)
+            if problem:
+                raise ParameterValueError(problem)
         # A steady-clock heartbeat: the executor's wait returns at least every 0.5 s and sees a
         # context shut down by SIGTERM even if the signal's wake-up was missed (seen once in CI: a
         # node idle after its inputs stopped never left its wait), whatever the node's ROS clock.

@@ -66,7 +66,7 @@ PARAMETERS = (
         high=1.0,
     ),
     Param("noise_abs", -1.0, "F/T absolute noise std (N, N m); -1 = scenario value", low=-1.0, high=100.0),
-    Param("sensor_bias", [0.0] * 6, "constant F/T bias [N, N, N, N m, N m, N m] in ft_sensor"),
+    Param("sensor_bias", [0.0] * 6, "constant F/T bias [N, N, N, N m, N m, N m] in ft_sensor", length=6),
     Param("seed", -1, "noise seed; -1 = scenario seed", low=-1, high=2**31 - 1),
     Param(
         "tau_timeout", 0.5, "s of sim time without a valid tau before the safe command", low=1e-3, high=1e3
@@ -180,10 +180,7 @@ class Simulator(GraphNode):
             )
         self.lockstep_timeout = p["lockstep_timeout"]
         self.noise_args = (p["noise_ratio"], p["noise_abs"], p["seed"])
-        try:
-            self.sensor_bias = mc.checked_vector(p["sensor_bias"], 6, "sensor_bias")
-        except mc.InputError as exc:
-            raise ParameterValueError(str(exc)) from None
+        self.sensor_bias = np.array(p["sensor_bias"], dtype=float)  # 6 finite numbers (declare_all)
         scenario, self.assembly = assemble_scenario_parameter(p["scenario"])
         self.scenario = scenario
         self.plant = build_plant(self.assembly)
