@@ -73,7 +73,12 @@ def default_output_dir():
 
 
 PARAMETERS = (
-    Param("output_dir", default_output_dir(), "parent directory of the bag ($UVMS_REPO_ROOT/bags or ./bags)"),
+    Param(
+        "output_dir",
+        default_output_dir(),
+        "parent directory of the bag ($UVMS_REPO_ROOT/bags or ./bags)",
+        default_from="$UVMS_REPO_ROOT/bags, else ./bags",
+    ),
     Param("bag_name", "", 'bag directory name; "" -> <YYYYmmdd-HHMMSS>_<scenario_name>'),
     Param("scenario_name", "paper", "scenario name used in the automatic bag name"),
     Param("scenario_file", "", "scenario file copied into the bag as scenario.yaml when set"),

@@ -345,3 +345,24 @@ def render_help(
         "2 invalid parameter or scenario",
     ]
     return "\n".join(out) + "\n"
+
+
+def _cell(text: str) -> str:
+    return str(text).replace("|", "\\|").replace("<", "&lt;").replace("\n", " ")
+
+
+def parameters_markdown(node: str, params) -> str:
+    """One node's parameter table in Markdown: name, type, default, range / choices / length, description
+    (tools/gen_parameter_docs.py writes docs/parameters.md from every node's table)."""
+    rows = [
+        f"## {node}",
+        "",
+        "| name | type | default | range / choices / length | description |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for p in params:
+        limits = "; ".join(x for x in (format_range(p), p.constraints()) if x)
+        default = format_default(p) if p.default_from else f"`{format_default(p)}`"
+        cells = (f"`{p.name}`", p.type_name, _cell(default), _cell(limits) or "-", _cell(p.description))
+        rows.append("| " + " | ".join(cells) + " |")
+    return "\n".join(rows) + "\n"
