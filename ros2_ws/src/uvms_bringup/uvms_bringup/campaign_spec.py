@@ -41,6 +41,9 @@ from collections.abc import Mapping
 
 import yaml
 
+from uvms_scenario.scenario import read_text, yaml_syntax_error
+from uvms_scenario.schema import ScenarioError
+
 # Pair switch name -> the scenario key it stands for (uvms_cbf_control.core.SWITCH_NAMES): a campaign run
 # is then its scenario alone, and `campaign repro` writes a file that replays it exactly.
 SWITCH_KEYS = types.MappingProxyType(
@@ -274,10 +277,7 @@ def load_campaign_spec(path, runs: int | None = None, set_overrides: Mapping | N
     try:
         raw = yaml.load(text, Loader=SpecLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"{path}:{mark.line + 1}" if mark is not None else path
-        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
-        raise CampaignError(f"{where}: YAML syntax error ({problem})") from None
+        raise CampaignError(yaml_syntax_error(path, exc)) from None
     try:
         return _spec_from_dict(raw, path, runs, set_overrides)
     except CampaignError as exc:
@@ -286,18 +286,9 @@ def load_campaign_spec(path, runs: int | None = None, set_overrides: Mapping | N
 
 def _read_text(path: str) -> str:
     try:
-        with open(path, "rb") as fh:
-            data = fh.read()
-    except OSError as exc:
-        raise CampaignError(f"{path}: cannot read ({exc.strerror})") from None
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data[: exc.start].count(b"\n") + 1
-        raise CampaignError(
-            f"{path}:{line}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})"
-        ) from None
-    return text.replace("\r\n", "\n").replace("\r", "\n")  # universal newlines, as open() in text mode
+        return read_text(path)
+    except ScenarioError as exc:  # cannot read, not UTF-8: the same one line
+        raise CampaignError(str(exc)) from None
 
 
 def located(path: str, msg: str, text: str | None = None) -> str:

@@ -25,7 +25,7 @@ import yaml
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
-from uvms_scenario.scenario import key_lines, read_text
+from uvms_scenario.scenario import key_lines, read_text, yaml_syntax_error
 from uvms_scenario.schema import ScenarioError
 
 
@@ -215,10 +215,7 @@ def read_parameter_file(path: str) -> dict:
         raw = yaml.safe_load(text)
         lines = key_lines(text) if isinstance(raw, Mapping) else {}
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"{path}:{mark.line + 1}" if mark is not None else path
-        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
-        raise ParameterValueError(f"--params-file {where}: YAML syntax error ({problem})") from None
+        raise ParameterValueError(f"--params-file {yaml_syntax_error(path, exc)}") from None
     if not isinstance(raw, Mapping) or not raw:
         raise ParameterValueError(
             f"--params-file {path}: expected a mapping 'NODE_NAME: {{ros__parameters: {{NAME: VALUE}}}}'"

@@ -618,7 +618,8 @@ def _located(path: str, exc: ScenarioError, lines) -> ScenarioError:
 
 
 def read_text(path: str) -> str:
-    """A scenario file's text (UTF-8); ScenarioError 'FILE[:LINE]: ...' if it cannot be read or decoded."""
+    """A YAML file's text (UTF-8, universal newlines); ScenarioError 'FILE[:LINE]: ...' if it cannot be
+    read or decoded (also used for campaign specs and ROS parameter files)."""
     try:
         with open(path, "rb") as fh:
             data = fh.read()
@@ -632,6 +633,14 @@ def read_text(path: str) -> str:
             f"{path}:{line}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})"
         ) from None
     return text.replace("\r\n", "\n").replace("\r", "\n")  # universal newlines, as open() in text mode
+
+
+def yaml_syntax_error(path: str, exc: yaml.YAMLError) -> str:
+    """'FILE[:LINE]: YAML syntax error (what)' on one line, for any YAML file."""
+    mark = getattr(exc, "problem_mark", None)
+    where = f"{path}:{mark.line + 1}" if mark is not None else path
+    problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
+    return f"{where}: YAML syntax error ({problem})"
 
 
 def locate_error(path: str, exc: ScenarioError) -> ScenarioError:
@@ -653,10 +662,7 @@ def load_scenario(path_or_name) -> Scenario:
         raw = yaml.safe_load(text)
         lines = key_lines(text) if raw else {}
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"{path}:{mark.line + 1}" if mark is not None else path
-        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
-        raise ScenarioError(f"{where}: YAML syntax error ({problem})") from None
+        raise ScenarioError(yaml_syntax_error(path, exc)) from None
     try:
         return scenario_from_dict(raw, path)
     except ScenarioError as exc:
