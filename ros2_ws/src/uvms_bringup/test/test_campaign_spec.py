@@ -272,3 +272,58 @@ def test_run_task_is_plain_data(tmp_path):
 
     _, tasks = _tasks(tmp_path)
     assert isinstance(tasks[0], RunTask) and pickle.loads(pickle.dumps(tasks[0])) == tasks[0]
+
+
+@pytest.mark.parametrize(
+    "body, line, words",
+    [
+        (
+            "set: {duration: 1.0, kinematic.gama: 1.0}\n",
+            3,
+            "set.kinematic.gama: 'kinematic.gama' is not a scenario key",
+        ),
+        (
+            "set: {duration: 1.0}\nvary:\n  current.omga: {uniform: [0.1, 0.2]}\n",
+            5,
+            "(did you mean 'current.omega'?)",
+        ),
+        (
+            "set: {duration: -1.0}\n",
+            3,
+            "set.duration: the scenario validator rejects it (parameter 'duration'",
+        ),
+        (
+            "set: {duration: 1.0}\npair:\n  fast: {dynamic.row_set: fastest}\n",
+            5,
+            "pair.fast: the scenario validator",
+        ),
+        ("set: {duration: 1.0, current.amplitude.7: 0.1}\n", 3, "entry 7 outside the list of 3"),
+        (
+            "set: {duration: 1.0}\npair:\n  x: {kinematic_cbf: true, dynamic.rho: [1.0]}\n",
+            5,
+            "'dynamic.rho' must have 10",
+        ),
+    ],
+)
+def test_campaign_check_names_the_spec_line_of_a_key_or_value_that_cannot_run(
+    tmp_path, capsys, body, line, words
+):
+    from uvms_bringup.campaign_cli import main
+
+    p = tmp_path / "spec.yaml"
+    p.write_text(f"base: {PAPER}\nruns: 2\n" + body)
+    assert main(["check", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"campaign: error: {p}:{line}: ") and words in err, err
+
+
+def test_campaign_check_accepts_dict_and_list_entry_keys(tmp_path, capsys):
+    from uvms_bringup.campaign_cli import main
+
+    p = tmp_path / "spec.yaml"
+    p.write_text(
+        f"base: {PAPER}\nruns: 2\nset: {{duration: 1.0, current.amplitude.1: 0.2}}\n"
+        "vary:\n  plant.true_overrides.vehicle.mass: {uniform: [10.0, 12.0]}\n"
+    )
+    assert main(["check", str(p)]) == 0
+    assert capsys.readouterr().out.startswith(f"OK {p}: 2 samples x 1 pair(s) = 2 runs of ")

@@ -218,10 +218,11 @@ def cmd_check(args) -> int:
     try:
         base = base_source_of(spec)
     except ScenarioError as exc:
-        raise UsageError(located(spec.path, f"base: scenario {exc}")) from None
+        raise UsageError(located(spec.path, f"base: scenario {exc}", key="base")) from None
     problem = spec_problem(spec, base, SCHEMA, validate_dict)
     if problem:
-        raise UsageError(located(spec.path, problem))
+        key, what = problem
+        raise UsageError(located(spec.path, f"{key}: {what}", key=key))
     print(
         f"OK {spec.path}: {spec.samples} samples x {len(spec.labels)} pair(s) = "
         f"{spec.samples * len(spec.labels)} runs of {spec.base}"

@@ -129,7 +129,11 @@ def run_overrides(spec: CampaignSpec, s: Sample, label: str) -> dict:
 
 
 class OverrideError(ValueError):
-    """A dotted key that cannot be applied to the scenario (e.g. a key through a number)."""
+    """A dotted key that cannot be applied to the scenario (e.g. a key through a number); ``key`` is it."""
+
+    def __init__(self, message: str, key: str = ""):
+        super().__init__(message)
+        self.key = key
 
 
 def apply_overrides(source: Mapping, overrides: Mapping) -> dict:
@@ -149,7 +153,7 @@ def apply_overrides(source: Mapping, overrides: Mapping) -> dict:
         if isinstance(cur, list):
             j = _index(cur, last, key)
             if value is None:
-                raise OverrideError(f"{key}: a list entry cannot be deleted")
+                raise OverrideError(f"{key}: a list entry cannot be deleted", key)
             cur[j] = copy.deepcopy(value)
         elif isinstance(cur, dict):
             if value is None:
@@ -157,16 +161,16 @@ def apply_overrides(source: Mapping, overrides: Mapping) -> dict:
             else:
                 cur[last] = copy.deepcopy(value)
         else:
-            raise OverrideError(f"{key}: {'.'.join(parts[:-1])!r} is a value, not a section or a list")
+            raise OverrideError(f"{key}: {'.'.join(parts[:-1])!r} is a value, not a section or a list", key)
     return out
 
 
 def _index(lst: list, part: str, key: str) -> int:
     if not part.lstrip("-").isdigit():
-        raise OverrideError(f"{key}: {part!r} addresses a list; use an entry number 0 .. {len(lst) - 1}")
+        raise OverrideError(f"{key}: {part!r} addresses a list; use an entry number 0 .. {len(lst) - 1}", key)
     j = int(part)
     if not 0 <= j < len(lst):
-        raise OverrideError(f"{key}: entry {j} outside the list of {len(lst)}")
+        raise OverrideError(f"{key}: entry {j} outside the list of {len(lst)}", key)
     return j
 
 
@@ -177,7 +181,7 @@ def _child(cur, part: str, key: str, prefix: list):
         nxt = cur.get(part)
         if nxt is None or isinstance(nxt, (dict, list)):
             return nxt
-    raise OverrideError(f"{key}: {'.'.join(prefix)!r} is a value, not a section or a list")
+    raise OverrideError(f"{key}: {'.'.join(prefix)!r} is a value, not a section or a list", key)
 
 
 def _related(a: str, b: str) -> bool:
@@ -210,8 +214,8 @@ def unknown_key(key: str, schema) -> str | None:
     return f"{key!r} is not a scenario key{did_you_mean(key, schema)}"
 
 
-def spec_problem(spec: CampaignSpec, base_source: Mapping, schema, validate) -> str | None:
-    """The first problem of a spec against its base scenario as 'SPEC_KEY: what', or None: a dotted key
+def spec_problem(spec: CampaignSpec, base_source: Mapping, schema, validate) -> tuple[str, str] | None:
+    """The first problem of a spec against its base scenario as (spec key, what), or None: a dotted key
     that is not a scenario key, an override that cannot be applied to sample 0, or a `set` value (alone,
     then with each pair's switches) that ``validate`` (a raw scenario mapping -> ScenarioError) rejects.
     The drawn values are not judged: a sample the validator rejects is a result (campaign plan)."""
@@ -220,13 +224,13 @@ def spec_problem(spec: CampaignSpec, base_source: Mapping, schema, validate) -> 
     for owner, key in entries:
         problem = unknown_key(key, schema)
         if problem:
-            return f"{owner}: {problem}"
+            return owner, problem
     first = sample(spec, 0)
     for label in spec.labels:
         try:
             apply_overrides(base_source, run_overrides(spec, first, label))
         except OverrideError as exc:
-            return f"{_owner(spec, str(exc).split(':', 1)[0], (label,))}: {exc}"
+            return _owner(spec, exc.key, (label,)), str(exc)
     fixed = {k: thaw(v) for k, v in spec.set.items()}
     for labels in [()] + [(label,) for label in spec.labels]:
         overrides = dict(fixed)
@@ -237,5 +241,5 @@ def spec_problem(spec: CampaignSpec, base_source: Mapping, schema, validate) -> 
         except ScenarioError as exc:
             fallback = f"pair.{labels[0]}" if labels else "set"
             owner = _owner(spec, exc.key, labels) if exc.key else fallback
-            return f"{owner}: the scenario validator rejects it ({' '.join(str(exc).split())})"
+            return owner, f"the scenario validator rejects it ({' '.join(str(exc).split())})"
     return None

@@ -291,9 +291,9 @@ def _read_text(path: str) -> str:
         raise CampaignError(str(exc)) from None
 
 
-def located(path: str, msg: str, text: str | None = None) -> str:
-    """'FILE:LINE: msg' with the line of the spec key the message starts with ('vary.contact.k: ...'),
-    'FILE: msg' where the file has no such key; on one line."""
+def located(path: str, msg: str, text: str | None = None, key: str | None = None) -> str:
+    """'FILE:LINE: msg' with the line of the spec key ``key`` (default: the key the message starts with,
+    'vary.contact.k: ...'), 'FILE: msg' where the file has no such key; on one line."""
     if text is None:
         try:
             text = _read_text(path)
@@ -301,7 +301,8 @@ def located(path: str, msg: str, text: str | None = None) -> str:
             text = ""
     msg = msg.replace("\r", "\\r").replace("\n", "\\n")
     lines = _key_lines(text)
-    where = next((lines[k] for k in _candidates(msg) if k in lines), None)
+    keys = _candidates(msg) if key is None else [key, key.split(".", 1)[0]]
+    where = next((lines[k] for k in keys if k in lines), None)
     return f"{path}:{where}: {msg}" if where else f"{path}: {msg}"
 
 
