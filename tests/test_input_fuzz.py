@@ -34,8 +34,8 @@ from uvms_bringup.campaign_spec import SpecLoader
 
 SCENARIOS = sorted((REPO_ROOT / "ros2_ws" / "src" / "uvms_scenario" / "scenarios").glob("*.yaml"))
 SPECS = sorted((REPO_ROOT / "campaigns").glob("*.yaml"))
-SCENARIO_EXAMPLES = 260  # ~0.15 s each (load + assemble)
-SPEC_EXAMPLES = 90  # ~0.3 s each (spec, base scenario, set and pairs validated)
+SCENARIO_EXAMPLES = 500  # ~0.03-0.15 s each (load + assemble)
+SPEC_EXAMPLES = 150  # ~0.05-0.3 s each (spec, base scenario, set and pairs validated)
 FUZZ = settings(
     max_examples=SCENARIO_EXAMPLES,
     deadline=None,
