@@ -2,7 +2,7 @@
 # stiffness, model error, F/T noise and force profiles, every sample run with the CBF filter and without.
 #   campaign run campaigns/envelope.yaml --out bags/campaigns/envelope      (make campaign)
 #   campaign report bags/campaigns/envelope
-# Keys are dotted scenario keys (ros2_ws/src/uvms_scenario/uvms_scenario/schema.py); spec format:
+# Keys are dotted scenario keys (ros2_ws/src/uvms_scenario/uvms_scenario/scenario.py); spec format:
 # uvms_bringup/campaign_spec.py and README "Safety campaigns".
 base: ../ros2_ws/src/uvms_scenario/scenarios/paper.yaml
 runs: 1000
