@@ -47,7 +47,7 @@ from uvms_ros_common.node_runtime import (
     serve_parameters,
     wants_help,
 )
-from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
+from uvms_ros_common.parameter_schema import Param, ParameterValueError, declare_all, render_help
 from uvms_ros_common.topics import DIAGNOSTICS, LATCHED_TOPICS, PROJECT_TOPICS, SCENE_TOPICS, message_class
 
 DISCOVERY_PERIOD_S = 0.2
@@ -73,7 +73,12 @@ def default_output_dir():
 
 
 PARAMETERS = (
-    Param("output_dir", default_output_dir(), "parent directory of the bag ($UVMS_REPO_ROOT/bags or ./bags)"),
+    Param(
+        "output_dir",
+        default_output_dir(),
+        "parent directory of the bag ($UVMS_REPO_ROOT/bags or ./bags)",
+        default_from="$UVMS_REPO_ROOT/bags, else ./bags",
+    ),
     Param("bag_name", "", 'bag directory name; "" -> <YYYYmmdd-HHMMSS>_<scenario_name>'),
     Param("scenario_name", "paper", "scenario name used in the automatic bag name"),
     Param("scenario_file", "", "scenario file copied into the bag as scenario.yaml when set"),

@@ -1,13 +1,15 @@
 """Shell-side helpers every node of the project uses (rclpy; no control math here).
 
 - ``run_node``: ``main()`` body with ``--help``, clean exit on Ctrl-C and SIGTERM (no traceback),
-  and an exit code of 2 with a one-line message when a parameter is invalid.
+  and an exit code of 2 with a one-line message when a parameter is invalid (a value, a --params-file
+  that cannot be read or parsed or has no section for the node, ROS arguments rcl refuses).
 - ``assemble_scenario_parameter``: the scenario a node was given, loaded and assembled, or a one-line
   ParameterValueError.
 - ``Throttle``: at most one log line per key and period, with a count of what was suppressed.
 - ``serve_parameters``: the standard rcl_interfaces parameter services (``ros2 param list/get/describe``),
   unless the node's ``parameter_services`` parameter is false.
-- ``publish_diagnostics``: a node's diagnosis (diagnosis.Diagnosis) on /diagnostics once per wall second.
+- ``publish_diagnostics``: a node's diagnosis (diagnostic_levels.Diagnosis) on /diagnostics once per wall
+  second.
 """
 
 import gc
@@ -28,9 +30,15 @@ from uvms_scenario.assembly import assemble
 from uvms_scenario.scenario import load_scenario
 from uvms_scenario.schema import ScenarioError
 
-from . import diagnostics, topics
+from . import diagnostic_messages, topics
 from .lean_executor import LeanExecutor
-from .params import Param, ParameterValueError
+from .parameter_schema import (
+    Param,
+    ParameterValueError,
+    parameter_file_problem,
+    parameter_files,
+    read_parameter_file,
+)
 
 # Every node starts in the project's namespace (/uvms; moved with --ros-args -r __ns:=/NS, which rcl
 # applies over this default) and creates its parameter services itself, after reading the
@@ -59,7 +67,7 @@ DIAGNOSTICS_PERIOD_S = 1.0
 
 def publish_diagnostics(node, diagnose, period_s=DIAGNOSTICS_PERIOD_S):
     """Every ``period_s`` of WALL time (steady clock: the report keeps coming when sim time stops, which
-    is when it matters), publish ``diagnose(window_s)`` (a diagnosis.Diagnosis of the last window) on
+    is when it matters), publish ``diagnose(window_s)`` (a diagnostic_levels.Diagnosis of the last window) on
     /diagnostics as one DiagnosticStatus named by the node's fully qualified name, stamped with the node's
     clock (sim time under use_sim_time, so it lines up with the run)."""
     publisher = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, DIAGNOSTICS_QOS)
@@ -69,8 +77,8 @@ def publish_diagnostics(node, diagnose, period_s=DIAGNOSTICS_PERIOD_S):
     def tick():
         now = time.monotonic()
         window, mark[0] = now - mark[0], now
-        status = diagnostics.to_status(diagnose(window), name)
-        publisher.publish(diagnostics.to_array(node.get_clock().now().to_msg(), [status]))
+        status = diagnostic_messages.to_status(diagnose(window), name)
+        publisher.publish(diagnostic_messages.to_array(node.get_clock().now().to_msg(), [status]))
 
     node.create_timer(period_s, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
     return publisher
@@ -156,11 +164,26 @@ def run_node(node_factory, help_text, args=None):
     if wants_help(argv):
         print(help_text)
         return 0
-    rclpy.init(args=argv)
+    try:  # the --params-file files, before rcl reads them (rcl's parse errors are not one line)
+        files = {path: read_parameter_file(path) for path in parameter_files(argv)}
+    except ParameterValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        rclpy.init(args=argv)
+    except RCLError as exc:  # a --ros-args rcl refuses (e.g. a parameters file it cannot parse)
+        reason = " ".join(str(exc).split(", at /")[0].split())
+        print(f"error: invalid ROS arguments ({reason})", file=sys.stderr)
+        return 2
     node = None
     code = 0
     try:
         node = node_factory()
+        declared = node.get_parameters_by_prefix("")
+        for path, sections in files.items():
+            problem = parameter_file_problem(path, sections, node.get_fully_qualified_name(), declared)
+            if problem:
+                raise ParameterValueError(problem)
         # A steady-clock heartbeat: the executor's wait returns at least every 0.5 s and sees a
         # context shut down by SIGTERM even if the signal's wake-up was missed (seen once in CI: a
         # node idle after its inputs stopped never left its wait), whatever the node's ROS clock.

@@ -35,9 +35,9 @@ from uvms_ros_common.node_runtime import (
     run_node,
     serve_parameters,
 )
-from uvms_ros_common.params import Param, ParameterValueError, declare_all, render_help
+from uvms_ros_common.parameter_schema import Param, ParameterValueError, declare_all, render_help
 from uvms_scenario.assembly import build_plant, build_sensor
-from uvms_sim.diagnostics import SimulatorWindow, diagnose_simulator
+from uvms_sim.simulator_diagnostics import SimulatorWindow, diagnose_simulator
 
 PARAMETERS = (
     Param("scenario", "paper", "scenario name (uvms_scenario share/scenarios) or path to a YAML file"),
@@ -66,7 +66,7 @@ PARAMETERS = (
         high=1.0,
     ),
     Param("noise_abs", -1.0, "F/T absolute noise std (N, N m); -1 = scenario value", low=-1.0, high=100.0),
-    Param("sensor_bias", [0.0] * 6, "constant F/T bias [N, N, N, N m, N m, N m] in ft_sensor"),
+    Param("sensor_bias", [0.0] * 6, "constant F/T bias [N, N, N, N m, N m, N m] in ft_sensor", length=6),
     Param("seed", -1, "noise seed; -1 = scenario seed", low=-1, high=2**31 - 1),
     Param(
         "tau_timeout", 0.5, "s of sim time without a valid tau before the safe command", low=1e-3, high=1e3
@@ -136,7 +136,8 @@ HELP = render_help(
     "watchdog would), logs it once per episode and sets safe_command_active in the sim status.\n\n"
     f"Topic names are relative to the node's namespace ({topics.DEFAULT_NAMESPACE} by default; "
     "-r __ns:=/NS moves it);\n"
-    f"{topics.CLOCK} and {topics.DIAGNOSTICS} are global. Diagnostics (uvms_sim.diagnostics): ERROR while "
+    f"{topics.CLOCK} and {topics.DIAGNOSTICS} are global. Diagnostics (uvms_sim.simulator_diagnostics): "
+    "ERROR while "
     "the safe command\nis applied, WARN for rejected or late tau, lockstep timeouts, sim-time slips and "
     "while waiting.",
 )
@@ -179,10 +180,7 @@ class Simulator(GraphNode):
             )
         self.lockstep_timeout = p["lockstep_timeout"]
         self.noise_args = (p["noise_ratio"], p["noise_abs"], p["seed"])
-        try:
-            self.sensor_bias = mc.checked_vector(p["sensor_bias"], 6, "sensor_bias")
-        except mc.InputError as exc:
-            raise ParameterValueError(str(exc)) from None
+        self.sensor_bias = np.array(p["sensor_bias"], dtype=float)  # 6 finite numbers (declare_all)
         scenario, self.assembly = assemble_scenario_parameter(p["scenario"])
         self.scenario = scenario
         self.plant = build_plant(self.assembly)
@@ -427,7 +425,7 @@ class Simulator(GraphNode):
 
     # ------------------------------------------------------------------ diagnostics
     def _diagnose(self, window_s):
-        """The last window's counts -> uvms_sim.diagnostics.diagnose_simulator (the decision)."""
+        """The last window's counts -> uvms_sim.simulator_diagnostics.diagnose_simulator (the decision)."""
         marks = (self.accepted_taus, self.rejected, self.lockstep_timeouts, self.slips, float(self.plant.t))
         before, self.diag_marks = self.diag_marks, marks
         taus, rejected, timeouts, slips, sim_advance = (now - then for now, then in zip(marks, before))
