@@ -22,6 +22,7 @@ STRONG_CURRENT = {
     "dynamic.delta_bar": None,
     "dynamic.disturbance.current_max": "auto",
     "dynamic.disturbance.model_error": 0.2,
+    "design.allow_outside": True,  # the paper rows' study of D24: a current beyond paper.yaml's design
     "current.amplitude": [0.38, 0.38, 0.38],
     "current.omega": 0.17,
     "current.bias": [0.09, -0.04, -0.015],
@@ -66,7 +67,11 @@ def _cycles(monkeypatch, policy):
         return res
 
     monkeypatch.setattr(dynamic_cbf.DynamicCBF, "solve_rows", recording)
-    run_headless(load_scenario("paper").with_overrides({**STRONG_CURRENT, "dynamic.slack_policy": policy}))
+    run_headless(
+        load_scenario("paper").with_overrides(
+            {"controller": "paper", **STRONG_CURRENT, "dynamic.slack_policy": policy}
+        )
+    )
     assert len(cycles) == 500  # 5 s at 100 Hz
     return cycles
 

@@ -8,7 +8,7 @@ from uvms_scenario.scenario import load_scenario
 
 
 def _scenario(**overrides):
-    return load_scenario("paper").with_overrides(overrides)
+    return load_scenario("paper").with_overrides({"controller": "paper", **overrides})
 
 
 def test_the_wrist_chatter_of_the_paper_velocity_row_is_gone_with_the_prioritized_rows():
@@ -18,6 +18,7 @@ def test_the_wrist_chatter_of_the_paper_velocity_row_is_gone_with_the_prioritize
         "dynamic.delta_bar": None,
         "dynamic.disturbance.current_max": "auto",
         "dynamic.disturbance.model_error": 0.2,
+        "design.allow_outside": True,  # beyond paper.yaml's design current (the paper profile's study)
         "current.amplitude": [0.2, 0.2, 0.2],
         "current.omega": 0.3,
     }

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from uvms_cbf_control.core import ControllerCore, Switches
-from uvms_cbf_control.status import ControlStatus, DegradedMode
+from uvms_cbf_control.status import ControlStatus, DegradedMode, Uncertified
 from uvms_model.sensor import true_wrench_in_sensor
 from uvms_scenario.assembly import assemble, build_plant
 from uvms_scenario.scenario import load_scenario
@@ -34,6 +34,15 @@ def test_degraded_mode_values_equal_the_message_constants():
     pre = "DEGRADED_"
     consts = {n[len(pre) :]: getattr(ControllerStatus, n) for n in dir(ControllerStatus) if n.startswith(pre)}
     assert consts == {m.name: int(m) for m in DegradedMode}
+
+
+def test_uncertified_flags_equal_the_message_constants():
+    from uvms_msgs.msg import ControllerStatus, KinematicStatus
+
+    pre = "UNCERTIFIED_"
+    for msg in (KinematicStatus, ControllerStatus):
+        consts = {n[len(pre) :]: getattr(msg, n) for n in dir(msg) if n.startswith(pre)}
+        assert consts == {f.name: int(f) for f in Uncertified}, msg.__name__
 
 
 def test_fresh_inputs_ok(setup):

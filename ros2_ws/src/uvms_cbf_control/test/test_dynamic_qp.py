@@ -55,7 +55,7 @@ PLANE = Plane([0.0, 0, 0], [1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0])
 
 
 def _scenario():
-    return load_scenario("paper")
+    return load_scenario("paper").with_overrides({"controller": "paper"})  # the paper's rows (D13, D17)
 
 
 def _dyn(sc, model, reference=None, **kw):

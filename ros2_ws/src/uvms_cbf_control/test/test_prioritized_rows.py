@@ -25,7 +25,7 @@ N = 10
 
 def _scenario(**overrides):
     """The paper scenario with dotted-key overrides, validated."""
-    return load_scenario("paper").with_overrides(overrides)
+    return load_scenario("paper").with_overrides({"controller": "paper", **overrides})
 
 
 def _worst_next_xi(rows, M_inv, hJd, xi, zr_dot, rho, dt, delta_bar, tau):

@@ -23,7 +23,7 @@ def _setup():
     from uvms_model.model_params import load_model_params
 
     sc = load_scenario("paper")
-    sc = sc.with_overrides({"dynamic.delta_bar": [0.0] * 10, "trajectory.ramp": 0.0})
+    sc = sc.with_overrides({"controller": "paper", "dynamic.delta_bar": [0.0] * 10, "trajectory.ramp": 0.0})
     m = UVMSModel(load_model_params())
     plane = resolve_plane(sc, m)
     contact = ContactModel(plane.p_s_I, plane.n_s_I, "quadratic", sc.contact.k)

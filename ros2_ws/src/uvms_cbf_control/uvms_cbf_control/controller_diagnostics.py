@@ -8,7 +8,9 @@ about a controller, from the ControlStatus of each cycle and numbers (ages, slac
          (DegradedMode.VELOCITY_MARGIN, derivation note D27), inputs rejected in the window (degraded),
          inputs late (older than half the stale timeout, not yet stale), control ticks missed (the timer
          ran late by more than a period: the node was descheduled or /clock came in a burst; the ticks
-         in between never ran), or still waiting for the first complete set of inputs
+         in between never ran), a cycle that was not certified (UNCERTIFIED: one of the layer's stated
+         conditions did not hold, uncertified_reasons names them; derivation note D28), or still waiting
+         for the first complete set of inputs
   OK     otherwise
 
 ``CycleWindow`` accumulates the cycles (the node calls ``record`` per cycle); ``diagnose_controller`` is
@@ -25,7 +27,7 @@ import numpy as np
 
 from uvms_ros_common.diagnostic_levels import Diagnosis, Level, decide
 
-from .status import ControlStatus, DegradedMode
+from .status import ControlStatus, DegradedMode, Uncertified, reasons_text
 
 LATE_FRACTION = 0.5  # an input older than this fraction of stale_timeout is late (WARN)
 
@@ -42,6 +44,7 @@ class Condition(enum.Enum):
     WAITING_FOR_INPUTS = 9
     ROBUST_MARGIN_CAPPED = 10
     TICKS_MISSED = 11
+    UNCERTIFIED = 12
 
 
 LEVEL = {
@@ -56,6 +59,7 @@ LEVEL = {
     Condition.WAITING_FOR_INPUTS: Level.WARN,
     Condition.ROBUST_MARGIN_CAPPED: Level.WARN,
     Condition.TICKS_MISSED: Level.WARN,
+    Condition.UNCERTIFIED: Level.WARN,
 }
 
 STATUS_CONDITION = {
@@ -117,6 +121,8 @@ class ControllerWindow:
     max_degraded_mode: int = 0  # most severe DegradedMode value of the window's cycles (torque layer)
     ticks_missed_in_window: int = 0  # control ticks that never ran (missed_ticks) in the window
     ticks_missed_total: int = 0
+    uncertified_in_window: int = 0  # cycles of the window that were not certified (derivation note D28)
+    uncertified_flags: int = 0  # the union of their Uncertified flags
 
 
 class CycleWindow:
@@ -136,11 +142,24 @@ class CycleWindow:
         self.first_t = self.last_t = math.nan
         self.last_solve = self.max_solve = self.max_slack = math.nan
         self.max_degraded = 0
+        self.uncertified = 0
+        self.uncertified_flags = 0
 
     def record(
-        self, t_s, status, state_age_s, reference_age_s=math.nan, solve_time_s=math.nan, slack=(), degraded=0
+        self,
+        t_s,
+        status,
+        state_age_s,
+        reference_age_s=math.nan,
+        solve_time_s=math.nan,
+        slack=(),
+        degraded=0,
+        uncertified=0,
     ):
         self.counts[int(status)] += 1
+        if uncertified:
+            self.uncertified += 1
+            self.uncertified_flags |= int(uncertified)
         self.cycles_total += 1
         self.max_state_age = float(np.fmax(self.max_state_age, state_age_s))
         self.max_reference_age = float(np.fmax(self.max_reference_age, reference_age_s))
@@ -170,6 +189,8 @@ class CycleWindow:
             max_degraded_mode=self.max_degraded,
             ticks_missed_in_window=int(ticks_missed_total) - self._missed_mark,
             ticks_missed_total=int(ticks_missed_total),
+            uncertified_in_window=self.uncertified,
+            uncertified_flags=self.uncertified_flags,
         )
         self._rejected_mark = int(rejected_total)
         self._missed_mark = int(ticks_missed_total)
@@ -187,6 +208,8 @@ def diagnose_controller(w: ControllerWindow) -> Diagnosis:
         conditions.add(Condition.INPUTS_REJECTED)
     if w.ticks_missed_in_window > 0:
         conditions.add(Condition.TICKS_MISSED)
+    if w.uncertified_in_window > 0:  # a stated condition of the layer did not hold (derivation note D28)
+        conditions.add(Condition.UNCERTIFIED)
     if w.max_degraded_mode == DegradedMode.VELOCITY_MARGIN:  # higher modes used slack: SLACK_USED
         conditions.add(Condition.ROBUST_MARGIN_CAPPED)
     late = LATE_FRACTION * w.stale_timeout_s
@@ -208,6 +231,8 @@ def diagnose_controller(w: ControllerWindow) -> Diagnosis:
         ("rejected_total", w.rejected_total),
         ("ticks_missed_in_window", w.ticks_missed_in_window),
         ("ticks_missed_total", w.ticks_missed_total),
+        ("uncertified_in_window", w.uncertified_in_window),
+        ("uncertified_reasons", reasons_text(Uncertified(w.uncertified_flags))),
         ("last_solve_time_s", w.last_solve_time_s),
         ("max_solve_time_s", w.max_solve_time_s),
         ("max_slack", w.max_slack),

@@ -89,7 +89,7 @@ class ControllerCore:
         self.stale_timeout_s = float(stale_timeout_s)
         self.reference_timeout_s = self.stale_timeout_s + 1.0 / sc.rates.kinematic_hz
         dphi_bounds = (assembly.dphi_lo, assembly.dphi_hi)
-        robust = robust_design(assembly) if sc.dynamic.row_set is RowSet.ROBUST else None  # D28-D31
+        robust = robust_design(assembly) if sc.row_set is RowSet.ROBUST else None  # D28-D31
         self.kin = KinematicCBF(
             sc,
             self.model,

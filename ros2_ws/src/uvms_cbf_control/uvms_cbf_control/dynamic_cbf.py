@@ -229,10 +229,13 @@ class DynamicCBF:
         self.tau_cmd = np.zeros(N_DOF)  # the last command output (what acts until the next step)
         self.prologue = RowPrologue.of(scenario, plane, reference, delta_bar, dphi_bounds)
         self.eta = self.prologue.soft_min.eta
-        self.row_set = dy.row_set
-        self.row_strategy: RowSetStrategy = ROW_SETS[dy.row_set].of(
-            scenario, self.prologue, self.vel_on, self.en_on
-        )  # derivation note D27
+        self.row_set = scenario.row_set  # dynamic.row_set, or the controller profile's (auto)
+        if self.row_set is RowSet.ROBUST and robust is None:
+            raise ValueError("row_set robust needs its design (uvms_cbf_control.robust_design)")
+        extra = {"first_bound": robust.first_period_bound} if self.row_set is RowSet.ROBUST else {}
+        self.row_strategy: RowSetStrategy = ROW_SETS[self.row_set].of(
+            scenario, self.prologue, self.vel_on, self.en_on, **extra
+        )  # derivation notes D27, D31
         self.tau_m_max = float(dy.joint_effort_max)
         self.res_tol = float(dy.residual_tol)
         self.current = current if (current is not None and dy.controller_knows_current) else None
@@ -258,9 +261,7 @@ class DynamicCBF:
         self.z_lo, self.z_hi = z_lo, z_hi
         self.tau_prev = np.zeros(N_DOF)
         self.W_inv = None  # 1 / W of the QP objective, set with the QP at the first cycle
-        self.robust = dy.row_set is RowSet.ROBUST
-        if self.robust and robust is None:
-            raise ValueError("row_set robust needs its design (uvms_cbf_control.robust_design)")
+        self.robust = self.row_set is RowSet.ROBUST
         self.force_estimator = ForceEstimator(robust.force) if self.robust else None  # derivation note D29
         self.tracker = DisturbanceTracker(robust.disturbance) if self.robust else None  # derivation note D30
         self.M_prev = None
@@ -313,11 +314,15 @@ class DynamicCBF:
         v_n = float(n @ (terms.J[:3] @ zeta))
         est = self.force_estimator.update(f_measured, chi, v_n, dt_step)
         self.force = est
+        # lambda_I of tau_des and the rows: the filter's estimate, whose error changes smoothly from one
+        # period to the next (the disturbance claim bounds that change); the barrier takes the tighter f_hat
         lam = np.zeros(6)
-        lam[:3] = n * est.f_hat
+        lam[:3] = n * est.f_filtered
         J_t_n = terms.J[:3].T @ n  # J^T [n; 0]: the direction of a normal-force error in tau
-        hJ = terms.c + terms.d + terms.g + J_t_n * est.f_hat
-        claim, self.held = self.tracker.update(t, terms.M, zeta, self.tau_cmd, hJ, J_t_n, est.eps)
+        hJ = terms.c + terms.d + terms.g + J_t_n * est.f_filtered
+        claim, self.held = self.tracker.update(
+            t, terms.M, zeta, self.tau_cmd, hJ, J_t_n, est.filter_bound, est.change_bound
+        )
         self.delta_hat = claim.prediction
         M_dot = None if self.M_prev is None or not dt_step > 0 else (terms.M - self.M_prev) / dt_step
         self.M_prev = terms.M

@@ -110,7 +110,14 @@ class DynamicCBFNode(ControllerNode):
         )
         compute_time = time.perf_counter() - wall0
         self.cycle_window.record(
-            now_s, res.status, snap.state_age_s, reference_age, res.solve_time_s, res.slack, int(res.degraded)
+            now_s,
+            res.status,
+            snap.state_age_s,
+            reference_age,
+            res.solve_time_s,
+            res.slack,
+            int(res.degraded),
+            int(res.uncertified),
         )
         if res.status not in (ControlStatus.OK, ControlStatus.QP_RELAXED) and self.throttle.ready("degraded"):
             self.get_logger().warn(self.describe(res, snap.state_age_s, reference_age))
@@ -177,6 +184,10 @@ class DynamicCBFNode(ControllerNode):
         st.message = (
             "ok" if res.status is ControlStatus.OK else self.describe(res, snap.state_age_s, reference_age)
         ) + self.missed_note()
+        st.certified, st.uncertified = res.certified, int(res.uncertified)
+        st.force_estimate, st.force_bound = float(res.force_estimate), float(res.force_bound)
+        if res.disturbance_bound is not None:
+            st.disturbance_bound = [float(v) for v in res.disturbance_bound]
         self.pub_status.publish(st)
 
 

@@ -16,11 +16,13 @@ f in [k_lo chi^p, k_hi chi^p] (chi the deformation, paper eqs. (2), (4)): the es
 middle of that interval's intersection with [f_m - n_sigma sigma, f_m + n_sigma sigma] with D_0 its
 half-width and V_0 = 0.
 
-Every tick the evidence is checked against the stated assumptions:
+Every tick the filter's interval [f_hat - eps, f_hat + eps] is intersected with the contact law's
+[k_lo chi^p, k_hi chi^p] (the estimate is the intersection's middle, its bound the half-width; the filter
+itself runs on). Every tick the evidence is checked against the stated assumptions:
   * the innovation f_m - f_pred within n_sigma sqrt(sigma^2 + V) + D (else MEASUREMENT_INCONSISTENT:
     noise beyond its bound, a sensor fault, or a rate the stiffness bounds do not allow);
-  * [f_hat - eps, f_hat + eps] meeting [k_lo chi^p, k_hi chi^p] (else STIFFNESS_INCONSISTENT: the wall is
-    not as stiff as k_range says).
+  * the two intervals meeting (else STIFFNESS_INCONSISTENT: the wall is not as stiff as k_range says, and
+    the estimate is the filter's alone).
 A barrier of e_f = f - f_d evaluated on f_hat with its bounds tightened by eps keeps the true e_f inside
 its bounds (derivation note D29).
 """
@@ -42,9 +44,12 @@ class ForceEvidence(enum.IntEnum):
 
 @dataclass(frozen=True)
 class ForceEstimate:
-    f_hat: float  # N
+    f_hat: float  # N: the middle of the filter's and the contact law's intervals
     eps: float  # N: |f - f_hat| <= eps while the assumptions hold
     evidence: ForceEvidence
+    f_filtered: float  # N: the filter's own estimate (its error changes smoothly: change_bound)
+    filter_bound: float  # N: |f - f_filtered| <= filter_bound
+    change_bound: float  # N: bound of |e_next - e_now| of the filter's error e = f - f_filtered
 
 
 @dataclass(frozen=True)
@@ -92,6 +97,25 @@ class ForceEstimator:
     def bound(self) -> float:
         return self.D + self.cfg.n_sigma * math.sqrt(self.V)
 
+    def change_bound(self, w: float) -> float:
+        """Bound of one tick's change of the filter's error, e_{k+1} - e_k = -a (e_k + w) + w - a n (the
+        recursion of the module docstring): a (bound + n_sigma sigma) + w, with w the next residual bound,
+        taken as twice this tick's (v_n changes by little within two periods) plus 1e-9 N."""
+        c = self.cfg
+        return c.gain * (self.bound() + c.n_sigma * c.noise_std) + 2.0 * w + 1e-9
+
+    def estimate(self, evidence, k_lo, k_hi, w) -> ForceEstimate:
+        """The tick's ForceEstimate: the filter's interval met with the contact law's [k_lo, k_hi]."""
+        eps = self.bound()
+        change = self.change_bound(w)
+        lo, hi = max(self.f_hat - eps, k_lo), min(self.f_hat + eps, k_hi)
+        if lo > hi:  # the filter's interval and the contact law's do not meet
+            if evidence is ForceEvidence.CONSISTENT:
+                evidence = ForceEvidence.STIFFNESS_INCONSISTENT
+            return ForceEstimate(self.f_hat, eps, evidence, self.f_hat, eps, change)
+        # both intervals hold the true force under their assumptions: the estimate is their intersection
+        return ForceEstimate(0.5 * (lo + hi), 0.5 * (hi - lo), evidence, self.f_hat, eps, change)
+
     def update(self, f_measured: float, chi: float, v_n: float, dt: float) -> ForceEstimate:
         c = self.cfg
         k_lo, k_hi = self.kinematic_interval(chi)
@@ -103,10 +127,11 @@ class ForceEstimator:
                 lo, hi = f_measured - n_bar, f_measured + n_bar
                 evidence = ForceEvidence.STIFFNESS_INCONSISTENT
             self.f_hat, self.D, self.V, self.v_prev = 0.5 * (lo + hi), 0.5 * (hi - lo), 0.0, v_n
-            return ForceEstimate(self.f_hat, self.bound(), evidence)
+            return self.estimate(evidence, k_lo, k_hi, 0.0)
         a = c.gain
         f_pred = self.f_hat + dt * self.phi_c * v_n
-        D_pred = self.D + dt * (self.dphi_w * abs(v_n) + c.dphi_hi * abs(v_n - self.v_prev))
+        w = dt * (self.dphi_w * abs(v_n) + c.dphi_hi * abs(v_n - self.v_prev))  # the residual's bound
+        D_pred = self.D + w
         innovation = f_measured - f_pred
         evidence = ForceEvidence.CONSISTENT
         if abs(innovation) > c.n_sigma * math.sqrt(c.noise_std**2 + self.V) + D_pred:
@@ -115,7 +140,4 @@ class ForceEstimator:
         self.D = (1.0 - a) * D_pred
         self.V = (1.0 - a) ** 2 * self.V + (a * c.noise_std) ** 2
         self.v_prev = v_n
-        eps = self.bound()
-        if evidence is ForceEvidence.CONSISTENT and (self.f_hat + eps < k_lo or self.f_hat - eps > k_hi):
-            evidence = ForceEvidence.STIFFNESS_INCONSISTENT
-        return ForceEstimate(self.f_hat, eps, evidence)
+        return self.estimate(evidence, k_lo, k_hi, w)

@@ -54,7 +54,7 @@ class KinematicCBFNode(ControllerNode):
             self.wait_message(self.inputs.missing())
             return
         out = self.core.kinematic_step(now_s, snap.q, snap.zeta, snap.wrench_S, snap.state_age_s)
-        self.cycle_window.record(now_s, out.status, snap.state_age_s)
+        self.cycle_window.record(now_s, out.status, snap.state_age_s, uncertified=int(out.uncertified))
         if out.status is not ControlStatus.OK and self.throttle.ready("degraded"):
             self.get_logger().warn(f"{out.status.name}: state {snap.state_age_s:.3f} s old")
         self.publish(out, snap, now_ns, time.perf_counter() - wall0)
@@ -99,6 +99,8 @@ class KinematicCBFNode(ControllerNode):
         st.message = "ok" if st.inputs_ok else f"{out.status.name}: state {snap.state_age_s:.3f} s old"
         st.message += self.missed_note()
         st.compute_time = float(compute_time)
+        st.certified, st.uncertified = not out.uncertified, int(out.uncertified)
+        st.force_estimate, st.force_bound = float(out.f_used), float(out.force_bound)
         self.pub_status.publish(st)
 
 

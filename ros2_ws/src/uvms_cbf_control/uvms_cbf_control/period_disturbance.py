@@ -10,9 +10,10 @@ from zeta_k. The next period's delta_{k+1} is what the rows at t_k must bound: i
 delta_k (the momentum observer of derivation note D26 with the gain 1 / dt, its observed error added
 back), and its error delta_{k+1} - delta_k is one period's change of the disturbance, bounded by the
 design's rate (DisturbanceDesign.increment, per DOF) plus the change of the contact force's estimation
-error along J^T n_s (2 eps_f, derivation note D29). At the first cycle nothing has been measured: the
-prediction is 0 and the error is the disturbance itself, bounded by the design's initial set (the drag
-of the design current at rest at its corners, scaled by the model error, plus the restoring error).
+error along J^T n_s (the force filter's change bound, derivation note D29) and the inertia's model error
+on one period's change of acceleration. At the first cycle nothing has been measured: the prediction is
+0 and the error is the disturbance itself, bounded by the design's initial set (the drag of the design
+current at rest at its corners, the model error on it, the restoring error).
 
 Every cycle checks the last cycle's claim: the measured delta_k against the prediction and the bound the
 rows used (`DisturbanceTracker.update` returns whether it held).
@@ -83,11 +84,13 @@ class DisturbanceClaim:
 
 
 class DisturbanceTracker:
-    """update(t, M, zeta, tau_applied, hJ, J_t_n, eps_f) -> (claim for the next period, held) once per cycle.
+    """update(t, M, zeta, tau_applied, hJ, J_t_n, force_error, force_change) -> (claim for the next period,
+    held) once per cycle.
 
     tau_applied: the command that acted since the previous update; hJ: h + J^T lambda (nominal model, the
-    contact force the controller uses) now; J_t_n: J^T n_s (10,) now; eps_f: the force estimate's bound
-    now. held: whether the last cycle's claim contained the delta measured now (None at the first cycle)."""
+    contact force the controller uses) now; J_t_n: J^T n_s (10,) now; force_error: the bound of that
+    force's error now, force_change: of its change to the next cycle (D29). held: whether the last
+    cycle's claim contained the delta measured now (None at the first cycle)."""
 
     def __init__(self, design: DisturbanceDesign):
         self.design = design
@@ -97,9 +100,8 @@ class DisturbanceTracker:
         self.prev = None  # (t, M, zeta, hJ) of the last cycle
         self.claim = None
         self.delta = None  # the last measured delta (n,)
-        self.eps_prev = None
 
-    def update(self, t, M, zeta, tau_applied, hJ, J_t_n, eps_f):
+    def update(self, t, M, zeta, tau_applied, hJ, J_t_n, force_error, force_change):
         n = len(zeta)
         held = None
         if self.prev is not None and t > self.prev[0]:
@@ -112,12 +114,16 @@ class DisturbanceTracker:
         J_t_n = np.array(J_t_n, float)
         if self.delta is None:  # nothing measured yet: the error is the disturbance itself
             self.claim = DisturbanceClaim(
-                np.zeros(n), d.initial_vectors, d.initial_box, J_t_n, float(eps_f), d.inertia_step, True
+                np.zeros(n), d.initial_vectors, d.initial_box, J_t_n, float(force_error), d.inertia_step, True
             )
-        else:  # one period's change: the design's rate, and the force error's change (this + next cycle's)
-            scale = float(eps_f) + (self.eps_prev if self.eps_prev is not None else float(eps_f))
+        else:  # one period's change: the design's rate, and the change of the contact force's error
             self.claim = DisturbanceClaim(
-                self.delta.copy(), np.zeros((1, n)), d.increment, J_t_n, scale, d.inertia_step, False
+                self.delta.copy(),
+                np.zeros((1, n)),
+                d.increment,
+                J_t_n,
+                float(force_change),
+                d.inertia_step,
+                False,
             )
-        self.eps_prev = float(eps_f)
         return self.claim, held

@@ -3,21 +3,19 @@ configuration (derivation note D29) and the disturbance set the rows assume (der
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from uvms_scenario.assembly import Assembly, current_peak
-from uvms_scenario.design_envelope import disturbance_increment, initial_disturbance_set
+from uvms_scenario.assembly import Assembly
+from uvms_scenario.design_envelope import design_noise_std, disturbance_increment, initial_disturbance_set
 
 from .force_estimate import ForceEstimatorConfig
 from .kinematic_cbf import ContactLawEstimate
-from .period_disturbance import DisturbanceDesign
+from .period_disturbance import DisturbanceClaim, DisturbanceDesign
 
-N_SIGMA = 5.0  # the noise parts of the stated bounds, in standard deviations (Gaussian: 5.7e-7 per sample)
 FORCE_GAIN = 0.1  # the force estimate's filter gain a (derivation note D29)
-OMEGA_MAX = 0.6  # rad/s: the design current's fastest sinusoid (its rate bound = current_max x this)
+OMEGA_MAX = 0.6  # rad/s: design.current_rate_max when absent = current_max x this
 ACCELERATION_MAX = np.array([0.5] * 3 + [1.0] * 3 + [5.0] * 4)  # the drag-error term's acceleration bound
 # one period's change of acceleration the inertia-error term covers (m/s^2, rad/s^2): measured up to 0.75,
 # 0.1, 3.8 (vehicle linear, angular, arm) in a 0.3 m/s paper run with the robust rows
@@ -28,23 +26,45 @@ ACCELERATION_STEP = np.array([1.0] * 3 + [0.5] * 3 + [10.0] * 4)
 class RobustDesign:
     force: ForceEstimatorConfig
     disturbance: DisturbanceDesign
+    first_period_bound: np.ndarray  # (10,) |xi_i(t_1)| the first period's rows state (>= 1; > 1: ISS)
+    notes: tuple  # one line per DOF whose first period is input-to-state safe, for people
 
 
-def design_noise_std(scenario) -> float:
-    """The normal-force noise's standard deviation the estimate is designed for (N): the sensor's force
-    noise (noise_rel x the largest f_d, and noise_abs), projected on the normal."""
-    s = scenario.sensor
-    (_, _), (_, f_d_max) = scenario.force.f_d.extrema(0.0, scenario.duration)
-    return math.hypot(float(s.noise_rel) * float(f_d_max), float(s.noise_abs))
+DOF_LABELS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "joint_1", "joint_2", "joint_3", "joint_4")
+
+
+def first_period_bound(assembly: Assembly, disturbance: DisturbanceDesign, eps_f0: float) -> np.ndarray:
+    """max(1, mu_i) per DOF: mu_i = (dt / rho_i) x the first period's worst acceleration of DOF i (the
+    design's initial set at q0, at rest; the force estimate's first bound eps_f0), derivation note D30."""
+    sc = assembly.scenario
+    model, q0 = assembly.model_nominal, np.asarray(assembly.q0)
+    terms = model.terms(q0, np.zeros(len(q0) - 1))
+    J_t_n = terms.J[:3].T @ np.asarray(assembly.plane.n_s_I, float)
+    d = disturbance
+    claim = DisturbanceClaim(
+        np.zeros(len(J_t_n)), d.initial_vectors, d.initial_box, J_t_n, eps_f0, d.inertia_step, True
+    )
+    dt = 1.0 / float(sc.rates.controller_hz)
+    mu = dt / np.asarray(sc.dynamic.rho, float) * claim.accel_bound(np.linalg.inv(terms.M))
+    return np.maximum(1.0, mu)
+
+
+def first_bound_of_force(config: ForceEstimatorConfig, chi0: float) -> float:
+    """The force estimate's bound at its first sample: at most the noise bound and the contact law's
+    half-width at the initial deformation (ForceEstimator, derivation note D29)."""
+    c = chi0**config.law_exponent if chi0 > 0 else 0.0
+    return min(config.n_sigma * config.noise_std, 0.5 * (config.k_hi - config.k_lo) * c)
 
 
 def robust_design(assembly: Assembly) -> RobustDesign:
+    """The robust profile's design values from the scenario's design envelope (never the true current)."""
     sc = assembly.scenario
+    design = sc.design
     c = sc.contact
     k_lo, k_hi = (float(c.k_range[0]), float(c.k_range[1])) if c.k_range is not None else (c.k_hat, c.k_hat)
     force = ForceEstimatorConfig(
         noise_std=design_noise_std(sc),
-        n_sigma=N_SIGMA,
+        n_sigma=float(design.noise_sigmas),
         gain=FORCE_GAIN,
         law_exponent=ContactLawEstimate.EXP[c.law],
         k_lo=k_lo,
@@ -52,21 +72,31 @@ def robust_design(assembly: Assembly) -> RobustDesign:
         dphi_lo=assembly.dphi_lo,
         dphi_hi=assembly.dphi_hi,
     )
-    dist = sc.dynamic.disturbance
-    cmax = current_peak(sc) if dist.current_max is None else np.asarray(dist.current_max, float)
-    eps = float(dist.model_error)
+    cmax = np.asarray(design.current_max, float)
+    rate = cmax * OMEGA_MAX if design.current_rate_max is None else np.asarray(design.current_rate_max, float)
+    eps = float(design.model_error)
     model, q0 = assembly.model_nominal, np.asarray(assembly.q0)
-    vertices, box = initial_disturbance_set(model, q0, cmax, eps, eps)
+    vertices, box = initial_disturbance_set(model, q0, cmax, eps, design.restoring_error)
     increment = disturbance_increment(
         model,
         q0,
         cmax,
-        cmax * OMEGA_MAX,
-        np.asarray(sc.current.gusts.std, float) * np.ones(3),
-        float(sc.current.gusts.tau),
+        rate,
+        np.asarray(design.gust_std, float),
+        float(design.gust_tau),
         eps,
         ACCELERATION_MAX,
         1.0 / float(sc.rates.controller_hz),
-        N_SIGMA,
+        float(design.noise_sigmas),
     )
-    return RobustDesign(force, DisturbanceDesign(increment, vertices, box, eps * ACCELERATION_STEP))
+    disturbance = DisturbanceDesign(increment, vertices, box, eps * ACCELERATION_STEP)
+    p_e0, _ = model.forward_kinematics(q0)
+    chi0 = float(np.asarray(assembly.plane.n_s_I) @ (np.asarray(p_e0) - np.asarray(assembly.plane.p_s_I)))
+    first = first_period_bound(assembly, disturbance, first_bound_of_force(force, chi0))
+    notes = tuple(
+        f"{DOF_LABELS[i]}: the first period's disturbance (design envelope, nothing measured yet) can move "
+        f"xi by up to {first[i]:.3g} at {sc.rates.controller_hz:g} Hz; its velocity row is input-to-state "
+        f"safe for that period (|xi| <= {first[i]:.3g} stated), certified from the second period on"
+        for i in np.nonzero(first > 1.0)[0]
+    )
+    return RobustDesign(force, disturbance, first, notes)

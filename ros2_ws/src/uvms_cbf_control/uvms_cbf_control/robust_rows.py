@@ -15,8 +15,11 @@ derivation notes D28-D31), pure numpy; a RowSetStrategy.
   h_d >= 0 implies b_k >= 0 (every task barrier) and bounds the tracking energy by gamma_d b_k.
 * The sampled-data velocity rows per DOF of derivation note D27 (|xi_i(k+1)| <= r_i), their margin the
   disturbance claim's worst acceleration per DOF (derivation note D30) instead of |M^-1| delta_bar; at
-  the first cycle (nothing measured yet) r_i = 1 (gamma = 1: one-step safety of the discrete CBF).
-  A margin that does not fit its interval is capped and the cycle is not certified (MARGIN).
+  the first cycle (nothing measured yet) r_i = 1 (gamma = 1: one-step safety of the discrete CBF) and the
+  margin may fill the interval: a DOF whose first-period margin mu_i exceeds 1 (the light wrist joints
+  under the design's whole model error) is input-to-state safe for that period, |xi_i(t_1)| <= mu_i, the
+  bound stated at load time (first_period_bound). Later, a margin that does not fit cap x r_i is capped
+  and the cycle is not certified (MARGIN).
 * delta_pred: the last period's disturbance (D30), in tau_des and in both rows' known part.
 * One energy row instead of D27's three: the three had the same tau-direction (a = -zeta), so no
   priority between them could be realised (the row with the largest bound always bound); the relaxation
@@ -80,11 +83,14 @@ class RobustRows:
     dt: float
     gamma_v: float
     margin_cap: float
+    first_bound: np.ndarray  # (10,) |xi_i| after the first period the rows state (>= 1; > 1: ISS, D30)
     stages: tuple = (None,)
     identity: np.ndarray = field(default_factory=lambda: np.eye(N_DOF), repr=False)
 
     @classmethod
-    def of(cls, scenario: Scenario, prologue: RowPrologue, vel_on: bool, en_on: bool) -> RobustRows:
+    def of(
+        cls, scenario: Scenario, prologue: RowPrologue, vel_on: bool, en_on: bool, first_bound=None
+    ) -> RobustRows:
         dy = scenario.dynamic
         w = dy.slack_priority_weights  # [velocity, force, position, orientation]: velocity over energy
         dt = 1.0 / float(scenario.rates.controller_hz)
@@ -96,6 +102,7 @@ class RobustRows:
             dt=dt,
             gamma_v=min(1.0, float(dy.velocity_cbf.alpha) * dt),
             margin_cap=float(dy.velocity_cbf.margin_cap),
+            first_bound=np.ones(N_DOF) if first_bound is None else np.asarray(first_bound, float),
         )
 
     def rows(self, c: CommonRowTerms, zeta, lambda_I, zeta_r, zeta_r_dot, terms, cycle=None) -> Rows:
@@ -124,8 +131,12 @@ class RobustRows:
             self.dt,
             claim.accel_bound(M_inv),
             1.0 if claim.first else self.gamma_v,
-            self.margin_cap,
+            1.0 if claim.first else self.margin_cap,
         )
+        # the first period: a margin beyond the interval (r = 1) leaves the prediction at 0 and
+        # |xi_i| <= mu_i, the bound stated at load time (first_bound, derivation note D30); only a larger
+        # one is a capped margin
+        capped = vel.mu_required > self.first_bound + 1e-9 if claim.first else vel.margin_capped
         a = np.empty((N_ROWS, N_DOF))
         np.negative(et, out=a[0])
         a[1:] = vel.a
@@ -141,7 +152,7 @@ class RobustRows:
             e=c.e,
             h=c.h,
             JtL=c.JtL,
-            margin_capped=vel.margin_capped,
+            margin_capped=capped,
             energy_mode=binding_group(c.e, p.soft_min),
         )
 

@@ -108,3 +108,36 @@ float64 reference_age
 # True if all inputs of this cycle were finite, well-sized and fresh; otherwise message says which.
 bool inputs_ok
 string message
+
+# Certificate of this cycle (derivation note D28): certified = every stated condition of this layer held;
+# uncertified = the flags of those that did not (values equal uvms_cbf_control.status.Uncertified, checked
+# by a test). A cycle of the paper profile carries UNCERTIFIED_NOT_ROBUST.
+#   UNCERTIFIED_SLACK=1: a CBF row needed slack
+uint32 UNCERTIFIED_SLACK=1
+#   UNCERTIFIED_QP_FAILED=2: no checked QP solution (fallback)
+uint32 UNCERTIFIED_QP_FAILED=2
+#   UNCERTIFIED_INPUTS=4: stale, non-finite or rejected inputs, or the model could not be evaluated
+uint32 UNCERTIFIED_INPUTS=4
+#   UNCERTIFIED_MARGIN=8: a robust velocity margin did not fit its interval (capped)
+uint32 UNCERTIFIED_MARGIN=8
+#   UNCERTIFIED_DISTURBANCE=16: the last period's disturbance left the set the rows assumed
+uint32 UNCERTIFIED_DISTURBANCE=16
+#   UNCERTIFIED_FORCE_ESTIMATE=32: the F/T measurement contradicts the force estimate's assumptions
+uint32 UNCERTIFIED_FORCE_ESTIMATE=32
+#   UNCERTIFIED_STIFFNESS=64: the force seen through the kinematics is not in k_range
+uint32 UNCERTIFIED_STIFFNESS=64
+#   UNCERTIFIED_BARRIER=128: outside the certified set (a task barrier <= 0 on the tightened bounds)
+uint32 UNCERTIFIED_BARRIER=128
+#   UNCERTIFIED_DELAY=256: an input older than the delay the rows were designed for, or a missed deadline
+uint32 UNCERTIFIED_DELAY=256
+#   UNCERTIFIED_NOT_ROBUST=512: the paper profile (its rows take no force or disturbance bound)
+uint32 UNCERTIFIED_NOT_ROBUST=512
+bool certified
+uint32 uncertified
+# The normal contact force the layer used (N; robust: the estimate of derivation note D29) and its stated
+# error bound (N; NaN for the paper profile, which uses the raw measurement).
+float64 force_estimate
+float64 force_bound
+# Robust rows: the box hull of the disturbance error set the rows assumed for the next period (N, N m;
+# order of xi; derivation note D30), empty otherwise.
+float64[] disturbance_bound

@@ -41,6 +41,10 @@ trajectory:                  # [ours] figure-8 (Gerono) around the initial conta
 current:
   amplitude: [0.1, 0.1, 0.1] # m/s (paper)
   omega: 0.12566370614359174 # pi/25 rad/s (paper)
+design:                      # what the controller is designed for (derivation note D30): never the run's true current
+  current_max: [0.15, 0.15, 0.15]   # [ours] m/s per {I} axis: the paper's 0.1 m/s current with 50 % margin
+  model_error: 0.2           # [ours] the true plant's damping and added mass are 20 % / 10 % off the nominal
+  restoring_error: [1.0, 0.5]  # [ours] N, N m: the true plant's net buoyancy is 0.54 N off, its CB 2 mm
 sensor:
   noise_rel: 0.05            # paper "5 % standard deviation", read as: std = 5 % of a FIXED scale
                              # (uvms_model.sensor.FTSensor: force_scale = f_d = 1 N -> 0.05 N on each force

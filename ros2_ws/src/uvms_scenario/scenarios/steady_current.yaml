@@ -43,6 +43,12 @@ current:
   bias: [0.1, 0.05, 0.0]       # [steady] m/s
   gusts: {std: [0.02, 0.02, 0.01], tau: 5.0, seed: 11}   # [steady]
   omega: 0.12566370614359174 # pi/25 rad/s (paper)
+design:                      # what the controller is designed for (derivation note D30): never the run's true current
+  current_max: [0.2, 0.15, 0.1]   # [ours] m/s per {I} axis: the bias + 3 gust std (0.16, 0.11, 0.03) with margin
+  gust_std: [0.02, 0.02, 0.01]    # m/s, the site's gusts as surveyed
+  gust_tau: 5.0
+  model_error: 0.2           # [ours] the true plant's damping and added mass are 20 % / 10 % off the nominal
+  restoring_error: [1.0, 0.5]  # [ours] N, N m: the true plant's net buoyancy is 0.54 N off, its CB 2 mm
 sensor:
   noise_rel: 0.05            # paper "5 % standard deviation", read as: std = 5 % of a FIXED scale
                              # (uvms_model.sensor.FTSensor: force_scale = f_d = 1 N -> 0.05 N on each force

@@ -25,12 +25,13 @@ contact:
     t1_I: [0.0, 1.0, 0.0]    # e_y along y of {I}
     t2_I: [0.0, 0.0, 1.0]    # e_z along z of {I}
 force:
-  f0: 0.8                        # [stiff]
+  f0: 1.0                        # [stiff] at f_d: the force estimate's first interval (noise bound 0.24 N, k_range
+                                 # [240, 600]) must lie inside the force bounds (derivation note D29)
   f_d: {type: sine, mean: 1.0, amplitude: 0.2, omega: 0.3, phase: 0.0}   # [stiff]
   f_min: 0.2
   f_max: 1.8
 bounds:                      # [f, y, z, o1, o2, o3]
-  M_lo: [0.5, 0.1, 0.1, 0.3, 0.2, 0.2]   # [stiff]
+  M_lo: [0.55, 0.1, 0.1, 0.3, 0.2, 0.2]   # [stiff]
   M_hi: [0.5, 0.1, 0.1, 0.3, 0.2, 0.2]
 trajectory:                  # [ours] figure-8 (Gerono) around the initial contact point
   type: figure8
@@ -41,8 +42,12 @@ trajectory:                  # [ours] figure-8 (Gerono) around the initial conta
 current:
   amplitude: [0.1, 0.1, 0.1] # m/s (paper)
   omega: 0.12566370614359174 # pi/25 rad/s (paper)
+design:                      # what the controller is designed for (derivation note D30): never the run's true current
+  current_max: [0.15, 0.15, 0.15]   # [ours] m/s per {I} axis: the paper's 0.1 m/s current with 50 % margin
+  model_error: 0.2           # [ours] the true plant's damping and added mass are 20 % / 10 % off the nominal
+  restoring_error: [1.0, 0.5]  # [ours] N, N m: the true plant's net buoyancy is 0.54 N off, its CB 2 mm
 sensor:
-  noise_rel: 0.05            # paper "5 % standard deviation", read as: std = 5 % of a FIXED scale
+  noise_rel: 0.04            # [stiff] a quieter sensor than the paper's: 0.048 N at f_d's peak 1.2 N; paper "5 % standard deviation", read as: std = 5 % of a FIXED scale
                              # (uvms_model.sensor.FTSensor: force_scale = f_d = 1 N -> 0.05 N on each force
                              # component, 0.05 N x 0.12 m lever on each torque), NOT 5 % of each component
                              # (that would vanish on the ~0 tangential components and at contact loss)

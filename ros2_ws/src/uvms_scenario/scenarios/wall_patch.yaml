@@ -1,9 +1,9 @@
 # Scenario v2: a patch of wall with a different stiffness. paper.yaml with [patch] lines: the true
-#   stiffness is 300 N/m^2, 450 N/m^2 from t = 20 s (a harder patch), 200 N/m^2 from t = 40 s (a softer
+#   stiffness is 300 N/m^2, 420 N/m^2 from t = 20 s (a harder patch), 200 N/m^2 from t = 40 s (a softer
 #   one); the controller is designed for k in [180, 480] N/m^2 and keeps its estimate k_hat = 270.
 name: wall_patch
 description: >
-  Paper scenario on a wall whose true stiffness steps 300 -> 450 (t = 20 s) -> 200 N/m^2 (t = 40 s) [patch].
+  Paper scenario on a wall whose true stiffness steps 300 -> 420 (t = 20 s) -> 200 N/m^2 (t = 40 s) [patch].
 duration: 60.0
 seed: 7
 rates:
@@ -15,7 +15,7 @@ contact:
   k: 300.0                   # true stiffness (paper), N/m^2
   k_hat: 270.0               # controller's estimate, 10 % low [ours] (derivation note D11: estimate in nominal only)
   k_range: [180.0, 480.0]   # [patch]
-  k_schedule: [[20.0, 450.0], [40.0, 200.0]]   # [patch]    # [ours] the controller is designed for k within +-20 % of the true 300
+  k_schedule: [[20.0, 420.0], [40.0, 200.0]]   # [patch] 300 -> 420: f_d x 1.4 stays below f_d + Mhi_f    # [ours] the controller is designed for k within +-20 % of the true 300
   # dphi_lo, dphi_hi derived from k_range [patch]              # Phi' = 2 sqrt(k f) >= 2 sqrt(240*0.2) = 13.9 for k in [240,360], f >= 0.2
   #              # Phi' <= 2 sqrt(360*1.8) = 50.9
   friction: 0.0
@@ -25,7 +25,7 @@ contact:
     t1_I: [0.0, 1.0, 0.0]    # e_y along y of {I}
     t2_I: [0.0, 0.0, 1.0]    # e_z along z of {I}
 force:
-  f0: 0.45
+  f0: 0.55                   # [patch] the force estimate's first interval inside the bounds for k_range [180, 480]
   f_d: 1.0
   f_min: 0.2
   f_max: 1.8
@@ -41,6 +41,10 @@ trajectory:                  # [ours] figure-8 (Gerono) around the initial conta
 current:
   amplitude: [0.1, 0.1, 0.1] # m/s (paper)
   omega: 0.12566370614359174 # pi/25 rad/s (paper)
+design:                      # what the controller is designed for (derivation note D30): never the run's true current
+  current_max: [0.15, 0.15, 0.15]   # [ours] m/s per {I} axis: the paper's 0.1 m/s current with 50 % margin
+  model_error: 0.2           # [ours] the true plant's damping and added mass are 20 % / 10 % off the nominal
+  restoring_error: [1.0, 0.5]  # [ours] N, N m: the true plant's net buoyancy is 0.54 N off, its CB 2 mm
 sensor:
   noise_rel: 0.05            # paper "5 % standard deviation", read as: std = 5 % of a FIXED scale
                              # (uvms_model.sensor.FTSensor: force_scale = f_d = 1 N -> 0.05 N on each force

@@ -120,12 +120,16 @@ def test_bad_k_schedule(tmp_path):
 
 def test_a_disturbance_bound_is_required(tmp_path):
     r = _raw()
+    r["controller"] = "paper"  # the robust profile needs design.current_max, and derives its bound from it
     del r["dynamic"]["delta_bar"]
+    del r["design"]
     assert "give dynamic.delta_bar, or dynamic.disturbance.current_max" in _error(tmp_path, r)
 
 
 def test_delta_bar_below_the_scenarios_own_current_is_rejected_naming_the_dof(tmp_path):
     r = _raw()
+    r["controller"] = "paper"  # the paper rows' given delta_bar (the robust rows derive theirs)
+    r["design"]["allow_outside"] = True  # 0.3 m/s is beyond the file's design current
     r["current"]["amplitude"] = [0.1, 0.1, 0.3]  # heave drag at 0.3 m/s is far above delta_bar
     msg = _error(tmp_path, r, assemble_too=True)
     assert "fails for DOF heave" in msg and "dynamic.delta_bar" in msg
@@ -152,6 +156,8 @@ def test_current_max_auto_derives_the_bound_from_the_scenarios_own_current_peak(
         "gusts": {"std": [0.0, 0.02, 0.0]},
     }
     r["dynamic"]["disturbance"] = {"current_max": "auto", "model_error": 0.0}
+    r["controller"] = "paper"  # 'auto' (the run's own current) is the paper profile's; the robust rows
+    r["design"]["allow_outside"] = True  # take design.current_max, here beyond it
     asm = assemble(load_scenario(_write(tmp_path, r)))
     peak = [0.35, 0.06, 0.1]  # |bias| + |amplitude| + 3 gust std per axis
     assert np.allclose(asm.delta_bar, disturbance_bound(asm.model_nominal, asm.q0, peak, 0.0), rtol=1e-12)
@@ -213,6 +219,7 @@ def test_v2_keys_round_trip_through_the_typed_scenario():
     r = _raw()
     r2 = copy.deepcopy(r)
     r2["current"]["gusts"] = {"std": [0.01, 0.02, 0.0], "tau": 4.0, "seed": 3}
+    r2["design"]["current_max"] = [0.2, 0.2, 0.2]  # the gusts' 3 std on top of the 0.1 m/s sinusoid
     r2["sensor"]["bias"] = [0.01, 0, 0, 0, 0, 0]
     sc = scenario_from_dict(r2)
     assert sc.current.gusts.tau == 4.0 and sc.current.gusts.seed == 3

@@ -34,8 +34,9 @@ from uvms_model.model_params import (
 from uvms_model.plant import Plant
 from uvms_model.sensor import NoisyFTSensor
 
+from .design_envelope import design_noise_std, first_force_interval
 from .reference import Reference
-from .scenario import Scenario, locate_error, thaw
+from .scenario import ControllerProfile, RowSet, Scenario, locate_error, thaw
 from .schema import N_DOF, ScenarioError
 from .task import ERROR_NAMES, Plane, task_errors
 
@@ -84,6 +85,51 @@ def resolve_plane(scenario: Scenario, model_nominal: UVMSModel) -> Plane:
     else:
         p_s_I = spec.p_s_I
     return Plane(p_s_I, spec.n_s_I, spec.t1_I, spec.t2_I)
+
+
+LAW_EXPONENT = {"quadratic": 2.0, "hertz": 1.5, "linear": 1.0}
+
+
+def check_initial_force_certified(scenario: Scenario, f0: float, chi0: float, f_d0: float) -> None:
+    """The robust profile (derivation note D29): the force estimate's first interval, whatever the first
+    sample's noise, lies inside the force bounds (f_d(0) - Mlo_f, f_d(0) + Mhi_f), so the initial state is in
+    the certified set; raises ScenarioError with the numbers."""
+    c = scenario.contact
+    if c.k_range is None:
+        k_lo = k_hi = float(c.k_hat)
+    else:
+        k_lo, k_hi = float(c.k_range[0]), float(c.k_range[1])
+    n_bar = float(scenario.design.noise_sigmas) * design_noise_std(scenario)
+    lo, hi = first_force_interval(f0, chi0, n_bar, k_lo, k_hi, LAW_EXPONENT[c.law.value])
+    b_lo, b_hi = f_d0 - float(scenario.M_lo[0]), f_d0 + float(scenario.M_hi[0])
+    if not (lo > b_lo and hi < b_hi):
+        raise ScenarioError(
+            f"condition initial force certified fails: the force estimate can start anywhere in "
+            f"[{lo:.3g}, {hi:.3g}] N (f0 = {f0:.3g} N, noise bound {n_bar:.3g} N = design.noise_sigmas x the "
+            f"design noise, k_range [{k_lo:g}, {k_hi:g}]), not inside the force bounds ({b_lo:.3g}, "
+            f"{b_hi:.3g}) N (derivation note D29): start nearer f_d, narrow k_range, or a quieter sensor",
+            "force.f0",
+        )
+
+
+def check_stiffness_steps(scenario: Scenario, reference: Reference) -> None:
+    """A scheduled stiffness step multiplies the force at constant deformation by k1 / k0 at once: from
+    f = f_d(t) it must stay inside the force bounds (no controller can react within the step); raises
+    ScenarioError with the numbers."""
+    c = scenario.contact
+    k_prev = float(c.k)
+    for t, k in c.k_schedule:
+        f_d = float(reference.at(float(t)).f_d)
+        f_after = f_d * float(k) / k_prev  # Phi = k chi^p: f scales with k at constant chi
+        lo, hi = f_d - float(scenario.M_lo[0]), f_d + float(scenario.M_hi[0])
+        if not lo < f_after < hi:
+            raise ScenarioError(
+                f"condition stiffness step keeps f_d inside the force bounds fails at t = {t:g} s: k "
+                f"{k_prev:g} -> {float(k):g} turns f = f_d = {f_d:.3g} N into {f_after:.3g} N at once, "
+                f"outside ({lo:.3g}, {hi:.3g}) N",
+                "contact.k_schedule",
+            )
+        k_prev = float(k)
 
 
 def check_initial_errors(scenario: Scenario, e0) -> None:
@@ -146,7 +192,18 @@ def resolve_delta_bar(scenario: Scenario, model_nominal: UVMSModel, q0) -> np.nd
     dyn = scenario.dynamic
     dist = dyn.disturbance
     own = disturbance_bound(model_nominal, q0, current_peak(scenario), 0.0)
-    if dyn.delta_bar is None:
+    auto = scenario.source.get("dynamic", {}).get("disturbance", {}).get("current_max") == "auto"
+    if (
+        dyn.delta_bar is None
+        and dist.current_max is None
+        and not auto
+        and scenario.design.current_max is not None
+    ):
+        # the design envelope (derivation note D30): the box the controller is designed for
+        design = scenario.design
+        bar = disturbance_bound(model_nominal, q0, design.current_max, design.model_error)
+        source = "derived from design"
+    elif dyn.delta_bar is None:
         # current_max None is 'auto' (the validator rejects a missing one when delta_bar is missing too)
         cmax = current_peak(scenario) if dist.current_max is None else dist.current_max
         bar = disturbance_bound(model_nominal, q0, cmax, dist.model_error)
@@ -154,6 +211,10 @@ def resolve_delta_bar(scenario: Scenario, model_nominal: UVMSModel, q0) -> np.nd
     else:
         bar = np.array(dyn.delta_bar, dtype=float)
         source = "dynamic.delta_bar"
+    if (
+        scenario.row_set is RowSet.ROBUST
+    ):  # the robust rows take the measured disturbance, not delta_bar (D30)
+        return bar
     for i, name in enumerate(DOF_NAMES):
         if bar[i] < own[i]:
             raise ScenarioError(
@@ -194,6 +255,13 @@ def _assemble(scenario: Scenario) -> Assembly:
     ref0 = reference.at(0.0)
     e0 = task_errors(f0, p_e0, R0, ref0.f_d, ref0.p_d_t, ref0.R_d_IE, plane)
     check_initial_errors(scenario, e0)
+    check_stiffness_steps(scenario, reference)
+    # the robust profile: the initial state in the certified set (D29), where the run is inside the design
+    # (a stiffness outside k_range is a study beyond it: the certificate says so, cycle by cycle)
+    if scenario.controller is ControllerProfile.ROBUST and not scenario.k_outside_range:
+        p_e0_nom, _ = m_nom.forward_kinematics(q0)
+        chi0 = float(np.asarray(plane.n_s_I) @ (np.asarray(p_e0_nom) - np.asarray(plane.p_s_I)))
+        check_initial_force_certified(scenario, float(f0), chi0, float(ref0.f_d))
     delta_bar = resolve_delta_bar(scenario, m_nom, q0)
     dphi_lo, dphi_hi = scenario.dphi_bounds()
     return Assembly(

@@ -82,9 +82,18 @@ class SlackPolicy(enum.Enum):
     STAGED = "staged"  # rows hard; only if no solution: velocity row relaxed; only then both rows relaxed
 
 
-class RowSet(enum.Enum):
-    """Which CBF rows the torque QP carries (dynamic.row_set)."""
+class ControllerProfile(enum.Enum):
+    """Which controller a scenario runs (controller; derivation note D28): the robust rows with their
+    certificate (the default), or the paper's rows with the derivation note's corrections."""
 
+    ROBUST = "robust"  # row set robust, the force estimate, the measured disturbance; certified per cycle
+    PAPER = "paper"  # the paper's two rows (Theorem 1) with delta_bar as given (derivation notes D1-D24)
+
+
+class RowSet(enum.Enum):
+    """Which CBF rows the torque QP carries (dynamic.row_set; auto: the controller profile's)."""
+
+    AUTO = "auto"  # robust rows for controller robust, the paper's for controller paper
     PAPER = "paper"  # the paper's two rows: velocity on ||xi||, energy on the soft-min of all barriers
     PRIORITIZED = "prioritized"  # per-group energy rows + sampled-data per-DOF velocity rows, priority
     # slack weights, QP in the inertia metric (derivation note D27)
@@ -381,11 +390,11 @@ class DynamicConfig:
         "penalty",
     )
     row_set: RowSet = key_field(
-        "torque-QP CBF rows: 'paper' (velocity row on ||xi||, one energy row), 'prioritized' (energy rows "
-        "per task group, sampled-data velocity rows per DOF, relaxed in priority order; derivation note D27) "
-        "or 'robust' (tracking-error energy row, velocity rows on the measured disturbance, force estimate "
-        "with a bound, certified per cycle; derivation notes D28-D31)",
-        "paper",
+        "torque-QP CBF rows: 'auto' (the controller profile's), 'paper' (velocity row on ||xi||, one energy "
+        "row), 'prioritized' (energy rows per task group, sampled-data velocity rows per DOF, relaxed in "
+        "priority order; derivation note D27) or 'robust' (tracking-error energy row, velocity rows on the "
+        "measured disturbance, force estimate with a bound, certified per cycle; derivation notes D28-D31)",
+        "auto",
     )
     slack_priority_weights: np.ndarray = key_field(
         "row_set prioritized: linear slack weights of the [velocity, force, position, orientation] rows "
@@ -432,6 +441,60 @@ class InitialConfig:
 
 
 @dataclass(frozen=True)
+class DesignEnvelope:
+    """What the controller is designed for (derivation note D30): the current box and the model error,
+    declared once, never the run's true current. The robust rows' disturbance set and the force estimate's
+    noise bound come from here; a run whose true current or stiffness leaves it is outside the design."""
+
+    current_max: np.ndarray | None = key_field(
+        "largest |v_current| per {I} axis the controller is designed for, m/s (the robust profile needs it)",
+        OPTIONAL,
+        range=NONNEG,
+        length=3,
+    )
+    current_rate_max: np.ndarray | None = key_field(
+        "largest |d v_current / dt| per {I} axis, m/s^2; absent: 0.6 rad/s x current_max",
+        OPTIONAL,
+        range=NONNEG,
+        length=3,
+    )
+    gust_std: np.ndarray = key_field(
+        "standard deviation of the current's Gauss-Markov gusts per {I} axis, m/s",
+        [0.0, 0.0, 0.0],
+        range=NONNEG,
+        length=3,
+    )
+    gust_tau: float = key_field("the gusts' correlation time, s", 1.0, range=POS)
+    model_error: float = key_field(
+        "relative error of the nominal drag, added mass and inertia against the true plant (fraction)",
+        0.2,
+        range=(0.0, 1.0, True),
+    )
+    restoring_error: np.ndarray = key_field(
+        "bound of the nominal restoring forces' error: [N on each vehicle force axis, N m on each vehicle "
+        "moment axis]; the arm's restoring torques take model_error",
+        [1.0, 0.5],
+        range=NONNEG,
+        length=2,
+    )
+    ft_noise_std: float | None = key_field(
+        "standard deviation of the F/T sensor's normal-force noise the force estimate is designed for, N; "
+        "absent: the scenario's sensor noise (sensor.noise_rel x the largest f_d, sensor.noise_abs)",
+        OPTIONAL,
+        range=NONNEG,
+    )
+    noise_sigmas: float = key_field(
+        "the noise parts of the stated bounds in standard deviations (Gaussian: 5.7e-7 per sample at 5)",
+        5.0,
+        range=(1.0, 20.0, True),
+    )
+    allow_outside: bool = key_field(
+        "allow a true current beyond current_max (a study outside the design; outside_design is recorded)",
+        False,
+    )
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario file. ``source`` is the completed (defaults filled) mapping, read-only."""
 
@@ -439,6 +502,11 @@ class Scenario:
     description: str = key_field("free text", "")
     duration: float = key_field("simulated time, s", range=POS)
     seed: int = key_field("RNG seed (sensor noise)", 0, range=NONNEG)
+    controller: ControllerProfile = key_field(
+        "controller profile: 'robust' (the default: certified rows, derivation note D28) or 'paper' (the "
+        "paper's rows with the derivation note's corrections)",
+        "robust",
+    )
     rates: Rates
     contact: ContactConfig
     force: ForceConfig
@@ -450,6 +518,7 @@ class Scenario:
     dynamic: DynamicConfig
     plant: PlantConfig
     initial: InitialConfig
+    design: DesignEnvelope
     path: str = ""
     source: Mapping = dataclasses.field(default_factory=lambda: types.MappingProxyType({}))
 
@@ -470,6 +539,30 @@ class Scenario:
         else:
             lo = hi = None
         return (c.dphi_lo if c.dphi_lo is not None else lo, c.dphi_hi if c.dphi_hi is not None else hi)
+
+    @property
+    def row_set(self) -> RowSet:
+        """The torque QP's row set: dynamic.row_set, or the controller profile's for 'auto'."""
+        rs = self.dynamic.row_set
+        if rs is not RowSet.AUTO:
+            return rs
+        return RowSet.ROBUST if self.controller is ControllerProfile.ROBUST else RowSet.PAPER
+
+    @property
+    def current_outside_design(self) -> bool:
+        """True when the true current's peak (|bias| + |amplitude| + 3 gust std) exceeds design.current_max
+        on an axis (False without a declared current_max)."""
+        cmax = self.design.current_max
+        if cmax is None:
+            return False
+        cur = self.current
+        peak = np.abs(cur.bias) + np.abs(cur.amplitude) + 3.0 * np.asarray(cur.gusts.std)
+        return bool(np.any(peak > np.asarray(cmax) + 1e-12))
+
+    @property
+    def outside_design(self) -> bool:
+        """The run leaves what the controller is designed for: its current or its stiffness."""
+        return self.current_outside_design or self.k_outside_range
 
     @property
     def k_outside_range(self) -> bool:

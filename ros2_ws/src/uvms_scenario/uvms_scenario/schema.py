@@ -410,14 +410,50 @@ def _check_contact(d):
         raise ScenarioError(f"condition dPhi_lo <= dPhi_hi fails: {lo} > {hi}", "contact.dphi_lo")
 
 
+def _check_design(d):
+    """The robust profile needs its design envelope; the true current stays inside it unless the scenario
+    says otherwise (derivation note D30)."""
+    design = d["design"]
+    robust = d["dynamic"]["row_set"] == "robust" or (
+        d["dynamic"]["row_set"] == "auto" and d["controller"] == "robust"
+    )
+    if robust and design["current_max"] is None:
+        raise ScenarioError(
+            "design.current_max: the robust controller needs the current box it is designed for (m/s per {I} "
+            "axis, e.g. [0.2, 0.2, 0.2]); or controller: paper",
+            "design.current_max",
+        )
+    if design["current_max"] is None or design["allow_outside"]:
+        return
+    cur = d["current"]
+    peak = np.abs(np.asarray(cur["bias"], float)) + np.abs(np.asarray(cur["amplitude"], float))
+    peak = peak + 3.0 * np.asarray(cur["gusts"]["std"], float)
+    cmax = np.asarray(design["current_max"], float)
+    for axis, p_i, c_i in zip("xyz", peak.tolist(), cmax.tolist()):
+        if p_i > c_i + 1e-12:
+            raise ScenarioError(
+                f"condition current inside the design fails on {axis}: peak |bias| + |amplitude| + 3 gust "
+                f"std = {p_i:.4g} m/s > design.current_max {c_i:.4g} (set design.allow_outside: true for a "
+                "study beyond the design)",
+                "design.current_max",
+            )
+
+
 def check_conditions(d):
     """Cross-key conditions of a type-checked, completed mapping (see module doc)."""
     _check_force(d)
     _check_contact(d)
     dyn = d["dynamic"]
-    if dyn["delta_bar"] is None and dyn["disturbance"]["current_max"] is None:
+    _check_design(d)
+    if (
+        dyn["delta_bar"] is None
+        and dyn["disturbance"]["current_max"] is None
+        and d["design"]["current_max"] is None
+    ):
         raise ScenarioError(
-            "dynamic: give dynamic.delta_bar, or dynamic.disturbance.current_max to derive it from", "dynamic"
+            "dynamic: give dynamic.delta_bar, or dynamic.disturbance.current_max or design.current_max to "
+            "derive it from",
+            "dynamic",
         )
     for key in ("rates.controller_hz", "rates.kinematic_hz"):
         hz = get_dotted(d, key)[0]
