@@ -370,8 +370,11 @@ class KinematicCBF:
         self.zr_prev, self.t_prev = zeta_r.copy(), t
         b_k, _ = soft_min(e)  # paper eq. (28), derivation note D10
         robust = est is not None
-        uncertified = kinematic_certificate(
-            ControlStatus.OK, robust, est.evidence if robust else 0, float(np.min(b)) if robust else math.nan
+        uncertified = kinematic_certificate(  # the filter switched off (an ablation): NOT_ROBUST
+            ControlStatus.OK,
+            robust and self.cbf_enabled,
+            est.evidence if robust else 0,
+            float(np.min(b)) if robust else math.nan,
         )
         out = KinematicOutput(
             t=float(t),

@@ -45,7 +45,8 @@ class Uncertified(enum.IntFlag):
     STIFFNESS = 64  # the force seen through the kinematics is not in k_range
     BARRIER = 128  # the state is outside the certified set: a task barrier <= 0 on the force estimate
     DELAY = 256  # an input older than the delay the rows were designed for, or a missed deadline
-    NOT_ROBUST = 512  # the paper profile: its rows take no force-estimate bound and no disturbance set
+    NOT_ROBUST = 512  # the paper profile (its rows take no force-estimate bound and no disturbance set), or
+    # a layer's CBF rows switched off (an ablation): no guarantee is stated
 
 
 def reasons_text(flags: Uncertified) -> str:

@@ -30,6 +30,7 @@ class Plant:
         zeta0=None,
         method: str = "euler_si",
         t0: float = 0.0,
+        actuation=None,
     ):
         if dt <= 0.0:
             raise ValueError("dt must be > 0")
@@ -40,6 +41,9 @@ class Plant:
         self.current = as_current(current)  # None -> no_current; has .acceleration(t)
         self.dt = float(dt)
         self.method = method
+        # the actuators between the command and the plant (uvms_model.actuation), None: tau acts as given
+        self.actuation = actuation
+        self.saturated_steps = 0  # physics steps whose command the actuators could not deliver
         self.q = model.neutral() if q0 is None else np.array(q0, dtype=float)
         self.q[3:7] /= np.linalg.norm(self.q[3:7])
         self.zeta = np.zeros(10) if zeta0 is None else np.array(zeta0, dtype=float)
@@ -94,6 +98,9 @@ class Plant:
         """Advance one dt with tau (10,) held constant. After the call, q, zeta, t, and lambda_I / f
         (contact wrench / true normal force) refer to the new state at time t."""
         tau = np.asarray(tau, dtype=float)
+        if self.actuation is not None:
+            tau, saturated = self.actuation(tau)
+            self.saturated_steps += saturated
         dt = self.dt
         m = self.model
         if self.method == "euler_si":

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uvms_model.actuation import Actuation
 from uvms_model.contact import ContactModel
 from uvms_model.current import SeaCurrent
 from uvms_model.initial import solve_initial_contact
@@ -306,6 +307,7 @@ def build_plant(assembly: Assembly) -> Plant:
         dt=sc.rates.physics_dt,
         q0=np.array(assembly.q0),
         zeta0=np.array(assembly.zeta0),
+        actuation=Actuation(assembly.params_true) if sc.plant.actuator_saturation else None,
     )
 
 

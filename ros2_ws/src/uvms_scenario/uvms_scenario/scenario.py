@@ -419,6 +419,11 @@ class PlantConfig:
     true_overrides: Mapping = key_field("ModelParams overrides for the simulated (true) plant", {})
     nominal_params_file: str = key_field("controller model YAML: 'default', 'perturbed' or a path", "default")
     true_params_file: str = key_field("simulated plant YAML: 'default', 'perturbed' or a path", "perturbed")
+    actuator_saturation: bool = key_field(
+        "the true plant applies only what its thrusters (allocation within their limits) and joints (effort "
+        "limits) can give (derivation note D30); false: the command acts as given",
+        True,
+    )
 
 
 @dataclass(frozen=True)
