@@ -97,7 +97,8 @@ class ControllerCore:
             self.reference,
             dphi_bounds,
             cbf_enabled=switches.kinematic_cbf,
-            force_estimate=None if robust is None else robust.force,
+            force_estimate=None if robust is None or not sc.dynamic.robust.force_estimate else robust.force,
+            robust_profile=robust is not None,
         )
         self.dyn = DynamicCBF(
             sc,

@@ -62,7 +62,7 @@ from uvms_scenario.task import Plane
 from .certificate import status_flags, torque_certificate
 from .disturbance_observer import MomentumObserver
 from .finite import all_finite
-from .force_estimate import ForceEstimate, ForceEstimator
+from .force_estimate import ForceEstimate, ForceEstimator, ForceEvidence
 from .paper_rows import N_ROWS, PaperRows
 from .period_disturbance import DisturbanceTracker
 from .prioritized_rows import PrioritizedRows
@@ -262,8 +262,14 @@ class DynamicCBF:
         self.tau_prev = np.zeros(N_DOF)
         self.W_inv = None  # 1 / W of the QP objective, set with the QP at the first cycle
         self.robust = self.row_set is RowSet.ROBUST
-        self.force_estimator = ForceEstimator(robust.force) if self.robust else None  # derivation note D29
-        self.tracker = DisturbanceTracker(robust.disturbance) if self.robust else None  # derivation note D30
+        ablate = dy.robust  # the robust rows' ablation switches (one per part of D29-D31)
+        self.force_estimator = (  # derivation note D29
+            ForceEstimator(robust.force) if self.robust and ablate.force_estimate else None
+        )
+        self.raw_force = robust.force if self.robust and not ablate.force_estimate else None
+        self.tracker = (  # derivation note D30
+            DisturbanceTracker(robust.disturbance, ablate.measured_disturbance) if self.robust else None
+        )
         self.M_prev = None
         self.force = None  # robust: this cycle's ForceEstimate
         self.held = None  # robust: whether the last cycle's disturbance claim held (D30)
@@ -288,8 +294,9 @@ class DynamicCBF:
         self.sigma = np.zeros(N_DOF)
         self.t_last = None
         self.tau_prev = np.zeros(N_DOF)
-        if self.robust:
+        if self.force_estimator is not None:
             self.force_estimator.reset()
+        if self.tracker is not None:
             self.tracker.reset()
         self.M_prev = None
 
@@ -312,7 +319,11 @@ class DynamicCBF:
         f_measured = float(n @ lambda_I[:3])
         chi = float(n @ (terms.p_e_I - self.plane.p_s_I))
         v_n = float(n @ (terms.J[:3] @ zeta))
-        est = self.force_estimator.update(f_measured, chi, v_n, dt_step)
+        if self.force_estimator is not None:
+            est = self.force_estimator.update(f_measured, chi, v_n, dt_step)
+        else:  # the ablation: the raw measurement, untightened; its noise's change bounds the claim's force
+            n_bar = self.raw_force.n_sigma * self.raw_force.noise_std
+            est = ForceEstimate(f_measured, 0.0, ForceEvidence.CONSISTENT, f_measured, n_bar, 2.0 * n_bar)
         self.force = est
         # lambda_I of tau_des and the rows: the filter's estimate, whose error changes smoothly from one
         # period to the next (the disturbance claim bounds that change); the barrier takes the tighter f_hat

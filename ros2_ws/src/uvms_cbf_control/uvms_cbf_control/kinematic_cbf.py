@@ -46,7 +46,7 @@ from uvms_scenario.task import Plane, task_errors
 from .certificate import kinematic_certificate, status_flags
 from .errors import L_condition_number, L_matrix, SoftMinBarrier, barrier_scales, barriers
 from .finite import all_finite
-from .force_estimate import ForceEstimator
+from .force_estimate import ForceEstimator, ForceEvidence
 from .linalg import solve
 from .status import ControlStatus, Uncertified
 
@@ -221,10 +221,13 @@ class KinematicCBF:
         dphi_bounds: tuple[float, float],
         cbf_enabled: bool | None = None,
         force_estimate=None,
+        robust_profile: bool | None = None,
     ):
         self.model = model
         # the robust profile: the force estimate with a stated bound (derivation note D29), else None
         self.force_estimator = None if force_estimate is None else ForceEstimator(force_estimate)
+        # the certificate is the robust profile's (also with the force estimate ablated: raw force, eps = 0)
+        self.robust = force_estimate is not None if robust_profile is None else bool(robust_profile)
         self.plane = plane
         self.reference = reference
         self.M_lo, self.M_hi = scenario.M_lo, scenario.M_hi
@@ -369,12 +372,11 @@ class KinematicCBF:
             self.zr_dot = self.zr_dot + a * (raw - self.zr_dot)
         self.zr_prev, self.t_prev = zeta_r.copy(), t
         b_k, _ = soft_min(e)  # paper eq. (28), derivation note D10
-        robust = est is not None
         uncertified = kinematic_certificate(  # the filter switched off (an ablation): NOT_ROBUST
             ControlStatus.OK,
-            robust and self.cbf_enabled,
-            est.evidence if robust else 0,
-            float(np.min(b)) if robust else math.nan,
+            self.robust and self.cbf_enabled,
+            est.evidence if est is not None else ForceEvidence.CONSISTENT,
+            float(np.min(b)),
         )
         out = KinematicOutput(
             t=float(t),
@@ -398,7 +400,7 @@ class KinematicCBF:
             b_k=b_k,
             joint_limited=joint_limited,
             uncertified=uncertified,
-            force_bound=est.eps if robust else math.nan,
+            force_bound=est.eps if est is not None else math.nan,
         )
         self.last = out
         return out
@@ -457,4 +459,4 @@ class KinematicCBF:
 
     def held_flags(self, status: ControlStatus) -> Uncertified:
         """The certificate of a held cycle: its status's flags (and NOT_ROBUST for the paper profile)."""
-        return status_flags(status) | (Uncertified(0) if self.force_estimator else Uncertified.NOT_ROBUST)
+        return status_flags(status) | (Uncertified(0) if self.robust else Uncertified.NOT_ROBUST)

@@ -92,8 +92,10 @@ class DisturbanceTracker:
     force's error now, force_change: of its change to the next cycle (D29). held: whether the last
     cycle's claim contained the delta measured now (None at the first cycle)."""
 
-    def __init__(self, design: DisturbanceDesign):
+    def __init__(self, design: DisturbanceDesign, measured: bool = True):
         self.design = design
+        # False (an ablation): no known part, the design's whole initial set in every cycle
+        self.measured = measured
         self.reset()
 
     def reset(self):
@@ -112,9 +114,15 @@ class DisturbanceTracker:
         self.prev = (t, M, np.array(zeta, float), np.array(hJ, float))
         d = self.design
         J_t_n = np.array(J_t_n, float)
-        if self.delta is None:  # nothing measured yet: the error is the disturbance itself
+        if self.delta is None or not self.measured:  # nothing measured (yet): the error is delta itself
             self.claim = DisturbanceClaim(
-                np.zeros(n), d.initial_vectors, d.initial_box, J_t_n, float(force_error), d.inertia_step, True
+                np.zeros(n),
+                d.initial_vectors,
+                d.initial_box,
+                J_t_n,
+                float(force_error),
+                d.inertia_step,
+                self.delta is None,
             )
         else:  # one period's change: the design's rate, and the change of the contact force's error
             self.claim = DisturbanceClaim(

@@ -84,6 +84,7 @@ class RobustRows:
     gamma_v: float
     margin_cap: float
     first_bound: np.ndarray  # (10,) |xi_i| after the first period the rows state (>= 1; > 1: ISS, D30)
+    tracking: bool = True  # the energy row on zeta - zeta_r (D31); False, an ablation: on zeta
     stages: tuple = (None,)
     identity: np.ndarray = field(default_factory=lambda: np.eye(N_DOF), repr=False)
 
@@ -103,20 +104,23 @@ class RobustRows:
             gamma_v=min(1.0, float(dy.velocity_cbf.alpha) * dt),
             margin_cap=float(dy.velocity_cbf.margin_cap),
             first_bound=np.ones(N_DOF) if first_bound is None else np.asarray(first_bound, float),
+            tracking=bool(dy.robust.tracking_energy),
         )
 
     def rows(self, c: CommonRowTerms, zeta, lambda_I, zeta_r, zeta_r_dot, terms, cycle=None) -> Rows:
         p = self.prologue
         M = terms.M
         claim = cycle.claim
-        et = zeta - zeta_r  # the tracking error z~
+        # the tracking error z~ (D31); the ablation on zeta is the same row with zeta_r = zeta_r_dot = 0
+        et = zeta - zeta_r if self.tracking else zeta
+        ff = zeta_r_dot if self.tracking else np.zeros(N_DOF)
         h_d = p.gamma_d * c.b_k - 0.5 * et @ M @ et  # paper eq. (30) on z~, derivation note D31
         e_dot = p.error_rates(c, terms, c.grad_e[0])  # paper eq. (9) at zeta, worst-case Phi' (D11)
         b_k_dot = float(c.grad_e @ e_dot)
         l_d = (  # paper eq. (32a) with h_d on z~, derivation note D31
             -p.a_d * h_d
             - p.gamma_d * b_k_dot
-            - et @ (c.hJd + M @ zeta_r_dot)
+            - et @ (c.hJd + M @ ff)
             + claim.power_bound(et, M)
             + (0.5 * et @ cycle.M_dot @ et if cycle.M_dot is not None else 0.0)
         )

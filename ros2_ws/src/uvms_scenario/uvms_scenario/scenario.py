@@ -311,6 +311,25 @@ class EnergyCBFConfig:
 
 
 @dataclass(frozen=True)
+class RobustRowsConfig:
+    """Ablation switches of the robust rows (row set robust), one per part of derivation notes D29-D31."""
+
+    force_estimate: bool = key_field(
+        "the force estimate with its stated bound and the bounds tightened by it (D29); false: the raw "
+        "measurement, untightened",
+        True,
+    )
+    tracking_energy: bool = key_field(
+        "the energy row on the tracking error zeta - zeta_r (D31); false: on zeta (paper eq. (30))", True
+    )
+    measured_disturbance: bool = key_field(
+        "the last period's measured disturbance as the known part and one period's change as the error set "
+        "(D30); false: no known part and the design's whole initial set every cycle",
+        True,
+    )
+
+
+@dataclass(frozen=True)
 class OSQPConfig:
     eps_abs: float = key_field("OSQP eps_abs (derivation note D17)", 1e-08, range=POS)
     eps_rel: float = key_field("OSQP eps_rel (derivation note D17)", 1e-08, range=POS)
@@ -373,6 +392,7 @@ class DynamicConfig:
     )
     disturbance: DisturbanceConfig
     disturbance_observer: DisturbanceObserverConfig
+    robust: RobustRowsConfig
     velocity_cbf: VelocityCBFConfig
     energy_cbf: EnergyCBFConfig
     slack_weight: float = key_field("quadratic weight of CBF-row slacks", 1.0, range=POS)
