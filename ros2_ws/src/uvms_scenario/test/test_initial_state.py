@@ -9,7 +9,6 @@ from uvms_scenario.assembly import assemble
 from uvms_scenario.scenario import load_scenario
 from uvms_scenario.schema import ScenarioError
 
-
 # wider stiffness intervals (their Phi' bounds derived: paper.yaml's explicit ones cover [240, 360] only)
 WIDE = {"contact.k_range": [180.0, 360.0], "contact.dphi_lo": None, "contact.dphi_hi": None}
 WIDER = {"contact.k_range": [100.0, 360.0], "contact.dphi_lo": None, "contact.dphi_hi": None}
