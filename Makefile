@@ -63,7 +63,7 @@ test: $(BUILD_STAMP)
 	@$(ENV) python -m pytest $(PYTEST_ARGS)
 
 campaign: $(BUILD_STAMP)
-	@tools/ros2run uvms_bringup campaign run $(CAMPAIGN) --out $(CAMPAIGN_OUT) $(CAMPAIGN_ARGS)
+	@tools/ros2run uvms_campaign campaign run $(CAMPAIGN) --out $(CAMPAIGN_OUT) $(CAMPAIGN_ARGS)
 
 bench: $(BUILD_STAMP)
 	@$(ENV) python bench/run_all.py

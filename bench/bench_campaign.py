@@ -19,9 +19,9 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, ".."))
 
-from uvms_bringup.campaign_runner import run_campaign  # noqa: E402
-from uvms_bringup.campaign_spec import load_campaign_spec  # noqa: E402
-from uvms_bringup.campaign_store import CampaignStore  # noqa: E402
+from uvms_campaign.runner import run_campaign  # noqa: E402
+from uvms_campaign.spec import load_campaign_spec  # noqa: E402
+from uvms_campaign.store import CampaignStore  # noqa: E402
 
 SPEC = os.path.join(ROOT, "campaigns", "envelope.yaml")
 

@@ -139,7 +139,7 @@ def paced_run(tmp, duration, bag="paced", *extra) -> dict:
             res[f"graph_cpu_percent_{name}"] = pct
             total += pct
     res["graph_cpu_percent_total"] = total
-    from uvms_bringup.analyze import load_run
+    from uvms_analysis.analyze import load_run
 
     arrays, _, rep = load_run(os.path.join(tmp, bag))
     res["graph_ticks_missed"] = ticks_missed(arrays["tau"]["stamp_ns"])
@@ -170,7 +170,7 @@ def ticks_missed(stamp_ns, period_s=CONTROL_PERIOD_S) -> int:
 
 def tau_rtf(bag_dir) -> float:
     """Sim seconds per wall second over the recorded /uvms/tau (header stamps / bag log times)."""
-    from uvms_bringup.analyze import load_run
+    from uvms_analysis.analyze import load_run
 
     arrays, _, _ = load_run(bag_dir)
     s, w = arrays["tau"]["stamp_ns"], arrays["tau"]["log_ns"]

@@ -17,12 +17,13 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SRC = os.path.join(HERE, "..", "ros2_ws", "src")
-for pkg in ("uvms_model", "uvms_cbf_control", "uvms_scenario", "uvms_bringup"):
+for pkg in ("uvms_model", "uvms_cbf_control", "uvms_scenario", "uvms_headless"):
     p = os.path.abspath(os.path.join(SRC, pkg))
     if p not in sys.path:
         sys.path.insert(0, p)
 
-from uvms_bringup.headless import run_headless  # noqa: E402
+from uvms_headless.loop import run_headless  # noqa: E402
+
 from uvms_scenario.scenario import load_scenario  # noqa: E402
 
 SCENARIO_FILE = os.path.abspath(os.path.join(SRC, "uvms_scenario", "scenarios", "paper.yaml"))

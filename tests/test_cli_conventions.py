@@ -148,7 +148,8 @@ def test_run_graph_main_prints_one_line_for_a_bad_option(capsys):
 
 
 def test_help_texts_state_the_two_syntaxes(capsys):
-    from uvms_bringup import campaign_cli, headless_cli
+    from uvms_campaign import cli as campaign_cli
+    from uvms_headless import cli as headless_cli
 
     rg = run_graph.build_parser().format_help()
     for option, metavar in (

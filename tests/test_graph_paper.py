@@ -96,7 +96,7 @@ def test_analysis_of_the_recorded_run_matches_an_independent_computation(paper_r
     workdir, bag, _, topics = paper_run
     out = workdir / "analysis"
     run = subprocess.run(
-        [sys.executable, "-m", "uvms_bringup.analyze", str(bag), "--out", str(out), "--quiet"],
+        [sys.executable, "-m", "uvms_analysis.analyze", str(bag), "--out", str(out), "--quiet"],
         capture_output=True,
         text=True,
         timeout=300,
@@ -181,7 +181,7 @@ def test_regress_on_the_unchanged_controller_reproduces_the_recording(paper_run)
     workdir, bag, _, _ = paper_run
     out = workdir / "regress.json"
     run = subprocess.run(
-        [sys.executable, "-m", "uvms_bringup.regress", str(bag), "--json", str(out)],
+        [sys.executable, "-m", "uvms_analysis.regress", str(bag), "--json", str(out)],
         capture_output=True,
         text=True,
         timeout=600,

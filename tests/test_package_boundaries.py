@@ -31,14 +31,46 @@ ALLOWED = {
     "uvms_sim": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common"},
     "uvms_cbf_control": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common"},
     "uvms_viz": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common"},
-    "uvms_bringup": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common", "uvms_cbf_control"},
+    "uvms_analysis": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common", "uvms_cbf_control"},
+    "uvms_headless": {
+        "uvms_msgs",
+        "uvms_model",
+        "uvms_scenario",
+        "uvms_ros_common",
+        "uvms_cbf_control",
+        "uvms_analysis",
+    },
+    "uvms_campaign": {
+        "uvms_msgs",
+        "uvms_model",
+        "uvms_scenario",
+        "uvms_ros_common",
+        "uvms_cbf_control",
+        "uvms_analysis",
+        "uvms_headless",
+    },
+    "uvms_bringup": {
+        "uvms_msgs",
+        "uvms_model",
+        "uvms_scenario",
+        "uvms_ros_common",
+        "uvms_cbf_control",
+        "uvms_analysis",
+        "uvms_headless",
+    },
 }
 PROJECT = set(ALLOWED)
 # runtime dependencies that are not Python imports
 INDIRECT = {
-    "uvms_bringup": {"uvms_sim", "uvms_viz"},  # run_graph starts their executables (ament index)
+    # run_graph and the launch file start their executables (ament index); composed builds their node
+    # classes by name
+    "uvms_bringup": {"uvms_sim", "uvms_viz", "uvms_cbf_control"},
     "uvms_ros_common": {"uvms_msgs"},  # topics.message_class imports message modules by name
+    "uvms_analysis": {"uvms_msgs"},  # bagio reads the message definitions from uvms_msgs' share directory
 }
+# the repository's shared test helpers (tests/helpers, on pytest's pythonpath): neither a project
+# package nor third-party
+TEST_HELPERS = {p.stem for p in (REPO_ROOT / "tests" / "helpers").glob("*.py")}
 
 
 # Top-level module of an import -> the rosdep key a package.xml declares for it (checked against
@@ -136,7 +168,7 @@ def third_party_imports(package, src=SRC):
         kind = "test" if rel.parts[0] == "test" else "runtime"
         for module, _ in _imports(path):
             root = module.split(".")[0]
-            if root in sys.stdlib_module_names or root in PROJECT or root in local:
+            if root in sys.stdlib_module_names or root in PROJECT or root in local or root in TEST_HELPERS:
                 continue
             out[kind].setdefault(root, []).append(str(path.relative_to(src)))
     return out

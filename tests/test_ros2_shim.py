@@ -82,7 +82,20 @@ def test_pkg_executables_lists_pkg_exe_lines():
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert all(len(line.split(" ")) == 2 for line in lines), lines
-    assert {"uvms_bringup run_graph", "uvms_bringup foxglove_bridge", "uvms_sim simulator"} <= set(lines)
+    assert {
+        "uvms_bringup run_graph",
+        "uvms_bringup foxglove_bridge",
+        "uvms_sim simulator",
+        "uvms_analysis analyze",
+        "uvms_headless headless",
+        "uvms_campaign campaign",
+    } <= set(lines)
+    r = ros2("pkg", "executables", "uvms_analysis")
+    assert r.stdout.splitlines() == [
+        "uvms_analysis analyze",
+        "uvms_analysis compare",
+        "uvms_analysis regress",
+    ]
     r = ros2("pkg", "executables", "uvms_cbf_control")
     assert r.stdout.splitlines() == ["uvms_cbf_control dynamic_cbf", "uvms_cbf_control kinematic_cbf"]
     r = ros2("pkg", "executables", "no_such_package")
@@ -90,7 +103,7 @@ def test_pkg_executables_lists_pkg_exe_lines():
 
 
 def test_run_starts_what_ros2_run_starts():
-    r = ros2("run", "uvms_bringup", "check_scenario", "--help")
+    r = ros2("run", "uvms_headless", "check_scenario", "--help")
     assert r.returncode == 0 and "exit codes" in r.stdout.lower()
     r = ros2("run", "uvms_bringup", "no_such_exe")
     assert r.returncode == 1 and "No executable found" in r.stderr

@@ -11,7 +11,17 @@ from ament_index_python.packages import get_package_prefix
 from testenv import REPO_ROOT
 
 HELPER = REPO_ROOT / "tests" / "helpers" / "msg_roundtrip.py"
-PACKAGES = ["uvms_msgs", "uvms_model", "uvms_sim", "uvms_cbf_control", "uvms_bringup", "uvms_viz"]
+PACKAGES = [
+    "uvms_msgs",
+    "uvms_model",
+    "uvms_sim",
+    "uvms_cbf_control",
+    "uvms_bringup",
+    "uvms_viz",
+    "uvms_analysis",
+    "uvms_headless",
+    "uvms_campaign",
+]
 
 
 @pytest.mark.parametrize("package", PACKAGES)

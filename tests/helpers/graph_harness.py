@@ -13,8 +13,8 @@ import time
 import numpy as np
 from rosbags.rosbag2 import Reader
 from testenv import REPO_ROOT, SCENARIO_DIR
+from uvms_analysis.bagio import make_typestore
 
-from uvms_bringup.bagio import make_typestore
 from uvms_bringup.run_graph import WAIT_FOR_NODES, Graph, graph_arguments
 
 LOCKSTEP_TIMEOUT_S = 5.0

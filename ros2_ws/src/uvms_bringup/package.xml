@@ -3,28 +3,26 @@
 <package format="3">
   <name>uvms_bringup</name>
   <version>0.1.0</version>
-  <description>Graph runner, MCAP recorder, headless closed loop, and bag analysis / replay / regression / comparison for the UVMS graph.</description>
+  <description>The UVMS node graph: its runners (run_graph, composed, the launch file), the MCAP recorder, the Foxglove bridge and bag replay into a live graph.</description>
   <maintainer email="uvms-dev@example.com">UVMS CBF developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>uvms_msgs</exec_depend>
-  <exec_depend>uvms_model</exec_depend>
   <exec_depend>uvms_scenario</exec_depend>
   <exec_depend>uvms_ros_common</exec_depend>
+  <exec_depend>uvms_analysis</exec_depend>
+  <exec_depend>uvms_headless</exec_depend>
+  <!-- the graph's other nodes: run_graph and the launch file start their executables, composed builds
+       their node classes by name -->
   <exec_depend>uvms_cbf_control</exec_depend>
   <exec_depend>uvms_sim</exec_depend>
   <exec_depend>uvms_viz</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
   <!-- rosbags (PyPI only): rosdistro's key -->
   <exec_depend>python3-rosbags-pip</exec_depend>
-  <!-- dask.distributed, for campaign run with a scheduler address. rosdistro has no key for it; the
-       key is named after the Debian package (python3-distributed in Debian 12; it pulls python3-dask).
-       Until rosdistro has it, rosdep install needs it in its skip-keys option. -->
-  <exec_depend>python3-distributed</exec_depend>
   <!-- foxglove-sdk (PyPI only), the WebSocket server of foxglove_bridge. rosdistro has no key for it
        (rosdep/python.yaml, 2026-08); named by rosdistro's NAME-pip convention. On a full install the
        C++ ros-jazzy-foxglove-bridge does the same job; rosdep install then needs this key skipped. -->
@@ -34,7 +32,6 @@
   <exec_depend>launch_ros</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>python3-scipy</test_depend>
   <test_depend>rosgraph_msgs</test_depend>
   <test_depend>geometry_msgs</test_depend>
 

@@ -18,8 +18,8 @@ setup(
     maintainer="UVMS CBF developers",
     maintainer_email="uvms-dev@example.com",
     description=(
-        "Graph runner, MCAP recorder, headless closed loop, and bag analysis / replay / "
-        "regression / comparison for the UVMS graph."
+        "The UVMS node graph: its runners (run_graph, composed, the launch file), the MCAP "
+        "recorder, the Foxglove bridge and bag replay into a live graph."
     ),
     license="Apache-2.0",
     entry_points={
@@ -27,14 +27,7 @@ setup(
             "recorder = uvms_bringup.recorder_node:main",
             "run_graph = uvms_bringup.run_graph:main",
             "composed = uvms_bringup.composed:main",
-            "analyze = uvms_bringup.analyze:main",
             "replay = uvms_bringup.replay:main",
-            "regress = uvms_bringup.regress:main",
-            "compare = uvms_bringup.compare:main",
-            "headless = uvms_bringup.headless_cli:main",
-            "check_scenario = uvms_bringup.check_scenario:main",
-            "campaign = uvms_bringup.campaign_cli:main",
-            "physical_limit = uvms_bringup.physical_limit_cli:main",
             "foxglove_bridge = uvms_bringup.foxglove_bridge:main",
         ]
     },

@@ -14,9 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_analyze import write_synthetic_bag  # noqa: E402
+from synthetic_bag import write_synthetic_bag
 
 from uvms_bringup import replay  # noqa: E402
 from uvms_bringup.domain import exclusive_domain, isolated_env  # noqa: E402

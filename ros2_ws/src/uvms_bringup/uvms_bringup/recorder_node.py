@@ -33,8 +33,8 @@ from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
+from uvms_analysis.bagio import make_typestore, message_definition
 
-from uvms_bringup.bagio import make_typestore, message_definition
 from uvms_bringup.graph_qos import publisher_matching_qos
 from uvms_bringup.recorder_diagnostics import RecorderWindow, diagnose_recorder
 from uvms_ros_common.graph_node import GraphNode

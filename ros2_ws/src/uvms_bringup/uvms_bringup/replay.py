@@ -19,10 +19,9 @@ import sys
 import time
 
 import numpy as np
+from uvms_analysis.bagio import PLANT_TOPICS, BagError, open_bag
 
 from uvms_ros_common.topics import CLOCK, DEFAULT_NAMESPACE, absolute
-
-from .bagio import PLANT_TOPICS, BagError, open_bag
 
 
 def due_times_s(log_ns, rate: float, start_s: float = 0.0) -> np.ndarray:

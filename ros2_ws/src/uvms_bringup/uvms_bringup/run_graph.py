@@ -296,11 +296,11 @@ def parse_args(argv):
 def scenario_as_run(args):
     """The scenario of --scenario with the --set overrides applied (re-validated and assembled).
     UsageError (one line) if it is invalid."""
+    from uvms_headless.cli import UsageError as OverrideError
+    from uvms_headless.cli import make_scenario, parse_overrides
+
     from uvms_scenario.assembly import assemble
     from uvms_scenario.schema import ScenarioError
-
-    from .headless_cli import UsageError as OverrideError
-    from .headless_cli import make_scenario, parse_overrides
 
     try:
         scenario = make_scenario(args.scenario, parse_overrides(args.overrides), None)
@@ -583,7 +583,7 @@ def run(args, argv_text=""):
         print(f"[run_graph] no bag was written; logs in {log_dir}", file=sys.stderr)
         return code or 1
     if args.analyze and code in (0,):
-        from uvms_bringup import analyze
+        from uvms_analysis import analyze
 
         code = analyze.main([str(bag)] + (["--fail-unsafe"] if args.fail_unsafe else []))
     return code

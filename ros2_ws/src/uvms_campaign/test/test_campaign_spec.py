@@ -6,12 +6,12 @@ import textwrap
 
 import numpy as np
 import pytest
+from uvms_campaign.runner import base_source_of, plan
+from uvms_campaign.sampler import OverrideError, apply_overrides, run_overrides, sample, samples
+from uvms_campaign.spec import CampaignError, Law, load_campaign_spec
+from uvms_campaign.task import Bound, RunStatus, RunTask, execute, violated_bounds
+from uvms_headless.loop import run_headless
 
-from uvms_bringup.campaign_runner import base_source_of, plan
-from uvms_bringup.campaign_sampler import OverrideError, apply_overrides, run_overrides, sample, samples
-from uvms_bringup.campaign_spec import CampaignError, Law, load_campaign_spec
-from uvms_bringup.campaign_task import Bound, RunStatus, RunTask, execute, violated_bounds
-from uvms_bringup.headless import run_headless
 from uvms_scenario.scenario import load_scenario, resolve_scenario_path
 
 PAPER = resolve_scenario_path("paper")

@@ -9,9 +9,9 @@ from pathlib import Path
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # pytest may use importlib mode
-from test_analyze import dir_listing, expected_report, write_synthetic_bag
-
-from uvms_bringup import compare
+from synthetic_bag import write_synthetic_bag
+from test_analyze import dir_listing, expected_report
+from uvms_analysis import compare
 
 
 @pytest.fixture
@@ -72,10 +72,10 @@ def test_compare_cli_usage():
     env = dict(os.environ)
     env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1]) + os.pathsep + env.get("PYTHONPATH", "")
     r = subprocess.run(
-        [sys.executable, "-m", "uvms_bringup.compare", "--help"], capture_output=True, text=True, env=env
+        [sys.executable, "-m", "uvms_analysis.compare", "--help"], capture_output=True, text=True, env=env
     )
     assert r.returncode == 0 and "examples" in r.stdout
     r = subprocess.run(
-        [sys.executable, "-m", "uvms_bringup.compare", "only_one"], capture_output=True, text=True, env=env
+        [sys.executable, "-m", "uvms_analysis.compare", "only_one"], capture_output=True, text=True, env=env
     )
     assert r.returncode == 2

@@ -100,7 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _overrides(items) -> dict:
     """--set KEY=VALUE items, parsed as the headless tool parses them (one definition)."""
-    from . import headless_cli  # noqa: PLC0415
+    from uvms_headless import cli as headless_cli
 
     try:
         return headless_cli.parse_overrides(items)
@@ -109,7 +109,7 @@ def _overrides(items) -> dict:
 
 
 def _spec(args):
-    from .campaign_spec import CampaignError, load_campaign_spec  # noqa: PLC0415
+    from .spec import CampaignError, load_campaign_spec  # noqa: PLC0415
 
     try:
         return load_campaign_spec(args.spec, runs=args.runs, set_overrides=_overrides(args.set))
@@ -120,8 +120,8 @@ def _spec(args):
 def cmd_run(args) -> int:
     from uvms_scenario.schema import ScenarioError  # noqa: PLC0415
 
-    from .campaign_runner import run_campaign  # noqa: PLC0415
-    from .campaign_store import StoreError  # noqa: PLC0415
+    from .runner import run_campaign  # noqa: PLC0415
+    from .store import StoreError  # noqa: PLC0415
 
     if args.workers is not None and args.workers < 1:
         raise UsageError("--workers must be >= 1")
@@ -168,8 +168,8 @@ def cmd_plan(args) -> int:
     from uvms_scenario.scenario import scenario_from_dict  # noqa: PLC0415
     from uvms_scenario.schema import ScenarioError  # noqa: PLC0415
 
-    from .campaign_runner import base_source_of  # noqa: PLC0415
-    from .campaign_sampler import OverrideError, apply_overrides, run_overrides, sample  # noqa: PLC0415
+    from .runner import base_source_of  # noqa: PLC0415
+    from .sampler import OverrideError, apply_overrides, run_overrides, sample  # noqa: PLC0415
 
     spec = _spec(args)
     try:
@@ -198,8 +198,8 @@ def cmd_plan(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from .campaign_report import write_report  # noqa: PLC0415
-    from .campaign_store import StoreError  # noqa: PLC0415
+    from .report import write_report  # noqa: PLC0415
+    from .store import StoreError  # noqa: PLC0415
 
     try:
         summary, files = write_report(args.dir)
@@ -224,8 +224,8 @@ def cmd_repro(args) -> int:
 
     import yaml  # noqa: PLC0415
 
-    from .campaign_sampler import apply_overrides  # noqa: PLC0415
-    from .campaign_store import CampaignStore, StoreError  # noqa: PLC0415
+    from .sampler import apply_overrides  # noqa: PLC0415
+    from .store import CampaignStore, StoreError  # noqa: PLC0415
 
     try:
         store = CampaignStore(args.dir, create=False)

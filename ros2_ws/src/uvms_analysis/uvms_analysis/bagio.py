@@ -57,7 +57,7 @@ def uvms_msg_dir() -> Path:
     root = os.environ.get("UVMS_REPO_ROOT")
     if root:
         candidates.append(Path(root) / "ros2_ws" / "src" / "uvms_msgs" / "msg")
-    # source layout: ros2_ws/src/uvms_bringup/uvms_bringup/bagio.py -> ros2_ws/src/uvms_msgs/msg
+    # source layout: ros2_ws/src/uvms_analysis/uvms_analysis/bagio.py -> ros2_ws/src/uvms_msgs/msg
     candidates.append(Path(__file__).resolve().parents[2] / "uvms_msgs" / "msg")
     for c in candidates:
         if c.is_dir() and any(c.glob("*.msg")):

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from uvms_headless.loop import run_headless
 
-from uvms_bringup.headless import run_headless
 from uvms_scenario.assembly import assemble, current_model
 from uvms_scenario.scenario import load_scenario
 

@@ -290,7 +290,7 @@ def headless_arrays(ts, scenario) -> dict:
 
 def headless_report(ts, scenario, warnings=()) -> tuple[dict, dict, dict]:
     """(arrays, params, report) of a headless run: analyze.compute_report on headless_arrays()."""
-    from . import analyze
+    from uvms_analysis import analyze
 
     arrays = headless_arrays(ts, scenario)
     params = analyze.run_params({}, scenario)
@@ -360,8 +360,9 @@ def _main(argv) -> int:
 
 
 def _run(args, argv, scenario, assembly, switches, out_dir, say) -> int:
-    from . import analyze
-    from .headless import run_headless
+    from uvms_analysis import analyze
+
+    from .loop import run_headless
 
     duration = float(scenario.duration)
     sw_text = ", ".join(f"{k}={'on' if v else 'OFF'}" for k, v in switches.items()) or "scenario's"
@@ -393,7 +394,7 @@ def _run(args, argv, scenario, assembly, switches, out_dir, say) -> int:
         analyze.write_report_json(tmp / "report.json", report)
         (tmp / "scenario.yaml").write_text(scenario_text)
         if not args.no_plots:
-            from . import plots
+            from uvms_analysis import plots
 
             plots.write_run_figures(tmp, arrays, params, report)
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from uvms_scenario.scenario import thaw
 
-from .campaign_spec import CampaignSpec, Distribution, Law
+from .spec import CampaignSpec, Distribution, Law
 
 SEED_KEYS = ("seed", "current.gusts.seed")
 

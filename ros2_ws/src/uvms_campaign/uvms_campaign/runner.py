@@ -19,10 +19,10 @@ from collections.abc import Callable, Iterable
 
 from uvms_scenario.scenario import load_scenario, thaw
 
-from .campaign_sampler import run_overrides, sample
-from .campaign_spec import CampaignSpec
-from .campaign_store import CampaignStore
-from .campaign_task import RunStatus, RunTask, execute, run_id_of
+from .sampler import run_overrides, sample
+from .spec import CampaignSpec
+from .store import CampaignStore
+from .task import RunStatus, RunTask, execute, run_id_of
 
 THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 

@@ -10,18 +10,18 @@ import sqlite3
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import distributed
+from testenv import REPO_ROOT
+from uvms_campaign.runner import run_campaign
+from uvms_campaign.spec import load_campaign_spec
+from uvms_campaign.store import CampaignStore
+from uvms_headless.cli import headless_report
+from uvms_headless.loop import run_headless
 
-from uvms_bringup.campaign_runner import run_campaign
-from uvms_bringup.campaign_spec import load_campaign_spec
-from uvms_bringup.campaign_store import CampaignStore
-from uvms_bringup.headless import run_headless
-from uvms_bringup.headless_cli import headless_report
 from uvms_scenario.scenario import load_scenario, resolve_scenario_path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = REPO_ROOT
 ENVELOPE = ROOT / "campaigns" / "envelope.yaml"
 PAPER = resolve_scenario_path("paper")
 # Columns that depend on when and where a run executed, not on what it computed.
@@ -40,7 +40,7 @@ SUMMARY_KEYS = {
 
 def campaign(*args, **kw):
     return subprocess.run(
-        [sys.executable, "-m", "uvms_bringup.campaign_cli", *map(str, args)],
+        [sys.executable, "-m", "uvms_campaign.cli", *map(str, args)],
         capture_output=True,
         text=True,
         timeout=kw.pop("timeout", 600),
@@ -89,7 +89,7 @@ def test_dask_localcluster_rows_equal_the_local_pool_rows(tmp_path):
 def test_sigkill_mid_campaign_then_the_same_command_completes_only_the_missing_runs(tmp_path):
     spec = _small_spec(tmp_path, runs=5, duration=3.0)
     out = tmp_path / "c"
-    cmd = [sys.executable, "-m", "uvms_bringup.campaign_cli", "run", str(spec), "--out", str(out)]
+    cmd = [sys.executable, "-m", "uvms_campaign.cli", "run", str(spec), "--out", str(out)]
     proc = subprocess.Popen([*cmd, "--workers", "1", "--no-report"], start_new_session=True)
     db = out / "campaign.sqlite"
     deadline = time.monotonic() + 300

@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_analyze import _header, _time  # noqa: E402
+from synthetic_bag import header_msg, time_msg  # noqa: E402
+from uvms_analysis import regress  # noqa: E402
+from uvms_analysis.bagio import make_typestore  # noqa: E402
 
 import uvms_cbf_control.core  # noqa: E402,F401  (required: regress re-runs the core)
 import uvms_model.model  # noqa: E402,F401
-from uvms_bringup import regress  # noqa: E402
-from uvms_bringup.bagio import make_typestore  # noqa: E402
 from uvms_scenario.scenario import resolve_scenario_path  # noqa: E402
 
 SCENARIO = Path(resolve_scenario_path("paper"))
@@ -52,7 +52,7 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
         wl = wall0 + st
         q, zeta = plant.q.copy(), plant.zeta.copy()
         w = true_wrench_in_sensor(asm.model_true, asm.contact, q, plant.lambda_I)
-        msgs.append((wl, "/clock", T["rosgraph_msgs/msg/Clock"](clock=_time(ts, st))))
+        msgs.append((wl, "/clock", T["rosgraph_msgs/msg/Clock"](clock=time_msg(ts, st))))
         pose = T["geometry_msgs/msg/Pose"](
             position=T["geometry_msgs/msg/Point"](x=q[0], y=q[1], z=q[2]),
             orientation=T["geometry_msgs/msg/Quaternion"](x=q[3], y=q[4], z=q[5], w=q[6]),
@@ -65,7 +65,7 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                 wl + 10,
                 "/uvms/odom",
                 T["nav_msgs/msg/Odometry"](
-                    header=_header(ts, st, "world"),
+                    header=header_msg(ts, st, "world"),
                     child_frame_id="base_link",
                     pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),
                     twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=np.zeros(36)),
@@ -77,7 +77,7 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                 wl + 20,
                 "/uvms/joint_states",
                 T["sensor_msgs/msg/JointState"](
-                    header=_header(ts, st, ""),
+                    header=header_msg(ts, st, ""),
                     name=["joint_1", "joint_2", "joint_3", "joint_4"],
                     position=q[7:11].copy(),
                     velocity=zeta[6:10].copy(),
@@ -90,7 +90,7 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                 wl + 30,
                 "/uvms/wrench",
                 T["geometry_msgs/msg/WrenchStamped"](
-                    header=_header(ts, st, "ft_sensor"),
+                    header=header_msg(ts, st, "ft_sensor"),
                     wrench=T["geometry_msgs/msg/Wrench"](
                         force=V3(x=w[0], y=w[1], z=w[2]), torque=V3(x=w[3], y=w[4], z=w[5])
                     ),
@@ -108,7 +108,7 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                 wl + 1_000_000,
                 "/uvms/zeta_r",
                 T["uvms_msgs/msg/ReferenceVelocity"](
-                    header=_header(ts, st, "base_link"),
+                    header=header_msg(ts, st, "base_link"),
                     dof_names=[f"d{j}" for j in range(10)],
                     zeta_r=zr,
                     zeta_r_dot=np.asarray(kin.zeta_r_dot, float).copy(),
@@ -121,10 +121,10 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                 wl + 1_000_100,
                 "/uvms/kinematic_status",
                 T["uvms_msgs/msg/KinematicStatus"](
-                    header=_header(ts, st, "world"),
-                    odom_stamp=_time(ts, st),
-                    joints_stamp=_time(ts, st),
-                    wrench_stamp=_time(ts, st),
+                    header=header_msg(ts, st, "world"),
+                    odom_stamp=time_msg(ts, st),
+                    joints_stamp=time_msg(ts, st),
+                    wrench_stamp=time_msg(ts, st),
                     error_names=["f", "y", "z", "o1", "o2", "o3"],
                     e=np.asarray(kin.e, float),
                     e_dot=np.zeros(6),
@@ -160,10 +160,10 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                 wl + 2_000_000,
                 "/uvms/tau",
                 T["uvms_msgs/msg/GeneralizedForce"](
-                    header=_header(ts, st, "base_link"),
+                    header=header_msg(ts, st, "base_link"),
                     dof_names=[f"d{j}" for j in range(10)],
                     tau=tau,
-                    source_stamp=_time(ts, st),
+                    source_stamp=time_msg(ts, st),
                 ),
             )
         )
@@ -172,7 +172,7 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                 wl + 2_000_100,
                 "/uvms/controller_status",
                 T["uvms_msgs/msg/ControllerStatus"](
-                    header=_header(ts, st, "base_link"),
+                    header=header_msg(ts, st, "base_link"),
                     e=np.asarray(res.e, float),
                     e_lower=sc.M_lo.copy(),
                     e_upper=sc.M_hi.copy(),
@@ -208,10 +208,10 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                     message="",
                     rejected_inputs=0,
                     cycle=c,
-                    odom_stamp=_time(ts, st),
-                    joints_stamp=_time(ts, st),
-                    wrench_stamp=_time(ts, st),
-                    reference_stamp=_time(ts, st),
+                    odom_stamp=time_msg(ts, st),
+                    joints_stamp=time_msg(ts, st),
+                    wrench_stamp=time_msg(ts, st),
+                    reference_stamp=time_msg(ts, st),
                 ),
             )
         )
@@ -248,7 +248,7 @@ def test_regress_reports_known_perturbation(tmp_path):
     p = tmp_path / "run"
     record_closed_loop(p, perturb_tau=(7, 3, 0.5))
     assert regress.main([str(p), "--quiet"]) == 3
-    from uvms_bringup.bagio import open_bag
+    from uvms_analysis.bagio import open_bag
 
     with open_bag(p) as bag:
         rep = regress.run_regression(bag)
@@ -286,7 +286,7 @@ def test_regress_warns_when_the_recording_starts_mid_run(tmp_path):
 def test_regress_errors(tmp_path, capsys):
     assert regress.main([str(tmp_path / "nope")]) == 1
     assert "no such file" in capsys.readouterr().err
-    from test_analyze import write_synthetic_bag
+    from synthetic_bag import write_synthetic_bag
 
     p = tmp_path / "synthetic"
     write_synthetic_bag(p, skip_topics=("/uvms/zeta_r",))

@@ -8,8 +8,8 @@ b_i >= 0, b_k >= 0, b_d >= 0, b_v >= 0, slack == 0 (< 1e-9), every QP solve ok.
 
 import numpy as np
 import pytest
+from uvms_headless.loop import run_headless
 
-from uvms_bringup.headless import run_headless
 from uvms_cbf_control.core import ControllerCore
 from uvms_scenario.assembly import assemble, build_plant, current_model
 from uvms_scenario.scenario import load_scenario

@@ -24,7 +24,7 @@ import sqlite3
 import time
 from collections.abc import Iterable, Mapping
 
-from .campaign_task import METRIC_COLUMNS
+from .task import METRIC_COLUMNS
 
 DB_NAME = "campaign.sqlite"
 SCHEMA_VERSION = "1"

@@ -7,15 +7,16 @@ such samples, so it can fail."""
 import json
 import subprocess
 import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from testenv import REPO_ROOT
+
+ROOT = REPO_ROOT
 ROBUST = ROOT / "campaigns" / "robust.yaml"
 
 
 def test_full_is_never_worse_than_no_filter_and_the_paper_rows_are(tmp_path):
     out = tmp_path / "robust"
-    cmd = [sys.executable, "-m", "uvms_bringup.campaign_cli", "run", str(ROBUST), "--out", str(out)]
+    cmd = [sys.executable, "-m", "uvms_campaign.cli", "run", str(ROBUST), "--out", str(out)]
     cmd += ["--runs", "6", "--set", "duration=5.0", "--quiet"]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr

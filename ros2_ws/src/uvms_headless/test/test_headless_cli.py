@@ -14,12 +14,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from synthetic_bag import write_synthetic_bag
+from uvms_analysis import analyze
+from uvms_headless import cli as headless_cli
+from uvms_headless.loop import run_headless
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # pytest may use importlib mode
-from test_analyze import write_synthetic_bag
-
-from uvms_bringup import analyze, headless_cli
-from uvms_bringup.headless import run_headless
 from uvms_scenario.scenario import load_scenario
 
 # What a headless run does not have (no DDS, no bag): null in its report.json, set in a bag's.
@@ -213,7 +212,7 @@ def test_cli_help_and_module_error():
     env = dict(os.environ)
     src = str(Path(__file__).resolve().parents[1])
     env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
-    cmd = [sys.executable, "-m", "uvms_bringup.headless_cli"]
+    cmd = [sys.executable, "-m", "uvms_headless.cli"]
     r = subprocess.run([*cmd, "--help"], capture_output=True, text=True, env=env)
     assert (
         r.returncode == 0 and "exit codes" in r.stdout and "examples" in r.stdout and "--switch" in r.stdout

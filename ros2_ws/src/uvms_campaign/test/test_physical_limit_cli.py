@@ -6,8 +6,8 @@ import subprocess
 import sys
 
 import pytest
+from uvms_campaign import physical_limit_cli as cli
 
-from uvms_bringup import physical_limit_cli as cli
 from uvms_scenario import physical_limit as pl
 from uvms_scenario.assembly import assemble
 from uvms_scenario.scenario import load_scenario
@@ -56,7 +56,7 @@ def test_bad_input_is_one_line_and_exit_2(argv, needle, capsys):
 
 def test_help_of_the_module():
     r = subprocess.run(
-        [sys.executable, "-m", "uvms_bringup.physical_limit_cli", "--help"], capture_output=True, text=True
+        [sys.executable, "-m", "uvms_campaign.physical_limit_cli", "--help"], capture_output=True, text=True
     )
     assert r.returncode == 0
     for word in ("--scenario", "--omega", "--json", "derivation note D23", "exit codes"):

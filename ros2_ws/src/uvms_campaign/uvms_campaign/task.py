@@ -20,7 +20,7 @@ from uvms_scenario.scenario import scenario_from_dict
 from uvms_scenario.schema import ScenarioError
 from uvms_scenario.task import ERROR_NAMES
 
-from .campaign_sampler import OverrideError, apply_overrides
+from .sampler import OverrideError, apply_overrides
 
 
 class RunStatus(enum.Enum):
@@ -147,8 +147,8 @@ def _one_line(exc: BaseException) -> str:
 def execute(task: RunTask) -> dict:
     """Run one task; the row (plain values): run_id, sample_id, cell, label, seed, status, reason, the
     METRIC_COLUMNS and wall_s (this run's wall time)."""
-    from .headless import run_headless  # noqa: PLC0415 - keeps `campaign report` free of the control stack
-    from .headless_cli import headless_report  # noqa: PLC0415
+    from uvms_headless.cli import headless_report  # noqa: PLC0415
+    from uvms_headless.loop import run_headless  # noqa: PLC0415 - keeps `campaign report` free of the control stack
 
     t0 = time.perf_counter()
     row = {

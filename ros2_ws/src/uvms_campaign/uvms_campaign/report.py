@@ -31,8 +31,8 @@ import sqlite3
 import tempfile
 from collections.abc import Mapping, Sequence
 
-from .campaign_store import CampaignStore, StoreError
-from .campaign_task import Bound, RunStatus
+from .store import CampaignStore, StoreError
+from .task import Bound, RunStatus
 
 CBF_SWITCH_KEYS = ("kinematic.cbf_enabled", "dynamic.velocity_cbf.enabled", "dynamic.energy_cbf.enabled")
 COMPLETED = (RunStatus.OK.value, RunStatus.DIVERGED.value)

@@ -18,13 +18,12 @@ import json
 import math
 
 import pytest
-
-from uvms_bringup import campaign_cli
-from uvms_bringup.campaign_report import json_safe, summarize, write_report
-from uvms_bringup.campaign_sampler import sample
-from uvms_bringup.campaign_spec import load_campaign_spec
-from uvms_bringup.campaign_store import CampaignStore, StoreError
-from uvms_bringup.campaign_task import Bound
+from uvms_campaign import cli as campaign_cli
+from uvms_campaign.report import json_safe, summarize, write_report
+from uvms_campaign.sampler import sample
+from uvms_campaign.spec import load_campaign_spec
+from uvms_campaign.store import CampaignStore, StoreError
+from uvms_campaign.task import Bound
 
 ALL_BOUNDS = [b.value for b in Bound]
 REJECT_REASON = "force.f_max: must exceed f_min"
@@ -464,7 +463,7 @@ def test_json_safe_replaces_nan_and_infinities_with_null():
 
 
 def test_within_limit_counts_only_runs_inside_the_fraction_of_the_current_limit_and_k_range():
-    from uvms_bringup.campaign_report import current_peak_mps, within_limit
+    from uvms_campaign.report import current_peak_mps, within_limit
 
     def row(label, amp, bias, std, viol, safe, k_out=False, status="ok"):
         ov = {"current.amplitude": [amp] * 3, "current.bias": bias, "current.gusts.std": [std] * 3}
