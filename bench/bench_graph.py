@@ -139,10 +139,10 @@ def paced_run(tmp, duration, bag="paced", *extra) -> dict:
             res[f"graph_cpu_percent_{name}"] = pct
             total += pct
     res["graph_cpu_percent_total"] = total
-    from uvms_analysis.analyze import load_run
+    from uvms_analysis.bag_run import load_run
 
     arrays, _, rep = load_run(os.path.join(tmp, bag))
-    res["graph_ticks_missed"] = ticks_missed(arrays["tau"]["stamp_ns"])
+    res["graph_ticks_missed"] = ticks_missed(arrays.tau.stamp_ns)
     # rep.get: an older checkout's analyze (module docstring, before/after) lacks the newer keys
     for key, rep_key in (
         ("graph_tau_max_gap_ms", "tau_max_gap_ms_wall"),
@@ -170,10 +170,10 @@ def ticks_missed(stamp_ns, period_s=CONTROL_PERIOD_S) -> int:
 
 def tau_rtf(bag_dir) -> float:
     """Sim seconds per wall second over the recorded /uvms/tau (header stamps / bag log times)."""
-    from uvms_analysis.analyze import load_run
+    from uvms_analysis.bag_run import load_run
 
     arrays, _, _ = load_run(bag_dir)
-    s, w = arrays["tau"]["stamp_ns"], arrays["tau"]["log_ns"]
+    s, w = arrays.tau.stamp_ns, arrays.tau.log_ns
     return float((s[-1] - s[0]) / (w[-1] - w[0]))
 
 

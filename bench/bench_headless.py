@@ -23,7 +23,6 @@ for pkg in ("uvms_model", "uvms_cbf_control", "uvms_scenario", "uvms_headless"):
         sys.path.insert(0, p)
 
 from uvms_headless.loop import run_headless  # noqa: E402
-
 from uvms_scenario.scenario import load_scenario  # noqa: E402
 
 SCENARIO_FILE = os.path.abspath(os.path.join(SRC, "uvms_scenario", "scenarios", "paper.yaml"))

@@ -20,8 +20,8 @@ import tempfile
 import time
 
 import psutil
-from uvms_analysis.bagio import open_bag
 
+from uvms_analysis.bagio import open_bag
 from uvms_bringup.domain import exclusive_domain, isolated_env
 from uvms_bringup.run_graph import executable
 

@@ -8,9 +8,9 @@ with a margin, the controller's QP must have returned zero slack."""
 
 import numpy as np
 from scipy.optimize import linprog
-from uvms_headless.loop import run_headless
 
 import uvms_cbf_control.dynamic_cbf as dynamic_cbf
+from uvms_headless.loop import run_headless
 from uvms_scenario.scenario import load_scenario
 
 # The paper scenario in campaign sample 0's current (rounded): 0.38 m/s sinusoid at 0.17 rad/s with a

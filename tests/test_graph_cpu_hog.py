@@ -150,7 +150,7 @@ def _slips(message):
 
 # ---------------------------------------------------------------------------- the run
 def test_paced_graph_under_a_cpu_hog_flags_every_missed_tick(ros_env, tmp_path):
-    from uvms_analysis.analyze import load_run
+    from uvms_analysis.bag_run import load_run
 
     n_hogs = os.cpu_count()
     with cpu_hogs(n_hogs) as hogs:

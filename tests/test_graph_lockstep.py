@@ -6,8 +6,8 @@ import sys
 
 import numpy as np
 from graph_harness import read_bag, stamp
-from uvms_headless.loop import run_headless
 
+from uvms_headless.loop import run_headless
 from uvms_ros_common import topics
 from uvms_scenario.scenario import load_scenario
 

@@ -11,10 +11,10 @@ streams of both graphs (what one topic would carry had both graphs run in the sa
 
 import numpy as np
 from graph_harness import diagnostics_of, read_bag, stamp, start_graph, wait_for_exit
-from uvms_headless.loop import run_headless
 
 from uvms_bringup.domain import exclusive_domain, isolated_env
 from uvms_bringup.run_graph import write_scenario
+from uvms_headless.loop import run_headless
 from uvms_ros_common.topics import PROJECT_TOPICS, absolute
 from uvms_scenario.scenario import load_scenario
 

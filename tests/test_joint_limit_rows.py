@@ -4,8 +4,8 @@ The paper scenario with the null-space joint-limit gradient off (k_joint_limit =
 joint 1 at 5 mrad, which the figure-8 reference pushes the joint past (to 14 mrad without the rows)."""
 
 import numpy as np
-from uvms_headless.loop import run_headless
 
+from uvms_headless.loop import run_headless
 from uvms_scenario.scenario import load_scenario
 
 Q1_MAX = 0.005  # rad; joint 1 starts at 0

@@ -49,6 +49,7 @@ ALLOWED = {
         "uvms_analysis",
         "uvms_headless",
     },
+    # run_graph --analyze; the recorder, the bridge and replay read and write bags with uvms_analysis.bagio
     "uvms_bringup": {
         "uvms_msgs",
         "uvms_model",
@@ -56,7 +57,6 @@ ALLOWED = {
         "uvms_ros_common",
         "uvms_cbf_control",
         "uvms_analysis",
-        "uvms_headless",
     },
 }
 PROJECT = set(ALLOWED)

@@ -2,8 +2,8 @@
 prioritized rows (dynamic.row_set: prioritized, derivation note D27)."""
 
 import numpy as np
-from uvms_headless.loop import run_headless
 
+from uvms_headless.loop import run_headless
 from uvms_scenario.scenario import load_scenario
 
 

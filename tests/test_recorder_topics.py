@@ -10,8 +10,8 @@ import time
 
 import pytest
 from graph_harness import read_bag
-from uvms_analysis.bagio import BagError, register_installed_type
 
+from uvms_analysis.bagio import BagError, register_installed_type
 from uvms_bringup.run_graph import executable
 from uvms_ros_common.topics import PROJECT_TOPICS, SCENE_TOPICS
 

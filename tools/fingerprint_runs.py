@@ -42,7 +42,6 @@ def fingerprint(series) -> dict:
 
 def main(argv=None) -> int:
     from uvms_headless.loop import run_headless
-
     from uvms_scenario.scenario import load_scenario, scenario_dir
     from uvms_scenario.schema import ScenarioError
 

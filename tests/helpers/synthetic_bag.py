@@ -10,7 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+
 from uvms_analysis.bagio import make_typestore
+from uvms_scenario.scenario import resolve_scenario_path, scenario_from_dict
 
 T0_SIM_NS = 100 * 10**9  # sim time of the first sample
 T0_WALL_NS = 1_700_000_000 * 10**9
@@ -19,13 +21,21 @@ M_LO = [0.7, 0.1, 0.1, 0.3, 0.2, 0.2]
 M_HI = [0.5, 0.1, 0.1, 0.3, 0.2, 0.2]
 RHO = [0.5] * 10
 
-SCENARIO = {
-    "name": "synthetic",
-    "duration": 2.0,
-    "force": {"f0": 0.45, "f_d": 1.0, "f_min": 0.2, "f_max": 1.8},
-    "bounds": {"M_lo": M_LO, "M_hi": M_HI},
-    "dynamic": {"rho": RHO},
-}
+
+def synthetic_scenario(name="synthetic", **force):
+    """The installed paper.yaml as a mapping (a complete scenario file, validated) named `name`, 2 s, with
+    force.* replaced by `force`: its f_d = 1 N, force limits [0.2, 1.8] N, bounds M_LO / M_HI and rho are
+    the series' (checked here)."""
+    raw = yaml.safe_load(Path(resolve_scenario_path("paper")).read_text())
+    raw.update(name=name, duration=2.0)
+    assert raw["bounds"] == {"M_lo": M_LO, "M_hi": M_HI} and raw["dynamic"]["rho"] == RHO
+    assert (raw["force"]["f_d"], raw["force"]["f_min"], raw["force"]["f_max"]) == (1.0, 0.2, 1.8)
+    raw["force"].update(force)
+    scenario_from_dict(raw)  # validates, or the test set-up is wrong
+    return raw
+
+
+SCENARIO = synthetic_scenario()
 
 
 def time_msg(ts, ns):

@@ -8,18 +8,19 @@
   <license>Apache-2.0</license>
 
   <exec_depend>uvms_msgs</exec_depend>
-  <exec_depend>uvms_model</exec_depend>
   <exec_depend>uvms_scenario</exec_depend>
   <exec_depend>uvms_ros_common</exec_depend>
   <exec_depend>uvms_cbf_control</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- rosbags (PyPI only): rosdistro's key -->
   <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-yaml</test_depend>
+  <!-- test_regress builds the bag it re-runs from the plant model -->
+  <test_depend>uvms_model</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -12,9 +12,8 @@
   <exec_depend>uvms_scenario</exec_depend>
   <exec_depend>uvms_ros_common</exec_depend>
   <exec_depend>uvms_analysis</exec_depend>
-  <exec_depend>uvms_headless</exec_depend>
-  <!-- the graph's other nodes: run_graph and the launch file start their executables, composed builds
-       their node classes by name -->
+  <!-- the switch table; the graph's other nodes: run_graph and the launch file start their executables,
+       composed builds their node classes by name -->
   <exec_depend>uvms_cbf_control</exec_depend>
   <exec_depend>uvms_sim</exec_depend>
   <exec_depend>uvms_viz</exec_depend>

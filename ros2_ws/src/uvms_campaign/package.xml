@@ -9,6 +9,9 @@
 
   <exec_depend>uvms_scenario</exec_depend>
   <exec_depend>uvms_headless</exec_depend>
+  <exec_depend>uvms_analysis</exec_depend>
+  <exec_depend>uvms_cbf_control</exec_depend>
+  <exec_depend>uvms_ros_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

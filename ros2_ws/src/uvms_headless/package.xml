@@ -11,10 +11,11 @@
   <exec_depend>uvms_scenario</exec_depend>
   <exec_depend>uvms_cbf_control</exec_depend>
   <exec_depend>uvms_analysis</exec_depend>
+  <exec_depend>uvms_ros_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-scipy</test_depend>
+  <test_depend>python3-yaml</test_depend>
 
   <test_depend>python3-pytest</test_depend>
 

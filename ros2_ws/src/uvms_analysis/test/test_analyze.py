@@ -1,8 +1,8 @@
-"""Tests of bagio + analyze on synthetic MCAP bags with known values.
+"""Tests of bagio + analyze (bag_run, metrics, verdict, plots) on synthetic MCAP bags with known values.
 
-write_synthetic_bag() builds a rosbag2 MCAP directory with the real message types and values chosen so
-that every report value is known by construction; the expected values below are computed here
-independently (plain Python loops), never by calling the analysis code.
+write_synthetic_bag() (tests/helpers/synthetic_bag.py) builds a rosbag2 MCAP directory with the real
+message types and values chosen so that every report value is known by construction; the expected values
+below are computed here independently (plain Python loops), never by calling the analysis code.
 """
 
 import json
@@ -17,10 +17,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
-from synthetic_bag import M_HI, M_LO, write_synthetic_bag
-from uvms_analysis import analyze
+from synthetic_bag import M_HI, M_LO, synthetic_scenario, write_synthetic_bag
+
+from uvms_analysis import analyze, plots
+from uvms_analysis.bag_run import load_run
 from uvms_analysis.bagio import BagError, make_typestore, open_bag
+from uvms_analysis.run_arrays import REQUIRED_TOPICS
 
 # --------------------------------------------------------------------- independent expectations
 
@@ -118,12 +120,12 @@ def test_report_values_match_independent_computation(good_bag, capsys):
     assert rep["scenario"] == "synthetic"
     assert rep["safe"] is True and rep["unsafe_reasons"] == []
     assert rep["degraded_s"] == 0.0  # no cycle relaxed a CBF row
-    # SCENARIO is not a complete scenario file: its force.f_d is taken as a constant, with a warning
+    # the bag's scenario.yaml (paper.yaml, 2 s, named synthetic) validates: f_d(t) = 1 N from it
     assert rep["f_d_N"] == rep["f_d_min_N"] == rep["f_d_max_N"] == 1.0
-    assert any("does not validate" in w for w in rep["warnings"]), rep["warnings"]
+    assert rep["warnings"] == [] and rep["k_outside_range"] is False
     assert rep["message_counts"]["/uvms/tau"] == s["n"]
     assert rep["message_counts"]["/uvms/wrench"] == s["n"]
-    for fig in analyze.FIGURES:
+    for fig in plots.FIGURES:
         assert (p / fig).stat().st_size > 1000, fig
     out = capsys.readouterr().out
     assert "VERDICT: SAFE" in out and "max_error_ratio" in out
@@ -182,14 +184,27 @@ def test_missing_scenario_force_limits_is_not_safe(tmp_path):
     assert any("f_d unknown" in w for w in rep["warnings"])
 
 
-def paper_scenario_copy(**force):
-    """The installed paper.yaml as a mapping, with force.* replaced (a complete, valid scenario file)."""
-    from uvms_scenario.scenario import resolve_scenario_path, scenario_from_dict
-
-    raw = yaml.safe_load(Path(resolve_scenario_path("paper")).read_text())
-    raw["force"].update(force)
-    scenario_from_dict(raw)  # validates, or the test set-up is wrong
-    return raw
+def test_a_scenario_that_does_not_validate_is_unknown_and_not_safe(tmp_path):
+    """scenario.yaml present but not a valid scenario (here: no contact, trajectory, ... sections): the
+    analysis reads the scenario only through the typed Scenario, so f_d(t), the force limits and bounds
+    are unknown, a warning says why, and the run is UNSAFE (unknown force limits) though every recorded
+    value is inside the status bounds."""
+    p = tmp_path / "bag"
+    partial = {
+        "name": "synthetic",
+        "duration": 2.0,
+        "force": {"f0": 0.45, "f_d": 1.0, "f_min": 0.2, "f_max": 1.8},
+    }
+    write_synthetic_bag(p, scenario=partial)
+    assert analyze.main([str(p), "--no-plots", "--quiet"]) == 0
+    rep = json.loads((p / "report.json").read_text())
+    assert any("does not validate" in w and "scenario parameters unknown" in w for w in rep["warnings"])
+    assert rep["f_min_N"] is None and rep["f_max_N"] is None and rep["f_d_N"] is None
+    assert rep["scenario"] == p.name  # no scenario name: the bag's
+    assert rep["safe"] is False and rep["unsafe_reasons"] == [
+        "force limits f_min/f_max unknown (no valid scenario)"
+    ]
+    assert rep["max_error_ratio"] == pytest.approx(0.9)  # bounds from the status messages
 
 
 @pytest.mark.parametrize("f_d,f0,safe", [(1.0, 0.45, True), (1.2, 0.6, False)])
@@ -198,7 +213,7 @@ def test_report_judges_against_the_scenario_f_d(tmp_path, f_d, f0, safe):
     judged against the file's f_d. With f_d = 1.2 N the sample f = 0.40 N is 0.8 N below it, beyond
     Mlo_f = 0.7 N (ratio 8/7): UNSAFE; with f_d = 1 N the run is SAFE (largest ratio 0.9, from e_y)."""
     p = tmp_path / "bag"
-    s = write_synthetic_bag(p, scenario=paper_scenario_copy(f_d=f_d, f0=f0))
+    s = write_synthetic_bag(p, scenario=synthetic_scenario("paper", f_d=f_d, f0=f0))
     assert analyze.main([str(p), "--no-plots", "--quiet"]) == 0
     rep = json.loads((p / "report.json").read_text())
     exp = expected_report(s, f_d=f_d)
@@ -214,8 +229,6 @@ def test_time_varying_f_d_at_absolute_sim_time(tmp_path, monkeypatch):
     """f_d(t) of the scenario (uvms_scenario.reference.desired_force, here a ramp patched in) is evaluated
     at the samples' absolute sim-time stamps: the synthetic run's stamps start at 100 s, and the ramp
     starts at 100.5 s, so reading the stamps relative to the first one would see f_d = 1 N throughout."""
-    from uvms_analysis import plots
-
     from uvms_scenario import reference
 
     def ramp_t(t):
@@ -226,7 +239,7 @@ def test_time_varying_f_d_at_absolute_sim_time(tmp_path, monkeypatch):
 
     monkeypatch.setattr(reference, "desired_force", ramp)
     p = tmp_path / "bag"
-    s = write_synthetic_bag(p, scenario=paper_scenario_copy())
+    s = write_synthetic_bag(p, scenario=synthetic_scenario("paper"))
     assert analyze.main([str(p), "--quiet"]) == 0
     rep = json.loads((p / "report.json").read_text())
     exp = expected_report(s, f_d=ramp_t)
@@ -237,7 +250,7 @@ def test_time_varying_f_d_at_absolute_sim_time(tmp_path, monkeypatch):
     assert rep["f_d_min_N"] == 1.0
     assert rep["f_d_max_N"] == pytest.approx(ramp_t(int(s["stamp"][-1]) / 1e9), rel=1e-12)
     # fig2_force draws f_d(t) and f_d(t) - Mlo_f, f_d(t) + Mhi_f at the status stamps
-    arrays, params, _ = analyze.load_run(p)
+    arrays, params, _ = load_run(p)
     fig, ax = plots.plt.subplots()
     plots.fig_force(ax, arrays, params)
     lines = {ln.get_label(): np.asarray(ln.get_ydata(), dtype=float) for ln in ax.get_lines()}
@@ -261,7 +274,7 @@ def test_out_dir_and_no_plots(good_bag, tmp_path):
 def _expect_bag_error(path, capsys, *needles):
     before = dir_listing(path) if Path(path).is_dir() else None
     with pytest.raises(BagError) as ei:
-        open_bag(path, required=analyze.REQUIRED_TOPICS)
+        open_bag(path, required=REQUIRED_TOPICS)
     for nd in needles:
         assert nd in str(ei.value), (nd, str(ei.value))
     assert analyze.main([str(path)]) == 1
@@ -314,14 +327,13 @@ def test_missing_topics_all_named(tmp_path, capsys):
         p, capsys, "missing required topic", "/uvms/tau", "/uvms/wrench", "/uvms/controller_status"
     )
     with pytest.raises(BagError) as ei:
-        open_bag(p, required=analyze.REQUIRED_TOPICS)
+        open_bag(p, required=REQUIRED_TOPICS)
     assert "/uvms/contact_true" not in str(ei.value).split("present:")[0]
 
 
 def test_failure_during_write_leaves_nothing(good_bag, monkeypatch):
     p, _ = good_bag
     before = dir_listing(p)
-    from uvms_analysis import plots
 
     def boom(out_dir, *a, **k):
         (Path(out_dir) / "fig2_force.png").write_bytes(b"half")

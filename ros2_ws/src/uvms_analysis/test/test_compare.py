@@ -11,6 +11,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # pytest may use importlib mode
 from synthetic_bag import write_synthetic_bag
 from test_analyze import dir_listing, expected_report
+
 from uvms_analysis import compare
 
 

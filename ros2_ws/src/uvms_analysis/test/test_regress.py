@@ -16,11 +16,11 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from synthetic_bag import header_msg, time_msg  # noqa: E402
-from uvms_analysis import regress  # noqa: E402
-from uvms_analysis.bagio import make_typestore  # noqa: E402
 
 import uvms_cbf_control.core  # noqa: E402,F401  (required: regress re-runs the core)
 import uvms_model.model  # noqa: E402,F401
+from uvms_analysis import regress  # noqa: E402
+from uvms_analysis.bagio import make_typestore  # noqa: E402
 from uvms_scenario.scenario import resolve_scenario_path  # noqa: E402
 
 SCENARIO = Path(resolve_scenario_path("paper"))
@@ -292,9 +292,8 @@ def test_regress_errors(tmp_path, capsys):
     write_synthetic_bag(p, skip_topics=("/uvms/zeta_r",))
     assert regress.main([str(p)]) == 1
     assert "/uvms/zeta_r" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as ei:
-        regress.main([str(p), "--max-cycles", "0"])
-    assert ei.value.code == 2
+    assert regress.main([str(p), "--max-cycles", "0"]) == 2  # bad usage: one line, as every tool
+    assert capsys.readouterr().err == "regress: error: --max-cycles must be >= 1\n"
 
 
 def test_pure_helpers():

@@ -34,8 +34,8 @@ from pathlib import Path
 import numpy as np
 
 from uvms_ros_common import topics
-from uvms_ros_common.topics import PLANT_TOPICS  # noqa: F401  (one topic table)
 from uvms_ros_common.topics import PROJECT_TOPICS as TOPIC_TYPES
+from uvms_scenario.scenario import Scenario, load_scenario
 
 
 class BagError(Exception):
@@ -417,17 +417,18 @@ def open_bag(path, required: Sequence[str] = (), namespace=None) -> Bag:
         raise BagError(f"{path}: cannot open the bag ({type(exc).__name__}: {exc})") from exc
 
 
-def read_scenario(bag_dir) -> tuple[dict, str | None]:
-    """Load scenario.yaml from the bag dir defensively: (dict, warning or None). Never raises."""
+def bag_scenario(bag_dir) -> tuple[Scenario | None, str | None]:
+    """The bag's scenario.yaml as a validated Scenario: (Scenario, None), or (None, warning) when the file
+    is missing or does not load and validate (then the scenario's f_d(t), limits and bounds are unknown
+    to the analysis). Never raises."""
     p = Path(bag_dir) / "scenario.yaml"
     if not p.is_file():
-        return {}, f"{p} not found: scenario parameters unknown, bounds taken from the status messages only"
+        return None, f"{p} not found: scenario parameters unknown, bounds taken from the status messages only"
     try:
-        import yaml
-
-        d = yaml.safe_load(p.read_text())
-    except Exception as exc:
-        return {}, f"{p}: cannot parse ({exc})"
-    if not isinstance(d, dict):
-        return {}, f"{p}: not a mapping"
-    return d, None
+        return load_scenario(str(p)), None
+    except Exception as exc:  # ScenarioError (one line) or anything a malformed file provokes
+        text = " ".join(str(exc).split()) or type(exc).__name__
+        return None, (
+            f"{p} does not validate ({text}): scenario parameters unknown (f_d(t), force limits), bounds "
+            "taken from the status messages only"
+        )

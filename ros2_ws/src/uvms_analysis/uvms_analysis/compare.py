@@ -12,8 +12,13 @@ import json
 import sys
 from pathlib import Path
 
-from .analyze import atomic_write, fmt_value, load_run
+from uvms_ros_common.cli import ArgumentParser, UsageError, usage_error
+
+from . import plots
+from .bag_run import load_run
 from .bagio import BagError
+from .output import atomic_write
+from .report import fmt_value, verdict_text
 
 # keys shown first (in this order); every other scalar key of the reports follows alphabetically
 MAIN_KEYS = (
@@ -83,8 +88,8 @@ def table_text(rows, label_a: str, label_b: str) -> str:
     return "\n".join(lines)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+def build_parser() -> ArgumentParser:
+    p = ArgumentParser(
         prog="compare",
         description="Compare two recorded UVMS runs: prints a side-by-side table of the analysis report keys "
         "(with B - A) and writes compare.json and overlay plots of force and errors.",
@@ -111,7 +116,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except UsageError as exc:
+        return usage_error("compare", exc)
     pa, pb = Path(args.bag_a), Path(args.bag_b)
     labels = args.labels or [pa.resolve().name, pb.resolve().name]
     if labels[0] == labels[1]:
@@ -134,8 +142,6 @@ def main(argv=None) -> int:
                 json.dumps({"labels": labels, "a": rep_a, "b": rep_b}, indent=2, allow_nan=False) + "\n"
             )
             if not args.no_plots:
-                from . import plots
-
                 plots.write_compare_figures(tmp, [(labels[0], arr_a, par_a), (labels[1], arr_b, par_b)])
 
         atomic_write(out, writer)
@@ -145,8 +151,7 @@ def main(argv=None) -> int:
     if not args.quiet:
         print(table_text(rows, labels[0], labels[1]))
         for lab, rep in zip(labels, (rep_a, rep_b)):
-            verdict = "SAFE" if rep["safe"] else "UNSAFE (" + "; ".join(rep["unsafe_reasons"]) + ")"
-            print(f"{lab}: {verdict}")
+            print(f"{lab}: {verdict_text(rep)}")
         print(f"wrote {out}")
     return 0
 

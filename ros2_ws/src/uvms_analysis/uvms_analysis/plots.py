@@ -18,6 +18,20 @@ import numpy as np  # noqa: E402
 
 from uvms_ros_common import topics  # noqa: E402
 
+from .bounds import effective_bounds, error_ratio  # noqa: E402
+from .run_arrays import RunArrays  # noqa: E402
+from .run_params import RunParams  # noqa: E402
+
+# the six figures of one run (write_run_figures), in this order
+FIGURES = (
+    "fig2_force.png",
+    "fig3_errors.png",
+    "fig4_velocity_errors.png",
+    "barriers.png",
+    "qp_solve_time_hist.png",
+    "tau_period_hist.png",
+)
+
 ERROR_LABELS = (("e_f", "N"), ("e_y", "m"), ("e_z", "m"), ("e_o1", "-"), ("e_o2", "-"), ("e_o3", "-"))
 DOF_LABELS = (
     ("surge u", "m/s"),
@@ -33,11 +47,6 @@ DOF_LABELS = (
 )
 
 
-def t0_ns(arrays) -> int:
-    firsts = [int(arrays[k]["stamp_ns"][0]) for k in ("contact", "cs", "tau") if len(arrays[k]["stamp_ns"])]
-    return min(firsts) if firsts else 0
-
-
 def rel_s(stamp_ns, t0) -> np.ndarray:
     return (np.asarray(stamp_ns, dtype=np.int64) - t0).astype(float) * 1e-9
 
@@ -48,61 +57,43 @@ def _save(fig, path: Path) -> None:
     plt.close(fig)
 
 
-def _status_source(arrays):
-    """Kinematic status (e, bounds at the kinematic rate) if recorded, else controller status."""
-    ks = arrays.get("ks")
-    return (
-        (ks, topics.KINEMATIC_STATUS)
-        if ks is not None and len(ks["e"])
-        else (arrays["cs"], topics.CONTROLLER_STATUS)
-    )
-
-
-def desired_force_band(arrays, params):
+def desired_force_band(arrays: RunArrays, params: RunParams):
     """(f_d, t, Mlo_f, Mhi_f) at the status samples (t: s from the run's first stamp), f_d None if unknown.
 
     f_d(t): the scenario's profile at the samples' absolute sim-time stamps (= scenario time, see
-    uvms_bringup.analyze), else the kinematic status's f_desired (what the controller used), else None.
+    uvms_analysis.metrics), else the kinematic status's f_desired (what the controller used), else None.
     Mlo_f / Mhi_f: the status bounds of e_f, the scenario's where a status bound is not > 0."""
-    from .analyze import desired_force_at, effective_bounds
-
-    src, _ = _status_source(arrays)
-    t = rel_s(src["stamp_ns"], t0_ns(arrays))
-    ks = arrays.get("ks")
-    f_d = desired_force_at(params, src["stamp_ns"]) if params else None
-    if f_d is None and ks is not None and len(ks["f_desired"]):
-        f_d = (
-            ks["f_desired"]
-            if src is ks
-            else np.interp(t, rel_s(ks["stamp_ns"], t0_ns(arrays)), ks["f_desired"])
-        )
+    src, _ = arrays.status_samples()
+    t = rel_s(src.stamp_ns, arrays.t0_ns())
+    ks = arrays.kinematic
+    f_d = params.desired_force_at(src.stamp_ns)
+    if f_d is None and ks is not None and len(ks.f_desired):
+        f_d = ks.f_desired if src is ks else np.interp(t, rel_s(ks.stamp_ns, arrays.t0_ns()), ks.f_desired)
     lo, hi = effective_bounds(
-        src["e_lower"][:, :1], src["e_upper"][:, :1], *(_first(params, k) for k in ("M_lo", "M_hi"))
+        src.e_lower[:, :1],
+        src.e_upper[:, :1],
+        None if params.M_lo is None else float(params.M_lo[0]),
+        None if params.M_hi is None else float(params.M_hi[0]),
     )
     return f_d, t, lo[:, 0], hi[:, 0]
 
 
-def _first(params, key):
-    v = (params or {}).get(key)
-    return None if v is None else float(np.asarray(v, dtype=float).ravel()[0])
-
-
 def fig_force(ax, arrays, params, label_prefix="", color=None, bounds=True):
-    t0 = t0_ns(arrays)
-    c = arrays["contact"]
+    t0 = arrays.t0_ns()
+    c = arrays.contact
     ax.plot(
-        rel_s(c["stamp_ns"], t0),
-        c["f"],
+        rel_s(c.stamp_ns, t0),
+        c.f,
         color=color,
         lw=1.2,
         zorder=3,  # above the noisy measured force
         label=f"{label_prefix}f true (contact_true)",
     )
-    ks = arrays.get("ks")
-    if ks is not None and len(ks["f_measured"]):
+    ks = arrays.kinematic
+    if ks is not None and len(ks.f_measured):
         ax.plot(
-            rel_s(ks["stamp_ns"], t0),
-            ks["f_measured"],
+            rel_s(ks.stamp_ns, t0),
+            ks.f_measured,
             color=color,
             lw=0.6,
             alpha=0.45,
@@ -115,10 +106,10 @@ def fig_force(ax, arrays, params, label_prefix="", color=None, bounds=True):
         ax.plot(t, f_d, "k--", lw=1.0, label="f_d(t)")
         ax.plot(t, f_d - lo_f, "r:", lw=1.0, label="f_d(t) - Mlo_f")
         ax.plot(t, f_d + hi_f, "r-.", lw=1.0, label="f_d(t) + Mhi_f")
-    if params.get("f_min") is not None:
-        ax.axhline(params["f_min"], color="m", lw=1.0, label=f"f_min = {params['f_min']:g} N")
-    if params.get("f_max") is not None:
-        ax.axhline(params["f_max"], color="m", lw=1.0, ls="--", label=f"f_max = {params['f_max']:g} N")
+    if params.f_min is not None:
+        ax.axhline(params.f_min, color="m", lw=1.0, label=f"f_min = {params.f_min:g} N")
+    if params.f_max is not None:
+        ax.axhline(params.f_max, color="m", lw=1.0, ls="--", label=f"f_max = {params.f_max:g} N")
 
 
 def plot_force(path, arrays, params, title):
@@ -133,14 +124,14 @@ def plot_force(path, arrays, params, title):
 
 
 def plot_errors(path, arrays, params, title):
-    src, name = _status_source(arrays)
-    t = rel_s(src["stamp_ns"], t0_ns(arrays))
+    src, name = arrays.status_samples()
+    t = rel_s(src.stamp_ns, arrays.t0_ns())
     fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
     for i, ax in enumerate(axes.ravel()):
         lab, unit = ERROR_LABELS[i]
-        ax.plot(t, src["e"][:, i], lw=1.0, label=lab)
-        ax.plot(t, -src["e_lower"][:, i], "r:", lw=1.0, label="-Mlo")
-        ax.plot(t, src["e_upper"][:, i], "r-.", lw=1.0, label="+Mhi")
+        ax.plot(t, src.e[:, i], lw=1.0, label=lab)
+        ax.plot(t, -src.e_lower[:, i], "r:", lw=1.0, label="-Mlo")
+        ax.plot(t, src.e_upper[:, i], "r-.", lw=1.0, label="+Mhi")
         ax.axhline(0.0, color="k", lw=0.4)
         ax.set_ylabel(f"{lab} ({unit})")
         ax.grid(True, alpha=0.3)
@@ -153,11 +144,11 @@ def plot_errors(path, arrays, params, title):
 
 
 def plot_velocity_errors(path, arrays, params, title):
-    cs = arrays["cs"]
-    t = rel_s(cs["stamp_ns"], t0_ns(arrays))
-    xi = cs["xi"]
+    cs = arrays.controller
+    t = rel_s(cs.stamp_ns, arrays.t0_ns())
+    xi = cs.xi
     n = xi.shape[1] if xi.ndim == 2 else 0
-    rho = params.get("rho")
+    rho = params.rho
     scaled = rho is not None and len(rho) == n
     fig, axes = plt.subplots(max(1, (n + 1) // 2), 2, figsize=(11, 10), sharex=True, squeeze=False)
     for i, ax in enumerate(axes.ravel()):
@@ -190,29 +181,29 @@ def plot_velocity_errors(path, arrays, params, title):
 
 
 def plot_barriers(path, arrays, params, title):
-    cs = arrays["cs"]
-    ks = arrays.get("ks")
-    t0 = t0_ns(arrays)
+    cs = arrays.controller
+    ks = arrays.kinematic
+    t0 = arrays.t0_ns()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
-    if ks is not None and len(ks["b_scaled"]):
-        t = rel_s(ks["stamp_ns"], t0)
+    if ks is not None and len(ks.b_scaled):
+        t = rel_s(ks.stamp_ns, t0)
         for i, (lab, _) in enumerate(ERROR_LABELS):
-            a1.plot(t, ks["b_scaled"][:, i], lw=1.0, label=f"b_{lab[2:]} scaled")
+            a1.plot(t, ks.b_scaled[:, i], lw=1.0, label=f"b_{lab[2:]} scaled")
         a1.set_ylabel("scaled b_i (-)")
         a1.set_title("scaled barriers b_i / ((Mlo_i + Mhi_i)/2)^2 (kinematic_status)")
     else:
-        t = rel_s(cs["stamp_ns"], t0)
+        t = rel_s(cs.stamp_ns, t0)
         for i, (lab, _) in enumerate(ERROR_LABELS):
-            a1.plot(t, cs["b"][:, i], lw=1.0, label=f"b_{lab[2:]}")
+            a1.plot(t, cs.b[:, i], lw=1.0, label=f"b_{lab[2:]}")
         a1.set_ylabel("raw b_i (N^2, m^2, -)")
         a1.set_title("raw barriers b_i (controller_status)")
     a1.axhline(0.0, color="k", lw=0.6)
     a1.grid(True, alpha=0.3)
     a1.legend(fontsize=7, ncol=3)
-    t = rel_s(cs["stamp_ns"], t0)
-    a2.plot(t, cs["b_k"], lw=1.0, label="b_k (soft-min, -)")
-    a2.plot(t, cs["b_d"], lw=1.0, label="b_d (energy barrier, J)")
-    a2.plot(t, cs["b_v"], lw=1.0, label="b_v (velocity barrier, -)")
+    t = rel_s(cs.stamp_ns, t0)
+    a2.plot(t, cs.b_k, lw=1.0, label="b_k (soft-min, -)")
+    a2.plot(t, cs.b_d, lw=1.0, label="b_d (energy barrier, J)")
+    a2.plot(t, cs.b_v, lw=1.0, label="b_v (velocity barrier, -)")
     a2.axhline(0.0, color="k", lw=0.6)
     a2.set_xlabel("time t (s, sim)")
     a2.set_ylabel("barrier value")
@@ -224,7 +215,7 @@ def plot_barriers(path, arrays, params, title):
 
 
 def plot_qp_hist(path, arrays, report, title):
-    us = arrays["cs"]["solve_time"] * 1e6
+    us = arrays.controller.solve_time * 1e6
     us = us[np.isfinite(us)]
     fig, ax = plt.subplots(figsize=(8, 4))
     if us.size:
@@ -240,12 +231,15 @@ def plot_qp_hist(path, arrays, report, title):
 
 
 def plot_tau_period_hist(path, arrays, report, title):
-    tau = arrays["tau"]
+    tau = arrays.tau
     fig, ax = plt.subplots(figsize=(8, 4))
-    for key, lab, col in (("stamp_ns", "header stamps (sim)", "C0"), ("log_ns", "bag log time (wall)", "C1")):
-        if tau.get(key) is None:  # no log times: a headless run
+    for stamps, lab, col in (
+        (tau.stamp_ns, "header stamps (sim)", "C0"),
+        (tau.log_ns, "bag log time (wall)", "C1"),
+    ):
+        if stamps is None:  # no log times: a headless run
             continue
-        d = np.diff(np.asarray(tau[key], dtype=np.int64)).astype(float) * 1e-6
+        d = np.diff(np.asarray(stamps, dtype=np.int64)).astype(float) * 1e-6
         if d.size:
             ax.hist(d, bins=60, alpha=0.6, color=col, label=f"{lab}: max {d.max():.2f} ms")
     ax.set_xlabel("period between consecutive /uvms/tau (ms)")
@@ -257,20 +251,20 @@ def plot_tau_period_hist(path, arrays, report, title):
     _save(fig, path)
 
 
-def write_run_figures(out_dir, arrays, params, report) -> list:
-    """Write the six figures of one run into out_dir; returns their paths."""
+def write_run_figures(out_dir, arrays: RunArrays, params: RunParams, report: dict) -> list:
+    """Write the six FIGURES of one run into out_dir; returns their paths."""
     out_dir = Path(out_dir)
-    title = str(report.get("scenario"))
+    title = str(report["scenario"])
     jobs = (
-        ("fig2_force.png", plot_force, params),
-        ("fig3_errors.png", plot_errors, params),
-        ("fig4_velocity_errors.png", plot_velocity_errors, params),
-        ("barriers.png", plot_barriers, params),
-        ("qp_solve_time_hist.png", plot_qp_hist, report),
-        ("tau_period_hist.png", plot_tau_period_hist, report),
+        (plot_force, params),
+        (plot_errors, params),
+        (plot_velocity_errors, params),
+        (plot_barriers, params),
+        (plot_qp_hist, report),
+        (plot_tau_period_hist, report),
     )
     paths = []
-    for name, fn, extra in jobs:
+    for name, (fn, extra) in zip(FIGURES, jobs, strict=True):
         fn(out_dir / name, arrays, extra, title)
         paths.append(out_dir / name)
     return paths
@@ -298,13 +292,13 @@ def write_compare_figures(out_dir, runs) -> list:
 
     fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True)
     for k, (label, arrays, params) in enumerate(runs):
-        src, _ = _status_source(arrays)
-        t = rel_s(src["stamp_ns"], t0_ns(arrays))
+        src, _ = arrays.status_samples()
+        t = rel_s(src.stamp_ns, arrays.t0_ns())
         for i, ax in enumerate(axes.ravel()):
-            ax.plot(t, src["e"][:, i], color=f"C{k}", lw=1.0, label=f"{label}")
+            ax.plot(t, src.e[:, i], color=f"C{k}", lw=1.0, label=f"{label}")
             if k == 0:
-                ax.plot(t, -src["e_lower"][:, i], "r:", lw=0.8, label=f"bounds ({label})")
-                ax.plot(t, src["e_upper"][:, i], "r:", lw=0.8)
+                ax.plot(t, -src.e_lower[:, i], "r:", lw=0.8, label=f"bounds ({label})")
+                ax.plot(t, src.e_upper[:, i], "r:", lw=0.8)
     for i, ax in enumerate(axes.ravel()):
         lab, unit = ERROR_LABELS[i]
         ax.set_ylabel(f"{lab} ({unit})")
@@ -318,12 +312,10 @@ def write_compare_figures(out_dir, runs) -> list:
 
     fig, ax = plt.subplots(figsize=(10, 4))
     for k, (label, arrays, params) in enumerate(runs):
-        src, _ = _status_source(arrays)
-        from .analyze import effective_bounds, error_ratio
-
-        lo, hi = effective_bounds(src["e_lower"], src["e_upper"], params.get("M_lo"), params.get("M_hi"))
-        r = np.max(error_ratio(src["e"], lo, hi), axis=1)
-        ax.plot(rel_s(src["stamp_ns"], t0_ns(arrays)), r, color=f"C{k}", lw=1.0, label=label)
+        src, _ = arrays.status_samples()
+        lo, hi = effective_bounds(src.e_lower, src.e_upper, params.M_lo, params.M_hi)
+        r = np.max(error_ratio(src.e, lo, hi), axis=1)
+        ax.plot(rel_s(src.stamp_ns, arrays.t0_ns()), r, color=f"C{k}", lw=1.0, label=label)
     ax.axhline(1.0, color="r", ls="--", lw=1.0, label="bound (ratio 1)")
     ax.set_xlabel("time t (s, sim)")
     ax.set_ylabel("max_i e_i / bound_i (-)")

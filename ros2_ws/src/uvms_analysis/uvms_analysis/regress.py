@@ -26,9 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-from uvms_cbf_control.core import DEFAULT_STALE_TIMEOUT_S, ControllerCore, Switches
+from uvms_cbf_control.core import DEFAULT_STALE_TIMEOUT_S, ControllerCore
+from uvms_cbf_control.switches import Switches
 from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
+from uvms_ros_common.cli import ArgumentParser, UsageError, usage_error
 from uvms_scenario.assembly import assemble
 from uvms_scenario.scenario import load_scenario
 from uvms_scenario.schema import ScenarioError
@@ -280,8 +282,8 @@ def within_tolerance(rep, tol_tau, tol_zr) -> bool:
     )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+def build_parser() -> ArgumentParser:
+    p = ArgumentParser(
         prog="regress",
         description="Re-run the controller core (uvms_cbf_control ControllerCore) offline over the inputs "
         "recorded in a bag (odom, joint_states, wrench, zeta_r) and report the largest difference "
@@ -315,10 +317,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.max_cycles is not None and args.max_cycles < 1:
-        parser.error("--max-cycles must be >= 1")
+    try:
+        args = build_parser().parse_args(argv)
+        if args.max_cycles is not None and args.max_cycles < 1:
+            raise UsageError("--max-cycles must be >= 1")
+    except UsageError as exc:
+        return usage_error("regress", exc)
     try:
         with open_bag(args.bag, required=REQUIRED_TOPICS) as bag:
             rep = run_regression(bag, args.scenario, args.max_cycles)

@@ -18,8 +18,8 @@ import time
 import foxglove
 from foxglove.websocket import Capability
 from rclpy.clock import Clock, ClockType
-from uvms_analysis.bagio import make_typestore, message_definition
 
+from uvms_analysis.bagio import make_typestore, message_definition
 from uvms_bringup.graph_qos import publisher_matching_qos
 from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics

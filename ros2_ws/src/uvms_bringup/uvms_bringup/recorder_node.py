@@ -21,7 +21,6 @@ every node); the bag holds the absolute names (/uvms/tau, ..., /clock, /diagnost
 (uvms_bringup.recorder_diagnostics) goes to /diagnostics once per wall second.
 """
 
-import argparse
 import datetime
 import os
 import pathlib
@@ -33,10 +32,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
-from uvms_analysis.bagio import make_typestore, message_definition
 
+from uvms_analysis.bagio import make_typestore, message_definition
 from uvms_bringup.graph_qos import publisher_matching_qos
 from uvms_bringup.recorder_diagnostics import RecorderWindow, diagnose_recorder
+from uvms_ros_common.cli import ArgumentParser, UsageError, usage_error
 from uvms_ros_common.graph_node import GraphNode
 from uvms_ros_common.node_runtime import (
     NODE_OPTIONS,
@@ -100,15 +100,6 @@ HELP = render_help(
 )
 
 
-class UsageError(Exception):
-    pass
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise UsageError(message)
-
-
 def parse_cli(argv) -> list:
     """The extra topics of `--topics TOPIC ...` (the arguments before --ros-args); UsageError otherwise."""
     from rclpy.utilities import remove_ros_args
@@ -117,7 +108,7 @@ def parse_cli(argv) -> list:
         own = remove_ros_args(list(argv))[1:]
     except Exception as exc:  # rclpy's RCLInvalidROSArgsError
         raise UsageError(f"invalid ROS arguments ({' '.join(str(exc).split(', at /')[0].split())})") from None
-    parser = _Parser(prog="recorder", add_help=False, allow_abbrev=False)
+    parser = ArgumentParser(prog="recorder", add_help=False, allow_abbrev=False)
     parser.add_argument("--topics", nargs="+", default=[], metavar="TOPIC")
     extra = parser.parse_args(own).topics
     bad = [t for t in extra if not t or t.startswith("-") or " " in t]
@@ -293,8 +284,7 @@ def main(args=None):
         try:
             extra = parse_cli(argv)
         except UsageError as exc:
-            print(f"recorder: error: {exc} (see recorder --help)", file=sys.stderr)
-            return 2
+            return usage_error("recorder", exc)
     return run_node(lambda: Recorder(extra), HELP, argv)
 
 

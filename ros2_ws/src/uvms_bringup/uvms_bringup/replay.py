@@ -19,9 +19,10 @@ import sys
 import time
 
 import numpy as np
-from uvms_analysis.bagio import PLANT_TOPICS, BagError, open_bag
 
-from uvms_ros_common.topics import CLOCK, DEFAULT_NAMESPACE, absolute
+from uvms_analysis.bagio import BagError, open_bag
+from uvms_ros_common.cli import ArgumentParser, UsageError, usage_error
+from uvms_ros_common.topics import CLOCK, DEFAULT_NAMESPACE, PLANT_TOPICS, absolute
 
 
 def due_times_s(log_ns, rate: float, start_s: float = 0.0) -> np.ndarray:
@@ -62,8 +63,8 @@ def parse_topics(values, available, namespace=DEFAULT_NAMESPACE) -> list:
     return out
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+def build_parser() -> ArgumentParser:
+    p = ArgumentParser(
         prog="replay",
         description="Republish the recorded plant topics of a bag (/clock, /uvms/odom, /uvms/joint_states, "
         "/uvms/wrench, /uvms/contact_true by default) into the live graph with their original "
@@ -140,14 +141,17 @@ def _main(argv=None) -> int:
     except Exception as exc:  # rclpy's RCLInvalidROSArgsError: a bad --ros-args section
         print(f"replay: error: invalid ROS arguments ({_first_line(exc)})", file=sys.stderr)
         return 2
-    args = parser.parse_args(own)
+    try:
+        args = parser.parse_args(own)
+        if not (args.rate > 0 and np.isfinite(args.rate)):
+            raise UsageError("--rate must be a positive number")
+        if args.start < 0:
+            raise UsageError("--start must be >= 0")
+        if args.wait < 0:
+            raise UsageError("--wait must be >= 0")
+    except UsageError as exc:
+        return usage_error("replay", exc)
     args.ros_argv = ros_argv
-    if not (args.rate > 0 and np.isfinite(args.rate)):
-        parser.error("--rate must be a positive number")
-    if args.start < 0:
-        parser.error("--start must be >= 0")
-    if args.wait < 0:
-        parser.error("--wait must be >= 0")
     try:
         bag = open_bag(args.bag)
     except BagError as exc:

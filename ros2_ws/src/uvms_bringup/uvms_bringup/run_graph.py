@@ -31,6 +31,19 @@ import sys
 import tempfile
 import time
 
+from uvms_cbf_control.switches import NODE_SWITCH_NAMES, SWITCH_NAMES, SWITCH_TABLE
+from uvms_ros_common.cli import (
+    ArgumentParser,
+    UsageError,
+    one_line,
+    parse_overrides,
+    parse_switches,
+    usage_error,
+)
+from uvms_ros_common.scenario_cli import make_scenario, scenario_yaml
+from uvms_scenario.assembly import assemble
+from uvms_scenario.schema import ScenarioError
+
 # The recorder and the scene publisher only have to keep up on average (deep queues), the controllers
 # and the simulator have deadlines: on a machine with fewer cores than busy nodes the first two yield.
 NICENESS = {"recorder": 5, "scene_publisher": 5}
@@ -71,8 +84,11 @@ def executable(package, name):
     return str(path)
 
 
-# run_graph --switch NAME=...: the controllers' ablation parameters (uvms_cbf_control.controller_node_common)
-CONTROLLER_SWITCHES = ("kinematic_cbf", "velocity_cbf", "energy_cbf")
+# run_graph --switch NAME=true|false: the switches the controller nodes take as ROS parameters; the others
+# are scenario keys (--set KEY=VALUE)
+SWITCHES_ELSEWHERE = {
+    s.name: f"run_graph: --set {s.scenario_key}=false" for s in SWITCH_TABLE if not s.node_parameter
+}
 
 EPILOG = """\
 examples:
@@ -95,15 +111,6 @@ exit codes:
 """
 
 
-class UsageError(Exception):
-    """Bad command line: one line on stderr, exit code 2."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, no usage block
-        raise UsageError(f"{message} (see run_graph --help)")
-
-
 def _ros_parameter(option, item):
     """'NAME:=VALUE' -> the same string; UsageError for anything else (e.g. NAME=VALUE)."""
     name, sep, _ = item.partition(":=")
@@ -112,26 +119,8 @@ def _ros_parameter(option, item):
     return item
 
 
-def _switch(item):
-    """'NAME=true|false' -> 'NAME:=true|false' (the controllers' parameter); UsageError otherwise."""
-    if ":=" in item:
-        raise UsageError(
-            f"--switch {item!r}: expected NAME=true|false (NAME:=VALUE is for ROS parameters: --ctrl-param)"
-        )
-    name, sep, value = item.partition("=")
-    name, value = name.strip(), value.strip().lower()
-    if name not in CONTROLLER_SWITCHES:
-        hint = " (run_graph: --set dynamic.actuator_limits=false)" if name == "actuator_limits" else ""
-        raise UsageError(
-            f"--switch {item!r}: unknown switch {name!r}; known: {', '.join(CONTROLLER_SWITCHES)}{hint}"
-        )
-    if not sep or value not in ("true", "false"):
-        raise UsageError(f"--switch {item!r}: expected {name}=true or {name}=false")
-    return f"{name}:={value}"
-
-
 def build_parser():
-    p = _Parser(
+    p = ArgumentParser(
         prog="run_graph",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -173,7 +162,7 @@ def build_parser():
         action="append",
         default=[],
         metavar="NAME=true|false",
-        help=f"ablation switch {', '.join(CONTROLLER_SWITCHES)} of both controllers (default: the "
+        help=f"ablation switch {', '.join(NODE_SWITCH_NAMES)} of both controllers (default: the "
         "scenario's), as headless --switch; repeatable",
     )
     p.add_argument(
@@ -260,11 +249,12 @@ def parse_args(argv):
                 "parameters: --ctrl-param, --sim-param)"
             )
         name = item.partition("=")[0].strip()
-        if name in CONTROLLER_SWITCHES or name == "actuator_limits":
+        if name in SWITCH_NAMES:
             raise UsageError(
                 f"--set {item!r}: {name} is an ablation switch, not a scenario key: use --switch {item}"
             )
-    args.switch_params = [_switch(item) for item in args.switches]
+    switches = parse_switches(args.switches, NODE_SWITCH_NAMES, SWITCHES_ELSEWHERE)
+    args.switch_params = [f"{name}:={'true' if on else 'false'}" for name, on in switches.items()]
     args.ctrl_param = [_ros_parameter("--ctrl-param", item) for item in args.ctrl_param]
     args.sim_param = [_ros_parameter("--sim-param", item) for item in args.sim_param]
     if args.real_time_factor == 0.0 and not args.lockstep:
@@ -296,34 +286,18 @@ def parse_args(argv):
 def scenario_as_run(args):
     """The scenario of --scenario with the --set overrides applied (re-validated and assembled).
     UsageError (one line) if it is invalid."""
-    from uvms_headless.cli import UsageError as OverrideError
-    from uvms_headless.cli import make_scenario, parse_overrides
-
-    from uvms_scenario.assembly import assemble
-    from uvms_scenario.schema import ScenarioError
-
+    scenario = make_scenario(args.scenario, parse_overrides(args.overrides))
     try:
-        scenario = make_scenario(args.scenario, parse_overrides(args.overrides), None)
         assemble(scenario)  # every check a node would make at start-up, before any process is started
-    except OverrideError as exc:
-        raise UsageError(str(exc)) from None
     except ScenarioError as exc:
-        raise UsageError(f"scenario {args.scenario!r} rejected: {' '.join(str(exc).split())}") from None
+        raise UsageError(f"scenario {args.scenario!r} rejected: {one_line(exc)}") from None
     return scenario
 
 
 def write_scenario(scenario, directory, argv_text):
     """Write the scenario as run to DIRECTORY/<name>.yaml (what the nodes load); return the path."""
-    import yaml
-
-    from uvms_scenario.scenario import thaw
-
     path = pathlib.Path(directory) / f"{scenario.name}.yaml"
-    path.write_text(
-        f"# Scenario as run by: run_graph {argv_text}\n"
-        f"# (loaded from {scenario.path}; --set overrides applied, defaults filled, validated)\n"
-        + yaml.safe_dump(thaw(scenario.source), sort_keys=False, default_flow_style=None)
-    )
+    path.write_text(scenario_yaml(scenario, f"run_graph {argv_text}"))
     return str(path)
 
 
@@ -479,8 +453,7 @@ def run(args, argv_text=""):
     try:
         scenario = scenario_as_run(args)
     except UsageError as exc:
-        print(f"run_graph: error: {exc}", file=sys.stderr)
-        return 2
+        return usage_error("run_graph", exc)
     duration = scenario.duration if args.duration is None else args.duration
     repo = os.environ.get("UVMS_REPO_ROOT", os.getcwd())
     out_dir = pathlib.Path(args.output_dir or pathlib.Path(repo) / "bags").resolve()
@@ -594,8 +567,7 @@ def main(argv=None):
     try:
         args = parse_args(argv)
     except UsageError as exc:
-        print(f"run_graph: error: {exc}", file=sys.stderr)
-        return 2
+        return usage_error("run_graph", exc)
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
     return run(args, shlex.join(argv))

@@ -13,12 +13,12 @@ import time
 
 import distributed
 from testenv import REPO_ROOT
+
 from uvms_campaign.runner import run_campaign
 from uvms_campaign.spec import load_campaign_spec
 from uvms_campaign.store import CampaignStore
-from uvms_headless.cli import headless_report
 from uvms_headless.loop import run_headless
-
+from uvms_headless.report import headless_report
 from uvms_scenario.scenario import load_scenario, resolve_scenario_path
 
 ROOT = REPO_ROOT

@@ -1,9 +1,10 @@
-"""campaign_report on synthetic campaign stores whose rows are written by hand, so that every count is known.
+"""campaign report (uvms_campaign.summary / report) on synthetic campaign stores whose rows are written by
+hand, so that every count is known.
 
 The spec is a real CampaignSpec (load_campaign_spec on a file written here) and the rows go through the real
-CampaignStore (initialise, start_session, add), as campaign_runner writes them. The main campaign: runs 3 x
-grid trajectory.period [20, 40] = 6 samples (cell 0: samples 0-2, cell 1: samples 3-5), pairs cbf / off
-(off switches all three CBFs off: the reference). Per sample (ratio = max_error_ratio):
+CampaignStore (initialise, start_session, add), as uvms_campaign.runner writes them. The main campaign:
+runs 3 x grid trajectory.period [20, 40] = 6 samples (cell 0: samples 0-2, cell 1: samples 3-5), pairs
+cbf / off (off switches all three CBFs off: the reference). Per sample (ratio = max_error_ratio):
 
   sample  cbf                                   off
   0       ok, safe, ratio 0.5                   ok, violates e_f + f_max, ratio 3.0
@@ -12,20 +13,25 @@ grid trajectory.period [20, 40] = 6 samples (cell 0: samples 0-2, cell 1: sample
   3       rejected (validator)                  rejected (validator)
   4       error (RuntimeError)                  diverged, contact + e_f + e_z + xi, no ratio
   5       ok, unsafe by slack only, ratio 0.6   not stored (campaign incomplete)
+
+The store records a physical current limit of LIMIT_MPS (m/s), which the summary's within_limit uses.
 """
 
 import json
 import math
 
 import pytest
+
+from uvms_analysis.verdict import BOUNDS
 from uvms_campaign import cli as campaign_cli
-from uvms_campaign.report import json_safe, summarize, write_report
+from uvms_campaign.report import json_safe, write_report
 from uvms_campaign.sampler import sample
 from uvms_campaign.spec import load_campaign_spec
 from uvms_campaign.store import CampaignStore, StoreError
-from uvms_campaign.task import Bound
+from uvms_campaign.summary import current_peak_mps, summarize, within_limit
 
-ALL_BOUNDS = [b.value for b in Bound]
+ALL_BOUNDS = [c.value for c in BOUNDS]
+LIMIT_MPS = 0.5
 REJECT_REASON = "force.f_max: must exceed f_min"
 ERROR_REASON = "RuntimeError: boom"
 
@@ -64,7 +70,7 @@ def load_spec(tmp_path, text):
 
 
 def make_row(sid, label, status, ratio=None, violations=(), safe=None, slack=0.0, reason=None, **extra):
-    """A row as campaign_task.execute returns it (metrics None unless the run ran)."""
+    """A row as uvms_campaign.task.execute returns it (metrics None unless the run ran)."""
     row = {
         "run_id": f"{sid:05d}-{label}",
         "sample_id": sid,
@@ -119,19 +125,27 @@ MAIN_ROWS = [
     make_row(3, "off", "rejected", reason=REJECT_REASON),
     make_row(4, "cbf", "error", reason=ERROR_REASON),
     make_row(4, "off", "diverged", None, ["contact", "e_f", "e_z", "xi"], False, reason="state not finite"),
-    make_row(5, "cbf", "ok", 0.6, [], False, slack=0.3),
+    # violations as the task records them: the verdict's conditions, slack included (not a bound)
+    make_row(5, "cbf", "ok", 0.6, ["slack"], False, slack=0.3),
 ]
 
 
-def build_store(out, spec, rows, draws_of, wall=(1000.0, 8200.0)):
+def build_store(out, spec, rows, draws_of, wall=(1000.0, 8200.0), limit=LIMIT_MPS):
     with CampaignStore(out) as store:
-        store.initialise(spec.canonical(), spec.digest(), {"name": "dummy"}, [d.key for d in spec.vary])
+        store.initialise(
+            spec.canonical(), spec.digest(), {"name": "dummy"}, [d.key for d in spec.vary], limit
+        )
         session = store.start_session(2, None)
         for r in rows:
             store.add(r, session, {"seed": r["seed"]}, draws_of(spec, r["sample_id"]))
         store.finish_session(session)
         with store.db:  # a known wall time: 7200 s
             store.db.execute("UPDATE sessions SET started = ?, finished = ?", wall)
+
+
+def store_limit(out):
+    with CampaignStore(out, create=False) as store:
+        return store.meta("current_limit_mps")
 
 
 @pytest.fixture
@@ -141,7 +155,7 @@ def campaign(tmp_path):
     build_store(out, spec, MAIN_ROWS, main_draws)
     with CampaignStore(out, create=False) as store:
         rows, meta_spec, varied, wall = store.rows(), store.meta("spec"), store.meta("varied"), store.wall_s()
-    return out, spec, summarize(rows, meta_spec, varied, wall)
+    return out, spec, summarize(rows, meta_spec, varied, wall, store_limit(out))
 
 
 def test_summary_counts_runs_by_status_against_the_plan(campaign):
@@ -276,7 +290,7 @@ def test_envelope_reads_the_varied_column_when_draws_json_lacks_the_key():
         {**common, "run_id": "00000-run", "sample_id": 0, "safe": 1, "draws": "{}", "a.b": "[0.25, -0.75]"},
         {**common, "run_id": "00001-run", "sample_id": 1, "safe": 0, "draws": None, "a.b": "[0.5, 0.1]"},
     ]
-    s = summarize(rows, spec, ["a.b"], 0.0)
+    s = summarize(rows, spec, ["a.b"], 0.0, None)
     assert s["envelope"]["a.b"]["edges"] == [0.5, 0.625, 0.75]  # max |entry|: 0.75 and 0.5
     assert [b["labels"]["run"]["safe"] for b in s["envelope"]["a.b"]["bins"]] == [0, 1]
     assert s["runs_per_hour"] is None  # no wall time
@@ -463,8 +477,6 @@ def test_json_safe_replaces_nan_and_infinities_with_null():
 
 
 def test_within_limit_counts_only_runs_inside_the_fraction_of_the_current_limit_and_k_range():
-    from uvms_campaign.report import current_peak_mps, within_limit
-
     def row(label, amp, bias, std, viol, safe, k_out=False, status="ok"):
         ov = {"current.amplitude": [amp] * 3, "current.bias": bias, "current.gusts.std": [std] * 3}
         return {
@@ -485,7 +497,7 @@ def test_within_limit_counts_only_runs_inside_the_fraction_of_the_current_limit_
         row("off", 0.30, [0.0, 0.05, 0.0], 0.01, ["e_f"], False),
         row("full", 0.30, [0.0, 0.08, 0.0], 0.01, ["xi"], False),  # peak 0.41 > 0.4: not counted
         row("full", 0.10, [0.0, 0.0, 0.0], 0.0, ["e_y"], False, k_out=True),  # k outside k_range
-        row("full", 0.10, [0.0, 0.0, 0.0], 0.0, [], False),  # bounds kept, not safe (slack)
+        row("full", 0.10, [0.0, 0.0, 0.0], 0.0, ["slack"], False),  # bounds kept, not safe (slack)
         row("full", 0.10, [0.0, 0.0, 0.0], 0.0, [], True, status="rejected"),  # not completed
     ]
     w = within_limit(rows, limit_mps=0.5, fraction=0.8)
@@ -493,3 +505,32 @@ def test_within_limit_counts_only_runs_inside_the_fraction_of_the_current_limit_
         "full": {"runs": 2, "bounds_kept": 2, "safe": 1},
         "off": {"runs": 1, "bounds_kept": 0, "safe": 0},
     }
+
+
+def test_the_summary_reads_the_limit_recorded_with_the_campaign(campaign, tmp_path):
+    """within_limit is counted against the physical limit the store recorded (no constant): the same rows
+    under another recorded limit count other runs; a store without one (made before the limit was
+    recorded) gets within_limit null and a note until `campaign run` records it (initialise)."""
+    out, spec, s = campaign
+    assert s["within_limit"]["limit_mps"] == LIMIT_MPS
+    assert s["within_limit"]["runs_by_label"] == {}  # the stored overrides hold no current.amplitude
+    # with the amplitude draws as the runs' current (peak = the draw), completed cbf runs: samples 0, 1, 2, 5
+    rows = [
+        dict(r, overrides=json.dumps({"current.amplitude": AMPLITUDE[r["sample_id"]]})) for r in MAIN_ROWS
+    ]
+    with CampaignStore(out, create=False) as store:
+        meta_spec, varied = store.meta("spec"), store.meta("varied")
+    low = summarize(rows, meta_spec, varied, 0.0, 0.15)["within_limit"]  # peak <= 0.12: samples 0, 1
+    high = summarize(rows, meta_spec, varied, 0.0, 0.5)["within_limit"]  # peak <= 0.4: samples 0, 1, 2, 5
+    assert low["limit_mps"] == 0.15 and high["limit_mps"] == 0.5
+    assert low["runs_by_label"]["cbf"]["runs"] == 2 and high["runs_by_label"]["cbf"]["runs"] == 4
+    old = tmp_path / "old"
+    build_store(old, spec, MAIN_ROWS, main_draws, limit=None)
+    summary, _ = write_report(old)
+    assert summary["within_limit"] is None
+    assert (
+        "no physical current limit recorded with the campaign: within_limit not computed" in summary["notes"]
+    )
+    with CampaignStore(old) as store:
+        store.initialise(spec.canonical(), spec.digest(), {"name": "dummy"}, [d.key for d in spec.vary], 0.42)
+    assert write_report(old)[0]["within_limit"]["limit_mps"] == 0.42

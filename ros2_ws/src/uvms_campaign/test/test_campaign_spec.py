@@ -1,17 +1,19 @@
-"""Campaign spec, sampler and single-run task (uvms_bringup.campaign_spec / campaign_sampler / campaign_task).
+"""Campaign spec, sampler and single-run task (uvms_campaign.spec / sampler / task).
 
 Pure parts are checked exactly; the run task on 1 s headless runs."""
 
+import json
 import textwrap
 
 import numpy as np
 import pytest
+
+from uvms_campaign.rows import RunStatus
 from uvms_campaign.runner import base_source_of, plan
 from uvms_campaign.sampler import OverrideError, apply_overrides, run_overrides, sample, samples
 from uvms_campaign.spec import CampaignError, Law, load_campaign_spec
-from uvms_campaign.task import Bound, RunStatus, RunTask, execute, violated_bounds
+from uvms_campaign.task import RunTask, execute, metrics_row
 from uvms_headless.loop import run_headless
-
 from uvms_scenario.scenario import load_scenario, resolve_scenario_path
 
 PAPER = resolve_scenario_path("paper")
@@ -237,21 +239,34 @@ def test_a_completed_run_row_carries_the_report_metrics(tmp_path):
     assert row["safe"] is True and row["violations"] == "[]" and row["qp_failures"] == 0
 
 
-def test_violated_bounds_names_each_bound_and_counts_unknown_as_violated():
-    ok = {
+def test_a_row_records_the_verdict_with_the_controllers_conditions():
+    """metrics_row takes safe, the violated conditions and the reasons from THE verdict
+    (uvms_analysis.verdict), the controller's barrier, slack and QP conditions included: a run that keeps
+    every bound but used slack and failed a QP is unsafe with violations ["qp", "slack"]."""
+    rep = {
         "contact_lost": False,
+        "contact_lost_samples": 0,
         "force_min_N": 0.5,
         "force_max_N": 1.5,
         "f_min_N": 0.2,
         "f_max_N": 1.8,
+        "max_error_ratio": 0.5,
         "max_error_ratio_per_coord": dict.fromkeys(("f", "y", "z", "o1", "o2", "o3"), 0.5),
         "max_xi": 0.5,
+        "min_barrier": 0.01,
+        "slack_max": 0.0,
+        "slack_cycles": 0,
+        "qp_infeasible": 0,
+        "k_outside_range": False,
     }
-    assert violated_bounds(ok) == frozenset()
-    bad = dict(ok, force_max_N=2.0, max_xi=1.0)
-    bad["max_error_ratio_per_coord"] = dict(ok["max_error_ratio_per_coord"], y=1.2, o3=None)
-    assert violated_bounds(bad) == {Bound.F_MAX, Bound.XI, Bound.E_Y, Bound.E_O3}
-    assert violated_bounds(dict(ok, contact_lost=True)) == {Bound.CONTACT}
+    row = metrics_row(rep, 1.0)
+    assert row["safe"] is True and row["violations"] == "[]" and row["unsafe_reasons"] == "[]"
+    row = metrics_row(dict(rep, slack_max=1e-3, slack_cycles=4, qp_infeasible=1), 1.0)
+    assert row["safe"] is False and json.loads(row["violations"]) == ["qp", "slack"]
+    assert len(json.loads(row["unsafe_reasons"])) == 2
+    bad = dict(rep, force_max_N=2.0, max_xi=1.0, max_error_ratio=1.2)
+    bad["max_error_ratio_per_coord"] = dict(rep["max_error_ratio_per_coord"], y=1.2)
+    assert json.loads(metrics_row(bad, 1.0)["violations"]) == sorted(["f_max", "xi", "e_y"])
 
 
 def test_run_task_is_plain_data(tmp_path):

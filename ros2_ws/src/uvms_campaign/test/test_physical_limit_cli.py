@@ -6,8 +6,8 @@ import subprocess
 import sys
 
 import pytest
-from uvms_campaign import physical_limit_cli as cli
 
+from uvms_campaign import physical_limit_cli as cli
 from uvms_scenario import physical_limit as pl
 from uvms_scenario.assembly import assemble
 from uvms_scenario.scenario import load_scenario

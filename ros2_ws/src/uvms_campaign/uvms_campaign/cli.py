@@ -1,4 +1,4 @@
-"""`campaign`: randomized paired safety campaigns of headless runs (spec: uvms_bringup.campaign_spec).
+"""`campaign`: randomized paired safety campaigns of headless runs (spec: uvms_campaign.spec).
 
     campaign run SPEC --out DIR [--workers N | --scheduler tcp://HOST:8786] [--runs N] [--set KEY=VALUE]
     campaign plan SPEC [--runs N] [--set KEY=VALUE]      samples, runs, which samples the validator rejects
@@ -11,8 +11,20 @@ Exit status: 0 done, 1 interrupted or a store problem, 2 usage error or an inval
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
+
+import yaml
+
+from uvms_ros_common.cli import ArgumentParser, UsageError, parse_overrides, usage_error
+from uvms_scenario.scenario import scenario_from_dict
+from uvms_scenario.schema import ScenarioError
+
+from .report import write_report
+from .sampler import OverrideError, apply_overrides, run_overrides, sample
+from .spec import CampaignError, load_campaign_spec
+from .store import CampaignStore, StoreError
 
 EPILOG = """\
 examples:
@@ -34,17 +46,8 @@ exit codes (unsafe runs are results, not failures: they never change the code):
 """
 
 
-class UsageError(Exception):
-    pass
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise UsageError(message)
-
-
-def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+def build_parser() -> ArgumentParser:
+    p = ArgumentParser(
         prog="campaign",
         description="Randomized paired safety campaigns: many headless closed-loop runs of one base scenario "
         "with varied keys, each sample run once per pair label (e.g. CBF on / off), stored in SQLite, "
@@ -98,30 +101,17 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _overrides(items) -> dict:
-    """--set KEY=VALUE items, parsed as the headless tool parses them (one definition)."""
-    from uvms_headless import cli as headless_cli
-
-    try:
-        return headless_cli.parse_overrides(items)
-    except headless_cli.UsageError as exc:
-        raise UsageError(str(exc)) from None
-
-
 def _spec(args):
-    from .spec import CampaignError, load_campaign_spec  # noqa: PLC0415
-
     try:
-        return load_campaign_spec(args.spec, runs=args.runs, set_overrides=_overrides(args.set))
+        return load_campaign_spec(args.spec, runs=args.runs, set_overrides=parse_overrides(args.set))
     except CampaignError as exc:
         raise UsageError(str(exc)) from None
 
 
 def cmd_run(args) -> int:
-    from uvms_scenario.schema import ScenarioError  # noqa: PLC0415
-
+    # the runner imports the control stack (headless loop, controller core, the physical limit's model):
+    # only run and plan need it, `campaign report` and `repro` stay light
     from .runner import run_campaign  # noqa: PLC0415
-    from .store import StoreError  # noqa: PLC0415
 
     if args.workers is not None and args.workers < 1:
         raise UsageError("--workers must be >= 1")
@@ -164,12 +154,10 @@ def cmd_run(args) -> int:
 
 
 def cmd_plan(args) -> int:
+    # the scenario assembly (models) and the runner only for plan and run (see cmd_run)
     from uvms_scenario.assembly import assemble  # noqa: PLC0415
-    from uvms_scenario.scenario import scenario_from_dict  # noqa: PLC0415
-    from uvms_scenario.schema import ScenarioError  # noqa: PLC0415
 
     from .runner import base_source_of  # noqa: PLC0415
-    from .sampler import OverrideError, apply_overrides, run_overrides, sample  # noqa: PLC0415
 
     spec = _spec(args)
     try:
@@ -198,9 +186,6 @@ def cmd_plan(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from .report import write_report  # noqa: PLC0415
-    from .store import StoreError  # noqa: PLC0415
-
     try:
         summary, files = write_report(args.dir)
     except StoreError as exc:
@@ -220,13 +205,6 @@ def cmd_report(args) -> int:
 
 
 def cmd_repro(args) -> int:
-    import json  # noqa: PLC0415
-
-    import yaml  # noqa: PLC0415
-
-    from .sampler import apply_overrides  # noqa: PLC0415
-    from .store import CampaignStore, StoreError  # noqa: PLC0415
-
     try:
         store = CampaignStore(args.dir, create=False)
     except StoreError as exc:
@@ -266,8 +244,7 @@ def main(argv=None) -> int:
             args
         )
     except UsageError as exc:
-        print(f"campaign: error: {exc}", file=sys.stderr)
-        return 2
+        return usage_error("campaign", exc)
 
 
 if __name__ == "__main__":

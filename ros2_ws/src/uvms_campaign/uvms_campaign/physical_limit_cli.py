@@ -18,6 +18,7 @@ import sys
 
 import numpy as np
 
+from uvms_ros_common.cli import ArgumentParser, UsageError, usage_error
 from uvms_scenario.assembly import assemble
 from uvms_scenario.physical_limit import (
     DOF_NAMES,
@@ -33,10 +34,10 @@ from uvms_scenario.physical_limit import (
 from uvms_scenario.scenario import load_scenario
 from uvms_scenario.schema import ScenarioError
 
+from .current_limit import TABLE_TOL
+
 EXIT_OK = 0
 EXIT_RUNTIME = 1
-EXIT_USAGE = 2
-TABLE_TOL = 1e-4  # m/s (the library default TOL = 1e-3 would leave the 4th decimal to the bisection grid)
 
 EPILOG = """\
 rows: steady currents along +-x, +-y, +-z of {I} and +-(1,1,1) (A per axis), then the paper's shape
@@ -58,17 +59,8 @@ exit codes: 0 table printed; 2 bad usage or invalid scenario (one line on stderr
 """
 
 
-class UsageError(Exception):
-    """Bad command line or scenario: exit code 2, one line."""
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, no usage block
-        raise UsageError(f"{message} (see physical_limit --help)")
-
-
-def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+def build_parser() -> ArgumentParser:
+    p = ArgumentParser(
         prog="physical_limit",
         description=__doc__,
         epilog=EPILOG,
@@ -257,8 +249,7 @@ def main(argv=None) -> int:
         check_args(args)
         result = compute(args.scenario, args.omega, args.f_d, args.phases, args.tol)
     except UsageError as exc:
-        print(f"physical_limit: {exc}", file=sys.stderr)
-        return EXIT_USAGE
+        return usage_error("physical_limit", exc)
     except Exception as exc:  # noqa: BLE001 - one line, not a traceback
         print(f"physical_limit: failed: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
         return EXIT_RUNTIME

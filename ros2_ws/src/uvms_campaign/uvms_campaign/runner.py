@@ -19,10 +19,12 @@ from collections.abc import Callable, Iterable
 
 from uvms_scenario.scenario import load_scenario, thaw
 
+from .current_limit import current_limit_mps
+from .rows import RunStatus
 from .sampler import run_overrides, sample
 from .spec import CampaignSpec
 from .store import CampaignStore
-from .task import RunStatus, RunTask, execute, run_id_of
+from .task import RunTask, execute, run_id_of
 
 THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
@@ -203,10 +205,17 @@ def run_campaign(
     """Execute the missing runs of `spec` into out_dir/campaign.sqlite. Returns {'planned', 'skipped',
     'executed', 'session'}. limit: stop after this many new runs (tests, partial runs). A KeyboardInterrupt
     leaves every stored row in place (run the same command again to resume)."""
-    base = base_source_of(spec)
+    base_scenario = load_scenario(spec.base)
+    base = thaw(base_scenario.source)
     tasks = plan(spec, base)
     with CampaignStore(out_dir) as store:
-        store.initialise(spec.canonical(), spec.digest(), base, [d.key for d in spec.vary])
+        store.initialise(
+            spec.canonical(),
+            spec.digest(),
+            base,
+            [d.key for d in spec.vary],
+            current_limit_mps(base_scenario),
+        )
         done = store.done_ids()
         todo = [t for t in tasks if t.run_id not in done]
         if limit is not None:

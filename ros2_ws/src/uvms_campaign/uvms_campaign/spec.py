@@ -40,16 +40,11 @@ from collections.abc import Mapping
 
 import yaml
 
-# Pair switch name -> the scenario key it stands for (uvms_cbf_control.core.SWITCH_NAMES): a campaign run
-# is then its scenario alone, and `campaign repro` writes a file that replays it exactly.
-SWITCH_KEYS = types.MappingProxyType(
-    {
-        "kinematic_cbf": "kinematic.cbf_enabled",
-        "velocity_cbf": "dynamic.velocity_cbf.enabled",
-        "energy_cbf": "dynamic.energy_cbf.enabled",
-        "actuator_limits": "dynamic.actuator_limits",
-    }
-)
+from uvms_cbf_control.switches import SWITCH_TABLE
+
+# Pair switch name -> the scenario key it stands for (uvms_cbf_control.switches): a campaign run is then its
+# scenario alone, and `campaign repro` writes a file that replays it exactly.
+SWITCH_KEYS = types.MappingProxyType({s.name: s.scenario_key for s in SWITCH_TABLE})
 TOP_KEYS = ("base", "runs", "seed", "set", "vary", "pair")
 MODIFIERS = ("size", "same", "clip", "times")
 

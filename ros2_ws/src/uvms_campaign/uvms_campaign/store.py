@@ -6,7 +6,9 @@ impossible, and `sqlite3`, DuckDB, pandas.read_sql, Datasette or any SQL tool re
 
 Tables
   meta(key TEXT PRIMARY KEY, value TEXT)        spec (canonical JSON), spec_digest, base_source (the
-                                                  completed base scenario, JSON), varied keys, version
+                                                  completed base scenario, JSON), varied keys, version,
+                                                  current_limit_mps (the base scenario's physical limit
+                                                  of current rejection, uvms_campaign.current_limit)
   sessions(session INTEGER PRIMARY KEY, started REAL, finished REAL, workers INTEGER, scheduler TEXT,
            host TEXT)                             one per `campaign run` invocation (unix times, s)
   runs(run_id TEXT PRIMARY KEY, sample_id, cell, label, seed, status, reason, <metrics>, wall_s,
@@ -24,7 +26,7 @@ import sqlite3
 import time
 from collections.abc import Iterable, Mapping
 
-from .task import METRIC_COLUMNS
+from .rows import METRIC_COLUMNS
 
 DB_NAME = "campaign.sqlite"
 SCHEMA_VERSION = "1"
@@ -89,8 +91,16 @@ class CampaignStore:
         row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
         return default if row is None else json.loads(row[0])
 
-    def initialise(self, spec_canonical: Mapping, digest: str, base_source: Mapping, varied: Iterable[str]):
-        """First run: record the spec and create the tables; later runs: refuse a different spec."""
+    def initialise(
+        self,
+        spec_canonical: Mapping,
+        digest: str,
+        base_source: Mapping,
+        varied: Iterable[str],
+        current_limit_mps: float,
+    ):
+        """First run: record the spec, the physical current limit of its base scenario and create the
+        tables; later runs: refuse a different spec (and record the limit in a store made before it was)."""
         old = self.meta("spec_digest")
         if old is not None and old != digest:
             raise StoreError(
@@ -106,6 +116,7 @@ class CampaignStore:
                     ("spec_digest", digest),
                     ("base_source", base_source),
                     ("varied", varied),
+                    ("current_limit_mps", current_limit_mps),
                 ):
                     self.db.execute("INSERT INTO meta VALUES (?, ?)", (key, json.dumps(value)))
                 cols = [f"{c} TEXT PRIMARY KEY" if c == "run_id" else c for c in FIXED_COLUMNS]
@@ -114,6 +125,12 @@ class CampaignStore:
                 self.db.execute(
                     "CREATE TABLE IF NOT EXISTS sessions (session INTEGER PRIMARY KEY, started REAL, "
                     "finished REAL, workers INTEGER, scheduler TEXT, host TEXT)"
+                )
+        elif self.meta("current_limit_mps") is None:
+            with self.db:
+                self.db.execute(
+                    "INSERT OR REPLACE INTO meta VALUES (?, ?)",
+                    ("current_limit_mps", json.dumps(current_limit_mps)),
                 )
 
     # ------------------------------------------------------------------ sessions and rows

@@ -10,60 +10,21 @@ process pool and on Dask workers, so it takes and returns only picklable plain v
 from __future__ import annotations
 
 import dataclasses
-import enum
 import json
 import math
 import time
 from collections.abc import Mapping
 
+from uvms_analysis.verdict import judge
+from uvms_headless.loop import run_headless
+from uvms_headless.report import headless_report
+from uvms_scenario.assembly import assemble
 from uvms_scenario.scenario import scenario_from_dict
 from uvms_scenario.schema import ScenarioError
 from uvms_scenario.task import ERROR_NAMES
 
+from .rows import METRIC_COLUMNS, RunStatus
 from .sampler import OverrideError, apply_overrides
-
-
-class RunStatus(enum.Enum):
-    OK = "ok"  # ran to the end (safe or not)
-    REJECTED = "rejected"  # the scenario validator refused the sample (reason recorded)
-    ERROR = "error"  # the run raised (reason: exception type and message)
-    DIVERGED = "diverged"  # the plant state stopped being finite before the end
-
-
-class Bound(enum.Enum):
-    """The physical safety bounds a run can violate (paired comparison: controller internals such as
-    slack or QP failures are not bounds; the safe verdict includes them)."""
-
-    CONTACT = "contact"  # contact kept (f > 0) throughout
-    F_MIN = "f_min"
-    F_MAX = "f_max"
-    E_F = "e_f"  # error bounds -Mlo < e_i < Mhi (paper eq. (11)), e_f from the true force
-    E_Y = "e_y"
-    E_Z = "e_z"
-    E_O1 = "e_o1"
-    E_O2 = "e_o2"
-    E_O3 = "e_o3"
-    XI = "xi"  # velocity error inside rho (paper eq. (22))
-
-
-ERROR_BOUNDS = dict(zip(ERROR_NAMES, (Bound.E_F, Bound.E_Y, Bound.E_Z, Bound.E_O1, Bound.E_O2, Bound.E_O3)))
-METRIC_COLUMNS = (
-    "force_min_N",
-    "force_max_N",
-    "max_error_ratio",
-    *(f"ratio_{n}" for n in ERROR_NAMES),
-    "max_xi",
-    "min_barrier",
-    "slack_max",
-    "slack_cycles",
-    "qp_failures",
-    "contact_lost",
-    "k_outside_range",
-    "safe",
-    "violations",
-    "unsafe_reasons",
-    "sim_s",
-)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,28 +44,6 @@ def run_id_of(sample_id: int, label: str) -> str:
     return f"{sample_id:05d}-{label}"
 
 
-def violated_bounds(rep: Mapping) -> frozenset[Bound]:
-    """The Bounds a report (analyze.compute_report) shows violated; unknown values count as violated."""
-    out = set()
-
-    def bad(v, ok):
-        return v is None or not ok(v)
-
-    if bad(rep.get("contact_lost"), lambda v: not v):
-        out.add(Bound.CONTACT)
-    if bad(rep.get("force_min_N"), lambda v: rep.get("f_min_N") is not None and v >= rep["f_min_N"]):
-        out.add(Bound.F_MIN)
-    if bad(rep.get("force_max_N"), lambda v: rep.get("f_max_N") is not None and v <= rep["f_max_N"]):
-        out.add(Bound.F_MAX)
-    per = rep.get("max_error_ratio_per_coord") or {}
-    for name, bound in ERROR_BOUNDS.items():
-        if bad(per.get(name), lambda v: v < 1.0):
-            out.add(bound)
-    if bad(rep.get("max_xi"), lambda v: v < 1.0):
-        out.add(Bound.XI)
-    return frozenset(out)
-
-
 def _finite(v):
     if isinstance(v, bool) or v is None:
         return v
@@ -113,23 +52,26 @@ def _finite(v):
 
 
 def metrics_row(rep: Mapping, sim_s: float) -> dict:
-    """The metric columns of a row from a report dict."""
-    per = rep.get("max_error_ratio_per_coord") or {}
+    """The metric columns of a row from a report dict (uvms_analysis.report.compute_report): its values,
+    and THE verdict on them (uvms_analysis.verdict.judge): safe, the violated conditions (the task's bounds
+    and the controller's barrier, slack and QP conditions) and the reasons."""
+    verdict = judge(rep)
+    per = rep["max_error_ratio_per_coord"]
     row = {
-        "force_min_N": _finite(rep.get("force_min_N")),
-        "force_max_N": _finite(rep.get("force_max_N")),
-        "max_error_ratio": _finite(rep.get("max_error_ratio")),
-        **{f"ratio_{n}": _finite(per.get(n)) for n in ERROR_NAMES},
-        "max_xi": _finite(rep.get("max_xi")),
-        "min_barrier": _finite(rep.get("min_barrier")),
-        "slack_max": _finite(rep.get("slack_max")),
-        "slack_cycles": rep.get("slack_cycles"),
-        "qp_failures": rep.get("qp_infeasible"),
-        "contact_lost": bool(rep.get("contact_lost")),
-        "k_outside_range": bool(rep.get("k_outside_range")),
-        "safe": bool(rep.get("safe")),
-        "violations": json.dumps(sorted(b.value for b in violated_bounds(rep))),
-        "unsafe_reasons": json.dumps(list(rep.get("unsafe_reasons") or [])),
+        "force_min_N": _finite(rep["force_min_N"]),
+        "force_max_N": _finite(rep["force_max_N"]),
+        "max_error_ratio": _finite(rep["max_error_ratio"]),
+        **{f"ratio_{n}": _finite(per[n]) for n in ERROR_NAMES},
+        "max_xi": _finite(rep["max_xi"]),
+        "min_barrier": _finite(rep["min_barrier"]),
+        "slack_max": _finite(rep["slack_max"]),
+        "slack_cycles": rep["slack_cycles"],
+        "qp_failures": rep["qp_infeasible"],
+        "contact_lost": bool(rep["contact_lost"]),
+        "k_outside_range": bool(rep["k_outside_range"]),
+        "safe": verdict.safe,
+        "violations": json.dumps(sorted(c.value for c in verdict.violated)),
+        "unsafe_reasons": json.dumps(list(verdict.reasons)),
         "sim_s": float(sim_s),
     }
     return row
@@ -147,9 +89,6 @@ def _one_line(exc: BaseException) -> str:
 def execute(task: RunTask) -> dict:
     """Run one task; the row (plain values): run_id, sample_id, cell, label, seed, status, reason, the
     METRIC_COLUMNS and wall_s (this run's wall time)."""
-    from uvms_headless.cli import headless_report  # noqa: PLC0415
-    from uvms_headless.loop import run_headless  # noqa: PLC0415 - keeps `campaign report` free of the control stack
-
     t0 = time.perf_counter()
     row = {
         "run_id": task.run_id,
@@ -164,8 +103,6 @@ def execute(task: RunTask) -> dict:
     try:
         raw = apply_overrides(task.base_source, task.overrides)
         scenario = scenario_from_dict(raw, task.base_path)
-        from uvms_scenario.assembly import assemble  # noqa: PLC0415
-
         assembly = assemble(scenario)
     except (ScenarioError, OverrideError) as exc:
         row.update(status=RunStatus.REJECTED.value, reason=_one_line(exc), wall_s=time.perf_counter() - t0)

@@ -18,8 +18,6 @@ dynamic.controller_knows_current; the plane and the reference come from the scen
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from uvms_model.thrusters import ThrusterAllocation
@@ -31,28 +29,9 @@ from .dynamic_cbf import DynamicCBF, TorqueResult
 from .finite import all_finite
 from .kinematic_cbf import KinematicCBF, KinematicOutput
 from .status import ControlStatus
+from .switches import Switches
 
-SWITCH_NAMES = ("kinematic_cbf", "velocity_cbf", "energy_cbf", "actuator_limits")
 DEFAULT_STALE_TIMEOUT_S = 0.1
-
-
-@dataclasses.dataclass(frozen=True)
-class Switches:
-    """Ablation switches; None keeps the scenario's value."""
-
-    kinematic_cbf: bool | None = None
-    velocity_cbf: bool | None = None
-    energy_cbf: bool | None = None
-    actuator_limits: bool | None = None
-
-    @classmethod
-    def of(cls, mapping) -> Switches:
-        """From a mapping {name: bool}; unknown names raise ValueError."""
-        mapping = dict(mapping or {})
-        unknown = sorted(set(mapping) - set(SWITCH_NAMES))
-        if unknown:
-            raise ValueError(f"unknown switch(es) {unknown}; known: {list(SWITCH_NAMES)}")
-        return cls(**{k: (None if v is None else bool(v)) for k, v in mapping.items()})
 
 
 def lambda_I_from_sensor(wrench_S, R_IS, p_S_I, p_e_I):

@@ -15,7 +15,7 @@ from uvms_cbf_control.controller_node_common import (
     ControllerNode,
 )
 from uvms_cbf_control.errors import barriers
-from uvms_cbf_control.status import ControlStatus
+from uvms_cbf_control.status import INPUT_PROBLEMS, ControlStatus
 from uvms_msgs.msg import ControllerStatus, GeneralizedForce, ReferenceVelocity
 from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
@@ -43,9 +43,6 @@ HELP = render_help(
     "documented\n"
     "fallback tau (QP_FAILED).",
 )
-
-
-INPUT_PROBLEMS = (ControlStatus.STALE_STATE, ControlStatus.STALE_REFERENCE, ControlStatus.NONFINITE_INPUT)
 
 
 class DynamicCBFNode(ControllerNode):

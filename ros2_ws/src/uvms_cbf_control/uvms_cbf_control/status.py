@@ -18,6 +18,11 @@ class ControlStatus(enum.IntEnum):
     MODEL_ERROR = 6  # the model could not be evaluated: previous tau held
 
 
+# The statuses of a torque cycle whose inputs were not usable: ControllerStatus.inputs_ok is false for them
+# (dynamic_cbf_node publishes it, the headless report computes it).
+INPUT_PROBLEMS = (ControlStatus.STALE_STATE, ControlStatus.STALE_REFERENCE, ControlStatus.NONFINITE_INPUT)
+
+
 class DegradedMode(enum.IntEnum):
     """How far the torque layer has left its guarantee in a cycle (dynamic.row_set: prioritized,
     derivation note D27). Values equal the DEGRADED_* constants of uvms_msgs/ControllerStatus; higher is

@@ -1,32 +1,37 @@
 """Headless closed loop on the real uvms_model (true = perturbed plant, nominal controller model).
 
-Paper scenario (60 s, current 0.1 sin(pi t/25) on x, y, z, 5 % F/T noise), checked at every 100 Hz
-sample (force also at every 1 kHz plant step), on the TRUE errors (true force), no tolerance added:
-contact never lost (f > 0), f in [f_min, f_max], every e_i strictly inside (-Mlo_i, Mhi_i), |xi| < 1,
-b_i >= 0, b_k >= 0, b_d >= 0, b_v >= 0, slack == 0 (< 1e-9), every QP solve ok.
+Paper scenario (60 s, current 0.1 sin(pi t/25) on x, y, z, 5 % F/T noise), judged by THE verdict
+(uvms_analysis.verdict on the headless report, as `headless` judges it: contact never lost (every 1 kHz
+plant step), f in [f_min, f_max], every error strictly inside its bounds, |xi| < 1, barriers >= 0, no
+slack, every QP solved), and beyond it on the TRUE plant at every 100 Hz sample, no tolerance added: every
+true error (true force and pose) strictly inside (-Mlo_i, Mhi_i), b_i, b_k, b_d, b_v >= 0.
 """
 
 import numpy as np
 import pytest
-from uvms_headless.loop import run_headless
 
+from uvms_analysis.verdict import Condition, judge
 from uvms_cbf_control.core import ControllerCore
+from uvms_headless.loop import run_headless
+from uvms_headless.report import headless_report
 from uvms_scenario.assembly import assemble, build_plant, current_model
 from uvms_scenario.scenario import load_scenario
 
 OFF = dict(kinematic_cbf=False, velocity_cbf=False, energy_cbf=False)
 
 
-def violations(ts, sc):
+def verdict_of(ts, sc):
+    """THE safety verdict (uvms_analysis.verdict) of a headless run, as the `headless` tool judges it."""
+    return judge(headless_report(ts, sc)[2])
+
+
+def true_plant_violations(ts):
+    """What the verdict does not look at, on the TRUE plant at every controller tick ({} when all hold):
+    the true errors (true force, true pose) strictly inside their bounds ("error_bounds"), and the
+    barriers of those true errors b_i, the soft-min b_k, the energy b_d and velocity b_v barriers >= 0."""
     v = {}
-    if ts.f_phys.min() <= 0.0:
-        v["contact_lost"] = float(ts.f_phys.min())
-    if ts.f_phys.min() < sc.force.f_min or ts.f_phys.max() > sc.force.f_max:
-        v["force_range"] = (float(ts.f_phys.min()), float(ts.f_phys.max()))
     if np.any(ts.e_true <= ts.e_lo) or np.any(ts.e_true >= ts.e_hi):
         v["error_bounds"] = True
-    if np.nanmax(np.abs(ts.xi)) >= 1.0:
-        v["xi"] = float(np.nanmax(np.abs(ts.xi)))
     for name in ("b_i", "b_k", "b_d", "b_v"):
         if np.nanmin(getattr(ts, name)) < 0.0:
             v[name] = float(np.nanmin(getattr(ts, name)))
@@ -42,7 +47,9 @@ def paper_run():
 def test_paper_scenario_safe(paper_run):
     sc, ts = paper_run
     assert ts.t[-1] >= sc.duration - 0.011 and len(ts.t) == int(sc.duration * 100)
-    assert violations(ts, sc) == {}, violations(ts, sc)
+    verdict = verdict_of(ts, sc)
+    assert verdict.safe, verdict.reasons
+    assert true_plant_violations(ts) == {}, true_plant_violations(ts)
     assert np.all(ts.qp_ok), [s for s in ts.qp_status if s != "solved"][:5]
     assert np.nanmax(ts.slack) < 1e-9
     assert np.max(ts.residual) <= 1e-6
@@ -102,8 +109,10 @@ def test_ablation_cbf_off_violates(hard_runs):
     e_y leaves its bound (TRUE values), so b_y < 0."""
     sc, _, ts_off = hard_runs
     assert ts_off.t[-1] >= sc.duration - 0.011
-    v = violations(ts_off, sc)
+    v = true_plant_violations(ts_off)
     assert "error_bounds" in v and "b_i" in v, v
+    verdict = verdict_of(ts_off, sc)
+    assert not verdict.safe and Condition.E_Y in verdict.violated, verdict
     ratio = np.where(ts_off.e_true >= 0, ts_off.e_true / ts_off.e_hi, ts_off.e_true / ts_off.e_lo)
     assert np.max(ratio[:, 1]) > 1.2  # e_y beyond its bound by > 20 % (measured 1.53)
     assert not np.any(ts_off.kin_active)  # the filter really was off
@@ -114,7 +123,9 @@ def test_ablation_full_controller_safe(hard_runs):
     and the kinematic CBF is what made the difference (its e_y clip was active)."""
     sc, ts_on, _ = hard_runs
     assert ts_on.t[-1] >= sc.duration - 0.011 and len(ts_on.t) == int(sc.duration * 100)
-    assert violations(ts_on, sc) == {}, violations(ts_on, sc)
+    verdict = verdict_of(ts_on, sc)
+    assert verdict.safe, verdict.reasons
+    assert true_plant_violations(ts_on) == {}, true_plant_violations(ts_on)
     assert ts_on.f_phys.min() > 0.0
     assert np.all(ts_on.qp_ok), [s for s in ts_on.qp_status if s != "solved"][:5]
     assert np.nanmax(ts_on.slack) < 1e-9  # neither row needed slack on this run (reported)

@@ -1,5 +1,5 @@
-"""The `headless` executable (uvms_bringup.headless_cli): a closed-loop run without DDS, judged and
-reported exactly as `analyze` judges and reports a bag.
+"""The `headless` executable (uvms_headless.cli) and its report (uvms_headless.report): a closed-loop run
+without DDS, judged and reported exactly as `analyze` judges and reports a bag.
 
 Runs are short (paper 3 s, paper_hard 20 s) and in-process (main(argv) returns the exit code); one
 subprocess checks --help and the one-line error of the real executable's module.
@@ -15,10 +15,11 @@ import numpy as np
 import pytest
 import yaml
 from synthetic_bag import write_synthetic_bag
-from uvms_analysis import analyze
+
+from uvms_analysis import analyze, plots
 from uvms_headless import cli as headless_cli
 from uvms_headless.loop import run_headless
-
+from uvms_headless.report import headless_report
 from uvms_scenario.scenario import load_scenario
 
 # What a headless run does not have (no DDS, no bag): null in its report.json, set in a bag's.
@@ -83,7 +84,7 @@ def test_report_has_analyze_keys_graph_only_null(paper_3s, bag_report_keys):
     assert rep["tau_max_gap_ms"] == pytest.approx(10.0)
     assert rep["f_d_N"] == rep["f_d_min_N"] == rep["f_d_max_N"] == 1.0
     assert any("headless" in w for w in rep["warnings"])
-    for fig in analyze.FIGURES:
+    for fig in plots.FIGURES:
         assert (out / fig).stat().st_size > 1000, fig
     assert load_scenario(str(out / "scenario.yaml")).duration == 3.0
     assert not [p for p in out.parent.iterdir() if p.name.startswith(".uvms-analysis-")]
@@ -176,10 +177,10 @@ def test_time_varying_f_d_headless():
     sine = {"type": "sine", "mean": 1.0, "amplitude": 0.05, "omega": 1.5, "phase": 0.0}
     sc = load_scenario("paper").with_overrides({"force.f_d": sine, "duration": 2.0})
     ts = run_headless(sc)
-    arrays, params, rep = headless_cli.headless_report(ts, sc)
-    ks = arrays["ks"]
-    f_d_ks = analyze.desired_force_at(params, ks["stamp_ns"])
-    assert np.max(np.abs(f_d_ks - ks["f_desired"])) < 1e-12
+    arrays, params, rep = headless_report(ts, sc)
+    ks = arrays.kinematic
+    f_d_ks = params.desired_force_at(ks.stamp_ns)
+    assert np.max(np.abs(f_d_ks - ks.f_desired)) < 1e-12
     f_d = 1.0 + 0.05 * np.sin(1.5 * ts.t_phys)  # the profile, written out
     e_f = ts.f_phys - f_d
     r_f = np.where(e_f >= 0, e_f / sc.M_hi[0], -e_f / sc.M_lo[0])
@@ -202,10 +203,17 @@ def test_progress_callback_only_observes():
     assert np.array_equal(ts_p.f_phys, ts.f_phys) and np.array_equal(ts_p.tau, ts.tau)
 
 
-def test_input_problems_match_the_node():
-    from uvms_cbf_control.dynamic_cbf_node import INPUT_PROBLEMS
+def test_input_problems_are_the_nodes():
+    """inputs_ok of the headless arrays is the node's ControllerStatus.inputs_ok: one definition of the
+    statuses that make it false (uvms_cbf_control.status.INPUT_PROBLEMS), which the node uses too."""
+    from uvms_cbf_control import dynamic_cbf_node, status
 
-    assert set(headless_cli.INPUT_PROBLEMS) == set(INPUT_PROBLEMS)
+    assert dynamic_cbf_node.INPUT_PROBLEMS is status.INPUT_PROBLEMS
+    assert set(status.INPUT_PROBLEMS) == {
+        status.ControlStatus.STALE_STATE,
+        status.ControlStatus.STALE_REFERENCE,
+        status.ControlStatus.NONFINITE_INPUT,
+    }
 
 
 def test_cli_help_and_module_error():

@@ -1,19 +1,21 @@
 """The v2 scenario library runs headless (the same core as the nodes), shortened where stated, and
-each scenario really exercises what it is named for. Bounds are judged on the TRUE errors against the
-time-varying f_d, with no tolerance added."""
+each scenario really exercises what it is named for. Bounds are judged by THE verdict's bound conditions
+(uvms_analysis.verdict: contact, force limits, errors against the time-varying f_d, xi) and on the TRUE
+errors and barriers at every controller tick, with no tolerance added."""
 
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from uvms_headless.loop import run_headless
 
+from uvms_analysis.verdict import Condition
+from uvms_headless.loop import run_headless
 from uvms_scenario.assembly import assemble, current_model
 from uvms_scenario.scenario import load_scenario
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_closed_loop import violations  # noqa: E402  (one definition of what "safe" means here)
+from test_closed_loop import true_plant_violations, verdict_of  # noqa: E402  (one definition of both here)
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +33,8 @@ def test_breathing_force_tracks_a_moving_reference_inside_every_bound(runs):
     f_d = sc.force.f_d.values(ts.t)[0]
     assert np.ptp(f_d) > 0.3  # the reference breathes (0.2 N amplitude)
     assert np.allclose(ts.e_true[:, 0], ts.f_true - f_d, atol=1e-12)  # e_f judged against f_d(t)
-    assert violations(ts, sc) == {}, violations(ts, sc)
+    assert verdict_of(ts, sc).bounds_violated == frozenset(), verdict_of(ts, sc)
+    assert true_plant_violations(ts) == {}, true_plant_violations(ts)
     assert np.all(ts.qp_ok) and np.nanmax(ts.slack) < 1e-9
     # the true force follows f_d(t): after the start-up transient the error is small against the swing
     late = ts.t > 10.0
@@ -41,7 +44,8 @@ def test_breathing_force_tracks_a_moving_reference_inside_every_bound(runs):
 def test_stiff_wall_twice_as_stiff_as_assumed_stays_inside_every_bound(runs):
     sc, ts = runs["stiff_wall"]
     assert sc.contact.k == 2 * sc.contact.k_hat and not sc.k_outside_range
-    assert violations(ts, sc) == {}, violations(ts, sc)
+    assert verdict_of(ts, sc).bounds_violated == frozenset(), verdict_of(ts, sc)
+    assert true_plant_violations(ts) == {}, true_plant_violations(ts)
     assert np.all(ts.qp_ok)
 
 
@@ -56,8 +60,8 @@ def test_wall_patch_changes_the_true_stiffness_during_the_run(runs):
     assert ts.f_phys[i20 + 1] / ts.f_phys[i20 - 1] == pytest.approx(1.5, rel=0.02)
     assert ts.f_phys[i40 + 1] / ts.f_phys[i40 - 1] == pytest.approx(200.0 / 450.0, rel=0.02)
     # the controller keeps contact and the force range; it needs slack on the patch (reported, not hidden)
-    v = violations(ts, sc)
-    assert "contact_lost" not in v and "force_range" not in v, v
+    v = verdict_of(ts, sc).violated
+    assert not v & {Condition.CONTACT, Condition.F_MIN, Condition.F_MAX}, v
 
 
 def test_steady_current_has_bias_and_gusts(runs):
@@ -66,4 +70,5 @@ def test_steady_current_has_bias_and_gusts(runs):
     v = np.array([cur(t) for t in np.arange(0.0, 200.0, 0.1)])
     assert np.allclose(v.mean(axis=0), [0.1, 0.05, 0.0], atol=0.02)  # bias, seed 11 (fixed: no flake)
     assert np.all(v.std(axis=0) > 0.5 * np.array([0.02, 0.02, 0.01]))  # gusts present
-    assert violations(ts, sc) == {}, violations(ts, sc)
+    assert verdict_of(ts, sc).bounds_violated == frozenset(), verdict_of(ts, sc)
+    assert true_plant_violations(ts) == {}, true_plant_violations(ts)

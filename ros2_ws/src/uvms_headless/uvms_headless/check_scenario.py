@@ -8,6 +8,7 @@ assembled models, the initial errors and the disturbance bound against the scena
 import argparse
 import sys
 
+from uvms_ros_common.cli import ArgumentParser, UsageError, usage_error
 from uvms_scenario.assembly import assemble
 from uvms_scenario.scenario import load_scenario
 from uvms_scenario.schema import ScenarioError
@@ -24,7 +25,7 @@ def check(path) -> str | None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    return argparse.ArgumentParser(
+    return ArgumentParser(
         prog="check_scenario",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -40,7 +41,10 @@ def main(argv=None) -> int:
     parser.add_argument(
         "files", nargs="+", metavar="FILE", help="scenario YAML path or installed scenario name"
     )
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except UsageError as exc:
+        return usage_error("check_scenario", exc)
     bad = 0
     for path in args.files:
         problem = check(path)

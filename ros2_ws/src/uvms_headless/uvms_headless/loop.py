@@ -13,8 +13,9 @@ import math
 
 import numpy as np
 
-from uvms_cbf_control.core import ControllerCore, Switches
+from uvms_cbf_control.core import ControllerCore
 from uvms_cbf_control.errors import SoftMinBarrier, barriers
+from uvms_cbf_control.switches import Switches
 from uvms_model.sensor import true_wrench_in_sensor
 from uvms_scenario.assembly import Assembly, assemble, build_plant, build_sensor
 from uvms_scenario.scenario import Scenario
@@ -72,7 +73,7 @@ def run_headless(
     progress=None,
     progress_every: int = 1000,
 ) -> TimeSeries:
-    """Run the closed loop without DDS; returns a TimeSeries. switches: a uvms_cbf_control.core.Switches
+    """Run the closed loop without DDS; returns a TimeSeries. switches: a uvms_cbf_control.switches.Switches
     or a mapping {'kinematic_cbf', 'velocity_cbf', 'energy_cbf', 'actuator_limits'} -> bool (missing or
     None entries keep the scenario's value).
 

@@ -44,7 +44,7 @@ class TimeSeries:
     t_phys: np.ndarray
     f_phys: np.ndarray
     q0: np.ndarray = field(default_factory=lambda: np.zeros(11))
-    # What the statuses of the node graph carry (uvms_bringup.headless_cli builds report arrays from them):
+    # What the statuses of the node graph carry (uvms_headless.report builds the run's RunArrays from them):
     e_ctrl: np.ndarray | None = None  # torque layer's errors res.e (ControllerStatus.e), controller rate
     status: list | None = None  # torque layer's ControlStatus per cycle
     kin_t: np.ndarray | None = None  # kinematic-layer tick times (kinematic_hz), s

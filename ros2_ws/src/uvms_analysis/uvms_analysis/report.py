@@ -1,0 +1,86 @@
+"""The report of one run (report.json): its metrics, THE verdict and the warnings; and the terminal
+summary of a report. Pure: the same for a recorded run (uvms_analysis.bag_run) and a headless run
+(uvms_headless.report)."""
+
+from __future__ import annotations
+
+from .metrics import SLACK_TOL, RunMeta, compute_metrics
+from .run_arrays import RunArrays
+from .run_params import RunParams
+from .verdict import judge
+
+K_OUTSIDE_RANGE_NOTE = "the true wall stiffness is outside contact.k_range: the run is outside the guarantee"
+
+
+def compute_report(arrays: RunArrays, params: RunParams, meta: RunMeta) -> dict:
+    """report.json's content: the metrics, safe / unsafe_reasons (uvms_analysis.verdict), the slack
+    tolerance, and the warnings (the source's, then what the analysis could not know)."""
+    metrics, notes = compute_metrics(arrays, params, meta)
+    verdict = judge(metrics)
+    if metrics["k_outside_range"]:
+        notes.append(K_OUTSIDE_RANGE_NOTE)
+    return {
+        **metrics,
+        "safe": verdict.safe,
+        "unsafe_reasons": list(verdict.reasons),
+        "slack_tolerance": SLACK_TOL,
+        "warnings": [*meta.warnings, *notes],
+    }
+
+
+SUMMARY_ROWS = (
+    ("duration_s", "s", None),
+    ("force_min_N", "N", "f_min"),
+    ("force_max_N", "N", "f_max"),
+    ("f_d_min_N", "N", None),
+    ("f_d_max_N", "N", None),
+    ("contact_lost", "", "== false"),
+    ("max_error_ratio", "", "< 1"),
+    ("max_xi", "", "< 1"),
+    ("min_barrier", "", ">= 0"),
+    ("slack_max", "", f"<= {SLACK_TOL:g}"),
+    ("qp_solves", "", None),
+    ("qp_infeasible", "", "== 0"),
+    ("qp_solve_us_p50", "us", None),
+    ("qp_solve_us_p99", "us", None),
+    ("tau_rate_hz", "Hz", None),
+    ("tau_period_ms_p99", "ms", None),
+    ("tau_max_gap_ms", "ms", None),
+    ("tau_max_gap_ms_wall", "ms", None),
+    ("e2e_latency_ms_p50", "ms", None),
+    ("e2e_latency_ms_p99", "ms", None),
+    ("torque_compute_ms_p99", "ms", None),
+)
+
+
+def fmt_value(v) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def verdict_text(rep: dict) -> str:
+    """'SAFE' or 'UNSAFE (reason; reason ...)' of a report."""
+    return "SAFE" if rep["safe"] else "UNSAFE (" + "; ".join(rep["unsafe_reasons"]) + ")"
+
+
+def summary_text(rep: dict) -> str:
+    lines = [f"scenario: {rep['scenario']}   bag: {fmt_value(rep['bag'])}"]
+    w = max(len(k) for k, _, _ in SUMMARY_ROWS)
+    lines.append(f"{'key':<{w}}  {'value':>14}  {'unit':<4}  criterion")
+    lines.append("-" * (w + 40))
+    for k, unit, crit in SUMMARY_ROWS:
+        if crit == "f_min":
+            crit = f">= f_min = {fmt_value(rep['f_min_N'])}"
+        elif crit == "f_max":
+            crit = f"<= f_max = {fmt_value(rep['f_max_N'])}"
+        lines.append(f"{k:<{w}}  {fmt_value(rep[k]):>14}  {unit:<4}  {crit or ''}")
+    lines += [f"warning: {wmsg}" for wmsg in rep["warnings"]]
+    lines.append(f"VERDICT: {verdict_text(rep)}")
+    return "\n".join(lines)
