@@ -177,8 +177,8 @@ def test_run_graph_foxglove_option():
         == foxglove_bridge.DEFAULT_PORT
     )
     args = run_graph.parse_args(["--foxglove", "9001"])
-    assert [n for _, n in run_graph.graph_nodes(args)][0] == "foxglove_bridge"
     ros_args = run_graph.node_arguments(args, "/s.yaml", "paper", 5.0, "/out", "bag")
+    assert next(iter(ros_args)) == "foxglove_bridge"  # started first
     assert "port:=9001" in ros_args["foxglove_bridge"] and "use_sim_time:=true" in ros_args["foxglove_bridge"]
     with pytest.raises(run_graph.UsageError, match="0..65535"):
         run_graph.parse_args(["--foxglove", "70000"])

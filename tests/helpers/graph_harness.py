@@ -1,8 +1,9 @@
 """Start the node graph's processes for an integration test and read its bag back with rosbags.
 
-Uses the same Graph class as run_graph (separate processes, logs per node) on the test's exclusive
-ROS domain. Reading is done here with rosbags directly (not with the project's analysis code), so the
-integration tests check the recording independently of uvms_bringup.analyze.
+Uses run_graph's nodes (the graph's description, uvms_bringup.graph) and its Graph class (separate
+processes, logs per node) on the test's exclusive ROS domain. Reading is done here with rosbags directly
+(not with the project's analysis code), so the integration tests check the recording independently of
+uvms_analysis.
 """
 
 import pathlib
@@ -13,9 +14,10 @@ import time
 import numpy as np
 from rosbags.rosbag2 import Reader
 from testenv import REPO_ROOT, SCENARIO_DIR
-from uvms_analysis.bagio import make_typestore
 
-from uvms_bringup.run_graph import WAIT_FOR_NODES, Graph, graph_arguments
+from uvms_analysis.bagio import make_typestore
+from uvms_bringup.graph import GraphRun, graph_nodes, ros_arguments
+from uvms_bringup.run_graph import Graph
 
 LOCKSTEP_TIMEOUT_S = 5.0
 
@@ -34,8 +36,11 @@ def start_graph(
 ):
     """Start recorder, kinematic_cbf, dynamic_cbf and simulator; return (graph, bag_path).
 
-    namespace / private_clock: as run_graph --namespace / --private-clock (every node gets
-    run_graph.graph_arguments). scenario_file: a scenario YAML instead of the library's ``scenario``.
+    The nodes and their parameters are run_graph's (the graph's one description, uvms_bringup.graph) for a
+    run without the scene publisher, paced at real time, recorded into workdir/bag; sim_params /
+    controller_params: extra NAME:=VALUE parameters (as run_graph --sim-param / --ctrl-param).
+    namespace / private_clock: as run_graph --namespace / --private-clock. scenario_file: a scenario YAML
+    instead of the library's ``scenario``.
 
     lockstep (default): the simulator runs each control period only once its tau has arrived and the
     controllers compute on their inputs, paced at real time: what the graph computes does not depend on
@@ -44,50 +49,27 @@ def start_graph(
     workdir = pathlib.Path(workdir)
     log_dir = workdir / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
-    scenario_file = str(scenario_file or SCENARIO_DIR / f"{scenario}.yaml")
-    bag = workdir / "bag"
-    graph = Graph(env, log_dir)
-    names = graph_arguments(namespace, private_clock)
-    graph.start(
-        "uvms_bringup",
-        "recorder",
-        names
-        + [
-            "-p",
-            f"output_dir:={workdir}",
-            "-p",
-            "bag_name:=bag",
-            "-p",
-            f"scenario_name:={scenario}",
-            "-p",
-            f"scenario_file:={scenario_file}",
-        ],
-    )
-    common = ["-p", f"scenario:={scenario_file}", "-p", "use_sim_time:=true"]
-    if lockstep:
-        common += ["-p", "compute_on_inputs:=true"]
+    run = GraphRun(
+        scenario_file=str(scenario_file or SCENARIO_DIR / f"{scenario}.yaml"),
+        scenario_name=scenario,
+        duration=duration,
+        namespace=namespace,
+        output_dir=str(workdir),
+        bag_name="bag",
+        scene=False,
+        lockstep=lockstep,
+        real_time_factor=1.0,
+        controller_parameters=tuple(controller_params),
         # a machine stall shorter than this does not change what the graph computes (the timeout is the
         # safety net for a dead controller, exercised by the killed-node test)
-        sim_params = ["lockstep:=true", f"lockstep_timeout:={LOCKSTEP_TIMEOUT_S}", *sim_params]
-    for name in ("kinematic_cbf", "dynamic_cbf"):
-        graph.start(
-            "uvms_cbf_control", name, names + common + [a for p in controller_params for a in ("-p", p)]
-        )
-    graph.start(
-        "uvms_sim",
-        "simulator",
-        names
-        + [
-            "-p",
-            f"scenario:={scenario_file}",
-            "-p",
-            f"duration:={duration}",
-            "-p",
-            f"wait_for_nodes:={WAIT_FOR_NODES}",
-        ]
-        + [a for p in sim_params for a in ("-p", p)],
+        simulator_parameters=((f"lockstep_timeout:={LOCKSTEP_TIMEOUT_S}",) if lockstep else ())
+        + tuple(sim_params),
+        private_clock=private_clock,
     )
-    return graph, bag
+    graph = Graph(env, log_dir)
+    for node in graph_nodes(run):
+        graph.start(node.kind.package, node.kind.name, ros_arguments(node, namespace))
+    return graph, workdir / "bag"
 
 
 def wait_for_exit(graph, name, timeout):

@@ -1,15 +1,17 @@
-"""composed: the graph's nodes (recorder, kinematic_cbf, dynamic_cbf, scene_publisher, simulator) in ONE
-process, spun by one single-threaded executor, as a component container holds components.
+"""composed: the graph's nodes (those of uvms_bringup.graph with a node class: recorder, kinematic_cbf,
+dynamic_cbf, scene_publisher, simulator) in ONE process, spun by one single-threaded executor, as a
+component container holds components.
 
     composed --ros-args --params-file FILE
 
 FILE is a ROS 2 parameters file with one section per node (`simulator: {ros__parameters: {...}}`); the
 nodes of its sections are built, each with the parameters of its section, from the same classes the
 separate executables run (nothing of a node is changed or copied). `run_graph --composed` writes FILE
-from the parameters it would give the separate processes (container_arguments below) and starts this
-executable instead of them. Messages between the nodes still go through the middleware (rclpy has no
-intra-process transport), but one process instead of five: one Python interpreter, one DDS participant,
-one executor wait set, no cross-process scheduling on a busy machine.
+from the parameters the graph's description gives the nodes (container_arguments below; the same values
+the separate processes get) and starts this executable instead of them. Messages between the nodes still
+go through the middleware (rclpy has no intra-process transport), but one process instead of five: one
+Python interpreter, one DDS participant, one executor wait set, no cross-process scheduling on a busy
+machine.
 
 The run ends as the simulator's does: once its duration is reached the executor keeps spinning until
 every subscriber has acknowledged the simulator's last samples (the recorder is one of them, in this
@@ -22,65 +24,50 @@ parameter.
 from __future__ import annotations
 
 import gc
+import importlib
 import pathlib
 import sys
 import time
+from collections.abc import Sequence
 
+import rclpy
 import yaml
+from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
 
-# node name -> (module, class) of the node; built in this order (the simulator last, as run_graph starts it)
-NODE_CLASSES = {
-    "recorder": ("uvms_bringup.recorder_node", "Recorder"),
-    "kinematic_cbf": ("uvms_cbf_control.kinematic_cbf_node", "KinematicCBFNode"),
-    "dynamic_cbf": ("uvms_cbf_control.dynamic_cbf_node", "DynamicCBFNode"),
-    "scene_publisher": ("uvms_viz.scene_publisher_node", "ScenePublisher"),
-    "simulator": ("uvms_sim.simulator_node", "Simulator"),
-}
+from uvms_ros_common.lean_executor import LeanExecutor
+from uvms_ros_common.params import ParameterValueError
+
+from .graph import NODE_KINDS, GraphNode, parameter_values
+
+# node name -> (module, class) of the node, for the nodes of the graph that are composable
+# (uvms_bringup.graph), in start order (the simulator last)
+NODE_CLASSES = {k.name: (k.module, k.node_class) for k in NODE_KINDS if k.node_class is not None}
 ACK_TIMEOUT_S = 3.0  # as the separate simulator waits for its subscribers' acknowledgements
 PARAMS_FILE_NAME = "composed_params.yaml"
 
 
-def parameters_of(ros_args) -> dict:
-    """{name: value} from a node's --ros-args list (["-p", "NAME:=VALUE", ...]; "-r" remaps are skipped:
-    see remaps_of); VALUE is YAML, as rcl parses it (pure)."""
-    out = {}
-    items = list(ros_args)
-    for flag, item in zip(items[::2], items[1::2]):
-        if flag == "-r":
-            continue
-        if flag != "-p" or ":=" not in item:
-            raise ValueError(f"not a parameter assignment: {flag} {item}")
-        name, _, value = item.partition(":=")
-        out[name] = yaml.safe_load(value) if value != "" else ""
-    return out
-
-
-def remaps_of(ros_args) -> list:
-    """The "-r FROM:=TO" pairs of a --ros-args list, flattened (pure)."""
-    items = list(ros_args)
-    return [a for flag, item in zip(items[::2], items[1::2]) if flag == "-r" for a in (flag, item)]
-
-
-def params_document(node_args) -> dict:
-    """The parameters file's content for {node: its --ros-args list} (pure); each section matches the
-    node in any namespace ("/**/NAME"), the namespace being one remap of the whole process."""
-    unknown = sorted(set(node_args) - set(NODE_CLASSES))
+def params_document(nodes: Sequence[GraphNode]) -> dict:
+    """The parameters file's content for the nodes of a run (pure); each section matches the node in any
+    namespace ("/**/NAME"), the namespace being one remap of the whole process."""
+    unknown = sorted({n.kind.name for n in nodes} - set(NODE_CLASSES))
     if unknown:
         raise ValueError(f"no composable node {unknown}; known: {list(NODE_CLASSES)}")
-    return {f"/**/{name}": {"ros__parameters": parameters_of(args)} for name, args in node_args.items()}
+    return {f"/**/{n.kind.name}": {"ros__parameters": parameter_values(n)} for n in nodes}
 
 
-def container_arguments(node_args, directory) -> list:
-    """Write the parameters file of {node: its --ros-args list} into DIRECTORY; return the ROS arguments
-    that start this executable with it (what run_graph --composed passes): the graph's remaps (namespace,
-    private clock), which every node of a graph has alike and which so apply to the whole process, and
-    the file."""
-    remaps = {tuple(remaps_of(a)) for a in node_args.values()}
+def container_arguments(nodes: Sequence[GraphNode], namespace: str, directory) -> list:
+    """Write the parameters file of the nodes of a run into DIRECTORY; return the ROS arguments that start
+    this executable with it (what run_graph --composed passes): the graph's remaps (namespace, private
+    clock), which every node of a graph has alike and which so apply to the whole process, and the file."""
+    remaps = {n.remaps for n in nodes}
     if len(remaps) > 1:
         raise ValueError(f"the nodes' remaps differ ({sorted(remaps)}): one process has one set")
     path = pathlib.Path(directory) / PARAMS_FILE_NAME
-    path.write_text(yaml.safe_dump(params_document(node_args), sort_keys=False))
-    return [*(remaps.pop() if remaps else ()), "--params-file", str(path)]
+    path.write_text(yaml.safe_dump(params_document(nodes), sort_keys=False))
+    remap_args = [a for src, dst in (remaps.pop() if remaps else ()) for a in ("-r", f"{src}:={dst}")]
+    return ["-r", f"__ns:={namespace}", *remap_args, "--params-file", str(path)]
 
 
 def params_file_of(argv) -> str | None:
@@ -96,9 +83,8 @@ HELP = (__doc__ or "").strip()
 
 
 def build_nodes(names):
-    """The node objects, in NODE_CLASSES order, for the given names."""
-    import importlib
-
+    """The node objects, in NODE_CLASSES order, for the given names (their modules imported here: a node
+    module imports its own stack, the controller's or the simulator's, only for a process that runs it)."""
     nodes = {}
     for name, (module, cls) in NODE_CLASSES.items():
         if name in names:
@@ -108,8 +94,6 @@ def build_nodes(names):
 
 def spin_until_acknowledged(executor, simulator, timeout_s):
     """Spin on until every subscriber acknowledged the simulator's samples (or timeout_s wall)."""
-    from rclpy.duration import Duration
-
     deadline = time.monotonic() + timeout_s
     zero = Duration(nanoseconds=0)
     while time.monotonic() < deadline:
@@ -140,13 +124,6 @@ def main(args=None) -> int:
             f"composed: error: {path}: sections {sorted(names)}; need simulator, of {known}", file=sys.stderr
         )
         return 2
-
-    import rclpy
-    from rclpy.clock import Clock, ClockType
-    from rclpy.executors import ExternalShutdownException
-
-    from uvms_ros_common.lean_executor import LeanExecutor
-    from uvms_ros_common.params import ParameterValueError
 
     rclpy.init(args=argv)
     nodes, code = {}, 0

@@ -3,7 +3,8 @@ publisher (uvms_viz: robot description, /tf, markers) as separate processes (as 
 terminals) on an exclusive ROS domain, show progress, stop them cleanly after the
 scenario's duration, then (with --analyze) analyse the bag.
 
-This replaces a launch file (no launch/launch_ros on PyPI). Each node's output goes to
+The nodes, their order and their parameters are the graph's one description (uvms_bringup.graph), from
+which launch/uvms_graph.launch.py (full installs) and `composed` are built too. Each node's output goes to
 <bag>/logs/<node>.log.
 
 Two kinds of settings, two syntaxes (the same in every tool of the project):
@@ -31,7 +32,16 @@ import sys
 import tempfile
 import time
 
+import rclpy
+from ament_index_python.packages import get_package_prefix
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.validate_namespace import validate_namespace
+
+from uvms_analysis import analyze
 from uvms_cbf_control.switches import NODE_SWITCH_NAMES, SWITCH_NAMES, SWITCH_TABLE
+from uvms_msgs.msg import SimStatus
+from uvms_ros_common import topics
 from uvms_ros_common.cli import (
     ArgumentParser,
     UsageError,
@@ -44,51 +54,26 @@ from uvms_ros_common.scenario_cli import make_scenario, scenario_yaml
 from uvms_scenario.assembly import assemble
 from uvms_scenario.schema import ScenarioError
 
-# The recorder and the scene publisher only have to keep up on average (deep queues), the controllers
-# and the simulator have deadlines: on a machine with fewer cores than busy nodes the first two yield.
-NICENESS = {"recorder": 5, "scene_publisher": 5}
-
-DEFAULT_NAMESPACE = "uvms"  # uvms_ros_common.topics.DEFAULT_NAMESPACE, without its slash
-
-# The simulator starts sim time only when these are up, so the bag holds the run from its first tick.
-WAIT_FOR_NODES = "['recorder', 'kinematic_cbf', 'dynamic_cbf']"
-# ... and, with the scene publisher, that one too (its /tf then starts with the run as well)
-WAIT_FOR_NODES_WITH_SCENE = "['recorder', 'kinematic_cbf', 'dynamic_cbf', 'scene_publisher']"
+from .composed import container_arguments
+from .domain import DomainBusyError, exclusive_domain, isolated_env
+from .graph import FOXGLOVE_PORT, NODE_KINDS, GraphRun, graph_nodes, ros_arguments
 
 # wall s to let the simulator finish by itself after its last status (it waits up to 3 s for acks)
 SIMULATOR_EXIT_TIMEOUT_S = 10.0
-
-NODES = (  # (package, executable); started in this order, stopped in reverse
-    ("uvms_bringup", "recorder"),
-    ("uvms_cbf_control", "kinematic_cbf"),
-    ("uvms_cbf_control", "dynamic_cbf"),
-    ("uvms_viz", "scene_publisher"),
-    ("uvms_sim", "simulator"),
-)
-# --foxglove: started first (it serves whatever appears), stopped last; not waited for by the simulator
-FOXGLOVE_NODE = ("uvms_bringup", "foxglove_bridge")
-FOXGLOVE_PORT = 8765
-
-
-def graph_nodes(args):
-    """(package, executable) of every node of this run, in start order (pure)."""
-    return ((FOXGLOVE_NODE,) if args.foxglove is not None else ()) + NODES
-
-
-def executable(package, name):
-    from ament_index_python.packages import get_package_prefix
-
-    path = pathlib.Path(get_package_prefix(package)) / "lib" / package / name
-    if not os.access(path, os.X_OK):
-        raise FileNotFoundError(f"{path} is not an executable; is the workspace built?")
-    return str(path)
-
 
 # run_graph --switch NAME=true|false: the switches the controller nodes take as ROS parameters; the others
 # are scenario keys (--set KEY=VALUE)
 SWITCHES_ELSEWHERE = {
     s.name: f"run_graph: --set {s.scenario_key}=false" for s in SWITCH_TABLE if not s.node_parameter
 }
+
+
+def executable(package, name):
+    path = pathlib.Path(get_package_prefix(package)) / "lib" / package / name
+    if not os.access(path, os.X_OK):
+        raise FileNotFoundError(f"{path} is not an executable; is the workspace built?")
+    return str(path)
+
 
 EPILOG = """\
 examples:
@@ -204,7 +189,7 @@ def build_parser():
     )
     p.add_argument(
         "--namespace",
-        default=DEFAULT_NAMESPACE,
+        default=topics.DEFAULT_NAMESPACE,
         metavar="NS",
         help="namespace of every node of the graph, recorder included (default uvms: topics /uvms/...)",
     )
@@ -253,8 +238,7 @@ def parse_args(argv):
             raise UsageError(
                 f"--set {item!r}: {name} is an ablation switch, not a scenario key: use --switch {item}"
             )
-    switches = parse_switches(args.switches, NODE_SWITCH_NAMES, SWITCHES_ELSEWHERE)
-    args.switch_params = [f"{name}:={'true' if on else 'false'}" for name, on in switches.items()]
+    args.switch_values = tuple(parse_switches(args.switches, NODE_SWITCH_NAMES, SWITCHES_ELSEWHERE).items())
     args.ctrl_param = [_ros_parameter("--ctrl-param", item) for item in args.ctrl_param]
     args.sim_param = [_ros_parameter("--sim-param", item) for item in args.sim_param]
     if args.real_time_factor == 0.0 and not args.lockstep:
@@ -269,8 +253,6 @@ def parse_args(argv):
         raise UsageError(f"--foxglove {args.foxglove}: a port is 0..65535")
     if args.fail_unsafe and not args.analyze:
         raise UsageError("--fail-unsafe needs --analyze")
-    from rclpy.validate_namespace import validate_namespace
-
     args.namespace = "/" + "/".join(part for part in args.namespace.split("/") if part)
     try:
         validate_namespace(args.namespace)
@@ -301,66 +283,32 @@ def write_scenario(scenario, directory, argv_text):
     return str(path)
 
 
-def graph_arguments(namespace, private_clock=False, parameter_services=True):
-    """The --ros-args every node of a graph gets (pure): its namespace, the clock remap of a private clock,
-    the parameter-services switch."""
-    out = ["-r", f"__ns:={namespace}"]
-    if private_clock:
-        out += ["-r", f"/clock:={namespace.rstrip('/')}/clock"]
-    if not parameter_services:
-        out += ["-p", "parameter_services:=false"]
-    return out
+def graph_run(args, scenario_file, scenario_name, duration, out_dir, bag_name) -> GraphRun:
+    """What a run_graph command line asks of the graph (pure; uvms_bringup.graph builds the nodes)."""
+    return GraphRun(
+        scenario_file=str(scenario_file),
+        scenario_name=scenario_name,
+        duration=duration,
+        namespace=args.namespace,
+        output_dir=str(out_dir),
+        bag_name=bag_name,
+        scene=args.scene,
+        lockstep=args.lockstep,
+        real_time_factor=args.real_time_factor,
+        switches=args.switch_values,
+        controller_parameters=tuple(args.ctrl_param),
+        simulator_parameters=tuple(args.sim_param),
+        foxglove_port=args.foxglove,
+        private_clock=args.private_clock,
+        parameter_services=not args.no_parameter_services,
+    )
 
 
 def node_arguments(args, scenario_file, scenario_name, duration, out_dir, bag_name):
-    """{node: its --ros-args list} for the nodes of the run (pure: what run() starts; the scene
-    publisher unless --no-scene, the Foxglove bridge with --foxglove)."""
-    graph = graph_arguments(args.namespace, args.private_clock, not args.no_parameter_services)
-    nodes = graph_node_arguments(args, scenario_file, scenario_name, duration, out_dir, bag_name)
-    return {name: graph + a for name, a in nodes.items()}
-
-
-def graph_node_arguments(args, scenario_file, scenario_name, duration, out_dir, bag_name):
-    """Each node's own --ros-args (without the graph's)."""
-    from uvms_ros_common.topics import PROJECT_TOPICS
-
-    common = ["-p", f"scenario:={scenario_file}", "-p", "use_sim_time:=true"]
-    if args.lockstep:
-        common += ["-p", "compute_on_inputs:=true"]
-    rtf = args.real_time_factor if args.real_time_factor is not None else (0.0 if args.lockstep else 1.0)
-    controllers = common + [a for p in (*args.switch_params, *args.ctrl_param) for a in ("-p", p)]
-    nodes = {
-        "recorder": [
-            "-p",
-            f"output_dir:={out_dir}",
-            "-p",
-            f"bag_name:={bag_name}",
-            "-p",
-            f"scenario_name:={scenario_name}",
-            "-p",
-            f"scenario_file:={scenario_file}",
-        ]
-        + ([] if args.scene else ["-p", f"topics:={list(PROJECT_TOPICS)}"]),  # no scene: not recorded
-        "kinematic_cbf": list(controllers),
-        "dynamic_cbf": list(controllers),
-        **({"scene_publisher": ["-p", f"scenario:={scenario_file}"]} if args.scene else {}),
-        "simulator": [
-            "-p",
-            f"scenario:={scenario_file}",
-            "-p",
-            f"duration:={duration}",
-            "-p",
-            f"wait_for_nodes:={WAIT_FOR_NODES_WITH_SCENE if args.scene else WAIT_FOR_NODES}",
-            "-p",
-            f"real_time_factor:={float(rtf)}",
-            "-p",
-            f"lockstep:={'true' if args.lockstep else 'false'}",
-        ]
-        + [a for p in args.sim_param for a in ("-p", p)],
-    }
-    if args.foxglove is not None:
-        nodes["foxglove_bridge"] = ["-p", f"port:={args.foxglove}", "-p", "use_sim_time:=true"]
-    return nodes
+    """{node: its --ros-args list} for the nodes of the run, in start order (pure: what run() starts; the
+    scene publisher unless --no-scene, the Foxglove bridge with --foxglove)."""
+    run = graph_run(args, scenario_file, scenario_name, duration, out_dir, bag_name)
+    return {n.kind.name: ros_arguments(n, run.namespace) for n in graph_nodes(run)}
 
 
 class Graph:
@@ -374,7 +322,7 @@ class Graph:
     def start(self, package, name, ros_args):
         log = open(self.log_dir / f"{name}.log", "w")
         cmd = [executable(package, name), "--ros-args", "--log-level", "info"] + ros_args
-        niceness = NICENESS.get(name, 0)
+        niceness = next((k.niceness for k in NODE_KINDS if k.name == name), 0)  # the graph's description
         self.procs[name] = (
             subprocess.Popen(
                 cmd,
@@ -422,15 +370,8 @@ class Graph:
         return {name: self.stop(name) for name in reversed(list(self.procs))}
 
 
-def progress_node(env_domain, namespace=DEFAULT_NAMESPACE):
+def progress_node(env_domain, namespace=topics.DEFAULT_NAMESPACE):
     """A small rclpy node (in this process, same domain) that keeps the newest SimStatus of the graph."""
-    import rclpy
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from rclpy.signals import SignalHandlerOptions
-
-    from uvms_msgs.msg import SimStatus
-    from uvms_ros_common import topics
-
     os.environ["ROS_DOMAIN_ID"] = str(env_domain)
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     # no rclpy signal handler: Ctrl-C is run_graph's own (KeyboardInterrupt: stop the graph, exit 130);
@@ -444,12 +385,49 @@ def progress_node(env_domain, namespace=DEFAULT_NAMESPACE):
         lambda m: latest.__setitem__("s", m),
         QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE),
     )
-    return rclpy, node, latest
+    return node, latest
+
+
+def start_nodes(graph, nodes, composed, namespace, log_dir):
+    """Start the run's nodes (uvms_bringup.graph), one process each in start order, or (composed) those with
+    a node class in one composed process and the others beside it."""
+    if composed:  # one process: the simulator's end is the process's end
+        inside = [n for n in nodes if n.kind.node_class is not None]
+        graph.start("uvms_bringup", "composed", container_arguments(inside, namespace, log_dir))
+        nodes = [n for n in nodes if n.kind.node_class is None]
+    for n in nodes:
+        graph.start(n.kind.package, n.kind.name, ros_arguments(n, namespace))
+
+
+def watch(graph, node, latest, args, duration, log_dir, wall0) -> int:
+    """Spin the progress node until the simulator ends (0) or another node exits early (1); progress lines
+    every 5 s wall unless --quiet."""
+    last_print = 0.0
+    while True:
+        rclpy.spin_once(node, timeout_sec=0.2)
+        dead = graph.dead()
+        status = latest.get("s")
+        t_sim = 0.0 if status is None else status.header.stamp.sec + 1e-9 * status.header.stamp.nanosec
+        if "simulator" in dead or "composed" in dead or (status is not None and status.finished):
+            return 0
+        if dead:
+            print(f"[run_graph] node(s) exited early: {dead}; see {log_dir}", flush=True)
+            return 1
+        now = time.monotonic()
+        if not args.quiet and now - last_print >= 5.0:
+            last_print = now
+            if status is None:
+                print(f"[run_graph] waiting for the simulator ({now - wall0:.0f} s)", flush=True)
+            else:
+                print(
+                    f"[run_graph] t = {t_sim:6.1f} / {duration:g} s  RTF "
+                    f"{status.real_time_factor:4.2f}  tau age {status.tau_age:.3f} s"
+                    f"{'  SAFE COMMAND' if status.safe_command_active else ''}",
+                    flush=True,
+                )
 
 
 def run(args, argv_text=""):
-    from uvms_bringup.domain import DomainBusyError, exclusive_domain, isolated_env
-
     try:
         scenario = scenario_as_run(args)
     except UsageError as exc:
@@ -473,7 +451,7 @@ def run(args, argv_text=""):
     if args.overrides:
         scenario_dir = pathlib.Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="uvms_run_")))
         scenario_file = write_scenario(scenario, scenario_dir, argv_text)
-    ros_args = node_arguments(args, scenario_file, scenario.name, duration, out_dir, bag_name)
+    nodes = graph_nodes(graph_run(args, scenario_file, scenario.name, duration, out_dir, bag_name))
     with stack:
         env = isolated_env(domain)
         graph = Graph(env, log_dir)
@@ -483,49 +461,15 @@ def run(args, argv_text=""):
             f"{' (private clock)' if args.private_clock else ''}, bag {bag}",
             flush=True,
         )
-        rclpy, node, latest = progress_node(domain, args.namespace)
+        node, latest = progress_node(domain, args.namespace)
         code = 0
         wall0 = time.monotonic()
         try:
-            if args.composed:  # one process: the simulator's end is the process's end
-                from uvms_bringup.composed import container_arguments
-
-                nodes = {name: a for name, a in ros_args.items() if name != "foxglove_bridge"}
-                graph.start("uvms_bringup", "composed", container_arguments(nodes, log_dir))
-                if "foxglove_bridge" in ros_args:
-                    graph.start(*FOXGLOVE_NODE, ros_args["foxglove_bridge"])
-            for pkg, name in () if args.composed else graph_nodes(args):
-                if name in ros_args:
-                    graph.start(pkg, name, ros_args[name])
+            start_nodes(graph, nodes, args.composed, args.namespace, log_dir)
             if args.foxglove is not None:
                 print(f"[run_graph] Foxglove: open ws://localhost:{args.foxglove} in the app", flush=True)
-            last_print = 0.0
             wall_started = time.monotonic()
-            while True:
-                rclpy.spin_once(node, timeout_sec=0.2)
-                dead = graph.dead()
-                status = latest.get("s")
-                t_sim = (
-                    0.0 if status is None else status.header.stamp.sec + 1e-9 * status.header.stamp.nanosec
-                )
-                if "simulator" in dead or "composed" in dead or (status is not None and status.finished):
-                    break
-                if dead:
-                    print(f"[run_graph] node(s) exited early: {dead}; see {log_dir}", flush=True)
-                    code = 1
-                    break
-                now = time.monotonic()
-                if not args.quiet and now - last_print >= 5.0:
-                    last_print = now
-                    if status is None:
-                        print(f"[run_graph] waiting for the simulator ({now - wall0:.0f} s)", flush=True)
-                    else:
-                        print(
-                            f"[run_graph] t = {t_sim:6.1f} / {duration:g} s  RTF "
-                            f"{status.real_time_factor:4.2f}  tau age {status.tau_age:.3f} s"
-                            f"{'  SAFE COMMAND' if status.safe_command_active else ''}",
-                            flush=True,
-                        )
+            code = watch(graph, node, latest, args, duration, log_dir, wall0)
             time.sleep(0.5)  # let the last messages reach the recorder
             cpu = graph.cpu_seconds()
             wall = time.monotonic() - wall_started
@@ -556,8 +500,6 @@ def run(args, argv_text=""):
         print(f"[run_graph] no bag was written; logs in {log_dir}", file=sys.stderr)
         return code or 1
     if args.analyze and code in (0,):
-        from uvms_analysis import analyze
-
         code = analyze.main([str(bag)] + (["--fail-unsafe"] if args.fail_unsafe else []))
     return code
 
