@@ -1,5 +1,10 @@
 """The package graph points down: model and messages at the bottom, the scenario above the model, the
-shared ROS plumbing above those, simulator and controller beside each other, tools on top.
+shared ROS plumbing above those, simulator and controller beside each other, tools on top: the analysis
+of a run, the headless loop above it, the campaigns above both, the graph's bringup beside them (it may use
+the analysis for run_graph --analyze and its bag I/O, not the other way round).
+
+The analysis and the campaigns are free of rclpy (RCLPY_FREE): no module of theirs, nor any project
+module they reach, imports it, and importing all of their modules leaves it unloaded.
 
 Checked on the source (every .py file of each package, tests included): what a package imports from
 the project's packages, that its package.xml declares exactly those, and that no module imports a
@@ -12,6 +17,8 @@ test_depend, and every third-party key it declares must be used (imported, or in
 """
 
 import ast
+import pathlib
+import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
@@ -285,3 +292,97 @@ def test_the_third_party_check_can_fail(tmp_path):
     assert any("frobnicate" in p and "THIRD_PARTY_KEYS" in p for p in problems)
     assert any("matplotlib" in p and "test_depend" in p for p in problems)
     assert len(problems) == 3, problems
+
+
+# ------------------------------------------------------------------------- packages without ROS
+# The analysis of a run and the campaigns run anywhere Python and the workspace's pure packages do: no
+# rclpy, neither imported by one of their modules nor by a project module they import (at any depth, in
+# a function too).
+RCLPY_FREE = ("uvms_analysis", "uvms_campaign")
+
+
+def module_file(module, src=SRC):
+    """The source file of a project module (package/package/a/b.py or .../__init__.py), or None."""
+    parts = module.split(".")
+    if parts[0] not in PROJECT:
+        return None
+    base = src / parts[0] / pathlib.Path(*parts)
+    for path in (base.with_suffix(".py"), base / "__init__.py"):
+        if path.is_file():
+            return path
+    return None
+
+
+def imported_modules(path, src=SRC):
+    """Every module an import statement of a file names (relative imports resolved; `from P import m`
+    also gives P.m, which may be a module)."""
+    rel = path.relative_to(src)
+    package = ".".join(rel.parts[1:-1])  # uvms_x/uvms_x/a.py -> uvms_x
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            out.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.rsplit(".", node.level - 1)[0] if node.level > 1 else package
+                module = f"{base}.{node.module}" if node.module else base
+            else:
+                module = node.module
+            out.add(module)
+            out.update(f"{module}.{alias.name}" for alias in node.names)
+    return out
+
+
+def rclpy_importers(package, src=SRC):
+    """{file: the rclpy modules it imports} over the package's runtime modules and every project module
+    they reach through imports (empty: the package never brings rclpy in)."""
+    todo = [p for p in sorted((src / package / package).rglob("*.py"))]
+    seen, found = set(), {}
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen.add(path)
+        for module in imported_modules(path, src):
+            if module.split(".")[0] == "rclpy":
+                found.setdefault(str(path.relative_to(src)), set()).add(module)
+            target = module_file(module, src)
+            if target is not None and target not in seen:
+                todo.append(target)
+    return found
+
+
+@pytest.mark.parametrize("package", RCLPY_FREE)
+def test_analysis_and_campaign_import_no_rclpy(package):
+    assert rclpy_importers(package) == {}, rclpy_importers(package)
+
+
+@pytest.mark.parametrize("package", RCLPY_FREE)
+def test_analysis_and_campaign_modules_load_without_rclpy(package):
+    """Every module of the package imported in a fresh interpreter leaves rclpy unloaded."""
+    modules = sorted(
+        ".".join(p.relative_to(SRC / package).with_suffix("").parts)
+        for p in (SRC / package / package).rglob("*.py")
+        if p.name != "__init__.py"
+    )
+    code = (
+        f"import importlib, sys\nfor m in {modules!r}:\n    importlib.import_module(m)\n"
+        "print('rclpy' in sys.modules)"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "False"
+
+
+def test_the_rclpy_check_can_fail(tmp_path):
+    """A module that reaches rclpy through another project module, in a function, is found."""
+    for pkg, files in (
+        ("uvms_analysis", {"a.py": "def f():\n    from uvms_ros_common import b\n"}),
+        ("uvms_ros_common", {"b.py": "from .c import X\n", "c.py": "import rclpy.node\n"}),
+    ):
+        (tmp_path / pkg / pkg).mkdir(parents=True)
+        for name, text in files.items():
+            (tmp_path / pkg / pkg / name).write_text(text)
+    assert rclpy_importers("uvms_analysis", tmp_path) == {
+        "uvms_ros_common/uvms_ros_common/c.py": {"rclpy.node"}
+    }
