@@ -32,6 +32,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+from rosbags.interfaces import Nodetype
+from rosbags.rosbag2 import Reader
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from uvms_ros_common import topics
 from uvms_ros_common.topics import PROJECT_TOPICS as TOPIC_TYPES
@@ -49,10 +53,8 @@ def uvms_msg_dir() -> Path:
     """Directory holding uvms_msgs/msg/*.msg: ament index share dir, else the source tree."""
     candidates = []
     try:
-        from ament_index_python.packages import get_package_share_directory
-
         candidates.append(Path(get_package_share_directory("uvms_msgs")) / "msg")
-    except Exception:  # package not found / ament_index not importable
+    except PackageNotFoundError:  # not installed: the source tree
         pass
     root = os.environ.get("UVMS_REPO_ROOT")
     if root:
@@ -70,8 +72,6 @@ def uvms_msg_dir() -> Path:
 
 def uvms_types_from_files(msg_dir: Path | None = None) -> dict:
     """rosbags Typesdict of every uvms_msgs/msg/*.msg."""
-    from rosbags.typesys import get_types_from_msg
-
     msg_dir = msg_dir or uvms_msg_dir()
     types: dict = {}
     for f in sorted(Path(msg_dir).glob("*.msg")):
@@ -81,8 +81,6 @@ def uvms_types_from_files(msg_dir: Path | None = None) -> dict:
 
 def make_typestore(extra: dict | None = None):
     """ROS 2 Jazzy typestore with the uvms_msgs types registered (extra overrides the .msg files)."""
-    from rosbags.typesys import Stores, get_typestore
-
     ts = get_typestore(Stores.ROS2_JAZZY)
     types = {}
     try:
@@ -98,17 +96,12 @@ def make_typestore(extra: dict | None = None):
 def register_installed_type(ts, type_name: str) -> None:
     """Register pkg/msg/Name in the typestore, with every type it uses that the store lacks, from the
     installed share/<pkg>/msg/<Name>.msg files (ament index). BagError if a definition is missing."""
-    from rosbags.interfaces import Nodetype
-    from rosbags.typesys import get_types_from_msg
-
     todo, types = [type_name], {}
     while todo:
         name = todo.pop()
         if name in ts.fielddefs or name in types:
             continue
         try:
-            from ament_index_python.packages import get_package_share_directory
-
             pkg, kind, short = name.split("/")
             text = (Path(get_package_share_directory(pkg)) / kind / f"{short}.msg").read_text()
         except Exception as exc:  # not pkg/msg/Name, package not installed, no .msg file
@@ -319,8 +312,6 @@ def _check_directory(path: Path) -> None:
 
 def _bag_msgdef_types(reader) -> dict:
     """uvms_msgs types from the message definitions embedded in the bag (may be empty)."""
-    from rosbags.typesys import get_types_from_msg
-
     types: dict = {}
     for c in reader.connections:
         if not c.msgtype.startswith("uvms_msgs/"):
@@ -360,8 +351,6 @@ def open_bag(path, required: Sequence[str] = (), namespace=None) -> Bag:
     required: topics that must be present with at least one message; all missing ones are named.
     namespace: where relative names resolve (default: found from the bag, see bag_namespace).
     """
-    from rosbags.rosbag2 import Reader
-
     path = Path(path)
     _check_directory(path)
     reader = Reader(path)

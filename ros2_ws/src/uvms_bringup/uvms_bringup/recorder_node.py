@@ -30,6 +30,7 @@ import time
 
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 
@@ -102,8 +103,6 @@ HELP = render_help(
 
 def parse_cli(argv) -> list:
     """The extra topics of `--topics TOPIC ...` (the arguments before --ros-args); UsageError otherwise."""
-    from rclpy.utilities import remove_ros_args
-
     try:
         own = remove_ros_args(list(argv))[1:]
     except Exception as exc:  # rclpy's RCLInvalidROSArgsError

@@ -19,6 +19,9 @@ import sys
 import time
 
 import numpy as np
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
 
 from uvms_analysis.bagio import BagError, open_bag
 from uvms_ros_common.cli import ArgumentParser, UsageError, usage_error
@@ -108,8 +111,9 @@ def build_parser() -> ArgumentParser:
     return p
 
 
-class _Stop(Exception):
-    pass
+class _Stop(BaseException):
+    """SIGTERM: stop as on Ctrl-C. A BaseException, as KeyboardInterrupt: raised wherever the main thread
+    is, also inside Bag.iter_raw, whose `except Exception` would report it as an unreadable bag."""
 
 
 def main(argv=None) -> int:
@@ -128,8 +132,6 @@ def _first_line(exc) -> str:
 def split_ros_args(argv) -> tuple[list, list]:
     """(the tool's own arguments, the argv for rclpy.init) of a command line: ROS arguments are the ones
     after --ros-args (up to a --), as for any ROS 2 executable."""
-    from rclpy.utilities import remove_ros_args
-
     argv = list(argv)
     return remove_ros_args(["replay", *argv])[1:], ["replay", *argv]
 
@@ -177,9 +179,6 @@ def _main(argv=None) -> int:
 
 
 def _run(bag, topics, classes, args) -> int:
-    import rclpy
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-
     def on_term(signum, frame):
         raise _Stop()
 
