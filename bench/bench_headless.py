@@ -2,7 +2,7 @@
 
     tools/with_env python bench/bench_headless.py
 
-Runs uvms_bringup.headless.run_headless on the paper scenario for 20 s of simulated time (plant at
+Runs uvms_headless.loop.run_headless on the paper scenario for 20 s of simulated time (plant at
 1 kHz, both controller layers at 100 Hz, F/T sensor, recording; the scenario assembly included), three
 times in this one single-threaded process, and reports the real-time factor RTF = simulated seconds per
 wall-clock second: headless_rtf (median of the repeats), headless_rtf_min, headless_rtf_max.

@@ -1,4 +1,4 @@
-"""The `physical_limit` executable (uvms_bringup.physical_limit_cli): the markdown table and the JSON
+"""The `physical_limit` executable (uvms_campaign.physical_limit_cli): the markdown table and the JSON
 numbers of derivation note D23, --help, and one-line errors with exit code 2 on bad input."""
 
 import json

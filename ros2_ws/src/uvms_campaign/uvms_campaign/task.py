@@ -36,8 +36,8 @@ class RunTask:
     seed: int
     base_source: Mapping  # the base scenario's completed source (plain dicts and lists)
     base_path: str
-    overrides: Mapping  # dotted key -> value, applied in order (campaign_sampler.run_overrides)
-    draws: Mapping  # dotted key -> the sample's recorded draw (campaign_sampler.Sample.draws)
+    overrides: Mapping  # dotted key -> value, applied in order (uvms_campaign.sampler.run_overrides)
+    draws: Mapping  # dotted key -> the sample's recorded draw (uvms_campaign.sampler.Sample.draws)
 
 
 def run_id_of(sample_id: int, label: str) -> str:
