@@ -30,6 +30,7 @@ from uvms_ros_common.topics import PROJECT_TOPICS, SCENE_TOPICS
 SRC = REPO_ROOT / "ros2_ws" / "src"
 
 # package -> the project packages it may import (its allowed arrows, all pointing down)
+BELOW_TOOLS = {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common", "uvms_cbf_control"}
 ALLOWED = {
     "uvms_msgs": set(),
     "uvms_model": set(),
@@ -38,33 +39,12 @@ ALLOWED = {
     "uvms_sim": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common"},
     "uvms_cbf_control": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common"},
     "uvms_viz": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common"},
-    "uvms_analysis": {"uvms_msgs", "uvms_model", "uvms_scenario", "uvms_ros_common", "uvms_cbf_control"},
-    "uvms_headless": {
-        "uvms_msgs",
-        "uvms_model",
-        "uvms_scenario",
-        "uvms_ros_common",
-        "uvms_cbf_control",
-        "uvms_analysis",
-    },
-    "uvms_campaign": {
-        "uvms_msgs",
-        "uvms_model",
-        "uvms_scenario",
-        "uvms_ros_common",
-        "uvms_cbf_control",
-        "uvms_analysis",
-        "uvms_headless",
-    },
+    # the tools: the analysis of a run, the headless loop above it, the campaigns above both
+    "uvms_analysis": BELOW_TOOLS,
+    "uvms_headless": BELOW_TOOLS | {"uvms_analysis"},
+    "uvms_campaign": BELOW_TOOLS | {"uvms_analysis", "uvms_headless"},
     # run_graph --analyze; the recorder, the bridge and replay read and write bags with uvms_analysis.bagio
-    "uvms_bringup": {
-        "uvms_msgs",
-        "uvms_model",
-        "uvms_scenario",
-        "uvms_ros_common",
-        "uvms_cbf_control",
-        "uvms_analysis",
-    },
+    "uvms_bringup": BELOW_TOOLS | {"uvms_analysis"},
 }
 PROJECT = set(ALLOWED)
 # runtime dependencies that are not Python imports
