@@ -63,6 +63,8 @@ class LeanExecutor(SingleThreadedExecutor):
         self._lean_spin_once(timeout_sec)
 
     def spin_once_until_future_complete(self, future, timeout_sec=None):
+        # rclpy's spin_until_future_complete with a timeout passes what is left of it as a TimeoutObject
+        timeout_sec = getattr(timeout_sec, "timeout", timeout_sec)
         future.add_done_callback(lambda _: self.wake())
         if not future.done():
             self._lean_spin_once(timeout_sec)
