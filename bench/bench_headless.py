@@ -2,7 +2,7 @@
 
     tools/with_env python bench/bench_headless.py
 
-Runs uvms_bringup.headless.run_headless on the paper scenario for 20 s of simulated time (plant at
+Runs uvms_headless.loop.run_headless on the paper scenario for 20 s of simulated time (plant at
 1 kHz, both controller layers at 100 Hz, F/T sensor, recording; the scenario assembly included), three
 times in this one single-threaded process, and reports the real-time factor RTF = simulated seconds per
 wall-clock second: headless_rtf (median of the repeats), headless_rtf_min, headless_rtf_max.
@@ -17,12 +17,12 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SRC = os.path.join(HERE, "..", "ros2_ws", "src")
-for pkg in ("uvms_model", "uvms_cbf_control", "uvms_scenario", "uvms_bringup"):
+for pkg in ("uvms_model", "uvms_cbf_control", "uvms_scenario", "uvms_headless"):
     p = os.path.abspath(os.path.join(SRC, pkg))
     if p not in sys.path:
         sys.path.insert(0, p)
 
-from uvms_bringup.headless import run_headless  # noqa: E402
+from uvms_headless.loop import run_headless  # noqa: E402
 from uvms_scenario.scenario import load_scenario  # noqa: E402
 
 SCENARIO_FILE = os.path.abspath(os.path.join(SRC, "uvms_scenario", "scenarios", "paper.yaml"))

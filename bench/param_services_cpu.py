@@ -21,7 +21,7 @@ import time
 
 import psutil
 
-from uvms_bringup.bagio import open_bag
+from uvms_analysis.bagio import open_bag
 from uvms_bringup.domain import exclusive_domain, isolated_env
 from uvms_bringup.run_graph import executable
 

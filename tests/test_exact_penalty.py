@@ -10,9 +10,9 @@ import numpy as np
 from scipy.optimize import linprog
 
 import uvms_cbf_control.dynamic_cbf as dynamic_cbf
-from uvms_bringup.headless import run_headless
 from uvms_cbf_control.paper_rows import ROW_NAMES
 from uvms_cbf_control.status import ControlStatus
+from uvms_headless.loop import run_headless
 from uvms_scenario.scenario import load_scenario
 
 # The paper scenario in campaign sample 0's current (rounded): 0.38 m/s sinusoid at 0.17 rad/s with a

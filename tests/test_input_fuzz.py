@@ -29,8 +29,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from testenv import REPO_ROOT
 
-from uvms_bringup import campaign_cli, check_scenario
-from uvms_bringup.campaign_spec import SpecLoader
+from uvms_campaign import cli as campaign_cli
+from uvms_headless import check_scenario
+from uvms_campaign.spec import SpecLoader
 
 SCENARIOS = sorted((REPO_ROOT / "ros2_ws" / "src" / "uvms_scenario" / "scenarios").glob("*.yaml"))
 SPECS = sorted((REPO_ROOT / "campaigns").glob("*.yaml"))
