@@ -8,6 +8,10 @@ base: ../ros2_ws/src/uvms_scenario/scenarios/paper.yaml
 runs: 1000
 seed: 1
 set:
+  # the paper profile's study (its rows, delta_bar from each sample's own current): the robust profile's
+  # campaign is campaigns/certified.yaml; currents beyond paper.yaml's design envelope are the point here
+  controller: paper
+  design.allow_outside: true
   # 30 s, not the paper's 60 s: every omega in [0.1, 0.6] rad/s reaches its first current peak by
   # t = pi / (2 omega) <= 15.7 s, and 2,000 runs then take ~80 min on 2 cores (60 s: ~2.6 h).
   duration: 30.0

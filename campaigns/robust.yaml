@@ -6,6 +6,10 @@ base: ../ros2_ws/src/uvms_scenario/scenarios/paper.yaml
 runs: 60
 seed: 2
 set:
+  # the paper profile's study (its rows, delta_bar from each sample's own current): the robust profile's
+  # campaign is campaigns/certified.yaml; currents beyond paper.yaml's design envelope are the point here
+  controller: paper
+  design.allow_outside: true
   duration: 20.0   # every omega in [0.1, 0.6] rad/s reaches its first current peak by 15.7 s
   # The disturbance bound of the robust rows is derived per sample from the sample's own current (its
   # peak |bias| + |amplitude| + 3 gust std) with a 20 % model-error margin: the controller is told the

@@ -30,8 +30,8 @@ from hypothesis import strategies as st
 from testenv import REPO_ROOT
 
 from uvms_campaign import cli as campaign_cli
-from uvms_headless import check_scenario
 from uvms_campaign.spec import SpecLoader
+from uvms_headless import check_scenario
 
 SCENARIOS = sorted((REPO_ROOT / "ros2_ws" / "src" / "uvms_scenario" / "scenarios").glob("*.yaml"))
 SPECS = sorted((REPO_ROOT / "campaigns").glob("*.yaml"))

@@ -219,6 +219,10 @@ def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), namespa
                     status=0,
                     state_age=0.0,
                     stale_timeout=0.1,
+                    certified=True,
+                    uncertified=0,
+                    force_estimate=float(s["f"][i]) + 0.01,
+                    force_bound=0.05,
                 ),
             )
         )
@@ -267,6 +271,11 @@ def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), namespa
                     reference_age=0.0,
                     wrench_stamp=time_msg(ts, st),
                     reference_stamp=time_msg(ts, st),
+                    certified=True,
+                    uncertified=0,
+                    force_estimate=float(s["f"][i]) + 0.01,
+                    force_bound=0.05,
+                    disturbance_bound=np.full(10, 0.1),
                 ),
             )
         )

@@ -147,6 +147,10 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                     status=int(kin.status),
                     state_age=0.0,
                     stale_timeout=0.1,
+                    certified=not kin.uncertified,
+                    uncertified=int(kin.uncertified),
+                    force_estimate=float(kin.f_used),
+                    force_bound=float(kin.force_bound),
                 ),
             )
         )
@@ -212,6 +216,11 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                     joints_stamp=time_msg(ts, st),
                     wrench_stamp=time_msg(ts, st),
                     reference_stamp=time_msg(ts, st),
+                    certified=res.certified,
+                    uncertified=int(res.uncertified),
+                    force_estimate=float(res.force_estimate),
+                    force_bound=float(res.force_bound),
+                    disturbance_bound=np.zeros(0) if res.disturbance_bound is None else res.disturbance_bound,
                 ),
             )
         )

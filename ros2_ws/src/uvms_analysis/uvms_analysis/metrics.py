@@ -59,14 +59,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uvms_cbf_control.status import DegradedMode
+from uvms_cbf_control.status import SLACK_TOLERANCE, DegradedMode, Uncertified
 from uvms_scenario.task import ERROR_NAMES
 
 from .bounds import effective_bounds, error_ratio
 from .run_arrays import RunArrays
 from .run_params import RunParams
 
-SLACK_TOL = 1e-9  # |slack| above this: the CBF row was relaxed in that cycle
+SLACK_TOL = SLACK_TOLERANCE  # |slack| above this: the CBF row was relaxed in that cycle (the controller's)
 
 
 @dataclass(frozen=True)
@@ -307,6 +307,30 @@ def latency(arrays: RunArrays) -> dict:
     return out
 
 
+def certificate(arrays: RunArrays) -> dict:
+    """The controller's own certificate (derivation note D28) over the torque cycles: the fraction of cycles
+    certified by both layers (the kinematic layer's flags of the same tick joined by stamp), the sim time
+    not certified by reason, and the number of such cycles; null for a run that does not carry it (a bag
+    recorded before the certificate)."""
+    cs, ks = arrays.controller, arrays.kinematic
+    if cs.uncertified is None or not len(cs.uncertified):
+        return {"certified_fraction": None, "uncertified_cycles": None, "uncertified_s_by_reason": None}
+    flags = np.asarray(cs.uncertified, dtype=np.int64)
+    if ks is not None and ks.uncertified is not None and len(ks.stamp_ns):
+        # the kinematic tick at or before each torque cycle's stamp (equal stamps at equal rates)
+        i = np.clip(np.searchsorted(ks.stamp_ns, cs.stamp_ns, side="right") - 1, 0, len(ks.stamp_ns) - 1)
+        flags = flags | np.asarray(ks.uncertified, dtype=np.int64)[i]
+    period = period_stats(cs.stamp_ns)["period_ms_p50"]
+    period_s = (period or 0.0) * 1e-3
+    return {
+        "certified_fraction": float(np.mean(flags == 0)),
+        "uncertified_cycles": int(np.count_nonzero(flags)),
+        "uncertified_s_by_reason": {
+            f.name.lower(): int(np.count_nonzero(flags & int(f))) * period_s for f in Uncertified
+        },
+    }
+
+
 def message_counts(meta: RunMeta) -> dict:
     counts = meta.message_counts
     return {"message_counts": None if counts is None else dict(sorted(counts.items()))}
@@ -331,6 +355,7 @@ def compute_metrics(arrays: RunArrays, params: RunParams, meta: RunMeta) -> tupl
         **timing,
         **degraded(arrays, qp_values["slack_cycles"], timing["tau_period_ms_p50"]),
         **latency(arrays),
+        **certificate(arrays),
         **message_counts(meta),
     }
     for k, v in out.items():

@@ -23,6 +23,8 @@ def compute_report(arrays: RunArrays, params: RunParams, meta: RunMeta) -> dict:
         **metrics,
         "safe": verdict.safe,
         "unsafe_reasons": list(verdict.reasons),
+        "bounds_kept": verdict.bounds_kept,
+        "certified": verdict.certified,
         "slack_tolerance": SLACK_TOL,
         "warnings": [*meta.warnings, *notes],
     }
@@ -50,6 +52,7 @@ SUMMARY_ROWS = (
     ("e2e_latency_ms_p50", "ms", None),
     ("e2e_latency_ms_p99", "ms", None),
     ("torque_compute_ms_p99", "ms", None),
+    ("certified_fraction", "", "== 1"),
 )
 
 
@@ -70,6 +73,20 @@ def verdict_text(rep: dict) -> str:
     return "SAFE" if rep["safe"] else "UNSAFE (" + "; ".join(rep["unsafe_reasons"]) + ")"
 
 
+def certificate_text(rep: dict) -> str:
+    """The controller's own certificate of a report (derivation note D28), one line."""
+    fraction = rep.get("certified_fraction")
+    if fraction is None:
+        return "not recorded"
+    by = {k: v for k, v in (rep.get("uncertified_s_by_reason") or {}).items() if v}
+    head = (
+        "certified in every cycle"
+        if rep.get("certified")
+        else f"certified in {100.0 * fraction:.2f} % of cycles"
+    )
+    return head + ("; not certified " + ", ".join(f"{k} {v:.2f} s" for k, v in by.items()) if by else "")
+
+
 def summary_text(rep: dict) -> str:
     lines = [f"scenario: {rep['scenario']}   bag: {fmt_value(rep['bag'])}"]
     w = max(len(k) for k, _, _ in SUMMARY_ROWS)
@@ -83,4 +100,5 @@ def summary_text(rep: dict) -> str:
         lines.append(f"{k:<{w}}  {fmt_value(rep[k]):>14}  {unit:<4}  {crit or ''}")
     lines += [f"warning: {wmsg}" for wmsg in rep["warnings"]]
     lines.append(f"VERDICT: {verdict_text(rep)}")
+    lines.append(f"CERTIFICATE: {certificate_text(rep)}")
     return "\n".join(lines)

@@ -50,6 +50,7 @@ class ControllerSamples:
     compute_time: np.ndarray | None  # s, the graph's torque cycle (None: a headless run)
     e2e_latency: np.ndarray | None  # s, wrench -> tau over DDS (None: a headless run, a bag before issue 13)
     inputs_ok: np.ndarray  # bool
+    uncertified: np.ndarray | None  # int, uvms_cbf_control.status.Uncertified (None: a bag without it)
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,7 @@ class KinematicSamples:
     b_k: np.ndarray
     f_measured: np.ndarray
     f_desired: np.ndarray  # f_d(t) the controller used
+    uncertified: np.ndarray | None  # int, uvms_cbf_control.status.Uncertified (None: a bag without it)
 
 
 @dataclass(frozen=True)
@@ -142,6 +144,7 @@ def from_bag(bag) -> RunArrays:
             # graph runs since issue 13 (None for an older bag without the field)
             e2e_latency=cs.field("e2e_latency") if cs.msgs and hasattr(cs.msgs[0], "e2e_latency") else None,
             inputs_ok=cs.field("inputs_ok", bool),
+            uncertified=optional_field(cs, "uncertified"),
         ),
         tau=TauSamples(
             stamp_ns=tau.stamp_ns,
@@ -172,5 +175,11 @@ def from_bag(bag) -> RunArrays:
             b_k=ks.field("b_k"),
             f_measured=ks.field("f_measured"),
             f_desired=ks.field("f_desired"),
+            uncertified=optional_field(ks, "uncertified"),
         ),
     )
+
+
+def optional_field(samples, name):
+    """samples.field(name) as int, or None for a recording made before the field existed."""
+    return samples.field(name, int) if samples.msgs and hasattr(samples.msgs[0], name) else None

@@ -13,7 +13,11 @@ One definition for every tool: analyze and headless (report.json's safe / unsafe
   qp               every QP solved (qp_infeasible == 0)
 
 The first ten are the task's bounds (Kind.BOUND: what a campaign's paired comparison compares, "bounds
-kept"); barrier, slack and qp are the controller's own guarantee (Kind.CONTROLLER). An unknown value (no
+kept", Verdict.bounds_kept); barrier, slack and qp are the controller's own guarantee (Kind.CONTROLLER).
+Apart from SAFE, the verdict says whether the controller certified every cycle itself
+(Verdict.certified, from metrics' certified_fraction; derivation note D28): a run can keep its bounds
+without being certified (outside the design), and a certified run that left a bound is a defect of the
+certificate. An unknown value (no
 scenario force limits, a NaN) fails its condition: the run is then not SAFE, and the reason says so.
 """
 
@@ -70,10 +74,18 @@ class Verdict:
     safe: bool
     violated: frozenset[Condition]  # the conditions that failed (or are unknown)
     reasons: tuple[str, ...]  # one line each, in the order of the conditions (empty when SAFE)
+    # every cycle certified by the controller itself (derivation note D28); None: the run carries no
+    # certificate (a recording made before it)
+    certified: bool | None = None
 
     @property
     def bounds_violated(self) -> frozenset[Condition]:
         return frozenset(c for c in self.violated if c.kind is Kind.BOUND)
+
+    @property
+    def bounds_kept(self) -> bool:
+        """Every task bound kept (from the true errors and force): what a paired comparison compares."""
+        return not self.bounds_violated
 
 
 def judge(m: Mapping) -> Verdict:
@@ -134,4 +146,10 @@ def judge(m: Mapping) -> Verdict:
         (Condition.SLACK,),
     )
     need("qp_infeasible", lambda v: v == 0, "qp_infeasible = {v} cycles with qp_ok false", (Condition.QP,))
-    return Verdict(safe=not reasons, violated=frozenset(violated), reasons=tuple(reasons))
+    fraction = m.get("certified_fraction")
+    return Verdict(
+        safe=not reasons,
+        violated=frozenset(violated),
+        reasons=tuple(reasons),
+        certified=None if fraction is None else fraction == 1.0,
+    )

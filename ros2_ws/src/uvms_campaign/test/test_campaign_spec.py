@@ -229,12 +229,12 @@ def test_a_model_override_the_parameter_file_lacks_is_a_rejected_row(tmp_path):
 
 
 def test_a_run_that_raises_is_a_row_with_its_error(tmp_path, monkeypatch):
-    from uvms_bringup import headless
+    from uvms_campaign import task
 
     def boom(*args, **kwargs):
         raise RuntimeError("the plant exploded")
 
-    monkeypatch.setattr(headless, "run_headless", boom)
+    monkeypatch.setattr(task, "run_headless", boom)
     _, tasks = _tasks(tmp_path)
     row = execute(tasks[0])
     assert row["status"] == RunStatus.ERROR.value and row["safe"] is False
@@ -337,7 +337,7 @@ def test_campaign_check_accepts_dict_and_list_entry_keys(tmp_path, capsys):
 
     p = tmp_path / "spec.yaml"
     p.write_text(
-        f"base: {PAPER}\nruns: 2\nset: {{duration: 1.0, current.amplitude.1: 0.2}}\n"
+        f"base: {PAPER}\nruns: 2\nset: {{duration: 1.0, current.amplitude.1: 0.12}}\n"
         "vary:\n  plant.true_overrides.vehicle.mass: {uniform: [10.0, 12.0]}\n"
     )
     assert main(["check", str(p)]) == 0

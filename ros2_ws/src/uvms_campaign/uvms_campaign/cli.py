@@ -19,12 +19,12 @@ import sys
 import yaml
 
 from uvms_ros_common.cli import ArgumentParser, UsageError, parse_overrides, usage_error
-from uvms_scenario.scenario import scenario_from_dict
+from uvms_scenario.scenario import SCHEMA, scenario_from_dict, validate_dict
 from uvms_scenario.schema import ScenarioError
 
 from .report import write_report
-from .sampler import OverrideError, apply_overrides, run_overrides, sample
-from .spec import CampaignError, load_campaign_spec
+from .sampler import OverrideError, apply_overrides, run_overrides, sample, spec_problem
+from .spec import CampaignError, load_campaign_spec, located
 from .store import CampaignStore, StoreError
 
 EPILOG = """\
@@ -195,12 +195,7 @@ def cmd_plan(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from uvms_scenario.scenario import SCHEMA, validate_dict  # noqa: PLC0415
-    from uvms_scenario.schema import ScenarioError  # noqa: PLC0415
-
-    from .campaign_runner import base_source_of  # noqa: PLC0415
-    from .campaign_sampler import spec_problem  # noqa: PLC0415
-    from .campaign_spec import located  # noqa: PLC0415
+    from .runner import base_source_of  # noqa: PLC0415 - the runner only for plan, run and check (cmd_run)
 
     spec = _spec(args)
     try:

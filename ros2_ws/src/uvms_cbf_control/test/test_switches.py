@@ -5,7 +5,7 @@ import dataclasses
 
 from uvms_cbf_control import controller_node_common
 from uvms_cbf_control.switches import NODE_SWITCH_NAMES, SWITCH_NAMES, SWITCH_TABLE, Switches
-from uvms_scenario.schema import SCHEMA
+from uvms_scenario.scenario import SCHEMA
 
 
 def test_the_switches_fields_are_the_table_in_its_order():

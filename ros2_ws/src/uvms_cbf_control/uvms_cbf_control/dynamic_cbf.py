@@ -68,7 +68,7 @@ from .period_disturbance import DisturbanceTracker
 from .prioritized_rows import PrioritizedRows
 from .robust_rows import RobustCycle, RobustRows
 from .row_common import NormalisedRows, RowPrologue, Rows, RowSetStrategy
-from .status import ControlStatus, DegradedMode, Uncertified
+from .status import SLACK_TOLERANCE, ControlStatus, DegradedMode, Uncertified
 from .torque_qp import TorqueQP
 
 N_VEHICLE = 6  # vehicle body DOFs at the front of zeta and tau
@@ -526,7 +526,7 @@ class DynamicCBF:
                 slack_list.append(s_phys)
                 if m_j + s_j < 1e-7:
                     active.append(name)
-                if s_phys > 1e-7:
+                if s_phys > SLACK_TOLERANCE:
                     relaxed_rows.append(name)
             else:
                 slack_list.append(0.0)
@@ -552,7 +552,7 @@ class DynamicCBF:
         thrust = cz[: self.n_thrusters] if self.act else None
         relaxed_rows = tuple(relaxed_rows)
         relaxed = bool(relaxed_rows)
-        relaxed_mask = [v > 1e-7 for v in slack_list]
+        relaxed_mask = [v > SLACK_TOLERANCE for v in slack_list]
         return TorqueResult(
             tau=tau,
             status=ControlStatus.QP_RELAXED if relaxed else ControlStatus.OK,

@@ -7,6 +7,10 @@ outcome); nothing anywhere decides by reading a human-readable message.
 
 import enum
 
+# |slack| above this (row units) is a relaxed CBF row: the controller's QP_RELAXED, the certificate's SLACK
+# and the analysis's verdict use this one threshold (OSQP's tolerance residue on an inactive row is below it)
+SLACK_TOLERANCE = 1e-7
+
 
 class ControlStatus(enum.IntEnum):
     OK = 0  # computed from fresh inputs; every CBF row held without slack

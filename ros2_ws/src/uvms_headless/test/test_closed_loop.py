@@ -59,8 +59,15 @@ def test_paper_scenario_safe(paper_run):
 
 def test_paper_noise_and_current_are_on(paper_run):
     sc, ts = paper_run
-    assert np.std(ts.f_meas - ts.f_true) > 0.03  # 5 % of f_d = 0.05 N std
     assert current_model(sc)(12.5)[0] == pytest.approx(0.1)
+    # the raw F/T force the paper profile uses: 5 % of f_d = 0.05 N std
+    raw = run_headless(sc.with_overrides({"controller": "paper"}), duration=5.0)
+    assert np.std(raw.f_meas - raw.f_true) > 0.03
+    # the robust profile's force estimate (derivation note D29): its error inside the stated bound at every
+    # tick of the recorded run, and far below the raw noise
+    err = np.abs(ts.f_meas - ts.f_true)
+    assert np.all(err <= ts.force_bound), float(np.max(err - ts.force_bound))
+    assert 0.0 < np.std(ts.f_meas - ts.f_true) < 0.3 * np.std(raw.f_meas - raw.f_true)
 
 
 def test_nodes_and_loop_share_the_core():

@@ -150,17 +150,18 @@ def test_bad_input_exit_2_one_line(tmp_path, capsys, argv, needle):
 
 def test_set_changes_the_run_and_scenario_yaml_repeats_it(paper_3s, tmp_path):
     _, base = paper_3s
-    out = tmp_path / "k600"
-    sets = ["contact.k=360", "force.f_min=0.25", "trajectory.amplitude=[0.04,0.02]"]
+    out = tmp_path / "k350"
+    # k = 350: the robust profile's initial force is certified up to k_range's top end 360 (not at it)
+    sets = ["contact.k=350", "force.f_min=0.25", "trajectory.amplitude=[0.04,0.02]"]
     argv = ["paper", "--duration", "3", *(x for kv in sets for x in ("--set", kv))]
     assert headless_cli.main([*argv, "--out", str(out), "--quiet", "--no-plots"]) == 0
     sc = load_scenario(str(out / "scenario.yaml"))
-    assert sc.contact.k == 360.0 and list(sc.trajectory.amplitude) == [0.04, 0.02] and sc.duration == 3.0
+    assert sc.contact.k == 350.0 and list(sc.trajectory.amplitude) == [0.04, 0.02] and sc.duration == 3.0
     raw = yaml.safe_load((out / "scenario.yaml").read_text())
-    assert raw["contact"]["k"] == 360.0 and raw["force"]["f_min"] == 0.25
+    assert raw["contact"]["k"] == 350.0 and raw["force"]["f_min"] == 0.25
     rep, rep_base = _report(out), _report(base)
     assert rep["f_min_N"] == 0.25 and rep_base["f_min_N"] == 0.2  # the limit the verdict uses
-    # stiffer wall (k = 360 instead of 300 N/m^2): the force rises faster (measured 0.911 vs 0.895 N)
+    # stiffer wall (k = 350 instead of 300 N/m^2): the force rises faster
     assert rep["force_max_N"] - rep_base["force_max_N"] > 0.01
     # the written scenario repeats the run exactly (same core, seeded noise)
     again = tmp_path / "again"

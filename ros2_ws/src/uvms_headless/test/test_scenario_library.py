@@ -52,13 +52,13 @@ def test_stiff_wall_twice_as_stiff_as_assumed_stays_inside_every_bound(runs):
 def test_wall_patch_changes_the_true_stiffness_during_the_run(runs):
     sc, ts = runs["wall_patch"]
     asm = assemble(sc)
-    assert [asm.contact.stiffness(t) for t in (10.0, 30.0, 44.0)] == [300.0, 450.0, 200.0]
-    # the harder patch raises the force at once (same deformation, 1.5 x stiffer), the softer lowers it
+    assert [asm.contact.stiffness(t) for t in (10.0, 30.0, 44.0)] == [300.0, 420.0, 200.0]
+    # the harder patch raises the force at once (same deformation, 1.4 x stiffer), the softer lowers it
     t_phys = ts.t_phys
     i20 = int(np.searchsorted(t_phys, 20.0))
     i40 = int(np.searchsorted(t_phys, 40.0))
-    assert ts.f_phys[i20 + 1] / ts.f_phys[i20 - 1] == pytest.approx(1.5, rel=0.02)
-    assert ts.f_phys[i40 + 1] / ts.f_phys[i40 - 1] == pytest.approx(200.0 / 450.0, rel=0.02)
+    assert ts.f_phys[i20 + 1] / ts.f_phys[i20 - 1] == pytest.approx(1.4, rel=0.02)
+    assert ts.f_phys[i40 + 1] / ts.f_phys[i40 - 1] == pytest.approx(200.0 / 420.0, rel=0.02)
     # the controller keeps contact and the force range; it needs slack on the patch (reported, not hidden)
     v = verdict_of(ts, sc).violated
     assert not v & {Condition.CONTACT, Condition.F_MIN, Condition.F_MAX}, v

@@ -64,7 +64,17 @@ ROW_KEYS = (
 LOOP_ROW_KEYS = tuple(k for k in ROW_KEYS if k not in ("e_true", "b_i", "b_k"))
 
 # What the kinematic layer published at each of its ticks (KinematicStatus in the graph).
-KIN_ROW_KEYS = ("kin_t", "kin_e", "kin_b", "kin_b_scaled", "kin_b_k", "kin_f_used", "kin_f_d", "kin_status")
+KIN_ROW_KEYS = (
+    "kin_t",
+    "kin_e",
+    "kin_b",
+    "kin_b_scaled",
+    "kin_b_k",
+    "kin_f_used",
+    "kin_f_d",
+    "kin_status",
+    "kin_uncertified",
+)
 
 
 def run_headless(
@@ -117,7 +127,19 @@ def run_headless(
             wrench_meas = sensor(true_wrench_in_sensor(asm.model_true, asm.contact, q, lam_true))
         if kin_tick:
             kin = core.kinematic_step(t, q, zeta, wrench_meas)
-            kin_rows.append((t, kin.e, kin.b, kin.b_scaled, kin.b_k, kin.f_used, kin.f_d, kin.status))
+            kin_rows.append(
+                (
+                    t,
+                    kin.e,
+                    kin.b,
+                    kin.b_scaled,
+                    kin.b_k,
+                    kin.f_used,
+                    kin.f_d,
+                    kin.status,
+                    int(kin.uncertified),
+                )
+            )
         if ctrl_tick:
             res = core.torque_step(t, q, zeta, wrench_meas, kin.zeta_r, kin.zeta_r_dot)
             tau = res.tau

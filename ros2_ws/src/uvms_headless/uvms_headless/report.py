@@ -77,6 +77,7 @@ def headless_arrays(ts: TimeSeries, scenario: Scenario) -> RunArrays:
             compute_time=None,  # the graph's torque cycle
             e2e_latency=None,  # wrench -> tau over DDS
             inputs_ok=np.array([s not in INPUT_PROBLEMS for s in ts.status], dtype=bool),
+            uncertified=np.asarray(ts.uncertified, dtype=np.int64),
         ),
         tau=TauSamples(
             stamp_ns=stamp,
@@ -96,6 +97,7 @@ def headless_arrays(ts: TimeSeries, scenario: Scenario) -> RunArrays:
             b_k=np.asarray(ts.kin_b_k, dtype=float),
             f_measured=np.asarray(ts.kin_f_used, dtype=float),
             f_desired=np.asarray(ts.kin_f_d, dtype=float),
+            uncertified=np.asarray(ts.kin_uncertified, dtype=np.int64),
         ),
     )
 

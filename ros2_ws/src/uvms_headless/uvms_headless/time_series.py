@@ -57,6 +57,7 @@ class TimeSeries:
     kin_f_used: np.ndarray | None = None  # KinematicStatus.f_measured
     kin_f_d: np.ndarray | None = None  # KinematicStatus.f_desired: f_d(t) the controller used
     kin_status: list | None = None  # kinematic layer's ControlStatus per tick
+    kin_uncertified: np.ndarray | None = None  # kinematic layer's Uncertified flags (int) per tick
 
     def summary(self) -> dict:
         ratio = np.where(self.e_true >= 0, self.e_true / self.e_hi, self.e_true / self.e_lo)  # e_lo = -Mlo
