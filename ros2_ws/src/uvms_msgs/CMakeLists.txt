@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControllerStatus.msg"
   "msg/ContactState.msg"
   "msg/SimStatus.msg"
+  "msg/AppliedCommand.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

@@ -98,6 +98,9 @@ uint8 STATUS_NONFINITE_INPUT=4
 uint8 STATUS_QP_FAILED=5
 #   STATUS_MODEL_ERROR=6: the model could not be evaluated: previous tau held
 uint8 STATUS_MODEL_ERROR=6
+#   STATUS_DELAYED=7: the state or the command's application later than the design's max_delay, or a
+#   missed deadline: the damping fallback (torque layer, derivation note D32)
+uint8 STATUS_DELAYED=7
 uint8 status
 # Age (s of sim time, at header.stamp) of the oldest of the odom / joint_states / wrench samples used,
 # and the node's stale_timeout parameter the core compared it with.
@@ -141,3 +144,11 @@ float64 force_bound
 # Robust rows: the box hull of the disturbance error set the rows assumed for the next period (N, N m;
 # order of xi; derivation note D30), empty otherwise.
 float64[] disturbance_bound
+
+# The free-running graph's timing of this cycle (robust profile, derivation note D32; NaN in the synchronous
+# lockstep graph and for the paper profile): the bounds of the lag from the state's time to this command's
+# application (the state's age + the measured actuation delay's bounds, s) the prediction and the rows
+# took, and the longest hold of the command the rows were certified for (s).
+float64 lead_lo
+float64 lead_hi
+float64 hold

@@ -58,6 +58,9 @@ uint8 STATUS_NONFINITE_INPUT=4
 uint8 STATUS_QP_FAILED=5
 #   STATUS_MODEL_ERROR=6: the model could not be evaluated: previous tau held
 uint8 STATUS_MODEL_ERROR=6
+#   STATUS_DELAYED=7: the state or the command's application later than the design's max_delay, or a
+#   missed deadline: the damping fallback (torque layer, derivation note D32)
+uint8 STATUS_DELAYED=7
 uint8 status
 # Age (s of sim time, at header.stamp) of the oldest of the odom / joint_states / wrench samples used,
 # and the node's stale_timeout parameter the core compared it with.

@@ -15,8 +15,15 @@ float64 tau_age
 bool safe_command_active
 # Count of tau messages rejected (NaN/Inf or wrong size) since start.
 uint64 rejected_tau
-# True in the last status of a run: the duration parameter was reached and the simulator stops.
+# True in the last status of a run: the simulator stops (stop_reason says why).
 bool finished
+# Why the run stops: STOP_NONE=0 running; STOP_DURATION=1 the duration parameter was reached;
+# STOP_DIVERGING=2 the plant state left what a vehicle-manipulator reaches physically (uvms_sim.plant_guard)
+# or was not finite: the run stops there, with its bag readable, instead of integrating on.
+uint8 STOP_NONE=0
+uint8 STOP_DURATION=1
+uint8 STOP_DIVERGING=2
+uint8 stop_reason
 # True when the scenario's true wall stiffness (contact.k or a scheduled k) lies outside the interval
 # contact.k_range the controller is designed for (allowed only with contact.allow_k_outside_range).
 bool k_outside_range

@@ -76,3 +76,31 @@ def status_stamp():
     from builtin_interfaces.msg import Time
 
     return Time(sec=1, nanosec=2)
+
+
+def test_the_applied_command_sources_equal_the_message_constants_and_bad_reports_are_rejected():
+    from builtin_interfaces.msg import Time
+
+    from uvms_msgs.msg import AppliedCommand
+    from uvms_ros_common import msg_conversions as mc
+
+    assert (AppliedCommand.SOURCE_COMMAND, AppliedCommand.SOURCE_SAFE, AppliedCommand.SOURCE_HELD) == (
+        mc.APPLIED_SOURCE_COMMAND,
+        mc.APPLIED_SOURCE_SAFE,
+        mc.APPLIED_SOURCE_HELD,
+    )
+    msg = AppliedCommand()
+    msg.header.stamp, msg.command_stamp, msg.acting_since = (
+        Time(sec=2),
+        Time(sec=1, nanosec=5),
+        Time(sec=1, nanosec=9),
+    )
+    assert mc.applied_command_from_msg(msg) == (2_000_000_000, 1_000_000_005, 1_000_000_009, False)
+    msg.source = AppliedCommand.SOURCE_HELD
+    assert mc.applied_command_from_msg(msg) == (2_000_000_000, None, 1_000_000_009, True)
+    msg.source = 7
+    with pytest.raises(mc.InputError, match="source 7"):
+        mc.applied_command_from_msg(msg)
+    msg.source, msg.acting_since = AppliedCommand.SOURCE_SAFE, Time(sec=3)
+    with pytest.raises(mc.InputError, match="after the report"):
+        mc.applied_command_from_msg(msg)

@@ -50,6 +50,28 @@ def stamp_to_ns(stamp):
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
+def set_stamp(stamp, ns):
+    """Write int nanoseconds into a builtin_interfaces/Time field in place."""
+    stamp.sec, stamp.nanosec = divmod(int(ns), 1_000_000_000)
+
+
+# uvms_msgs/AppliedCommand source values (the message's SOURCE_* constants; a test checks them)
+APPLIED_SOURCE_COMMAND, APPLIED_SOURCE_SAFE, APPLIED_SOURCE_HELD = 0, 1, 2
+
+
+def applied_command_from_msg(msg):
+    """uvms_msgs/AppliedCommand -> (report_ns, command_ns or None, since_ns, held); raises InputError on an
+    unknown source or an acting_since after the report."""
+    source = int(msg.source)
+    if source not in (APPLIED_SOURCE_COMMAND, APPLIED_SOURCE_SAFE, APPLIED_SOURCE_HELD):
+        raise InputError(f"source {source} is not one of SOURCE_COMMAND, SOURCE_SAFE, SOURCE_HELD")
+    report_ns, since_ns = stamp_to_ns(msg.header.stamp), stamp_to_ns(msg.acting_since)
+    if since_ns > report_ns:
+        raise InputError(f"acting_since {since_ns} ns is after the report's stamp {report_ns} ns")
+    command_ns = stamp_to_ns(msg.command_stamp) if source == APPLIED_SOURCE_COMMAND else None
+    return report_ns, command_ns, since_ns, source == APPLIED_SOURCE_HELD
+
+
 def age_s(now_ns, stamp_ns):
     """Age in s of a sample stamped stamp_ns at time now_ns, both int ns: computed from the integer
     difference, so a node and an offline replay of its recording get the same float."""

@@ -23,6 +23,7 @@ ZETA_R = "zeta_r"
 KINEMATIC_STATUS = "kinematic_status"
 TAU = "tau"
 CONTROLLER_STATUS = "controller_status"
+APPLIED_COMMAND = "applied_command"
 
 # topic -> ROS 2 type name (package/msg/Type)
 PROJECT_TOPICS = {
@@ -36,6 +37,7 @@ PROJECT_TOPICS = {
     KINEMATIC_STATUS: "uvms_msgs/msg/KinematicStatus",
     TAU: "uvms_msgs/msg/GeneralizedForce",
     CONTROLLER_STATUS: "uvms_msgs/msg/ControllerStatus",
+    APPLIED_COMMAND: "uvms_msgs/msg/AppliedCommand",
     DIAGNOSTICS: "diagnostic_msgs/msg/DiagnosticArray",
 }
 
