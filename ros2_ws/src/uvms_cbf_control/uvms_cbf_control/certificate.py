@@ -37,6 +37,8 @@ def status_flags(status: ControlStatus) -> Uncertified:
         return Uncertified.QP_FAILED
     if status in INPUT_STATUSES:
         return Uncertified.INPUTS
+    if status is ControlStatus.DELAYED:
+        return Uncertified.DELAY
     return Uncertified(0)
 
 

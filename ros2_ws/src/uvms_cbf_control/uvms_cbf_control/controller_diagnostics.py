@@ -45,6 +45,7 @@ class Condition(enum.Enum):
     ROBUST_MARGIN_CAPPED = 10
     TICKS_MISSED = 11
     UNCERTIFIED = 12
+    DELAYED = 13
 
 
 LEVEL = {
@@ -60,6 +61,7 @@ LEVEL = {
     Condition.ROBUST_MARGIN_CAPPED: Level.WARN,
     Condition.TICKS_MISSED: Level.WARN,
     Condition.UNCERTIFIED: Level.WARN,
+    Condition.DELAYED: Level.WARN,
 }
 
 STATUS_CONDITION = {
@@ -69,6 +71,7 @@ STATUS_CONDITION = {
     ControlStatus.STALE_STATE: Condition.STALE_INPUTS,
     ControlStatus.STALE_REFERENCE: Condition.STALE_INPUTS,
     ControlStatus.QP_RELAXED: Condition.SLACK_USED,
+    ControlStatus.DELAYED: Condition.DELAYED,
 }
 
 

@@ -131,6 +131,8 @@ class ControllerNode(GraphNode):
                 energy_cbf=values["energy_cbf"],
             ),
             stale_timeout_s=self.stale_timeout,
+            # free-running: the robust torque layer measures when its commands act (derivation note D32)
+            asynchronous=not self.compute_on_inputs,
         )
         self.switches = self.core.switches
         self.inputs = PlantInputs()

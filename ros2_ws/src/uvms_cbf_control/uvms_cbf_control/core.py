@@ -2,7 +2,12 @@
 and the offline regression make. Every control decision is taken here, from explicit arguments.
 
   kinematic_step(t, q, zeta, wrench_S, state_age_s)                            -> KinematicOutput
-  torque_step(t, q, zeta, wrench_S, zeta_r, zeta_r_dot, state_age_s, reference_age_s) -> TorqueResult
+  torque_step(t, q, zeta, wrench_S, zeta_r, zeta_r_dot, state_age_s, reference_age_s, late) -> TorqueResult
+  actuation_report(report_ns, command_ns, since_ns)  (the free-running graph: the plant's AppliedCommand)
+
+Synchronous (the headless loop, the lockstep graph; the default) or asynchronous (the free-running
+graph, derivation note D32): asynchronously the robust torque layer measures when its commands act from
+the plant's reports and predicts the state at the application of each command.
 
 Freshness (input ages in s of sim time, measured by the caller from the samples' stamps):
   * state_age_s > stale_timeout_s: STALE_STATE, the layer holds its previous output (the kinematic
@@ -58,6 +63,7 @@ class ControllerCore:
         assembly: Assembly,
         switches: Switches = Switches(),
         stale_timeout_s: float = DEFAULT_STALE_TIMEOUT_S,
+        asynchronous: bool = False,
     ):
         sc = assembly.scenario
         self.scenario = sc
@@ -92,6 +98,7 @@ class ControllerCore:
             actuator_limits=switches.actuator_limits,
             current=current_model(sc),
             robust=robust,
+            asynchronous=asynchronous,
         )
         self.switches = Switches(self.kin.cbf_enabled, self.dyn.vel_on, self.dyn.en_on, self.dyn.act)
         self._measured = (None, None)  # (input bytes, lambda_I) of the last measured_lambda_I
@@ -127,17 +134,35 @@ class ControllerCore:
         f = float(self.plane.n_s_I @ lam_I[:3])
         return self.kin.step(t, q, zeta, f)
 
+    def actuation_report(self, report_ns: int, command_ns: int | None, since_ns: int, held=False) -> None:
+        """The plant at report_ns applies the command stamped command_ns (None: its safe command, or held:
+        it holds its state) since since_ns (uvms_msgs/AppliedCommand); used by the asynchronous robust
+        torque layer (D32)."""
+        if self.dyn.timeline is not None:
+            self.dyn.timeline.report(report_ns, command_ns, since_ns, held)
+
     def torque_step(
-        self, t, q, zeta, wrench_S, zeta_r, zeta_r_dot, state_age_s: float = 0.0, reference_age_s: float = 0.0
+        self,
+        t,
+        q,
+        zeta,
+        wrench_S,
+        zeta_r,
+        zeta_r_dot,
+        state_age_s: float = 0.0,
+        reference_age_s: float = 0.0,
+        late: bool = False,
     ) -> TorqueResult:
         if not state_age_s <= self.stale_timeout_s:
-            return self.dyn.hold(ControlStatus.STALE_STATE, "held:stale_state")
+            return self.dyn.hold_at(t, ControlStatus.STALE_STATE, "held:stale_state")
         if not all_finite(q, wrench_S):
-            return self.dyn.hold(ControlStatus.NONFINITE_INPUT, "rejected:nonfinite_input")
+            return self.dyn.hold_at(t, ControlStatus.NONFINITE_INPUT, "rejected:nonfinite_input")
         reference_stale = not reference_age_s <= self.reference_timeout_s
         if reference_stale:
             zeta_r, zeta_r_dot = np.zeros(N_DOF), np.zeros(N_DOF)
-        res = self.dyn.step(t, q, zeta, self.lambda_I_used(q, wrench_S), zeta_r, zeta_r_dot)
+        res = self.dyn.step(
+            t, q, zeta, self.lambda_I_used(q, wrench_S), zeta_r, zeta_r_dot, state_age_s, late
+        )
         if reference_stale and res.ok:
             res.status = ControlStatus.STALE_REFERENCE
             res.uncertified |= Uncertified.INPUTS

@@ -59,10 +59,12 @@ from uvms_scenario.scenario import QPWeighting, RowSet, Scenario
 from uvms_scenario.schema import N_DOF, N_TASK
 from uvms_scenario.task import Plane
 
-from .certificate import status_flags, torque_certificate
+from .actuation_delay import NS, ActuationTimeline, predict_state
+from .certificate import EVIDENCE, status_flags, torque_certificate
 from .disturbance_observer import MomentumObserver
 from .finite import all_finite
 from .force_estimate import ForceEstimate, ForceEstimator, ForceEvidence
+from .linalg import solve
 from .paper_rows import N_ROWS, PaperRows
 from .period_disturbance import DisturbanceTracker
 from .prioritized_rows import PrioritizedRows
@@ -74,6 +76,24 @@ from .torque_qp import TorqueQP
 N_VEHICLE = 6  # vehicle body DOFs at the front of zeta and tau
 # The strategy of each row set (derivation note D27), built once from the scenario and the RowPrologue.
 ROW_SETS = {RowSet.PAPER: PaperRows, RowSet.PRIORITIZED: PrioritizedRows, RowSet.ROBUST: RobustRows}
+
+
+def shift_periods(n: float) -> float:
+    """The multiple of the per-period change the claim takes for a shift of n periods (D32)."""
+    return max(n, math.sqrt(n))
+
+
+class DelayCycle(NamedTuple):
+    """The free-running graph's timing of one cycle (DynamicCBF.delay_cycle, derivation note D32)."""
+
+    lead_lo: float  # s from the state's time to this command's application: at least
+    lead_hi: float  # ... at most (the state's age + the measured delay's bound)
+    d_mid: float  # s from the tick to the application the prediction takes for the commands sent
+    hold: float  # s the command may act (the period + the delay's spread)
+    exceeded: bool  # beyond the design's max_delay, or a missed deadline: DELAYED
+    late: bool  # a missed deadline
+    late_before: bool  # an earlier cycle's command started later than it assumed (reported since)
+    state_age: float  # s
 
 
 @dataclass
@@ -106,6 +126,7 @@ class TorqueResult:
     force_estimate: float = math.nan  # N: the normal force the rows used (robust: D29's estimate)
     force_bound: float = math.nan  # N: its stated error bound (robust), NaN otherwise
     disturbance_bound: np.ndarray | None = None  # robust: (10,) the box hull of the claimed error set (D30)
+    delay: DelayCycle | None = None  # the free-running graph's timing of the cycle (robust, D32)
 
     @property
     def certified(self) -> bool:
@@ -210,6 +231,7 @@ class DynamicCBF:
         actuator_limits=None,
         current=None,
         robust=None,
+        asynchronous: bool = False,
     ):
         self.model = model
         self.plane = plane
@@ -273,6 +295,15 @@ class DynamicCBF:
         self.M_prev = None
         self.force = None  # robust: this cycle's ForceEstimate
         self.held = None  # robust: whether the last cycle's disturbance claim held (D30)
+        # the free-running graph (robust): when the commands act, from the plant's reports (D32); None: the
+        # synchronous loop (headless, lockstep), where a command acts from its state's time for one period
+        self.dt = 1.0 / float(scenario.rates.controller_hz)
+        # dynamic.robust.delay_compensation false (the ablation): computed as if synchronous
+        compensate = self.robust and asynchronous and ablate.delay_compensation
+        self.timeline = ActuationTimeline(N_DOF, robust.max_delay) if compensate else None
+        self.max_delay = robust.max_delay if self.robust else math.inf
+        self.state_ns = None  # the last cycle's state time (int ns; the free-running graph)
+        self.delay = None  # the last cycle's DelayCycle (the free-running graph)
 
     @property
     def row_names(self) -> tuple[str, ...]:
@@ -299,6 +330,9 @@ class DynamicCBF:
         if self.tracker is not None:
             self.tracker.reset()
         self.M_prev = None
+        if self.timeline is not None:
+            self.timeline.reset()
+        self.state_ns = None
 
     # ------------------------------------------------------------ row construction (pure, testable)
     def rows(self, t, zeta, lambda_I, zeta_r, zeta_r_dot, terms, cycle=None, soft_min=None) -> Rows:
@@ -310,7 +344,7 @@ class DynamicCBF:
         )
         return self.row_strategy.rows(c, zeta, lambda_I, zeta_r, zeta_r_dot, terms, cycle)
 
-    def robust_inputs(self, t, zeta, lambda_I, terms, dt_step):
+    def robust_inputs(self, t, zeta, lambda_I, terms, dt_step, applied=None):
         """The robust rows' inputs of this cycle: lambda_I along the normal at the force estimate (D29),
         the disturbance claim for the next period with the last one checked (D30), M_dot, and the soft-min
         barrier with the force bounds tightened by the estimate's bound. Returns (lambda_I, RobustCycle,
@@ -331,8 +365,9 @@ class DynamicCBF:
         lam[:3] = n * est.f_filtered
         J_t_n = terms.J[:3].T @ n  # J^T [n; 0]: the direction of a normal-force error in tau
         hJ = terms.c + terms.d + terms.g + J_t_n * est.f_filtered
+        tau_applied, half = (self.tau_cmd, None) if applied is None else applied
         claim, self.held = self.tracker.update(
-            t, terms.M, zeta, self.tau_cmd, hJ, J_t_n, est.filter_bound, est.change_bound
+            t, terms.M, zeta, tau_applied, hJ, J_t_n, est.filter_bound, est.change_bound, half
         )
         self.delta_hat = claim.prediction
         M_dot = None if self.M_prev is None or not dt_step > 0 else (terms.M - self.M_prev) / dt_step
@@ -353,6 +388,8 @@ class DynamicCBF:
         res.uncertified = torque_certificate(
             res.status, True, res.margin_capped, self.held, est.evidence, R.b_k
         )
+        if self.delay is not None and self.delay.late_before:  # an earlier command's hold claim (D32)
+            res.uncertified |= Uncertified.DELAY
 
     def terms(self, t, q, zeta):
         vc = self.current(t) if self.current is not None else None  # None: zero current (zeta_rel = zeta)
@@ -370,13 +407,21 @@ class DynamicCBF:
                 pass
         return tau
 
+    def hold_at(self, t, status: ControlStatus, qp_status: str) -> TorqueResult:
+        """hold() as the cycle's command at the tick t (on the timeline of the free-running graph)."""
+        return self.issued(self.hold(status, qp_status), t, time.perf_counter())
+
     def hold(self, status: ControlStatus, qp_status: str) -> TorqueResult:
         """The previous accepted tau (or zero), flagged: inputs unusable, the model is not evaluated."""
-        res = _unsolved(self.tau_prev.copy(), status, qp_status)
+        res = _unsolved(self.tau_prev.copy(), status, qp_status, slack=np.full(self.n_rows, np.nan))
         res.uncertified = status_flags(status) | (Uncertified(0) if self.robust else Uncertified.NOT_ROBUST)
         return res
 
-    def step(self, t, q, zeta, lambda_I, zeta_r, zeta_r_dot) -> TorqueResult:
+    def step(
+        self, t, q, zeta, lambda_I, zeta_r, zeta_r_dot, state_age: float = 0.0, late: bool = False
+    ) -> TorqueResult:
+        """One cycle at the tick t (s) on the state of time t - state_age. late: a deadline of this layer
+        was missed since its last cycle (the free-running graph's tick counter, derivation note D32)."""
         t0 = time.perf_counter()
         q = np.asarray(q, float)
         zeta = np.asarray(zeta, float)
@@ -388,13 +433,12 @@ class DynamicCBF:
             and zeta.shape == (N_DOF,)
             and lambda_I.shape == (6,)
             and math.isfinite(t)
+            and math.isfinite(state_age)
             and all_finite(q, zeta, lambda_I, zeta_r, zeta_r_dot)
         )
         if not finite:
             res = self.hold(ControlStatus.NONFINITE_INPUT, "rejected:nonfinite_input")
-            res.step_time_s = time.perf_counter() - t0
-            self.tau_cmd = res.tau
-            return res
+            return self.issued(res, t, t0)
         # integral of the velocity error (rectangle rule over the controller period)
         dt_step = 0.0 if self.t_last is None else t - self.t_last
         if self.t_last is not None and t > self.t_last:
@@ -402,11 +446,31 @@ class DynamicCBF:
             self.sigma = np.minimum(np.maximum(sigma, -self.sigma_max), self.sigma_max)  # = np.clip, cheaper
         self.t_last = t
         robust_cycle = None
+        measured_xi = None
+        t_state = t - state_age  # the state's time (= t in the synchronous loop)
         try:
-            terms = self.terms(t, q, zeta)
+            terms = self.terms(t_state, q, zeta)
             if self.robust:  # derivation notes D29, D30
-                lambda_I, robust_cycle, soft_min = self.robust_inputs(t, zeta, lambda_I, terms, dt_step)
-                R = self.rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms, robust_cycle, soft_min)
+                applied = self.applied_input(t_state)
+                lambda_I, robust_cycle, soft_min = self.robust_inputs(
+                    t_state, zeta, lambda_I, terms, dt_step, applied
+                )
+                t_rows = t
+                if self.timeline is not None:  # the free-running graph: at the application (D32)
+                    delay = self.delay_cycle(t, state_age, late)
+                    self.delay = delay
+                    measured_xi = (zeta - zeta_r) / self.prologue.rho
+                    known = bool(self.timeline.schedule(int(round(t_state / NS)), delay.d_mid))
+                    if known:
+                        q, zeta, t_rows, terms, robust_cycle, soft_min = self.predicted(
+                            q, zeta, t_state, lambda_I, terms, robust_cycle, soft_min, delay
+                        )
+                    if delay.exceeded or not known:  # the damping fallback (D32)
+                        lag = delay.hold if known else delay.lead_hi + delay.hold
+                        res = self.damping(terms, lambda_I, zeta, zeta_r, lag)
+                        res.xi = measured_xi
+                        return self.issued(res, t, t0)
+                R = self.rows(t_rows, zeta, lambda_I, zeta_r, zeta_r_dot, terms, robust_cycle, soft_min)
             else:
                 if self.observer is not None:  # derivation note D26
                     hJ_now = terms.c + terms.d + terms.g + terms.J.T @ lambda_I
@@ -414,9 +478,7 @@ class DynamicCBF:
                 R = self.rows(t, zeta, lambda_I, zeta_r, zeta_r_dot, terms)
         except Exception as ex:  # noqa: BLE001 - never raise in the loop
             res = self.hold(ControlStatus.MODEL_ERROR, f"fallback:model_error:{type(ex).__name__}")
-            res.step_time_s = time.perf_counter() - t0
-            self.tau_cmd = res.tau
-            return res
+            return self.issued(res, t, t0)
         if self.qp is None:  # built once; the weights are frozen at the first configuration
             self.build_qp(terms.M)
         t1 = time.perf_counter()
@@ -424,9 +486,102 @@ class DynamicCBF:
         t2 = time.perf_counter()
         res.delta_hat = self.delta_hat
         self.certify(res, R, lambda_I, robust_cycle)
-        self.tau_cmd = res.tau
         res.solve_time_s = t2 - t1
-        res.step_time_s = t2 - t0
+        if measured_xi is not None:  # the predicted state's rows, the measured state's velocity error
+            res.xi = measured_xi
+            res.b_v = 0.5 * (1.0 - float(measured_xi @ measured_xi))  # paper eq. (24)
+        return self.issued(res, t, t0)
+
+    def issued(self, res: TorqueResult, t, t0) -> TorqueResult:
+        """The cycle's command out: held until the next, and on the timeline under its stamp with the
+        delay bound its cycle assumed (D32)."""
+        self.tau_cmd = res.tau
+        if self.timeline is not None and math.isfinite(t):
+            assumed = math.inf if self.delay is None else self.delay.lead_hi - self.delay.state_age
+            self.timeline.issue(int(round(t / NS)), res.tau, assumed)
+            res.delay = self.delay
+            self.delay = None
+        res.step_time_s = time.perf_counter() - t0
+        return res
+
+    # ------------------------------------------------------------ the free-running graph (D32)
+    def applied_input(self, t_state):
+        """What acted over the last period: None in the synchronous loop (the held command), else the
+        timeline's (mean, half-width) between the last state and this one, (None, None) if unknown."""
+        if self.timeline is None:
+            return None
+        s_ns = int(round(t_state / NS))
+        prev, self.state_ns = self.state_ns, s_ns
+        if prev is None or not s_ns > prev:
+            return (None, None) if prev is not None else None
+        got = self.timeline.mean_input(prev, s_ns)
+        return (None, None) if got is None else got
+
+    def delay_cycle(self, t, state_age, late) -> DelayCycle:
+        """The lead from the state to this command's application, its hold, and whether the design covers
+        them (derivation note D32)."""
+        d_lo, d_hi = self.timeline.delay_bounds()
+        if not self.timeline.measured:  # the design's lag from the state, before anything was measured
+            d_lo, d_hi = 0.0, max(0.0, self.max_delay - state_age)
+        lead_lo, lead_hi = state_age + d_lo, state_age + d_hi
+        hold = self.dt + (d_hi - d_lo)
+        exceeded = bool(late or lead_hi > self.max_delay + 1e-12)
+        late_before = self.timeline.take_late() > 0  # a command of an earlier cycle started late
+        return DelayCycle(
+            lead_lo, lead_hi, 0.5 * (d_lo + d_hi), hold, exceeded, bool(late), late_before, float(state_age)
+        )
+
+    def predicted(self, q, zeta, t_state, lambda_I, terms, cycle: RobustCycle, soft_min, delay: DelayCycle):
+        """The state at this command's application predicted with the nominal model and the commands
+        already sent (predictor feedback), the claim over the lead and the hold, the start's velocity error
+        bound and the force bounds tightened by the contact's change over the lead (derivation note D32).
+        Returns (q, zeta, t, terms, RobustCycle, soft_min) at the application."""
+        s_ns = int(round(t_state / NS))
+        inputs = self.timeline.schedule(s_ns, delay.d_mid)
+        lead = 0.5 * (delay.lead_lo + delay.lead_hi)
+        q_p, zeta_p = predict_state(self.model, q, zeta, s_ns, lead, inputs, self.delta_hat, lambda_I)
+        t_a = t_state + lead
+        terms_p = self.terms(t_a, q_p, zeta_p)
+        M_inv = solve(terms_p.M, np.eye(N_DOF))
+        claim = cycle.claim
+        # the disturbance's change between two intervals: the design's per-period change per period of
+        # shift between their midpoints (at least sqrt of it below one period: the gusts' random walk)
+        n_lead = shift_periods(0.5 + delay.lead_hi / self.dt)
+        n_hold = shift_periods((delay.lead_hi + 0.5 * (delay.hold + self.dt)) / self.dt)
+        hJd = terms_p.c + terms_p.d + terms_p.g + lambda_I @ terms_p.J + self.delta_hat
+
+        def accel(tau):  # the nominal acceleration under tau at the prediction (0: the plant held)
+            return np.zeros(N_DOF) if tau is None else M_inv @ (tau - hJd)
+
+        spread = delay.lead_hi - delay.lead_lo
+        dz = delay.lead_hi * claim.over(n_lead).accel_bound(M_inv)  # the disturbance over the lead
+        dz = dz + 0.5 * spread * np.abs(accel(inputs[-1][1] if inputs else self.tau_cmd))  # this one's start
+        for (_, a), (_, b) in zip(inputs[:-1], inputs[1:]):  # when the pending ones start
+            dz = dz + 0.5 * spread * np.abs(accel(b) - accel(a))
+        v_n = float(self.plane.n_s_I @ (terms.J[:3] @ zeta))
+        eps = np.zeros(6)
+        eps[0] = self.force.eps + self.prologue.dphi_hi * abs(v_n) * delay.lead_hi
+        robust = RobustCycle(claim.over(n_hold), cycle.M_dot, delay.hold, dz)
+        return q_p, zeta_p, t_a, terms_p, robust, self.prologue.soft_min.tightened(eps)
+
+    def damping(self, terms, lambda_I, zeta, zeta_r, lag) -> TorqueResult:
+        """The fallback beyond the design's delay or without a known schedule (derivation note D32), on
+        the state predicted to the command's application (terms, zeta there; the measured state when the
+        commands acting are unknown): tau = h + J^T lambda + delta_hat - M (zeta - zeta_r) / (2 lag) on the
+        nominal model, in the actuator box; lag (s): the longest time from that state to the end of the
+        command's hold. On the nominal model, a hold of D scales each xi_i by 1 - D / (2 lag): |xi_i|
+        decreases for every hold up to 4 lag; from the measured state (lag including the lead) each xi_i
+        obeys xi_i' = -xi_i(t - d) / (2 lag), which decays for any d < pi lag (k d < pi / 2)."""
+        h = terms.c + terms.d + terms.g
+        gain = 0.5 / max(lag, self.dt)
+        tau = self.fallback_tau(h + self.delta_hat - terms.M @ ((zeta - zeta_r) * gain), lambda_I @ terms.J)
+        res = _unsolved(tau, ControlStatus.DELAYED, "fallback:delayed", slack=np.full(self.n_rows, np.nan))
+        res.delta_hat = self.delta_hat
+        est = self.force
+        res.force_estimate, res.force_bound = est.f_hat, est.eps
+        res.uncertified = Uncertified.DELAY | EVIDENCE[est.evidence]
+        if self.held is False:
+            res.uncertified |= Uncertified.DISTURBANCE
         return res
 
     def build_qp(self, M):

@@ -7,6 +7,9 @@ status, slack, iterations, solve time and the node's own period.
 """
 
 import time
+from math import nan
+
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from uvms_cbf_control.controller_node_common import (
     PARAMETERS,
@@ -16,12 +19,16 @@ from uvms_cbf_control.controller_node_common import (
 )
 from uvms_cbf_control.errors import barriers
 from uvms_cbf_control.status import INPUT_PROBLEMS, ControlStatus
-from uvms_msgs.msg import ControllerStatus, GeneralizedForce, ReferenceVelocity
+from uvms_msgs.msg import AppliedCommand, ControllerStatus, GeneralizedForce, ReferenceVelocity
 from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
 from uvms_ros_common.node_runtime import announce_ready_when_matched, run_node
 from uvms_ros_common.parameter_schema import render_help
 from uvms_scenario.scenario import RowSet
+
+# Every report counts (each names a command that started acting): a short reliable history, not the
+# newest only as for the state
+EVERY_REPORT = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE)
 
 HELP = render_help(
     "dynamic_cbf",
@@ -30,7 +37,7 @@ HELP = render_help(
     "controller "
     "rate (100 Hz).",
     PARAMETERS,
-    subscribes=(topics.ODOM, topics.JOINT_STATES, topics.WRENCH, topics.ZETA_R),
+    subscribes=(topics.ODOM, topics.JOINT_STATES, topics.WRENCH, topics.ZETA_R, topics.APPLIED_COMMAND),
     publishes=(
         f"{topics.TAU} (uvms_msgs/GeneralizedForce)",
         f"{topics.CONTROLLER_STATUS} (uvms_msgs/ControllerStatus)",
@@ -54,6 +61,11 @@ class DynamicCBFNode(ControllerNode):
             ReferenceVelocity, topics.ZETA_R, self._on_zeta_r, self.input_qos
         )
         self.input_subscriptions.append(self.sub_zeta_r)
+        self.rejected_applied = 0
+        if not self.compute_on_inputs:  # free-running: the plant's reports of what acts (D32)
+            self.sub_applied = self.create_subscription(
+                AppliedCommand, topics.APPLIED_COMMAND, self._on_applied, EVERY_REPORT
+            )
         announce_ready_when_matched(self, self.input_subscriptions)
         self.reference = None  # (stamp_s, zeta_r, zeta_r_dot, stamp_msg)
         self.rejected_reference = 0
@@ -80,9 +92,21 @@ class DynamicCBFNode(ControllerNode):
         if self.compute_on_inputs:
             self.maybe_compute()
 
+    def _on_applied(self, msg):
+        try:
+            report = mc.applied_command_from_msg(msg)
+        except mc.InputError as exc:
+            self.rejected_applied += 1
+            if self.throttle.ready("applied"):
+                self.get_logger().warn(
+                    f"rejected {self.sub_applied.topic_name} ({exc}); {self.rejected_applied} rejected so far"
+                )
+            return
+        self.core.actuation_report(*report)
+
     def rejected_total(self):
-        """Input messages rejected since start: plant inputs and zeta_r."""
-        return super().rejected_total() + self.rejected_reference
+        """Input messages rejected since start: plant inputs, zeta_r and the plant's actuation reports."""
+        return super().rejected_total() + self.rejected_reference + self.rejected_applied
 
     def ready_stamp_ns(self):
         ns = self.inputs.common_stamp_ns()
@@ -104,6 +128,7 @@ class DynamicCBFNode(ControllerNode):
             self.reference[2],
             state_age_s=snap.state_age_s,
             reference_age_s=reference_age,
+            late=self.missed > 0,
         )
         compute_time = time.perf_counter() - wall0
         self.cycle_window.record(
@@ -185,6 +210,8 @@ class DynamicCBFNode(ControllerNode):
         st.force_estimate, st.force_bound = float(res.force_estimate), float(res.force_bound)
         if res.disturbance_bound is not None:
             st.disturbance_bound = [float(v) for v in res.disturbance_bound]
+        d = res.delay
+        st.lead_lo, st.lead_hi, st.hold = (nan, nan, nan) if d is None else (d.lead_lo, d.lead_hi, d.hold)
         self.pub_status.publish(st)
 
 

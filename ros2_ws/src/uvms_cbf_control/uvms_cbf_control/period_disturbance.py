@@ -54,6 +54,22 @@ class DisturbanceClaim:
     inertia_step: np.ndarray  # (n,) acceleration units
     first: bool  # nothing measured yet: the error set is the design's initial set
 
+    def over(self, n: float) -> DisturbanceClaim:
+        """The claim for an interval n periods of shift after the measured one (the free-running graph's
+        lead and hold, derivation note D32; the tracker's unmeasured periods): n x the change parts; the
+        first cycle's claim is the whole initial set already and is returned unchanged, as is n = 1."""
+        if n == 1 or self.first:
+            return self
+        return DisturbanceClaim(
+            self.prediction,
+            self.vertices,
+            n * self.box,
+            self.force_direction,
+            n * self.force_scale,
+            n * self.inertia_step,
+            False,
+        )
+
     def hull(self, M) -> np.ndarray:
         """Per-DOF bound of |error| (the box hull of the error set)."""
         return (
@@ -84,13 +100,17 @@ class DisturbanceClaim:
 
 
 class DisturbanceTracker:
-    """update(t, M, zeta, tau_applied, hJ, J_t_n, force_error, force_change) -> (claim for the next period,
-    held) once per cycle.
+    """update(t, M, zeta, tau_applied, hJ, J_t_n, force_error, force_change, input_half) -> (claim for the
+    next period, held) once per cycle.
 
-    tau_applied: the command that acted since the previous update; hJ: h + J^T lambda (nominal model, the
-    contact force the controller uses) now; J_t_n: J^T n_s (10,) now; force_error: the bound of that
-    force's error now, force_change: of its change to the next cycle (D29). held: whether the last
-    cycle's claim contained the delta measured now (None at the first cycle)."""
+    tau_applied: the mean command that acted since the previous update (None: unknown, the free-running
+    graph without a report of it: nothing is measured, the last measurement ages one more period and the
+    cycle's claim is not checked, held False); input_half: its per-DOF half-width (D32; 0 when it is the
+    held command), which bounds the measurement's error: it widens the check and the next claim's box.
+    hJ: h + J^T lambda (nominal model, the contact force the controller uses) now; J_t_n: J^T n_s (10,)
+    now; force_error: the bound of that force's error now, force_change: of its change to the next cycle
+    (D29). held: whether the last cycle's claim contained the delta measured now (None at the first
+    cycle)."""
 
     def __init__(self, design: DisturbanceDesign, measured: bool = True):
         self.design = design
@@ -102,15 +122,22 @@ class DisturbanceTracker:
         self.prev = None  # (t, M, zeta, hJ) of the last cycle
         self.claim = None
         self.delta = None  # the last measured delta (n,)
+        self.age = 1  # periods since the measured one (> 1 while tau_applied is unknown)
+        self.half = None  # (n,) the last measurement's error bound from the command's half-width
 
-    def update(self, t, M, zeta, tau_applied, hJ, J_t_n, force_error, force_change):
+    def update(self, t, M, zeta, tau_applied, hJ, J_t_n, force_error, force_change, input_half=None):
         n = len(zeta)
         held = None
         if self.prev is not None and t > self.prev[0]:
             t0, M0, z0, hJ0 = self.prev
-            self.delta = tau_applied - hJ0 - M0 @ (zeta - z0) / (t - t0)
-            err = self.delta - self.claim.prediction
-            held = bool(np.all(np.abs(err) <= self.claim.hull(M0) * (1.0 + 1e-9) + CHECK_ATOL))
+            if tau_applied is None:  # what acted is unknown: nothing measured, not checked
+                held, self.age = False, self.age + 1
+            else:
+                self.delta = tau_applied - hJ0 - M0 @ (zeta - z0) / (t - t0)
+                err = self.delta - self.claim.prediction
+                bound = self.claim.hull(M0) + (0.0 if input_half is None else input_half)
+                held = bool(np.all(np.abs(err) <= bound * (1.0 + 1e-9) + CHECK_ATOL))
+                self.age, self.half = 1, input_half
         self.prev = (t, M, np.array(zeta, float), np.array(hJ, float))
         d = self.design
         J_t_n = np.array(J_t_n, float)
@@ -128,10 +155,10 @@ class DisturbanceTracker:
             self.claim = DisturbanceClaim(
                 self.delta.copy(),
                 np.zeros((1, n)),
-                d.increment,
+                d.increment if self.half is None else d.increment + self.half,
                 J_t_n,
                 float(force_change),
                 d.inertia_step,
                 False,
-            )
+            ).over(self.age)
         return self.claim, held

@@ -28,6 +28,7 @@ class RobustDesign:
     disturbance: DisturbanceDesign
     first_period_bound: np.ndarray  # (10,) |xi_i(t_1)| the first period's rows state (>= 1; > 1: ISS)
     notes: tuple  # one line per DOF whose first period is input-to-state safe, for people
+    max_delay: float = 0.05  # s: the largest state-to-application lag the rows are designed for (D32)
 
 
 DOF_LABELS = ("surge", "sway", "heave", "roll", "pitch", "yaw", "joint_1", "joint_2", "joint_3", "joint_4")
@@ -99,4 +100,4 @@ def robust_design(assembly: Assembly) -> RobustDesign:
         f"safe for that period (|xi| <= {first[i]:.3g} stated), certified from the second period on"
         for i in np.nonzero(first > 1.0)[0]
     )
-    return RobustDesign(force, disturbance, first, notes)
+    return RobustDesign(force, disturbance, first, notes, float(design.max_delay))

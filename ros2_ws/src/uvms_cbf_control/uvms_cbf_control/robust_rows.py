@@ -64,6 +64,10 @@ class RobustCycle:
 
     claim: DisturbanceClaim  # the next period's disturbance: prediction and error set (D30)
     M_dot: np.ndarray | None  # (M_k - M_{k-1}) / dt, None at the first cycle
+    # the free-running graph (derivation note D32): the longest hold of the command (s; None: one period)
+    # and the per-DOF bound of the predicted state's velocity error at the command's start (m/s, rad/s)
+    hold: float | None = None
+    state_error: np.ndarray | None = None
 
 
 def binding_group(e, soft_min) -> DegradedMode:
@@ -125,6 +129,14 @@ class RobustRows:
             + (0.5 * et @ cycle.M_dot @ et if cycle.M_dot is not None else 0.0)
         )
         M_inv = solve(M, self.identity)
+        accel = claim.accel_bound(M_inv)
+        hold = self.dt
+        if cycle.hold is not None:  # the free-running graph (derivation note D32)
+            hold = cycle.hold
+            dz = cycle.state_error
+            # h_d at the true start state is at least h_d here less |z~^T M dz| + 1/2 dz^T |M| dz
+            l_d += p.a_d * float(np.abs(M @ et) @ dz + 0.5 * dz @ np.abs(M) @ dz)
+            accel = accel + dz / hold  # the start's velocity error as a margin over the hold
         vel = velocity_rows_with_margin(  # derivation note D27 with the claim's margin (D30)
             M_inv,
             c.hJd,
@@ -132,8 +144,8 @@ class RobustRows:
             zeta_r,
             zeta_r_dot,
             p.rho,
-            self.dt,
-            claim.accel_bound(M_inv),
+            hold,
+            accel,
             1.0 if claim.first else self.gamma_v,
             1.0 if claim.first else self.margin_cap,
         )

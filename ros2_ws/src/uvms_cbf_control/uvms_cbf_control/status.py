@@ -20,6 +20,8 @@ class ControlStatus(enum.IntEnum):
     NONFINITE_INPUT = 4  # a non-finite input reached the core: output held
     QP_FAILED = 5  # no checked QP solution: documented fallback tau
     MODEL_ERROR = 6  # the model could not be evaluated: previous tau held
+    DELAYED = 7  # the state or the command's application later than the design's max_delay, or a missed
+    # deadline: the damping fallback, safe under any hold (derivation note D32)
 
 
 # The statuses of a torque cycle whose inputs were not usable: ControllerStatus.inputs_ok is false for them

@@ -327,6 +327,11 @@ class RobustRowsConfig:
         "(D30); false: no known part and the design's whole initial set every cycle",
         True,
     )
+    delay_compensation: bool = key_field(
+        "the free-running graph: measure when each command acts (the plant's AppliedCommand), predict the "
+        "state to its application and certify its hold (D32); false: compute as if synchronous",
+        True,
+    )
 
 
 @dataclass(frozen=True)
@@ -512,6 +517,13 @@ class DesignEnvelope:
         "the noise parts of the stated bounds in standard deviations (Gaussian: 5.7e-7 per sample at 5)",
         5.0,
         range=(1.0, 20.0, True),
+    )
+    max_delay: float = key_field(
+        "largest lag from a state's time to the application of the command computed from it that the "
+        "robust rows are designed for (the free-running graph; beyond it a cycle is DELAYED and "
+        "uncertified, derivation note D32), s",
+        0.05,
+        range=(0.0, 1.0, True),
     )
     allow_outside: bool = key_field(
         "allow a true current beyond current_max (a study outside the design; outside_design is recorded)",
