@@ -7,7 +7,6 @@ run of one scenario integrate the same plant from the same initial state. The si
 controller: it depends on the model, the scenario and the messages only.
 """
 
-import math
 import time
 
 import numpy as np
@@ -20,7 +19,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from uvms_model.sensor import true_wrench_in_sensor
-from uvms_msgs.msg import ContactState, GeneralizedForce, SimStatus
+from uvms_msgs.msg import AppliedCommand, ContactState, GeneralizedForce, SimStatus
 from uvms_ros_common import msg_conversions as mc
 from uvms_ros_common import topics
 from uvms_ros_common.graph_node import GraphNode
@@ -37,6 +36,7 @@ from uvms_ros_common.node_runtime import (
 )
 from uvms_ros_common.parameter_schema import Param, ParameterValueError, declare_all, render_help
 from uvms_scenario.assembly import build_plant, build_sensor
+from uvms_sim.plant_guard import divergence, rate_limits
 from uvms_sim.simulator_diagnostics import SimulatorWindow, diagnose_simulator
 
 PARAMETERS = (
@@ -200,6 +200,15 @@ class Simulator(GraphNode):
         self.pub_wrench = self.create_publisher(WrenchStamped, topics.WRENCH, RELIABLE)
         self.pub_contact = self.create_publisher(ContactState, topics.CONTACT_TRUE, RELIABLE)
         self.pub_status = self.create_publisher(SimStatus, topics.SIM_STATUS, RELIABLE)
+        self.pub_applied = self.create_publisher(AppliedCommand, topics.APPLIED_COMMAND, RELIABLE)
+        # what the plant applies: (AppliedCommand source, the tau's stamp ns or 0) and since when (ns)
+        self.acting = (
+            AppliedCommand.SOURCE_HELD if p["hold_until_first_tau"] else AppliedCommand.SOURCE_SAFE,
+            0,
+        )
+        self.acting_since_ns = 0
+        self.rate_limits = rate_limits(mc.N_DOF - 6)  # uvms_sim.plant_guard: beyond them it is diverging
+        self.stop_reason = SimStatus.STOP_NONE
         self.sub_tau = self.create_subscription(GeneralizedForce, topics.TAU, self._on_tau, RELIABLE)
         self.ready_nodes = set()  # nodes that announced their subscriptions matched (start-up handshake)
         self.create_subscription(String, topics.READY, lambda m: self.ready_nodes.add(m.data), READY_QOS)
@@ -404,21 +413,36 @@ class Simulator(GraphNode):
             )
         tau = np.zeros(mc.N_DOF) if self.safe_active else self.tau
         if self.tau_time is None and self.hold_until_first_tau:
+            acting = (AppliedCommand.SOURCE_HELD, 0)
+        elif self.safe_active:
+            acting = (AppliedCommand.SOURCE_SAFE, 0)
+        else:
+            acting = (AppliedCommand.SOURCE_COMMAND, self.tau_stamp_ns)
+        if acting != self.acting:  # what the plant applies changes at this step (AppliedCommand)
+            self.acting, self.acting_since_ns = acting, self.steps * self.dt_ns
+        if acting[0] == AppliedCommand.SOURCE_HELD:
             self.plant.hold()  # time runs, the state stays at q0, zeta = 0
         else:
             self.plant.step(tau)
         self.steps += 1
-        # math.isfinite over the 21 floats: cheaper than two numpy reductions, at every physics step
-        if not all(map(math.isfinite, self.plant.q.tolist() + self.plant.zeta.tolist())):
-            self.get_logger().error(f"t = {self.plant.t:.3f} s: plant state is not finite; stopping")
+        # plain floats: cheaper than numpy reductions, at every physics step
+        diverging = divergence(self.plant.q.tolist(), self.plant.zeta.tolist(), self.rate_limits)
+        if diverging is not None:
+            self.get_logger().error(
+                f"t = {self.plant.t:.3f} s: {diverging.describe()}; stopping the run (the bag holds it up "
+                "to here)"
+            )
             self.finished = True
+            self.stop_reason = SimStatus.STOP_DIVERGING
             self.exit_code = 1
+            self._publish_status()
             request_stop(self)
             return
         self._applied_tau = tau
         self._publish_all()
         if self.duration > 0.0 and self.plant.t >= self.duration - 0.5 * self.dt:
             self.finished = True
+            self.stop_reason = SimStatus.STOP_DURATION
             self._publish_status()
             self.get_logger().info(f"duration {self.duration} s reached after {self.steps} steps")
             request_stop(self)
@@ -484,6 +508,12 @@ class Simulator(GraphNode):
             self._publish_status()
 
     def _publish_state(self):
+        applied = AppliedCommand()  # before the state: a controller taking the state has its report
+        self._stamp(applied.header, mc.FRAME_BODY)
+        applied.source = self.acting[0]
+        mc.set_stamp(applied.command_stamp, self.acting[1])
+        mc.set_stamp(applied.acting_since, self.acting_since_ns)
+        self.pub_applied.publish(applied)
         q, zeta = self.plant.q, self.plant.zeta
         odom = Odometry()
         self._stamp(odom.header, mc.FRAME_WORLD)
@@ -557,9 +587,11 @@ class Simulator(GraphNode):
         msg.lockstep = bool(self.lockstep)
         msg.lockstep_timeouts = int(self.lockstep_timeouts)
         msg.k_outside_range = bool(self.scenario.k_outside_range)
-        msg.message = (
-            "duration reached" if self.finished else ("safe command (tau = 0)" if self.safe_active else "ok")
-        )
+        msg.stop_reason = self.stop_reason
+        msg.message = {
+            SimStatus.STOP_DURATION: "duration reached",
+            SimStatus.STOP_DIVERGING: "stopped: the plant was diverging",
+        }.get(self.stop_reason, "safe command (tau = 0)" if self.safe_active else "ok")
         if self.slips and not self.finished:
             msg.message += f"; sim time slipped {self.slips} time(s) (machine busy)"
         self.pub_status.publish(msg)
