@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import math
 import os
 import shlex
 import sys
@@ -49,6 +50,7 @@ examples:
   headless paper --set contact.k=330 --set trajectory.amplitude=[0.05,0.02]
   headless paper_hard --duration 20 --switch kinematic_cbf=false --switch velocity_cbf=false \\
       --switch energy_cbf=false                      # the ablation: UNSAFE, exit code 3
+  headless paper --duration 10 --actuation-delay 10 --actuation-jitter 20   # the graph's delay, compensated
   headless path/to/my_scenario.yaml
   headless bags/headless_20250101-120000_paper/scenario.yaml   # repeat a run exactly
 
@@ -59,7 +61,8 @@ it). An existing --out directory is written into (files of the same name are rep
 
 exit codes:
   0    the run is SAFE
-  3    the run is UNSAFE (report.json lists unsafe_reasons; same code as analyze --fail-unsafe)
+  3    the run is not SAFE: UNSAFE or TIMING FAILURE (report.json's verdict and unsafe_reasons; same
+       code as analyze --fail-unsafe)
   2    bad usage, unknown or invalid scenario, bad --set / --switch (one line on stderr, nothing run)
   1    runtime failure (the run or writing the output failed; one line on stderr)
   130  interrupted (Ctrl-C); nothing written
@@ -112,6 +115,22 @@ def build_parser() -> ArgumentParser:
         help="output directory (default: bags/headless_<YYYYmmdd-HHMMSS>_<scenario name>/ under "
         "$UVMS_REPO_ROOT, else the current directory)",
     )
+    p.add_argument(
+        "--actuation-delay",
+        metavar="MS",
+        type=float,
+        default=0.0,
+        help="ms from a state's time until the command computed for it acts, as in the free-running graph "
+        "(whole control periods; default 0: the synchronous loop, equal to lockstep). The controller "
+        "gets the plant's reports of what acts and compensates the delay (derivation note D32)",
+    )
+    p.add_argument(
+        "--actuation-jitter",
+        metavar="MS",
+        type=float,
+        default=0.0,
+        help="plus a uniform draw in [0, MS] per command (whole control periods; seeded by the scenario)",
+    )
     p.add_argument("--no-plots", action="store_true", help="write report.json and scenario.yaml only")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     return p
@@ -144,6 +163,12 @@ def _main(argv) -> int:
         overrides = parse_overrides(args.overrides)
         switches = parse_switches(args.switches, SWITCH_NAMES)
         scenario = make_scenario(args.scenario, overrides, args.duration)
+        for flag, ms in (
+            ("--actuation-delay", args.actuation_delay),
+            ("--actuation-jitter", args.actuation_jitter),
+        ):
+            if not (math.isfinite(ms) and 0.0 <= ms <= 1000.0):
+                raise UsageError(f"{flag} {ms:g}: must be a finite number of ms in [0, 1000]")
         out_dir = Path(args.out) if args.out else default_out_dir(scenario.name)
         if not args.out and out_dir.exists():
             raise UsageError(f"{out_dir} already exists; pass --out DIR")
@@ -176,7 +201,13 @@ def _run(args, argv, scenario, assembly, switches, out_dir, say) -> int:
             say(f"[headless] t = {t:6.1f} / {t_end:g} s sim, {now - wall0:6.1f} s wall")
 
     ts = run_headless(
-        scenario, duration, switches, assembly=assembly, progress=None if args.quiet else progress
+        scenario,
+        duration,
+        switches,
+        assembly=assembly,
+        progress=None if args.quiet else progress,
+        actuation_delay_s=1e-3 * args.actuation_delay,
+        actuation_jitter_s=1e-3 * args.actuation_jitter,
     )
     wall = time.monotonic() - wall0
     warnings = []

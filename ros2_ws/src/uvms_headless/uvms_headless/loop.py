@@ -9,6 +9,7 @@ compute exactly what this loop computes. Inputs are always fresh here (ages 0).
 
 from __future__ import annotations
 
+import collections
 import math
 
 import numpy as np
@@ -84,20 +85,33 @@ def run_headless(
     assembly: Assembly | None = None,
     progress=None,
     progress_every: int = 1000,
+    actuation_delay_s: float = 0.0,
+    actuation_jitter_s: float = 0.0,
 ) -> TimeSeries:
     """Run the closed loop without DDS; returns a TimeSeries. switches: a uvms_cbf_control.switches.Switches
     or a mapping {'kinematic_cbf', 'velocity_cbf', 'energy_cbf', 'actuator_limits'} -> bool (missing or
     None entries keep the scenario's value).
 
     progress: optional callable progress(t, t_end) (sim seconds), called every progress_every plant
-    steps (before the step at t); it only observes, the loop's numbers do not depend on it."""
+    steps (before the step at t); it only observes, the loop's numbers do not depend on it.
+
+    actuation_delay_s, actuation_jitter_s: the command computed for the state of time t acts from t + d
+    until the next one acts, d = actuation_delay_s + a uniform draw in [0, actuation_jitter_s] per command
+    (seeded from the scenario's seed; rounded to physics steps; a command never overtakes the one before),
+    as in the free-running graph where the state's age, the cycle and the transport delay it. Then the
+    controller runs asynchronously and gets the plant's reports of what acts since when, as the
+    simulator node publishes them (uvms_msgs/AppliedCommand, derivation note D32). Both 0: the
+    synchronous loop."""
     asm = assembly or assemble(scenario)
     sc = asm.scenario
     sw = switches if isinstance(switches, Switches) else Switches.of(switches)
-    core = ControllerCore(asm, sw)
+    dt = sc.rates.physics_dt
+    n_delay = int(round(float(actuation_delay_s) / dt))
+    n_jitter = int(round(float(actuation_jitter_s) / dt))
+    asynchronous = n_delay > 0 or n_jitter > 0
+    core = ControllerCore(asm, sw, asynchronous=asynchronous)
     plant = build_plant(asm)
     sensor = build_sensor(sc)
-    dt = sc.rates.physics_dt
     T = sc.duration if duration is None else float(duration)
     n = int(round(T / dt))
     r_c = int(round(1.0 / (sc.rates.controller_hz * dt)))
@@ -110,6 +124,13 @@ def run_headless(
     every = max(1, int(progress_every))
     f_phys = []
     tau = np.zeros(N_DOF)
+    dt_ns = int(round(dt * 1e9))
+    jitter = np.random.default_rng([int(sc.seed), 1])  # the delays' draws (the sensor has its own stream)
+    issued = collections.deque()  # delayed commands: (first plant step they act at, stamp ns, tau)
+    # (stamp ns of the command acting, None: none yet, the plant is held as the simulator node holds it
+    # until its first tau; since ns)
+    acting = (None, 0)
+    last_start = 0
     kin = None
     wrench_meas = None
     k = 0
@@ -141,8 +162,15 @@ def run_headless(
                 )
             )
         if ctrl_tick:
+            if asynchronous:
+                core.actuation_report(k * dt_ns, acting[0], acting[1], held=acting[0] is None)
             res = core.torque_step(t, q, zeta, wrench_meas, kin.zeta_r, kin.zeta_r_dot)
-            tau = res.tau
+            if asynchronous:
+                d = n_delay + (int(jitter.integers(0, n_jitter + 1)) if n_jitter else 0)
+                last_start = max(last_start, k + d)
+                issued.append((last_start, k * dt_ns, res.tau))
+            else:
+                tau = res.tau
             true_pose.append((t, float(plant.f), plant.p_e_I, plant.R_IE))  # the plant's pose at q
             rows.append(
                 (
@@ -177,7 +205,13 @@ def run_headless(
                     res.force_bound,
                 )
             )
-        plant.step(tau)
+        while issued and issued[0][0] <= k:
+            start, stamp, tau = issued.popleft()
+            acting = (stamp, start * dt_ns)
+        if asynchronous and acting[0] is None:
+            plant.hold()
+        else:
+            plant.step(tau)
         if not all(map(math.isfinite, plant.q.tolist())):
             break
     cols = _columns(LOOP_ROW_KEYS, rows)

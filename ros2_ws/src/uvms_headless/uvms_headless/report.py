@@ -78,6 +78,7 @@ def headless_arrays(ts: TimeSeries, scenario: Scenario) -> RunArrays:
             e2e_latency=None,  # wrench -> tau over DDS
             inputs_ok=np.array([s not in INPUT_PROBLEMS for s in ts.status], dtype=bool),
             uncertified=np.asarray(ts.uncertified, dtype=np.int64),
+            status=np.asarray([int(v) for v in ts.status], dtype=np.int64),
         ),
         tau=TauSamples(
             stamp_ns=stamp,
