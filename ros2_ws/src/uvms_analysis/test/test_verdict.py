@@ -5,7 +5,7 @@ split the task's bounds from the controller's own conditions."""
 import pytest
 
 from uvms_analysis.metrics import SLACK_TOL
-from uvms_analysis.verdict import BOUNDS, Condition, Kind, judge
+from uvms_analysis.verdict import BOUNDS, TIMING_TOLERANCE, Condition, Kind, judge
 
 OK = {
     "contact_lost": False,
@@ -20,6 +20,9 @@ OK = {
     "min_barrier": 0.01,
     "slack_max": 0.0,
     "qp_infeasible": 0,
+    "qp_solves": 1000,
+    "delayed_cycles": 0,
+    "late_applications": None,  # a synchronous run: nothing applied late by construction
 }
 
 
@@ -109,4 +112,35 @@ def test_reasons_and_violated_conditions_agree_and_the_kinds_split_bounds_from_t
         Condition.SLACK,
         Condition.QP,
     }
-    assert set(BOUNDS) == set(Condition) - {Condition.BARRIER, Condition.SLACK, Condition.QP}
+    assert set(BOUNDS) == set(Condition) - {
+        Condition.BARRIER,
+        Condition.SLACK,
+        Condition.QP,
+        Condition.DEADLINES,
+    }
+    assert v.label == "UNSAFE" and not v.timing_failed
+
+
+@pytest.mark.parametrize(
+    "change,failed",
+    [
+        (dict(delayed_cycles=10), False),  # 1 % of 1000: within TIMING_TOLERANCE
+        (dict(delayed_cycles=11), True),
+        (dict(delayed_cycles=6, late_applications=5), True),  # late starts count with the delayed cycles
+        (dict(delayed_cycles=0, late_applications=10), False),
+    ],
+)
+def test_a_graph_that_misses_its_deadlines_is_a_timing_failure_not_unsafe(change, failed):
+    assert TIMING_TOLERANCE == 0.01
+    v = judge(dict(OK, **change))
+    assert v.timing_failed is failed and v.bounds_kept
+    assert v.label == ("TIMING FAILURE" if failed else "SAFE")
+    assert v.violated == ({Condition.DEADLINES} if failed else frozenset())
+    assert Condition.DEADLINES.kind is Kind.TIMING
+
+
+def test_a_timing_failure_with_a_bound_left_is_both_and_an_unknown_delay_count_fails():
+    v = judge(dict(OK, delayed_cycles=500, contact_lost=True, contact_lost_samples=1))
+    assert v.label == "UNSAFE, TIMING FAILURE" and v.violated == {Condition.CONTACT, Condition.DEADLINES}
+    v = judge({k: val for k, val in OK.items() if k != "delayed_cycles"})
+    assert v.violated == {Condition.DEADLINES} and v.reasons == ("delayed_cycles unknown",)

@@ -23,7 +23,17 @@ Definitions (all computed from the run's arrays; no control math beyond these):
   min_barrier       smallest raw b_i = (e_i + e_lower_i)(e_upper_i - e_i) (paper eq. (15)) on the errors
                     max_error_ratio judges (e_f from the true force, e_y .. e_o3 from the statuses);
                     min_barrier_measured: the same from the statuses alone (the controller's noisy e_f).
-  qp_solves         number of /uvms/controller_status cycles; qp_infeasible: cycles with qp_ok false.
+  qp_solves         number of /uvms/controller_status cycles; qp_infeasible: cycles with qp_ok false
+                    other than the DELAYED ones (their QP was not attempted: the damping fallback).
+  delayed_cycles    torque cycles with status DELAYED (the free-running graph beyond the design's
+                    max_delay, or a missed deadline: the damping fallback, derivation note D32);
+                    delayed_fraction: of all cycles.
+  actuation_delay_ms_*  from /uvms/applied_command (recorded free-running runs): for every tau that acted,
+                    acting_since - its header stamp; commands_not_applied: tau messages that never acted
+                    (the next arrived within the same plant tick); late_applications: commands that
+                    started later than their cycle's lead_hi assumed (lead from the state's time);
+                    late_unflagged: those not followed by a cycle flagged DELAY within LATE_FLAG_CYCLES
+                    cycles of their start (a defect of the certificate; 0 expected). Null without the topic.
   slack_max         largest |slack| of any CBF row in any cycle (0 when no slack was used).
   degraded_s        slack_cycles (cycles with a relaxed CBF row) x the median tau period: sim time degraded.
   degraded_s_by_mode  sim seconds in each ControllerStatus.degraded_mode other than none (velocity_margin,
@@ -59,7 +69,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uvms_cbf_control.status import SLACK_TOLERANCE, DegradedMode, Uncertified
+from uvms_cbf_control.status import SLACK_TOLERANCE, ControlStatus, DegradedMode, Uncertified
 from uvms_scenario.task import ERROR_NAMES
 
 from .bounds import effective_bounds, error_ratio
@@ -228,9 +238,10 @@ def qp(arrays: RunArrays) -> dict:
     cs = arrays.controller
     sl = cs.slack
     solve_us = cs.solve_time * 1e6
+    attempted = ~delayed_mask(arrays)  # a DELAYED cycle did not attempt the QP (D32)
     return {
         "qp_solves": int(len(cs.qp_ok)),
-        "qp_infeasible": int(np.count_nonzero(~cs.qp_ok)),
+        "qp_infeasible": int(np.count_nonzero(~cs.qp_ok & attempted)),
         "slack_max": float(np.nanmax(np.abs(sl))) if sl.size and np.any(np.isfinite(sl)) else 0.0,
         "slack_cycles": (
             int(np.count_nonzero(np.any(np.nan_to_num(np.abs(sl)) > SLACK_TOL, axis=1)))
@@ -243,6 +254,70 @@ def qp(arrays: RunArrays) -> dict:
         "qp_solve_us_p99": percentile(solve_us, 99),
         "qp_solve_us_max": float(np.max(solve_us)) if solve_us.size else None,
     }
+
+
+LATE_FLAG_CYCLES = 10  # a late start must be flagged (DELAY) by a cycle within this many after it
+
+
+def delayed_mask(arrays: RunArrays) -> np.ndarray:
+    """Per torque cycle: status DELAYED (False throughout for a run without statuses)."""
+    st = arrays.controller.status
+    if st is None:
+        return np.zeros(len(arrays.controller.qp_ok), dtype=bool)
+    return np.asarray(st) == int(ControlStatus.DELAYED)
+
+
+def deadlines(arrays: RunArrays) -> dict:
+    """Whether the graph kept its deadlines: DELAYED cycles, and from the plant's reports the measured
+    actuation delays, the commands that never acted and those that started later than assumed."""
+    cs = arrays.controller
+    delayed = int(np.count_nonzero(delayed_mask(arrays)))
+    out = {
+        "delayed_cycles": delayed,
+        "delayed_fraction": delayed / len(cs.qp_ok) if len(cs.qp_ok) else None,
+        "actuation_delay_ms_p50": None,
+        "actuation_delay_ms_p99": None,
+        "actuation_delay_ms_max": None,
+        "commands_not_applied": None,
+        "late_applications": None,
+        "late_unflagged": None,
+    }
+    ap = arrays.applied
+    if ap is None:
+        return out
+    cmd = np.asarray(ap.source) == 0  # SOURCE_COMMAND
+    started = {}
+    for c, a in zip(np.asarray(ap.command_ns)[cmd].tolist(), np.asarray(ap.since_ns)[cmd].tolist()):
+        started.setdefault(c, a)
+    delays_ms = np.array([(a - c) * 1e-6 for c, a in started.items()])
+    out["actuation_delay_ms_p50"] = percentile(delays_ms, 50)
+    out["actuation_delay_ms_p99"] = percentile(delays_ms, 99)
+    out["actuation_delay_ms_max"] = float(np.max(delays_ms)) if delays_ms.size else None
+    applied = sum(1 for s in arrays.tau.stamp_ns.tolist() if s in started)
+    out["commands_not_applied"] = int(len(arrays.tau.stamp_ns) - applied)
+    if cs.lead_hi is None or cs.state_age is None:
+        return out
+    flags = (
+        np.zeros(len(cs.stamp_ns), dtype=np.int64) if cs.uncertified is None else np.asarray(cs.uncertified)
+    )
+    flagged = (flags & int(Uncertified.DELAY)) != 0
+    late = unflagged = 0
+    stamps = np.asarray(cs.stamp_ns)
+    fallback = delayed_mask(arrays).tolist()  # the damping command claims no hold: not counted
+    for stamp, age, lead_hi, damping in zip(
+        stamps.tolist(), cs.state_age.tolist(), cs.lead_hi.tolist(), fallback
+    ):
+        a = started.get(stamp)
+        if a is None or damping or not np.isfinite(lead_hi):
+            continue
+        lead = (a - stamp) * 1e-9 + age  # from the state's time (stamp - age) to the start
+        if lead > lead_hi + 1e-6:  # later than assumed (beyond stamp rounding)
+            late += 1
+            j = int(np.searchsorted(stamps, a, side="left"))
+            if not flagged[j : j + LATE_FLAG_CYCLES].any():
+                unflagged += 1
+    out["late_applications"], out["late_unflagged"] = late, unflagged
+    return out
 
 
 def tau_timing(arrays: RunArrays) -> dict:
@@ -355,6 +430,7 @@ def compute_metrics(arrays: RunArrays, params: RunParams, meta: RunMeta) -> tupl
         **timing,
         **degraded(arrays, qp_values["slack_cycles"], timing["tau_period_ms_p50"]),
         **latency(arrays),
+        **deadlines(arrays),
         **certificate(arrays),
         **message_counts(meta),
     }

@@ -22,6 +22,7 @@ def compute_report(arrays: RunArrays, params: RunParams, meta: RunMeta) -> dict:
     return {
         **metrics,
         "safe": verdict.safe,
+        "verdict": verdict.label,
         "unsafe_reasons": list(verdict.reasons),
         "bounds_kept": verdict.bounds_kept,
         "certified": verdict.certified,
@@ -52,6 +53,9 @@ SUMMARY_ROWS = (
     ("e2e_latency_ms_p50", "ms", None),
     ("e2e_latency_ms_p99", "ms", None),
     ("torque_compute_ms_p99", "ms", None),
+    ("actuation_delay_ms_p99", "ms", None),
+    ("delayed_cycles", "", None),
+    ("late_applications", "", None),
     ("certified_fraction", "", "== 1"),
 )
 
@@ -69,8 +73,11 @@ def fmt_value(v) -> str:
 
 
 def verdict_text(rep: dict) -> str:
-    """'SAFE' or 'UNSAFE (reason; reason ...)' of a report."""
-    return "SAFE" if rep["safe"] else "UNSAFE (" + "; ".join(rep["unsafe_reasons"]) + ")"
+    """'SAFE', or the verdict's label with its reasons: 'UNSAFE (reason; reason ...)', 'TIMING FAILURE
+    (...)'; a report without a label (written before it) reads UNSAFE when not safe."""
+    if rep["safe"]:
+        return "SAFE"
+    return rep.get("verdict", "UNSAFE") + " (" + "; ".join(rep["unsafe_reasons"]) + ")"
 
 
 def certificate_text(rep: dict) -> str:
@@ -97,7 +104,7 @@ def summary_text(rep: dict) -> str:
             crit = f">= f_min = {fmt_value(rep['f_min_N'])}"
         elif crit == "f_max":
             crit = f"<= f_max = {fmt_value(rep['f_max_N'])}"
-        lines.append(f"{k:<{w}}  {fmt_value(rep[k]):>14}  {unit:<4}  {crit or ''}")
+        lines.append(f"{k:<{w}}  {fmt_value(rep.get(k)):>14}  {unit:<4}  {crit or ''}")
     lines += [f"warning: {wmsg}" for wmsg in rep["warnings"]]
     lines.append(f"VERDICT: {verdict_text(rep)}")
     lines.append(f"CERTIFICATE: {certificate_text(rep)}")

@@ -51,6 +51,19 @@ class ControllerSamples:
     e2e_latency: np.ndarray | None  # s, wrench -> tau over DDS (None: a headless run, a bag before issue 13)
     inputs_ok: np.ndarray  # bool
     uncertified: np.ndarray | None  # int, uvms_cbf_control.status.Uncertified (None: a bag without it)
+    status: np.ndarray | None = None  # int, uvms_cbf_control.status.ControlStatus
+    state_age: np.ndarray | None = None  # s (None: a headless run, ages 0)
+    lead_hi: np.ndarray | None = None  # s, the free-running graph's assumed lead (D32; None: not recorded)
+
+
+@dataclass(frozen=True)
+class AppliedSamples:
+    """/uvms/applied_command: what the plant applied and since when (recorded graph runs, D32)."""
+
+    stamp_ns: np.ndarray
+    source: np.ndarray  # int, the message's SOURCE_* value
+    command_ns: np.ndarray  # the acting tau's header stamp (0 unless SOURCE_COMMAND)
+    since_ns: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -96,6 +109,7 @@ class RunArrays:
     tau: TauSamples
     wrench: WrenchSamples | None  # None: a headless run
     kinematic: KinematicSamples | None  # None: not recorded (or no sample)
+    applied: AppliedSamples | None = None  # None: a headless run, or a bag recorded before the topic
 
     def t0_ns(self) -> int:
         """The run's first stamp (contact, controller status or tau), 0 for a run without samples."""
@@ -116,10 +130,11 @@ REQUIRED_TOPICS = (topics.TAU, topics.CONTROLLER_STATUS, topics.CONTACT_TRUE, to
 
 def from_bag(bag) -> RunArrays:
     """The RunArrays of an open bag (uvms_analysis.bagio.Bag holding REQUIRED_TOPICS)."""
-    data = bag.read(REQUIRED_TOPICS + (topics.KINEMATIC_STATUS,))
+    data = bag.read(REQUIRED_TOPICS + (topics.KINEMATIC_STATUS, topics.APPLIED_COMMAND))
     c, cs = data[topics.CONTACT_TRUE], data[topics.CONTROLLER_STATUS]
     tau, w = data[topics.TAU], data[topics.WRENCH]
     ks = data.get(topics.KINEMATIC_STATUS)  # optional topic: absent from the dict when not recorded
+    ap = data.get(topics.APPLIED_COMMAND)
     return RunArrays(
         contact=ContactSamples(
             stamp_ns=c.stamp_ns, log_ns=c.log_ns, f=c.field("f"), in_contact=c.field("in_contact", bool)
@@ -145,14 +160,22 @@ def from_bag(bag) -> RunArrays:
             e2e_latency=cs.field("e2e_latency") if cs.msgs and hasattr(cs.msgs[0], "e2e_latency") else None,
             inputs_ok=cs.field("inputs_ok", bool),
             uncertified=optional_field(cs, "uncertified"),
+            status=cs.field("status", int),
+            state_age=cs.field("state_age"),
+            lead_hi=optional_field(cs, "lead_hi", float),
+        ),
+        applied=None
+        if ap is None or not len(ap)
+        else AppliedSamples(
+            stamp_ns=ap.stamp_ns,
+            source=ap.field("source", int),
+            command_ns=np.asarray([stamp_ns(m.command_stamp) for m in ap.msgs], dtype=np.int64),
+            since_ns=np.asarray([stamp_ns(m.acting_since) for m in ap.msgs], dtype=np.int64),
         ),
         tau=TauSamples(
             stamp_ns=tau.stamp_ns,
             log_ns=tau.log_ns,
-            source_ns=np.asarray(
-                [m.source_stamp.sec * 1_000_000_000 + m.source_stamp.nanosec for m in tau.msgs],
-                dtype=np.int64,
-            ),
+            source_ns=np.asarray([stamp_ns(m.source_stamp) for m in tau.msgs], dtype=np.int64),
             tau=tau.field("tau"),
         ),
         wrench=WrenchSamples(
@@ -180,6 +203,11 @@ def from_bag(bag) -> RunArrays:
     )
 
 
-def optional_field(samples, name):
-    """samples.field(name) as int, or None for a recording made before the field existed."""
-    return samples.field(name, int) if samples.msgs and hasattr(samples.msgs[0], name) else None
+def optional_field(samples, name, dtype=int):
+    """samples.field(name) as dtype, or None for a recording made before the field existed."""
+    return samples.field(name, dtype) if samples.msgs and hasattr(samples.msgs[0], name) else None
+
+
+def stamp_ns(stamp) -> int:
+    """builtin_interfaces/Time -> int ns."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)

@@ -10,10 +10,15 @@ One definition for every tool: analyze and headless (report.json's safe / unsafe
   xi               |xi_i| < 1: the velocity error inside rho (paper eq. (22))
   barrier          min_barrier >= 0 (paper eq. (15))
   slack            no CBF row relaxed: slack_max <= SLACK_TOL
-  qp               every QP solved (qp_infeasible == 0)
+  qp               every attempted QP solved (qp_infeasible == 0)
+  deadlines        the graph kept its deadlines: at most TIMING_TOLERANCE of the torque cycles DELAYED
+                   (beyond the design's max_delay or a missed deadline: the damping fallback) or started
+                   later than they assumed (derivation note D32)
 
 The first ten are the task's bounds (Kind.BOUND: what a campaign's paired comparison compares, "bounds
-kept", Verdict.bounds_kept); barrier, slack and qp are the controller's own guarantee (Kind.CONTROLLER).
+kept", Verdict.bounds_kept); barrier, slack and qp are the controller's own guarantee (Kind.CONTROLLER);
+deadlines is the machine's (Kind.TIMING): a run that failed only it is a TIMING FAILURE, not UNSAFE
+(Verdict.label).
 Apart from SAFE, the verdict says whether the controller certified every cycle itself
 (Verdict.certified, from metrics' certified_fraction; derivation note D28): a run can keep its bounds
 without being certified (outside the design), and a certified run that left a bound is a defect of the
@@ -35,6 +40,10 @@ from .metrics import SLACK_TOL
 class Kind(enum.Enum):
     BOUND = "bound"  # a bound of the task the run must keep
     CONTROLLER = "controller"  # the controller's own guarantee (barriers, no slack, every QP solved)
+    TIMING = "timing"  # the graph's deadlines (the machine's part, not the controller's)
+
+
+TIMING_TOLERANCE = 0.01  # fraction of torque cycles that may be delayed or late before a TIMING FAILURE
 
 
 class Condition(enum.Enum):
@@ -53,9 +62,12 @@ class Condition(enum.Enum):
     BARRIER = "barrier"
     SLACK = "slack"
     QP = "qp"
+    DEADLINES = "deadlines"
 
     @property
     def kind(self) -> Kind:
+        if self is Condition.DEADLINES:
+            return Kind.TIMING
         return Kind.CONTROLLER if self in (Condition.BARRIER, Condition.SLACK, Condition.QP) else Kind.BOUND
 
 
@@ -86,6 +98,21 @@ class Verdict:
     def bounds_kept(self) -> bool:
         """Every task bound kept (from the true errors and force): what a paired comparison compares."""
         return not self.bounds_violated
+
+    @property
+    def timing_failed(self) -> bool:
+        return Condition.DEADLINES in self.violated
+
+    @property
+    def label(self) -> str:
+        """SAFE, UNSAFE (a bound or the controller's guarantee), TIMING FAILURE (only the deadlines), or
+        UNSAFE, TIMING FAILURE."""
+        if self.safe:
+            return "SAFE"
+        other = any(c.kind is not Kind.TIMING for c in self.violated)
+        if not self.timing_failed:
+            return "UNSAFE"
+        return "UNSAFE, TIMING FAILURE" if other else "TIMING FAILURE"
 
 
 def judge(m: Mapping) -> Verdict:
@@ -146,6 +173,18 @@ def judge(m: Mapping) -> Verdict:
         (Condition.SLACK,),
     )
     need("qp_infeasible", lambda v: v == 0, "qp_infeasible = {v} cycles with qp_ok false", (Condition.QP,))
+    cycles = m.get("qp_solves") or 0
+    late = (m.get("delayed_cycles") or 0) + (m.get("late_applications") or 0)
+    if "delayed_cycles" not in m:
+        reasons.append("delayed_cycles unknown")
+        violated.add(Condition.DEADLINES)
+    elif late > TIMING_TOLERANCE * cycles:
+        reasons.append(
+            f"deadlines: {m.get('delayed_cycles')} cycle(s) delayed beyond the design's max_delay and "
+            f"{m.get('late_applications') or 0} started later than assumed, of {cycles} "
+            f"(> {100 * TIMING_TOLERANCE:g} %)"
+        )
+        violated.add(Condition.DEADLINES)
     fraction = m.get("certified_fraction")
     return Verdict(
         safe=not reasons,
