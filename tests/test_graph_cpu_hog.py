@@ -15,12 +15,13 @@ without a slip); in the 8 measured runs 0-49 % of the tau gaps had a slip around
 0 slips). Before the controllers counted missed ticks, a cycle after a gap said status OK, message "ok"
 (only its `period` field was 20-90 ms) and many diagnostics windows with gaps were OK.
 
-SAFE is not required: the graph does not keep it reliably under this hog. Measured: SAFE in 5 of 8 runs;
-the 3 UNSAFE ones (contact lost, |xi| >= 1, slack; torque gaps up to 300 ms, sim time 0.8-1.0 x real
-time) were those in which the hogs got least CPU (16-32 % of a core each against 37-52 %), i.e. when other
-work also competed for the shared machine, which a test cannot exclude. What is required is that an
-unsafe run is not a silent one: the torque node's own statuses and diagnostics flag it (a non-OK cycle
-status, a WARN or ERROR window).
+Beside 1 and beside 2 hogs, the default (robust) controller must keep the task's bounds (bounds_kept:
+contact, force limits, every error inside its bound, |xi| < 1), the plant must stay finite (the simulator
+exits 0), every cycle beyond the designed delay must be DELAYED and flagged DELAY, and every command that
+started later than its cycle assumed must be flagged by a later cycle (late_unflagged == 0, derivation note
+D32). The verdict may be TIMING FAILURE (the machine did not keep the deadlines; the cycles say so) but never
+UNSAFE. Before the delay compensation the same run crashed the robot into the wall (2 hogs, 15 s: contact
+lost in 1,074 samples, force 47.6 N, max_xi 541) or the simulator stopped with a non-finite state.
 
 The checking logic is pure (missed_ticks, unflagged_tick_gaps, diagnostics_mismatches) and is shown to
 fail on constructed series (the test_the_check_reports_* tests).
@@ -34,11 +35,13 @@ import sys
 import time
 
 import numpy as np
+import pytest
 from graph_harness import diagnostics_of, key_values, read_bag, start_graph, wait_for_exit
 
+from uvms_cbf_control.status import ControlStatus, Uncertified
 from uvms_ros_common.diagnostic_levels import Level
 
-DURATION_S = 15.0  # sim s; the run takes 21-25 s wall under the hog (start-up included)
+DURATION_S = 30.0  # sim s; the run takes 40-50 s wall beside the hogs (start-up included)
 PERIOD_NS = 10_000_000  # the paper scenario's controller rate, 100 Hz
 TOL_NS = 1
 MISSED = re.compile(r"(\d+) tick\(s\) missed")
@@ -149,10 +152,10 @@ def _slips(message):
 
 
 # ---------------------------------------------------------------------------- the run
-def test_paced_graph_under_a_cpu_hog_flags_every_missed_tick(ros_env, tmp_path):
+@pytest.mark.parametrize("n_hogs", [1, 2])
+def test_paced_graph_beside_cpu_hogs_keeps_its_bounds_and_flags_every_late_cycle(ros_env, tmp_path, n_hogs):
     from uvms_analysis.bag_run import load_run
 
-    n_hogs = os.cpu_count()
     with cpu_hogs(n_hogs) as hogs:
         time.sleep(0.5)
         hog_cpu0, wall0 = [cpu_seconds(p.pid) for p in hogs], time.monotonic()
@@ -220,7 +223,10 @@ def test_paced_graph_under_a_cpu_hog_flags_every_missed_tick(ros_env, tmp_path):
         + f"; analyze tau_max_gap_ms {rep['tau_max_gap_ms']:.0f}, tau_max_gap_ms_wall "
         f"{rep['tau_max_gap_ms_wall']:.1f}, e2e latency p50 {rep['e2e_latency_ms_p50']:.2f} ms, p99 "
         f"{rep['e2e_latency_ms_p99']:.2f} ms; "
-        f"{'SAFE' if rep['safe'] else 'UNSAFE: ' + '; '.join(rep['unsafe_reasons'])}"
+        f"actuation delay p50 {rep['actuation_delay_ms_p50']} ms, p99 {rep['actuation_delay_ms_p99']} ms; "
+        f"{rep['delayed_cycles']} cycles delayed, {rep['late_applications']} late starts "
+        f"({rep['late_unflagged']} unflagged); certified {rep['certified_fraction']:.3f}; "
+        f"{rep['verdict']}: {'; '.join(rep['unsafe_reasons'])}"
     )
     print("\n[cpu hog] " + summary)
 
@@ -237,7 +243,9 @@ def test_paced_graph_under_a_cpu_hog_flags_every_missed_tick(ros_env, tmp_path):
         assert all(lvl >= Level.WARN and "ticks_missed" in msg for lvl, msg in v["warned"]), v["warned"]
         assert len(v["warned"]) > 0 or len(v["gaps"]) == 0, name
 
-    # SAFE cannot be required under this hog (module docstring); an unsafe run is never a silent one
-    if not rep["safe"]:
-        assert any(m.status != 0 for m in torque["status"]), "UNSAFE, yet every torque cycle said OK"
-        assert any(s.level >= Level.WARN and int(v["cycles_in_window"]) > 0 for s, v in torque["diag"])
+    # the bounds kept, the delayed cycles flagged, every late start flagged, never UNSAFE (module docstring)
+    assert rep["bounds_kept"], summary
+    delayed = [m for m in torque["status"] if m.status == ControlStatus.DELAYED]
+    assert all(m.uncertified & Uncertified.DELAY and not m.certified for m in delayed), summary
+    assert rep["late_applications"] is not None and rep["late_unflagged"] == 0, summary
+    assert rep["verdict"] in ("SAFE", "TIMING FAILURE"), summary

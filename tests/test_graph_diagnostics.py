@@ -57,7 +57,17 @@ def test_qp_failure_and_stopped_inputs_are_reported_on_diagnostics(tmp_path):
     # the kinematic node: OK while its inputs flow, ERROR (no cycle) while the simulator is stopped
     kinematic = diagnostics_of(diagnostics, "/uvms/kinematic_cbf")
     before = [s for t, s in kinematic if t < stopped_ns and int(key_values(s)["cycles_in_window"]) > 0]
-    assert before and all(s.level == OK for s in before), [s.message for s in before]
+    assert before and before[0].level == OK, [s.message for s in before]
+    # with every QP failed (the fallback holds zero acceleration) the robot drifts and the state leaves the
+    # certified set: the kinematic layer says so (WARN uncertified: barrier, derivation note D28), never
+    # anything else while its inputs flow
+    for status in before[1:]:
+        values = key_values(status)
+        assert status.level == OK or (
+            status.level == WARN
+            and status.message == "uncertified"
+            and values["uncertified_reasons"] == "barrier"
+        ), (status.message, values.get("uncertified_reasons"))
     silent = [s for t, s in kinematic if stopped_ns + 1.1e9 < t <= resumed_ns]
     assert silent, "no diagnostics of the kinematic node while the simulator was stopped"
     for status in silent:
