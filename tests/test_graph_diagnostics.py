@@ -58,9 +58,9 @@ def test_qp_failure_and_stopped_inputs_are_reported_on_diagnostics(tmp_path):
     kinematic = diagnostics_of(diagnostics, "/uvms/kinematic_cbf")
     before = [s for t, s in kinematic if t < stopped_ns and int(key_values(s)["cycles_in_window"]) > 0]
     assert before and before[0].level == OK, [s.message for s in before]
-    # with every QP failed (the fallback holds zero acceleration) the robot drifts and the state leaves the
-    # certified set: the kinematic layer says so (WARN uncertified: barrier, derivation note D28), never
-    # anything else while its inputs flow
+    # with every QP failed (the fallback damps toward zeta_r, derivation note D17) the state may leave the
+    # certified set: the kinematic layer then says so (WARN uncertified: barrier, derivation note D28),
+    # never anything else while its inputs flow
     for status in before[1:]:
         values = key_values(status)
         assert status.level == OK or (

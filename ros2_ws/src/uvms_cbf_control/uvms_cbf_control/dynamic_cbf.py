@@ -447,6 +447,7 @@ class DynamicCBF:
         self.t_last = t
         robust_cycle = None
         measured_xi = None
+        lag = self.dt  # s from the rows' state to the end of the command's hold (the QP fallback's, D17)
         t_state = t - state_age  # the state's time (= t in the synchronous loop)
         try:
             terms = self.terms(t_state, q, zeta)
@@ -465,8 +466,8 @@ class DynamicCBF:
                         q, zeta, t_rows, terms, robust_cycle, soft_min = self.predicted(
                             q, zeta, t_state, lambda_I, terms, robust_cycle, soft_min, delay
                         )
+                    lag = delay.hold if known else delay.lead_hi + delay.hold
                     if delay.exceeded or not known:  # the damping fallback (D32)
-                        lag = delay.hold if known else delay.lead_hi + delay.hold
                         res = self.damping(terms, lambda_I, zeta, zeta_r, lag)
                         res.xi = measured_xi
                         return self.issued(res, t, t0)
@@ -483,6 +484,8 @@ class DynamicCBF:
             self.build_qp(terms.M)
         t1 = time.perf_counter()
         res = self.solve_rows(R)
+        if res.status is ControlStatus.QP_FAILED:  # no checked solution: damping toward zeta_r (D17)
+            res.tau = self.damping_tau(terms, lambda_I, zeta, zeta_r, lag)
         t2 = time.perf_counter()
         res.delta_hat = self.delta_hat
         self.certify(res, R, lambda_I, robust_cycle)
@@ -564,6 +567,13 @@ class DynamicCBF:
         robust = RobustCycle(claim.over(n_hold), cycle.M_dot, delay.hold, dz)
         return q_p, zeta_p, t_a, terms_p, robust, self.prologue.soft_min.tightened(eps)
 
+    def damping_tau(self, terms, lambda_I, zeta, zeta_r, lag) -> np.ndarray:
+        """tau = h + J^T lambda + delta_hat - M (zeta - zeta_r) / (2 lag), in the actuator box: on the
+        nominal model each xi_i is scaled by 1 - D / (2 lag) over a hold of D (derivation notes D17, D32)."""
+        h = terms.c + terms.d + terms.g
+        gain = 0.5 / max(lag, self.dt)
+        return self.fallback_tau(h + self.delta_hat - terms.M @ ((zeta - zeta_r) * gain), lambda_I @ terms.J)
+
     def damping(self, terms, lambda_I, zeta, zeta_r, lag) -> TorqueResult:
         """The fallback beyond the design's delay or without a known schedule (derivation note D32), on
         the state predicted to the command's application (terms, zeta there; the measured state when the
@@ -572,9 +582,7 @@ class DynamicCBF:
         command's hold. On the nominal model, a hold of D scales each xi_i by 1 - D / (2 lag): |xi_i|
         decreases for every hold up to 4 lag; from the measured state (lag including the lead) each xi_i
         obeys xi_i' = -xi_i(t - d) / (2 lag), which decays for any d < pi lag (k d < pi / 2)."""
-        h = terms.c + terms.d + terms.g
-        gain = 0.5 / max(lag, self.dt)
-        tau = self.fallback_tau(h + self.delta_hat - terms.M @ ((zeta - zeta_r) * gain), lambda_I @ terms.J)
+        tau = self.damping_tau(terms, lambda_I, zeta, zeta_r, lag)
         res = _unsolved(tau, ControlStatus.DELAYED, "fallback:delayed", slack=np.full(self.n_rows, np.nan))
         res.delta_hat = self.delta_hat
         est = self.force
