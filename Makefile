@@ -48,7 +48,7 @@ $(ROS2_SHIM): $(VENV_STAMP)
 build: $(BUILD_STAMP)
 $(BUILD_STAMP): $(VENV_STAMP) $(ROS2_SHIM) $(WS_SOURCES)
 	@echo "[setup] colcon build of $(WS) (log in $(WS)/log)"
-	@# vendor/tf2_msgs only where the environment has no tf2_msgs of its own (README "Vendored tf2_msgs"):
+	@# vendor/tf2_msgs only where the environment has no tf2_msgs of its own (docs/ros2.md "Vendored tf2_msgs"):
 	@# on a full ROS 2 install the real package is found and nothing is shadowed
 	@cd $(WS) && if ../$(ENV) --no-workspace python -c 'import sys; from ament_index_python.packages import get_package_prefix as p; sys.exit(p("tf2_msgs").startswith(sys.argv[1]))' $(abspath $(WS))/install/ 2>/dev/null; \
 	    then bases="src"; else bases="src ../vendor"; fi; \

@@ -3,7 +3,7 @@
 #   campaign run campaigns/envelope.yaml --out bags/campaigns/envelope      (make campaign)
 #   campaign report bags/campaigns/envelope
 # Keys are dotted scenario keys (ros2_ws/src/uvms_scenario/uvms_scenario/scenario.py); spec format:
-# uvms_campaign/spec.py and README "Safety campaigns".
+# uvms_campaign/spec.py and docs/campaigns.md.
 base: ../ros2_ws/src/uvms_scenario/scenarios/paper.yaml
 runs: 1000
 seed: 1

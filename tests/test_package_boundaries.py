@@ -91,7 +91,7 @@ THIRD_PARTY_KEYS = {
             "sensor_msgs",
             "rosgraph_msgs",
             "visualization_msgs",
-            "tf2_msgs",  # on a full install the real one; here vendor/tf2_msgs (README)
+            "tf2_msgs",  # on a full install the real one; here vendor/tf2_msgs (docs/ros2.md)
             "launch",  # uvms_bringup/launch/*.launch.py (full installs)
             "launch_ros",
             "diagnostic_msgs",

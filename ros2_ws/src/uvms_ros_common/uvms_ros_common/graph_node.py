@@ -6,7 +6,7 @@ passes its own ``event_callbacks``. Each default handler is a waitable that rclp
 adds to, and checks in, a wait set it rebuilds in Python on every wake-up; the graph's nodes wake up
 about 500 times a second, the recorder with some 20 subscriptions. Measured on the 2-core machine
 (paper scenario, 20 s paced, `run_graph`'s CPU line, two runs each): 167 % and 171 % of one core with the
-handlers, 143 % and 135 % without, the recorder from 37 % to 26 % (README "Performance").
+handlers, 143 % and 135 % without, the recorder from 37 % to 26 % (docs/performance.md).
 
 What is given up: rclpy's one-line warning when a peer's QoS is incompatible with ours. The project's
 QoS choices are made in one place (uvms_ros_common.sensor_qos, the nodes' profiles) and the recorder

@@ -43,7 +43,7 @@ from .parameter_schema import (
 # Every node starts in the project's namespace (/uvms; moved with --ros-args -r __ns:=/NS, which rcl
 # applies over this default) and creates its parameter services itself, after reading the
 # ``parameter_services`` parameter (serve_parameters): on by default, as every ROS node; off saves the
-# services' executor time (measured in README "Nodes and parameters").
+# services' executor time (measured in docs/performance.md).
 NODE_OPTIONS = dict(namespace=topics.DEFAULT_NAMESPACE, start_parameter_services=False)
 
 PARAMETER_SERVICES = Param(
