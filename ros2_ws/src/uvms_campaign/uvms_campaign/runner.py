@@ -2,9 +2,12 @@
 
 plan() turns a spec into RunTasks (every sample x every pair label, sample-major order). run_campaign()
 skips the run_ids already stored (resume after a kill), executes the rest with at most 2 tasks in flight
-per worker, and stores each row as it arrives (one transaction per row). The executors differ only in
-where execute() runs: LocalPool (concurrent.futures over spawned processes, one BLAS thread each) or
-DaskPool (distributed.Client at an address; the workers need this workspace on their Python path).
+per worker, and stores each row as it arrives (one transaction per row). A spec with a current along the
+physical limit (law along_limit) first computes, in the same pool, the limits its pending samples need
+and the store lacks (one per (u, omega), each stored as it arrives: a kill loses none). The executors
+differ only in where execute() runs: LocalPool (concurrent.futures over spawned processes, one BLAS
+thread each) or DaskPool (distributed.Client at an address; the workers need this workspace on their
+Python path).
 """
 
 from __future__ import annotations
@@ -19,9 +22,16 @@ from collections.abc import Callable, Iterable
 
 from uvms_scenario.scenario import load_scenario, thaw
 
-from .current_limit import current_limit_mps
+from .current_limit import (
+    LimitJob,
+    compute_limit,
+    current_limit_mps,
+    limit_key_text,
+    limit_scenario_source,
+    source_digest,
+)
 from .rows import RunStatus
-from .sampler import run_overrides, sample
+from .sampler import Sample, resolve, run_overrides, sample
 from .spec import CampaignSpec
 from .store import CampaignStore
 from .task import RunTask, execute, run_id_of
@@ -34,10 +44,45 @@ def base_source_of(spec: CampaignSpec) -> dict:
     return thaw(load_scenario(spec.base).source)
 
 
-def plan(spec: CampaignSpec, base_source: dict) -> list[RunTask]:
+def sample_ids_of(spec: CampaignSpec, sample_ids=None) -> list[int]:
+    """The sample ids a run covers: all, or the given ones (IndexError naming one outside the spec)."""
+    if sample_ids is None:
+        return list(range(spec.samples))
+    ids = sorted({int(i) for i in sample_ids})
+    for i in ids:
+        if not 0 <= i < spec.samples:
+            raise IndexError(f"sample {i} outside 0 .. {spec.samples - 1}")
+    return ids
+
+
+def limit_jobs(spec: CampaignSpec, base_source: dict, samples_: Iterable[Sample], have) -> list[LimitJob]:
+    """The limits the open samples need that `have` (stored limit keys) lacks, one job per (u, omega)."""
+    source = limit_scenario_source(base_source, spec.set)
+    digest = source_digest(source)
+    jobs = {}
+    for s in samples_:
+        if s.open:
+            key = limit_key_text(digest, *s.current.limit_key)
+            if key not in have and key not in jobs:
+                jobs[key] = LimitJob(key, source, spec.base, s.current.direction, s.current.omega)
+    return list(jobs.values())
+
+
+def resolved(spec: CampaignSpec, base_source: dict, s: Sample, limits) -> Sample:
+    """The sample with its current along the limit completed from `limits` (key -> m/s; KeyError if
+    its limit is missing)."""
+    if not s.open:
+        return s
+    digest = source_digest(limit_scenario_source(base_source, spec.set))
+    return resolve(s, limits[limit_key_text(digest, *s.current.limit_key)])
+
+
+def plan(spec: CampaignSpec, base_source: dict, limits=None, sample_ids=None) -> list[RunTask]:
+    """The RunTasks of the samples (default all), each once per pair label. limits: key -> m/s of every
+    limit an along_limit sample needs (KeyError if one is missing)."""
     tasks = []
-    for i in range(spec.samples):
-        s = sample(spec, i)
+    for i in sample_ids_of(spec, sample_ids):
+        s = resolved(spec, base_source, sample(spec, i), limits or {})
         for label in spec.labels:
             tasks.append(
                 RunTask(
@@ -50,6 +95,8 @@ def plan(spec: CampaignSpec, base_source: dict) -> list[RunTask]:
                     base_path=spec.base,
                     overrides=run_overrides(spec, s, label),
                     draws=dict(s.draws),
+                    limit_mps=s.limit_mps,
+                    limit_fraction=s.limit_fraction,
                 )
             )
     return tasks
@@ -81,11 +128,11 @@ class LocalPool:
                 else:
                     os.environ[k] = v
 
-    def map_unordered(self, tasks: Iterable[RunTask], inflight: int):
+    def map_unordered(self, tasks: Iterable, inflight: int, fn: Callable = execute):
         pending = set()
         it = iter(tasks)
         for task in it:
-            pending.add(self.pool.submit(execute, task))
+            pending.add(self.pool.submit(fn, task))
             if len(pending) >= inflight:
                 break
         while pending:
@@ -94,7 +141,7 @@ class LocalPool:
                 yield fut.result()
                 nxt = next(it, None)
                 if nxt is not None:
-                    pending.add(self.pool.submit(execute, nxt))
+                    pending.add(self.pool.submit(fn, nxt))
 
     def close(self) -> None:
         self.pool.shutdown(wait=False, cancel_futures=True)
@@ -114,18 +161,19 @@ class DaskPool:
         self.workers = max(1, sum(self.client.nthreads().values()))
         self.client.run(_single_thread_blas)
 
-    def map_unordered(self, tasks: Iterable[RunTask], inflight: int):
+    def map_unordered(self, tasks: Iterable, inflight: int, fn: Callable = execute):
         it = iter(tasks)
-        first = [
-            self.client.submit(execute, t, key=f"uvms-run-{t.run_id}-{id(self)}", pure=False)
-            for t in _take(it, inflight)
-        ]
-        ac = self._distributed.as_completed(first)
+
+        def submit(t):
+            name = getattr(t, "run_id", None) or getattr(t, "key", "")
+            return self.client.submit(fn, t, key=f"uvms-{fn.__name__}-{name}-{id(self)}", pure=False)
+
+        ac = self._distributed.as_completed([submit(t) for t in _take(it, inflight)])
         for fut in ac:
             yield fut.result()
             fut.release()
             for t in _take(it, 1):
-                ac.add(self.client.submit(execute, t, key=f"uvms-run-{t.run_id}-{id(self)}", pure=False))
+                ac.add(submit(t))
 
     def close(self) -> None:
         if self._own:
@@ -194,6 +242,36 @@ def _hms(s: float) -> str:
     )
 
 
+def ensure_limits(
+    spec, base_source, samples_, have: dict, pool, add: Callable, progress: bool = True
+) -> dict:
+    """Compute in `pool` the limits the open samples need and `have` (key -> m/s) lacks, passing each
+    result to add() as it arrives (CampaignStore.add_limit); `have` with them."""
+    have = dict(have)
+    jobs = limit_jobs(spec, base_source, samples_, have)
+    t0 = time.monotonic()
+    for n, res in enumerate(pool.map_unordered(jobs, inflight=2 * pool.workers, fn=compute_limit), 1):
+        add(res)
+        have[res["key"]] = res["limit_mps"]
+        if progress and (n == len(jobs) or n % 25 == 0):
+            el = time.monotonic() - t0
+            print(f"campaign: {n}/{len(jobs)} physical limits ({el:.0f} s)", file=sys.stderr, flush=True)
+    return have
+
+
+def open_pool(workers: int | None, scheduler):
+    return DaskPool(scheduler) if scheduler is not None else LocalPool(workers or os.cpu_count() or 1)
+
+
+def initialise_store(store: CampaignStore, spec: CampaignSpec, base_scenario) -> dict:
+    """Record the spec in the store (StoreError for another campaign's store); the base's source."""
+    base = thaw(base_scenario.source)
+    store.initialise(
+        spec.canonical(), spec.digest(), base, list(spec.recorded_keys), current_limit_mps(base_scenario)
+    )
+    return base
+
+
 def run_campaign(
     spec: CampaignSpec,
     out_dir,
@@ -201,33 +279,47 @@ def run_campaign(
     scheduler=None,
     progress: bool | Callable = True,
     limit: int | None = None,
+    sample_ids=None,
 ) -> dict:
     """Execute the missing runs of `spec` into out_dir/campaign.sqlite. Returns {'planned', 'skipped',
-    'executed', 'session'}. limit: stop after this many new runs (tests, partial runs). A KeyboardInterrupt
-    leaves every stored row in place (run the same command again to resume)."""
+    'executed', 'session'}. limit: stop after this many new runs (tests, partial runs); sample_ids: run
+    only these samples (planned then counts theirs). A KeyboardInterrupt leaves every stored row and limit
+    in place (run the same command again to resume)."""
     base_scenario = load_scenario(spec.base)
-    base = thaw(base_scenario.source)
-    tasks = plan(spec, base)
+    ids = sample_ids_of(spec, sample_ids)
     with CampaignStore(out_dir) as store:
-        store.initialise(
-            spec.canonical(),
-            spec.digest(),
-            base,
-            [d.key for d in spec.vary],
-            current_limit_mps(base_scenario),
-        )
+        base = initialise_store(store, spec, base_scenario)
         done = store.done_ids()
+        pending = [i for i in ids if any(run_id_of(i, lab) not in done for lab in spec.labels)]
+        if limit is not None:  # the samples the first `limit` missing runs belong to
+            pending = pending[: max(0, int(limit))]
+        drawn = [sample(spec, i) for i in pending]
+        pool = None
+        if spec.along_limit is not None and limit_jobs(spec, base, drawn, store.limits()):
+            pool = open_pool(workers, scheduler)
+        try:
+            limits = store.limits()
+            if pool is not None:
+                limits = ensure_limits(spec, base, drawn, limits, pool, store.add_limit, progress is True)
+            tasks = plan(spec, base, limits, pending)
+        except BaseException:
+            if pool is not None:
+                pool.close()
+            raise
         todo = [t for t in tasks if t.run_id not in done]
         if limit is not None:
             todo = todo[: max(0, int(limit))]
-        result = {"planned": len(tasks), "skipped": len(tasks) - len(todo), "executed": 0, "session": None}
+        planned = len(ids) * len(spec.labels)
+        result = {"planned": planned, "skipped": planned - len(todo), "executed": 0, "session": None}
         if not todo:
+            if pool is not None:
+                pool.close()
             return result
-        pool = DaskPool(scheduler) if scheduler is not None else LocalPool(workers or os.cpu_count() or 1)
+        pool = pool or open_pool(workers, scheduler)
         session = store.start_session(pool.workers, None if scheduler is None else str(scheduler))
         result["session"] = session
         by_id = {t.run_id: t for t in todo}
-        bar = Progress(len(tasks), len(tasks) - len(todo)) if progress is True else None
+        bar = Progress(planned, planned - len(todo)) if progress is True else None
         try:
             for row in pool.map_unordered(todo, inflight=2 * pool.workers):
                 task = by_id[row["run_id"]]

@@ -9,6 +9,11 @@ samples the campaign has or which worker draws them.
 The sample seed becomes the scenario's `seed` (F/T noise) and `current.gusts.seed` unless `set` gives
 them (or `vary` gives the gust seed; `seed` itself cannot be varied). Every pair label of a sample runs
 with the same sample seed and values.
+
+A current drawn along the physical limit (law along_limit, uvms_campaign.spec) is drawn here (fraction,
+omega, phase, direction: Sample.current) but its amplitude needs the limit along the drawn direction, which
+needs the base scenario's assembly: resolve(sample, limit_mps) completes the sample's values; run_overrides
+refuses a sample left open.
 """
 
 from __future__ import annotations
@@ -31,12 +36,67 @@ SEED_KEYS = ("seed", "current.gusts.seed")
 
 
 @dataclasses.dataclass(frozen=True)
+class CurrentDraw:
+    """A current along a random direction: v_c(t) = fraction x limit(u, omega) sin(omega t + phase) u."""
+
+    fraction: float  # the peak as a fraction of the physical limit along u at omega
+    omega: float  # rad/s
+    phase: float  # rad
+    direction: tuple[float, float, float]  # u, a unit vector in {I}
+
+    @property
+    def limit_key(self) -> tuple:
+        """What the limit depends on (besides the campaign's assembly): (u, omega)."""
+        return (self.direction, self.omega)
+
+    def recorded(self) -> dict:
+        return {
+            "current.fraction": self.fraction,
+            "current.omega": self.omega,
+            "current.phase": self.phase,
+            "current.direction": self.direction,
+        }
+
+    def overrides(self, limit_mps: float) -> dict:
+        """The scenario keys of this current for the limit (m/s) along u at omega."""
+        a = self.fraction * float(limit_mps)
+        return {
+            "current.amplitude": [a * c for c in self.direction],
+            "current.omega": self.omega,
+            "current.phase": [self.phase] * 3,
+            "current.bias": [0.0, 0.0, 0.0],
+            "current.gusts.std": [0.0, 0.0, 0.0],
+        }
+
+
+@dataclasses.dataclass(frozen=True)
 class Sample:
     sample_id: int
     cell: int  # grid cell index (0 without a grid)
     seed: int  # the sample's scenario seed
     draws: Mapping  # dotted key -> recorded draw: a float, a choice index, or a tuple (independent entries)
     values: Mapping  # dotted key -> the value applied to the scenario (draw broadcast, times applied)
+    current: CurrentDraw | None = None  # a current along the limit (law along_limit), else None
+    limit_mps: float | None = None  # the limit along current.direction (None: not resolved yet)
+
+    @property
+    def open(self) -> bool:
+        """A current along the limit whose limit is not resolved yet (no values for it)."""
+        return self.current is not None and self.limit_mps is None
+
+    @property
+    def limit_fraction(self) -> float | None:
+        """The current's peak over the physical limit along its own direction (None without one)."""
+        return None if self.current is None or self.limit_mps is None else self.current.fraction
+
+
+def resolve(s: Sample, limit_mps: float) -> Sample:
+    """The sample with its current along the limit set from the limit (m/s) along its direction."""
+    if s.current is None:
+        return s
+    values = dict(s.values)
+    values.update(s.current.overrides(limit_mps))
+    return dataclasses.replace(s, values=types.MappingProxyType(values), limit_mps=float(limit_mps))
 
 
 def _scalar_draw(d: Distribution, rng: np.random.Generator):
@@ -64,6 +124,16 @@ def _times(value, times):
     if isinstance(times, tuple):
         return [float(value) * c for c in times]
     return float(value) * times
+
+
+def draw_current(d: Distribution, rng: np.random.Generator) -> CurrentDraw:
+    """The along_limit draws, in this order: fraction, omega, phase, then u = z / |z|, z ~ N(0, I3)."""
+    fraction, omega, phase = (float(_scalar_draw(d.args[f], rng)[1]) for f in ("fraction", "omega", "phase"))
+    z = rng.normal(size=3)
+    while not np.linalg.norm(z) > 1e-12:  # probability 0; redraw rather than divide by 0
+        z = rng.normal(size=3)
+    u = z / np.linalg.norm(z)
+    return CurrentDraw(fraction, omega, phase, tuple(float(c) for c in u))
 
 
 def draw(d: Distribution, rng: np.random.Generator) -> tuple[object, object]:
@@ -100,15 +170,25 @@ def sample(spec: CampaignSpec, sample_id: int) -> Sample:
     rng = np.random.default_rng([spec.seed, sample_id])
     seed = int(rng.integers(0, 2**31 - 1))
     drawn = dict(grid_cell(spec, cell)) if spec.grid else {}
+    current = None
     for d in spec.random:
-        drawn[d.key] = draw(d, rng)
-    order = [d.key for d in spec.vary]
+        if d.law is Law.ALONG_LIMIT:
+            current = draw_current(d, rng)
+        else:
+            drawn[d.key] = draw(d, rng)
+    draws, values = {}, {}
+    for d in spec.vary:
+        if d.law is Law.ALONG_LIMIT:
+            draws.update(current.recorded())
+        else:
+            draws[d.key], values[d.key] = drawn[d.key]
     return Sample(
         sample_id=sample_id,
         cell=cell,
         seed=seed,
-        draws=types.MappingProxyType({k: drawn[k][0] for k in order}),
-        values=types.MappingProxyType({k: drawn[k][1] for k in order}),
+        draws=types.MappingProxyType(draws),
+        values=types.MappingProxyType(values),
+        current=current,
     )
 
 
@@ -118,7 +198,10 @@ def samples(spec: CampaignSpec) -> tuple[Sample, ...]:
 
 def run_overrides(spec: CampaignSpec, s: Sample, label: str) -> dict:
     """Dotted overrides of one run, in the order they apply: set, the sample seed (unless set or varied),
-    the sample's values, the pair's switches."""
+    the sample's values, the pair's switches. ValueError for a sample whose current along the limit is not
+    resolved (sampler.resolve)."""
+    if s.open:
+        raise ValueError(f"sample {s.sample_id}: its current along the limit needs the limit (resolve it)")
     out = {k: thaw(v) for k, v in spec.set.items()}
     for key in SEED_KEYS:
         if key not in out and key not in s.values:
@@ -225,7 +308,7 @@ def spec_problem(spec: CampaignSpec, base_source: Mapping, schema, validate) -> 
         problem = unknown_key(key, schema)
         if problem:
             return owner, problem
-    first = sample(spec, 0)
+    first = resolve(sample(spec, 0), 0.0)  # keys only: no limit is computed here (a zero current)
     for label in spec.labels:
         try:
             apply_overrides(base_source, run_overrides(spec, first, label))

@@ -14,7 +14,12 @@ Tables
   runs(run_id TEXT PRIMARY KEY, sample_id, cell, label, seed, status, reason, <metrics>, wall_s,
        session, finished_at, overrides TEXT (JSON), draws TEXT (JSON), "<varied key>" ...)
        one row per run; each varied key also has its own column (quoted dotted name) holding the draw
-       (a number, a choice index, or JSON text for independent list entries)
+       (a number, a choice index, or JSON text for independent list entries); a store made before a
+       column existed gets it (null in its old rows) when a campaign run opens it
+  limits(key TEXT PRIMARY KEY, direction TEXT, omega REAL, limit_mps REAL, wall_s REAL, finished_at REAL)
+                                                  the physical limits along the currents' own directions
+                                                  (law along_limit, uvms_campaign.current_limit)
+  twins(run_id TEXT PRIMARY KEY, <TWIN_COLUMNS>)  the graph twins of runs (uvms_campaign.twins)
 """
 
 from __future__ import annotations
@@ -26,7 +31,7 @@ import sqlite3
 import time
 from collections.abc import Iterable, Mapping
 
-from .rows import METRIC_COLUMNS
+from .rows import BOOL_COLUMNS, METRIC_COLUMNS
 
 DB_NAME = "campaign.sqlite"
 SCHEMA_VERSION = "1"
@@ -45,6 +50,35 @@ FIXED_COLUMNS = (
     "overrides",
     "draws",
 )
+
+
+LIMIT_COLUMNS = ("key", "direction", "omega", "limit_mps", "wall_s", "finished_at")
+TWIN_COLUMNS = (
+    "run_id",
+    "sample_id",
+    "label",
+    "status",  # ok | failed (the graph run did not finish or its bag could not be read)
+    "reason",
+    "duration_s",  # sim s of the graph run (and of its headless twin)
+    "periods",  # control periods of the headless twin
+    "periods_compared",  # of them with a recorded tau at the same stamp
+    "max_abs_diff",  # max |tau_graph - tau_headless| over the compared periods
+    "lockstep_timeouts",  # the simulator's lockstep timeouts (0: every period waited for its tau)
+    "graph_safe",
+    "graph_bounds_kept",
+    "graph_certified",
+    "graph_certified_fraction",
+    "graph_violations",  # JSON list
+    "headless_safe",  # the headless twin (the same scenario and duration, rerun)
+    "headless_bounds_kept",
+    "headless_certified",
+    "headless_certified_fraction",
+    "headless_violations",
+    "row_verdict_equal",  # the headless rerun's verdict equals the stored row's (full duration only)
+    "wall_s",
+    "finished_at",
+)
+TWIN_BOOL_COLUMNS = tuple(c for c in TWIN_COLUMNS if c.endswith(("_safe", "_bounds_kept", "_certified")))
 
 
 class StoreError(RuntimeError):
@@ -126,12 +160,77 @@ class CampaignStore:
                     "CREATE TABLE IF NOT EXISTS sessions (session INTEGER PRIMARY KEY, started REAL, "
                     "finished REAL, workers INTEGER, scheduler TEXT, host TEXT)"
                 )
-        elif self.meta("current_limit_mps") is None:
+        else:
+            if self.meta("current_limit_mps") is None:
+                with self.db:
+                    self.db.execute(
+                        "INSERT OR REPLACE INTO meta VALUES (?, ?)",
+                        ("current_limit_mps", json.dumps(current_limit_mps)),
+                    )
+            self._add_missing_columns()
+        self.ensure_side_tables()
+
+    def _add_missing_columns(self) -> None:
+        """A store made before a column existed: add it (its old rows hold null)."""
+        have = {r[1] for r in self.db.execute("PRAGMA table_info(runs)")}
+        missing = [c for c in FIXED_COLUMNS if c not in have]
+        if missing:
             with self.db:
-                self.db.execute(
-                    "INSERT OR REPLACE INTO meta VALUES (?, ?)",
-                    ("current_limit_mps", json.dumps(current_limit_mps)),
-                )
+                for c in missing:
+                    self.db.execute(f"ALTER TABLE runs ADD COLUMN {_q(c)}")
+
+    def ensure_side_tables(self) -> None:
+        with self.db:
+            cols = ", ".join(f"{c} TEXT PRIMARY KEY" if c == "key" else c for c in LIMIT_COLUMNS)
+            self.db.execute(f"CREATE TABLE IF NOT EXISTS limits ({cols})")
+            cols = ", ".join(f"{c} TEXT PRIMARY KEY" if c == "run_id" else c for c in TWIN_COLUMNS)
+            self.db.execute(f"CREATE TABLE IF NOT EXISTS twins ({cols})")
+
+    def _has_table(self, name: str) -> bool:
+        q = "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?"
+        return self.db.execute(q, (name,)).fetchone() is not None
+
+    # ------------------------------------------------------------------ limits and twins
+    def limits(self) -> dict:
+        """key -> limit_mps of every stored limit (empty for a store without the table)."""
+        if not self._has_table("limits"):
+            return {}
+        return dict(self.db.execute("SELECT key, limit_mps FROM limits"))
+
+    def add_limit(self, result: Mapping) -> None:
+        with self.db:
+            self.db.execute(
+                "INSERT OR REPLACE INTO limits VALUES (?, ?, ?, ?, ?, ?)",
+                (
+                    result["key"],
+                    json.dumps(result["direction"]),
+                    float(result["omega"]),
+                    float(result["limit_mps"]),
+                    float(result.get("wall_s") or 0.0),
+                    time.time(),
+                ),
+            )
+
+    def twins(self) -> list[dict]:
+        """Every stored twin row (empty for a store without the table), by run_id."""
+        if not self._has_table("twins"):
+            return []
+        cur = self.db.execute("SELECT * FROM twins ORDER BY run_id")
+        names = [d[0] for d in cur.description]
+        return [dict(zip(names, r, strict=True)) for r in cur.fetchall()]
+
+    def add_twin(self, row: Mapping) -> None:
+        """Insert or replace one twin row (a twin run again replaces its row)."""
+        self.ensure_side_tables()
+        values = {c: row.get(c) for c in TWIN_COLUMNS}
+        values["finished_at"] = time.time()
+        for k in TWIN_BOOL_COLUMNS + ("row_verdict_equal",):
+            if values.get(k) is not None:
+                values[k] = int(bool(values[k]))
+        cols = list(values)
+        sql = f"INSERT OR REPLACE INTO twins ({', '.join(cols)}) VALUES ({', '.join('?' * len(cols))})"
+        with self.db:
+            self.db.execute(sql, [values[c] for c in cols])
 
     # ------------------------------------------------------------------ sessions and rows
     def start_session(self, workers: int, scheduler: str | None) -> int:
@@ -161,7 +260,7 @@ class CampaignStore:
         )
         for k, v in draws.items():
             values[k] = json.dumps(v) if isinstance(v, (list, tuple)) else v
-        for k in ("contact_lost", "k_outside_range", "safe"):
+        for k in BOOL_COLUMNS:
             if values.get(k) is not None:
                 values[k] = int(bool(values[k]))
         cols = list(values)

@@ -38,6 +38,8 @@ class RunTask:
     base_path: str
     overrides: Mapping  # dotted key -> value, applied in order (uvms_campaign.sampler.run_overrides)
     draws: Mapping  # dotted key -> the sample's recorded draw (uvms_campaign.sampler.Sample.draws)
+    limit_mps: float | None = None  # a current along the limit: the limit along its direction (m/s)
+    limit_fraction: float | None = None  # and its peak over that limit
 
 
 def run_id_of(sample_id: int, label: str) -> str:
@@ -73,8 +75,27 @@ def metrics_row(rep: Mapping, sim_s: float) -> dict:
         "violations": json.dumps(sorted(c.value for c in verdict.violated)),
         "unsafe_reasons": json.dumps(list(verdict.reasons)),
         "sim_s": float(sim_s),
+        "bounds_kept": verdict.bounds_kept,
+        "certified": verdict.certified,
+        "certified_fraction": _finite(rep.get("certified_fraction")),
+        "cycles": rep.get("qp_solves"),
+        "uncertified_cycles": rep.get("uncertified_cycles"),
+        "uncertified_s_by_reason": (
+            None
+            if rep.get("uncertified_s_by_reason") is None
+            else json.dumps({k: _finite(v) for k, v in rep["uncertified_s_by_reason"].items()})
+        ),
     }
     return row
+
+
+def design_columns(scenario) -> dict:
+    """Where the run stands against the scenario's design envelope (derivation note D30)."""
+    return {
+        "outside_design": bool(scenario.outside_design),
+        "current_outside_design": bool(scenario.current_outside_design),
+        "k_outside_range": bool(scenario.k_outside_range),
+    }
 
 
 def _empty_metrics() -> dict:
@@ -99,10 +120,13 @@ def execute(task: RunTask) -> dict:
         "status": RunStatus.OK.value,
         "reason": None,
         **_empty_metrics(),
+        "limit_mps": task.limit_mps,
+        "limit_fraction": task.limit_fraction,
     }
     try:
         raw = apply_overrides(task.base_source, task.overrides)
         scenario = scenario_from_dict(raw, task.base_path)
+        row.update(design_columns(scenario))
         assembly = assemble(scenario)
     except (ScenarioError, OverrideError) as exc:
         row.update(status=RunStatus.REJECTED.value, reason=_one_line(exc), wall_s=time.perf_counter() - t0)
