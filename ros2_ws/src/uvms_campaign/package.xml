@@ -13,6 +13,7 @@
   <exec_depend>uvms_cbf_control</exec_depend>
   <exec_depend>uvms_ros_common</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- dask.distributed, for campaign run with a scheduler address. rosdistro has no key for it; the

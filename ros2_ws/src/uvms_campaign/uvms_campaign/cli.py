@@ -1,9 +1,14 @@
 """`campaign`: randomized paired safety campaigns of headless runs (spec: uvms_campaign.spec).
 
     campaign run SPEC --out DIR [--workers N | --scheduler tcp://HOST:8786] [--runs N] [--set KEY=VALUE]
-    campaign plan SPEC [--runs N] [--set KEY=VALUE]      samples, runs, which samples the validator rejects
+                 [--samples IDS]
+    campaign plan SPEC [--runs N] [--set KEY=VALUE] [--workers N] [--out DIR]
+                                                         samples, runs, which samples the validator rejects,
+                                                         how many fall inside the design envelope
     campaign check SPEC [--runs N] [--set KEY=VALUE]     the spec and its base: 'OK ...' or one line
-    campaign report DIR                                  DIR/summary.json, figures, worst-10 table
+    campaign twins DIR [--duration S] [--limit N] [--keep-bags]
+                                                         the spec's graph twins of stored runs (lockstep)
+    campaign report DIR                                  DIR/summary.json, figures, worst-10 table, evidence
     campaign repro DIR RUN_ID [-o FILE]                  the exact scenario file of one run
 
 Exit status: 0 done, 1 interrupted or a store problem, 2 usage error or an invalid spec.
@@ -12,17 +17,15 @@ Exit status: 0 done, 1 interrupted or a store problem, 2 usage error or an inval
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
-
-import yaml
 
 from uvms_ros_common.cli import ArgumentParser, UsageError, parse_overrides, usage_error
 from uvms_scenario.scenario import SCHEMA, scenario_from_dict, validate_dict
 from uvms_scenario.schema import ScenarioError
 
 from .report import write_report
+from .repro import repro_text, run_scenario_source
 from .sampler import OverrideError, apply_overrides, run_overrides, sample, spec_problem
 from .spec import CampaignError, load_campaign_spec, located
 from .store import CampaignStore, StoreError
@@ -34,6 +37,9 @@ examples:
   campaign run campaigns/envelope.yaml --out DIR --scheduler tcp://10.0.0.5:8786   # a Dask cluster
   campaign check campaigns/envelope.yaml                                      # OK, or FILE:LINE: what
   campaign report bags/campaigns/envelope
+  campaign plan campaigns/certified.yaml --out bags/campaigns/certified      # limits, inside count
+  campaign run campaigns/certified.yaml --out bags/campaigns/certified
+  campaign twins bags/campaigns/certified                                    # the graph twins
   campaign repro bags/campaigns/envelope 00042-cbf -o /tmp/run42.yaml
   headless /tmp/run42.yaml                                                     # replay it headless
   run_graph --scenario /tmp/run42.yaml --analyze                               # or through the graph
@@ -57,7 +63,7 @@ def build_parser() -> ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    sub = p.add_subparsers(dest="command", metavar="{run,plan,check,report,repro}")
+    sub = p.add_subparsers(dest="command", metavar="{run,plan,check,twins,report,repro}")
 
     def spec_args(q):
         q.add_argument("spec", help="campaign spec YAML (see campaigns/*.yaml)")
@@ -87,11 +93,46 @@ def build_parser() -> ArgumentParser:
         "--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786"
     )
     r.add_argument("--limit", type=int, default=None, help="stop after this many new runs (partial run)")
+    r.add_argument(
+        "--samples",
+        default=None,
+        metavar="IDS",
+        help="run only these sample ids, e.g. 0,3,10-12 (the CI's few samples of a full spec)",
+    )
     r.add_argument("--no-report", action="store_true", help="do not write the report at the end")
     r.add_argument("--quiet", action="store_true", help="no progress line")
 
-    pl = sub.add_parser("plan", help="print samples and runs; validate every sample without running it")
+    pl = sub.add_parser(
+        "plan",
+        help="print samples and runs; validate every sample without running it; with a current along the "
+        "physical limit compute the limits (in a pool) and count the samples inside the design envelope",
+    )
     spec_args(pl)
+    pl.add_argument("--workers", type=int, default=None, help="processes for the limits (default: all cores)")
+    pl.add_argument(
+        "--out",
+        default=None,
+        metavar="DIR",
+        help="keep the computed limits in DIR's campaign store (a run of the same base and set reuses them)",
+    )
+
+    tw = sub.add_parser(
+        "twins",
+        help="run the spec's graph twins of the stored runs through the node graph in lockstep and compare "
+        "their tau with the headless run's (stored; resumable)",
+    )
+    tw.add_argument("dir", help="campaign directory")
+    tw.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="sim s of each twin (default: the spec's, else the run's)",
+    )
+    tw.add_argument("--limit", type=int, default=None, help="stop after this many new twins")
+    tw.add_argument(
+        "--keep-bags", action="store_true", help="keep each graph run's bag (DIR/twins/RUN_ID/bag)"
+    )
+    tw.add_argument("--quiet", action="store_true", help="no progress lines")
 
     ck = sub.add_parser(
         "check",
@@ -125,11 +166,11 @@ def cmd_run(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise UsageError("--workers must be >= 1")
     spec = _spec(args)
-    n = spec.samples * len(spec.labels)
+    ids = _sample_ids(args.samples, spec)
+    n = (spec.samples if ids is None else len(ids)) * len(spec.labels)
+    which = f"{spec.samples} samples" if ids is None else f"{len(ids)} of {spec.samples} samples"
     where = args.scheduler or f"{args.workers or os.cpu_count()} local worker(s)"
-    print(
-        f"campaign {spec.digest()}: {spec.samples} samples x {len(spec.labels)} pair(s) = {n} runs on {where}"
-    )
+    print(f"campaign {spec.digest()}: {which} x {len(spec.labels)} pair(s) = {n} runs on {where}")
     try:
         res = run_campaign(
             spec,
@@ -138,6 +179,7 @@ def cmd_run(args) -> int:
             scheduler=args.scheduler,
             progress=not args.quiet,
             limit=args.limit,
+            sample_ids=ids,
         )
     except ScenarioError as exc:
         raise UsageError(f"base scenario: {exc}") from None
@@ -162,12 +204,58 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _sample_ids(text, spec) -> list[int] | None:
+    """--samples '0,3,10-12' -> [0, 3, 10, 11, 12] (UsageError for a malformed or out-of-range id)."""
+    if text is None:
+        return None
+    ids = []
+    for part in str(text).split(","):
+        lo, _, hi = part.strip().partition("-")
+        try:
+            a, b = int(lo), int(hi) if hi else int(lo)
+        except ValueError:
+            raise UsageError(f"--samples: {part.strip()!r} is not an id or a range a-b") from None
+        if not 0 <= a <= b < spec.samples:
+            raise UsageError(f"--samples: {part.strip()!r} outside 0 .. {spec.samples - 1}")
+        ids.extend(range(a, b + 1))
+    return sorted(set(ids))
+
+
+def _plan_limits(spec, base, args) -> dict:
+    """The limits every sample of an along_limit spec needs: from --out's store, the rest computed in a
+    pool (and kept in --out's store)."""
+    from .runner import ensure_limits, limit_jobs, open_pool  # noqa: PLC0415
+
+    drawn = [sample(spec, i) for i in range(spec.samples)]
+    store = CampaignStore(args.out) if args.out else None
+    try:
+        have = store.limits() if store is not None else {}
+        if store is not None:
+            store.ensure_side_tables()
+        jobs = limit_jobs(spec, base, drawn, have)
+        if not jobs:
+            return have
+        print(f"computing {len(jobs)} physical limits (about 5 s each per core)", flush=True)
+        pool = open_pool(args.workers, None)
+        try:
+            add = store.add_limit if store is not None else (lambda res: None)
+            return ensure_limits(spec, base, drawn, have, pool, add)
+        finally:
+            pool.close()
+    finally:
+        if store is not None:
+            store.close()
+
+
 def cmd_plan(args) -> int:
     # the scenario assembly (models) and the runner only for plan and run (see cmd_run)
     from uvms_scenario.assembly import assemble  # noqa: PLC0415
 
-    from .runner import base_source_of  # noqa: PLC0415
+    from .runner import base_source_of, resolved  # noqa: PLC0415
+    from .summary import ENVELOPE_LIMIT_FRACTION  # noqa: PLC0415
 
+    if args.workers is not None and args.workers < 1:
+        raise UsageError("--workers must be >= 1")
     spec = _spec(args)
     try:
         base = base_source_of(spec)
@@ -179,18 +267,77 @@ def cmd_plan(args) -> int:
         f"{spec.samples} samples ({spec.runs} per grid cell x {spec.cells} cell(s)) "
         f"x pairs {list(spec.labels)}"
     )
-    rejected = 0
+    try:
+        limits = _plan_limits(spec, base, args) if spec.along_limit is not None else {}
+    except StoreError as exc:
+        raise UsageError(str(exc)) from None
+    rejected, inside, classes = 0, [], {"current": 0, "fraction": 0, "k": 0}
     for i in range(spec.samples):
-        s = sample(spec, i)
+        s = resolved(spec, base, sample(spec, i), limits)
         try:
-            assemble(
-                scenario_from_dict(apply_overrides(base, run_overrides(spec, s, spec.labels[0])), spec.base)
+            scenario = scenario_from_dict(
+                apply_overrides(base, run_overrides(spec, s, spec.labels[0])), spec.base
             )
+            assemble(scenario)
         except (ScenarioError, OverrideError) as exc:
             rejected += 1
             if rejected <= 10:
                 print(f"  sample {i} rejected: {' '.join(str(exc).split())}")
+            continue
+        if s.limit_fraction is None:
+            continue
+        out = {
+            "current": scenario.current_outside_design,
+            "fraction": s.limit_fraction > ENVELOPE_LIMIT_FRACTION,
+            "k": scenario.k_outside_range,
+        }
+        for k, v in out.items():
+            classes[k] += int(v)
+        if not any(out.values()):
+            inside.append(i)
     print(f"{rejected} of {spec.samples} samples rejected by the scenario validator")
+    if spec.along_limit is not None:
+        print(
+            f"{len(inside)} of {spec.samples} samples inside the design envelope (current within "
+            f"design.current_max, limit_fraction <= {ENVELOPE_LIMIT_FRACTION:g}, k in k_range); outside: "
+            f"current {classes['current']}, fraction {classes['fraction']}, k {classes['k']} (a sample may "
+            "fall in several)"
+        )
+        print(f"  first inside: {inside[:12]}")
+        if spec.twins is not None:
+            twins = [i for i in range(spec.samples) if spec.twins.chosen(i)]
+            print(
+                f"graph twins: {len(twins)} samples x labels {list(spec.twins.labels)} "
+                f"({100.0 * len(twins) / spec.samples:.1f} % of the samples)"
+            )
+    return 0
+
+
+def cmd_twins(args) -> int:
+    from .twins import run_twins  # noqa: PLC0415 - the headless loop and the bag reader only here
+
+    if args.duration is not None and not args.duration > 0.0:
+        raise UsageError("--duration must be > 0")
+    try:
+        res = run_twins(
+            args.dir,
+            duration=args.duration,
+            limit=args.limit,
+            keep_bags=args.keep_bags,
+            progress=not args.quiet,
+        )
+    except StoreError as exc:
+        raise UsageError(str(exc)) from None
+    except KeyboardInterrupt:
+        print(
+            "\ncampaign: interrupted; every finished twin is stored, run the same command to resume",
+            file=sys.stderr,
+        )
+        return 1
+    print(
+        f"campaign twins: {res['executed']} twin(s) run ({res['failed']} failed), {res['skipped']} already "
+        f"stored, {res['chosen']} chosen"
+    )
     return 0
 
 
@@ -243,20 +390,12 @@ def cmd_repro(args) -> int:
             ids = sorted(store.done_ids())
             hint = f" (e.g. {', '.join(ids[:3])})" if ids else " (the campaign has no runs yet)"
             raise UsageError(f"{args.dir}: no run {args.run_id!r}{hint}")
-        raw = apply_overrides(store.meta("base_source"), json.loads(row["overrides"]))
+        raw = run_scenario_source(store.meta("base_source"), row)
         spec = store.meta("spec")
     out = args.output or os.path.join(args.dir, "repro", f"{args.run_id}.yaml")
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-    verdict = "safe" if row["safe"] else f"UNSAFE {row['violations']}"
-    head = (
-        f"# campaign run {args.run_id} (pair {row['label']}, sample {row['sample_id']}, seed {row['seed']}): "
-        f"{row['status']}, {verdict}, max_error_ratio {row['max_error_ratio']}\n"
-        f"# base {spec['base']}; the pair's switches are written as their scenario keys, so this file alone\n"
-        f"# replays the run: headless FILE, or run_graph --scenario FILE --analyze\n"
-    )
-    raw["name"] = f"{raw.get('name', 'campaign')}_{args.run_id}"
     with open(out, "w", encoding="utf-8") as fh:
-        fh.write(head + yaml.safe_dump(raw, sort_keys=False, default_flow_style=None))
+        fh.write(repro_text(raw, row, spec))
     print(out)
     return 0
 
@@ -269,7 +408,7 @@ def main(argv=None) -> int:
             parser.print_help()
             return 2
         commands = {"run": cmd_run, "plan": cmd_plan, "check": cmd_check, "report": cmd_report}
-        return {**commands, "repro": cmd_repro}[args.command](args)
+        return {**commands, "repro": cmd_repro, "twins": cmd_twins}[args.command](args)
     except UsageError as exc:
         return usage_error("campaign", exc)
 

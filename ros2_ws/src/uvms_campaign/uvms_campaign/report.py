@@ -7,6 +7,9 @@ the campaign) and writes, each file atomically (tmp + os.replace):
     worst_ratio.png  empirical CDF of max_error_ratio per pair label (log x, the bound at 1); with a
                      reference pair also the paired ratios of each sample (label vs reference)
     worst10.md       the 10 worst completed runs and how to reproduce one (campaign repro DIR RUN_ID)
+    evidence.md      per label, inside / outside the design envelope: runs, certified fraction of cycles,
+                     SAFE, bounds kept, certified throughout, paired-worse with their 95 % intervals; the
+                     uncertified time by reason; the graph twins
 With no completed run the figures are not written (summary['notes'] says so).
 """
 
@@ -21,6 +24,7 @@ from collections.abc import Mapping
 
 from .figures import envelope_figure, ratio_figure
 from .store import CampaignStore, StoreError
+from .summary import N_EXAMPLES as N_LISTED
 from .summary import summarize
 
 
@@ -112,6 +116,94 @@ def worst_markdown(summary: Mapping, out_dir: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+# ---------------------------------------------------------------------------------------------- evidence.md
+def _pct(p: Mapping | None) -> str:
+    """'k/n (rate %, CI lo-hi %)' of a proportion (summary.proportion)."""
+    if not p or not p.get("of"):
+        return "-"
+    lo, hi = p["ci95"]
+    return f"{p['count']}/{p['of']} ({100.0 * p['rate']:.1f} %, {100.0 * lo:.1f}-{100.0 * hi:.1f} %)"
+
+
+def evidence_table(summary: Mapping) -> list[str]:
+    """The markdown table of summary['evidence']: one row per label and group."""
+    ev = summary.get("evidence") or {}
+    lines = [
+        "| label | envelope | runs | certified cycles | SAFE | bounds kept | certified throughout | "
+        "paired-worse |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for lab, entry in (ev.get("labels") or {}).items():
+        for g in ("inside", "outside", "all"):
+            st = entry.get(g) or {}
+            if not st.get("runs"):
+                continue
+            frac = st.get("certified_fraction_cycles")
+            cyc = "-" if frac is None else f"{100.0 * frac:.3f} % of {st['cycles']}"
+            worse = (ev.get("paired_worse") or {}).get(lab, {}).get(g)
+            cells = [lab, g, str(st["runs"]), cyc, _pct(st["safe"]), _pct(st["bounds_kept"])]
+            cells += [_pct(st["certified"]), _pct(worse) if worse else "(reference)"]
+            lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def evidence_markdown(summary: Mapping, out_dir: str) -> str:
+    ev = summary.get("evidence") or {}
+    lines = [
+        f"# Evidence of campaign {summary.get('spec_digest')}",
+        "",
+        f"{summary.get('completed')} completed of {summary.get('runs')} stored runs "
+        f"({summary.get('planned')} planned). Each count k/n with its rate and exact (Clopper-Pearson) "
+        f"two-sided {100.0 * (ev.get('confidence') or 0.95):g} % interval. Inside the design envelope: "
+        f"{ev.get('inside_definition')}. Certified cycles: pooled over the runs (no interval: the cycles of "
+        "a run are not independent). Paired-worse: samples whose run leaves a bound that the reference "
+        f"label's ({ev.get('reference')}) run of the same sample keeps.",
+        "",
+        *evidence_table(summary),
+        "",
+        "## Uncertified time by reason (sim s; runs with some)",
+        "",
+        "| label | envelope | " + " | ".join(["reason", "s", "runs"]) + " |",
+        "|---|---|---|---|---|",
+    ]
+    for lab, entry in (ev.get("labels") or {}).items():
+        for g in ("inside", "outside"):
+            st = entry.get(g) or {}
+            for reason, sec in (st.get("uncertified_s_by_reason") or {}).items():
+                runs = (st.get("runs_uncertified_by_reason") or {}).get(reason, 0)
+                lines.append(f"| {lab} | {g} | {reason} | {sec:.2f} | {runs} |")
+    for lab, entry in (ev.get("labels") or {}).items():
+        st = entry.get("inside") or {}
+        bad = sorted(set(st.get("not_safe_runs") or []) | set(st.get("not_certified_runs") or []))
+        if bad:
+            lines += [
+                "",
+                f"Inside the envelope, {lab}: not SAFE {st.get('not_safe_runs')}, not certified "
+                f"throughout {st.get('not_certified_runs')} (first {N_LISTED} each); reproduce one with "
+                f"`campaign repro {out_dir} RUN_ID`.",
+            ]
+    tw = summary.get("twins")
+    lines += ["", "## Graph twins", ""]
+    if not tw:
+        lines.append("No twins (the spec has no twins section).")
+    else:
+        diff = tw.get("max_abs_diff")
+        lines += [
+            f"{tw['run']} of {tw['chosen']} chosen runs ran through the node graph in lockstep "
+            f"({tw['samples_with_twin']} of {tw['samples_completed']} completed samples); "
+            f"agree to {tw['tolerance']:g}: {_pct(tw['agree'])}; "
+            f"verdicts equal: {_pct(tw['verdicts_equal'])}; "
+            f"headless rerun's verdict equal to the stored row's: {_pct(tw['row_verdict_equal'])}; largest "
+            f"max |dtau| {'-' if diff is None else f'{diff:.3g}'}; {tw['periods_compared']} periods "
+            f"compared; lockstep timeouts {tw['lockstep_timeouts']}.",
+        ]
+        if tw.get("disagreeing") or tw.get("verdicts_differ"):
+            lines.append(
+                f"Disagreeing: {tw.get('disagreeing')}; verdicts differ: {tw.get('verdicts_differ')}."
+            )
+    return "\n".join(lines) + "\n"
+
+
 # ---------------------------------------------------------------------------------------------- I/O
 def _atomic(path: str, write) -> None:
     """write(tmp_path) then os.replace(tmp_path, path); the temp file is removed on any error."""
@@ -139,9 +231,9 @@ def _write_png(path: str, fig) -> None:
     _atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
 
 
-def load(out_dir) -> tuple[list[dict], dict, list[str], float, str | None, list[dict], float | None]:
-    """(rows, canonical spec, varied keys, wall_s, spec_digest, sessions, current limit in m/s or None) of a
-    campaign directory; StoreError if it holds no campaign store."""
+def load(out_dir) -> tuple:
+    """(rows, canonical spec, varied keys, wall_s, spec_digest, sessions, current limit in m/s or None,
+    twin rows) of a campaign directory; StoreError if it holds no campaign store."""
     try:
         with CampaignStore(out_dir, create=False) as store:
             spec = store.meta("spec")
@@ -155,6 +247,7 @@ def load(out_dir) -> tuple[list[dict], dict, list[str], float, str | None, list[
                 store.meta("spec_digest"),
                 store.sessions(),
                 store.meta("current_limit_mps"),
+                store.twins(),
             )
     except sqlite3.DatabaseError as exc:
         raise StoreError(f"{out_dir}: not a readable campaign store ({exc})") from None
@@ -164,8 +257,8 @@ def write_report(out_dir) -> tuple[dict, list[str]]:
     """Summarise DIR/campaign.sqlite into DIR/summary.json, envelope.png, worst_ratio.png, worst10.md.
     Returns (summary, written paths). StoreError if DIR holds no campaign."""
     out_dir = os.fspath(out_dir)
-    rows, spec, varied, wall_s, digest, sessions, limit = load(out_dir)
-    summary = summarize(rows, spec, varied, wall_s, limit, spec_digest=digest)
+    rows, spec, varied, wall_s, digest, sessions, limit, twins = load(out_dir)
+    summary = summarize(rows, spec, varied, wall_s, limit, spec_digest=digest, twins=twins)
     summary["sessions"] = len(sessions)
     summary = json_safe(summary)
     files = []
@@ -179,6 +272,9 @@ def write_report(out_dir) -> tuple[dict, list[str]]:
         files.append(path)
     path = os.path.join(out_dir, "worst10.md")
     _write_text(path, worst_markdown(summary, out_dir))
+    files.append(path)
+    path = os.path.join(out_dir, "evidence.md")
+    _write_text(path, evidence_markdown(summary, out_dir))
     files.append(path)
     path = os.path.join(out_dir, "summary.json")
     text = json.dumps(summary, indent=2, allow_nan=False) + "\n"

@@ -9,6 +9,10 @@ per concern, composed by summarize():
                         table's cbf_layer switches): per label and sample, the bounds the label's run
                         violates that the reference's run keeps (paired_worse) and the other way round
   within_limit          the envelope claim below a fraction of the physical current limit
+  evidence              per label, inside / outside the design envelope: SAFE, bounds kept, certified
+                        throughout, paired-worse, each a count with its Clopper-Pearson 95 % interval;
+                        the pooled cycle-level certified fraction and the uncertified time by reason
+  twins                 the graph twins (uvms_campaign.twins): agreeing to TWIN_TOL, equal verdicts
   throughput            wall_s, runs_per_hour
   worst_runs            the N_WORST worst completed runs (diverged and unknown ratio first)
   reasons               the most frequent rejection and error reasons
@@ -20,6 +24,15 @@ its bound violations are the task's bounds among its recorded violated condition
 completed run without them (a diverged run whose report could not be computed) counts as violating every
 bound, as unknown values do in the verdict. paired_worse counts the samples on which some other label's run
 violates a bound that the reference label's run of the same sample keeps (both runs completed).
+
+The design envelope (issue 22): a completed run is inside when its true current is within the declared
+box (current_outside_design false), its current's peak is at most ENVELOPE_LIMIT_FRACTION of the physical
+limit along its own direction (limit_fraction <= 0.8) and its stiffness is in k_range (k_outside_range
+false); outside when any of the three fails; unclassified when a column is missing (a run whose current
+was not drawn along the limit, an old store). Every count of `evidence` comes with the exact
+(Clopper-Pearson) two-sided 95 % interval of its rate, from scipy.stats.beta; the pooled certified
+fraction of cycles (certified cycles / cycles over the runs) has none (cycles of a run are not independent
+trials). A run without a certificate (certified null) counts as not certified throughout.
 """
 
 from __future__ import annotations
@@ -45,7 +58,35 @@ N_REASONS = 5
 N_EXAMPLES = 10
 ALL_BOUNDS = tuple(c.value for c in BOUNDS)
 WITHIN_LIMIT_FRACTION = 0.8
+ENVELOPE_LIMIT_FRACTION = 0.8
 CATEGORICAL_LAWS = ("choice", "grid")
+CONFIDENCE = 0.95
+TWIN_TOL = 1e-6  # max |tau_graph - tau_headless| of a graph twin that agrees with its headless run
+GROUPS = ("all", "inside", "outside")
+
+
+# ---------------------------------------------------------------------------------------------- intervals
+def clopper_pearson(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float] | None:
+    """The exact two-sided interval of a binomial rate from k successes in n trials (None for n = 0):
+    [B(a/2; k, n - k + 1), B(1 - a/2; k + 1, n - k)], a = 1 - confidence, B the beta quantile; 0 at
+    k = 0, 1 at k = n."""
+    from scipy.stats import beta  # noqa: PLC0415 - scipy only where a summary is computed
+
+    k, n = int(k), int(n)
+    if not 0 <= k <= n:
+        raise ValueError(f"need 0 <= k <= n, got k={k}, n={n}")
+    if n == 0:
+        return None
+    a = 1.0 - confidence
+    lo = 0.0 if k == 0 else float(beta.ppf(a / 2.0, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1.0 - a / 2.0, k + 1, n - k))
+    return lo, hi
+
+
+def proportion(k: int, n: int) -> dict:
+    """{count, of, rate, ci95}: a count of n with its rate and Clopper-Pearson 95 % interval."""
+    ci = clopper_pearson(k, n)
+    return {"count": int(k), "of": int(n), "rate": (k / n) if n else None, "ci95": list(ci) if ci else None}
 
 
 # ---------------------------------------------------------------------------------------------- helpers
@@ -119,17 +160,24 @@ def current_peak_mps(overrides: Mapping) -> float | None:
 
 
 def within_limit(rows: Sequence[Mapping], limit_mps: float, fraction=WITHIN_LIMIT_FRACTION):
-    """The issue's envelope claim, per label, over the completed runs whose current peak
-    (current_peak_mps) is at most fraction x limit_mps (the physical limit of the campaign's base
-    scenario, uvms_campaign.current_limit) and whose stiffness is inside the design interval
-    (k_outside_range false): {limit_mps, fraction, runs_by_label {label: {runs, bounds_kept, safe}}}."""
+    """The issue's envelope claim, per label, over the completed runs whose current peak is at most
+    fraction x the physical limit and whose stiffness is inside the design interval (k_outside_range
+    false): {limit_mps, fraction, runs_by_label {label: {runs, bounds_kept, safe}}}. The peak over the
+    limit is the row's limit_fraction where it has one (a current along the limit: the limit along its own
+    direction), else current_peak_mps / limit_mps (limit_mps: the diagonal limit of the campaign's base
+    scenario, uvms_campaign.current_limit)."""
     by_label = {}
     for r in rows:
         if not is_completed(r) or r.get("k_outside_range"):
             continue
-        peak = current_peak_mps(parse_json(r.get("overrides"), {}) or {})
-        if peak is None or peak > fraction * limit_mps:
-            continue
+        own = num(r.get("limit_fraction"))
+        if own is not None:
+            if own > fraction:
+                continue
+        else:
+            peak = current_peak_mps(parse_json(r.get("overrides"), {}) or {})
+            if peak is None or peak > fraction * limit_mps:
+                continue
         entry = by_label.setdefault(r.get("label"), {"runs": 0, "bounds_kept": 0, "safe": 0})
         entry["runs"] += 1
         vs, known = bound_violations(r)
@@ -172,11 +220,13 @@ def envelope_bins(
     safe fraction per bin. Categorical keys (choice, grid) get one bin per value (non-numeric values: their
     index, 'choice i'); numeric keys up to MAX_BINS quantile bins of the samples' x (list draws of
     independent entries: max |entry|)."""
-    vary = {d.get("key"): d for d in spec.get("vary") or ()}
+    vary = vary_entries(spec)
     done = [r for r in rows if is_completed(r)]
     out = {}
     for key in varied:
         d = vary.get(key, {})
+        if d.get("law") == "direction":
+            continue  # a unit vector: no envelope axis
         law = d.get("law")
         args = list(d.get("args") or ())
         numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in args)
@@ -255,6 +305,22 @@ def envelope_bins(
             "edges": edges,
             "bins": bins,
         }
+    return out
+
+
+def vary_entries(spec: Mapping) -> dict:
+    """recorded key -> its canonical distribution: the vary entries, an along_limit entry expanded into
+    current.fraction, current.omega, current.phase (their distributions) and current.direction (law
+    'direction')."""
+    out = {}
+    for d in spec.get("vary") or ():
+        if d.get("law") == "along_limit":
+            args = d.get("args") or {}
+            for name in ("fraction", "omega", "phase"):
+                out[f"{d['key']}.{name}"] = args.get(name) or {}
+            out[f"{d['key']}.direction"] = {"law": "direction", "args": [args.get("direction")]}
+        else:
+            out[d.get("key")] = d
     return out
 
 
@@ -421,6 +487,197 @@ def paired_comparison(rows: Sequence[Mapping], labels: Sequence, reference) -> t
     return paired, [] if others else [f"only the reference pair {reference!r}: nothing to compare it with"]
 
 
+# ---------------------------------------------------------------------------------------------- evidence
+def envelope_class(row: Mapping) -> str | None:
+    """'inside' the design envelope, 'outside', or None (unclassified: a column missing); see the module
+    docstring."""
+    outside_current, k_out = row.get("current_outside_design"), row.get("k_outside_range")
+    fraction = num(row.get("limit_fraction"))
+    if outside_current is None or k_out is None or fraction is None:
+        return None
+    inside = not outside_current and fraction <= ENVELOPE_LIMIT_FRACTION and not k_out
+    return "inside" if inside else "outside"
+
+
+def kept_bounds(row: Mapping) -> bool:
+    """Every task bound kept: the row's bounds_kept, else from its recorded violations."""
+    if row.get("bounds_kept") is not None:
+        return bool(row["bounds_kept"])
+    vs, known = bound_violations(row)
+    return known and not vs
+
+
+def group_stats(runs: Sequence[Mapping]) -> dict:
+    """Counts of completed runs: SAFE, bounds kept, certified throughout (each a proportion), the pooled
+    certified fraction of cycles, the uncertified time by reason (sim s, and runs with some), and the ids of
+    the runs that are not SAFE or not certified (N_EXAMPLES each)."""
+    n = len(runs)
+    safe = [r for r in runs if r.get("safe")]
+    kept = [r for r in runs if kept_bounds(r)]
+    cert = [r for r in runs if r.get("certified")]
+    cycles = certified_cycles = 0
+    counted = 0
+    by_reason, runs_by_reason = {}, {}
+    for r in runs:
+        c, u = r.get("cycles"), r.get("uncertified_cycles")
+        if c is not None and u is not None:
+            cycles += int(c)
+            certified_cycles += int(c) - int(u)
+            counted += 1
+        for k, v in (parse_json(r.get("uncertified_s_by_reason"), {}) or {}).items():
+            v = num(v) or 0.0
+            by_reason[k] = by_reason.get(k, 0.0) + v
+            runs_by_reason[k] = runs_by_reason.get(k, 0) + int(v > 0.0)
+    return {
+        "runs": n,
+        "safe": proportion(len(safe), n),
+        "bounds_kept": proportion(len(kept), n),
+        "certified": proportion(len(cert), n),
+        "certificate_unknown": sum(1 for r in runs if r.get("certified") is None),
+        "cycles": cycles,
+        "certified_cycles": certified_cycles,
+        "certified_fraction_cycles": certified_cycles / cycles if cycles else None,
+        "runs_with_cycles": counted,
+        "uncertified_s_by_reason": {k: v for k, v in sorted(by_reason.items()) if v > 0.0},
+        "runs_uncertified_by_reason": {k: v for k, v in sorted(runs_by_reason.items()) if v > 0},
+        "uncertified_s": sum(by_reason.values()),
+        "not_safe_runs": [r.get("run_id") for r in runs if not r.get("safe")][:N_EXAMPLES],
+        "not_certified_runs": [r.get("run_id") for r in runs if not r.get("certified")][:N_EXAMPLES],
+        "bounds_left_runs": [r.get("run_id") for r in runs if not kept_bounds(r)][:N_EXAMPLES],
+    }
+
+
+def evidence(rows: Sequence[Mapping], labels: Sequence, reference) -> dict:
+    """Per label and group (all, inside, outside the design envelope): group_stats; per label other than
+    the reference: paired_worse (samples whose label run leaves a bound the reference's run keeps) as a
+    proportion of the paired samples of the group, with the samples' ids."""
+    done = [r for r in rows if is_completed(r)]
+    per_label = {}
+    for lab in labels:
+        mine = [r for r in done if r.get("label") == lab]
+        entry = {"all": group_stats(mine)}
+        for g in ("inside", "outside"):
+            entry[g] = group_stats([r for r in mine if envelope_class(r) == g])
+        entry["unclassified"] = sum(1 for r in mine if envelope_class(r) is None)
+        per_label[lab] = entry
+    paired = {}
+    if reference is not None:
+        by_sample = collections.defaultdict(dict)
+        for r in done:
+            by_sample[r.get("sample_id")][r.get("label")] = r
+        for lab in labels:
+            if lab == reference:
+                continue
+            counts = {g: [0, 0, []] for g in GROUPS}
+            for sid in sorted(by_sample, key=lambda s: (s is None, s)):
+                runs = by_sample[sid]
+                if lab not in runs or reference not in runs:
+                    continue
+                worse = bool(set(bound_violations(runs[lab])[0]) - set(bound_violations(runs[reference])[0]))
+                for g in ("all", envelope_class(runs[lab])):
+                    if g is None:
+                        continue
+                    counts[g][1] += 1
+                    if worse:
+                        counts[g][0] += 1
+                        counts[g][2].append(sid)
+            paired[lab] = {
+                g: {**proportion(k, n), "samples": ids[:N_EXAMPLES]} for g, (k, n, ids) in counts.items()
+            }
+    return {
+        "confidence": CONFIDENCE,
+        "interval": "Clopper-Pearson (exact binomial), scipy.stats.beta",
+        "inside_definition": (
+            "current_outside_design false (true current within design.current_max) and limit_fraction <= "
+            f"{ENVELOPE_LIMIT_FRACTION:g} (peak / physical limit along the run's own direction) and "
+            "k_outside_range false (k in contact.k_range)"
+        ),
+        "reference": reference,
+        "labels": per_label,
+        "paired_worse": paired,
+    }
+
+
+def _bool(v):
+    return None if v is None else bool(v)
+
+
+def verdict_of(twin: Mapping, prefix: str) -> tuple:
+    """(safe, bounds_kept, certified, violated conditions) of a twin row's 'graph' or 'headless' side."""
+    return (
+        _bool(twin.get(f"{prefix}_safe")),
+        _bool(twin.get(f"{prefix}_bounds_kept")),
+        _bool(twin.get(f"{prefix}_certified")),
+        tuple(parse_json(twin.get(f"{prefix}_violations"), None) or ()),
+    )
+
+
+def row_verdict(row: Mapping) -> tuple:
+    """A stored run row's verdict in verdict_of's form."""
+    return (
+        _bool(row.get("safe")),
+        _bool(row.get("bounds_kept")),
+        _bool(row.get("certified")),
+        tuple(parse_json(row.get("violations"), None) or ()),
+    )
+
+
+def twin_agrees(t: Mapping) -> bool:
+    """The graph run finished, every period has a recorded tau, max |dtau| <= TWIN_TOL."""
+    diff = num(t.get("max_abs_diff"))
+    return (
+        t.get("status") == "ok"
+        and bool(t.get("periods"))
+        and t.get("periods_compared") == t.get("periods")
+        and diff is not None
+        and diff <= TWIN_TOL
+    )
+
+
+def twins_summary(twins: Sequence[Mapping], rows: Sequence[Mapping], spec: Mapping) -> dict | None:
+    """The graph twins: how many the spec chooses among the completed runs, how many ran, agree to TWIN_TOL
+    and have equal verdicts (each a proportion of the twins run), the largest difference, and the share of
+    the completed samples with a twin. None when the spec has no twins section and none are stored."""
+    tw = spec.get("twins")
+    if tw is None and not twins:
+        return None
+    labels = list((tw or {}).get("labels") or spec.get("pair") or [])
+    every, offset = int((tw or {}).get("every") or 1), int((tw or {}).get("offset") or 0)
+    chosen = [
+        r
+        for r in rows
+        if is_completed(r) and r.get("label") in labels and int(r["sample_id"]) % every == offset
+    ]
+    n = len(twins)
+    ok = [t for t in twins if t.get("status") == "ok"]
+    agree = [t for t in twins if twin_agrees(t)]
+    equal = [t for t in ok if verdict_of(t, "graph") == verdict_of(t, "headless")]
+    row_eq = [t for t in twins if t.get("row_verdict_equal") is not None]
+    diffs = [d for d in (num(t.get("max_abs_diff")) for t in ok) if d is not None]
+    samples = {r.get("sample_id") for r in rows if is_completed(r)}
+    twin_samples = {t.get("sample_id") for t in twins}
+    return {
+        "spec": tw,
+        "tolerance": TWIN_TOL,
+        "chosen": len(chosen),
+        "run": n,
+        "ok": len(ok),
+        "agree": proportion(len(agree), n),
+        "verdicts_equal": proportion(len(equal), n),
+        "row_verdict_equal": proportion(sum(1 for t in row_eq if t["row_verdict_equal"]), len(row_eq)),
+        "max_abs_diff": max(diffs) if diffs else None,
+        "periods_compared": sum(int(t.get("periods_compared") or 0) for t in ok),
+        "lockstep_timeouts": sum(int(t.get("lockstep_timeouts") or 0) for t in ok),
+        "graph_safe": sum(1 for t in ok if t.get("graph_safe")),
+        "samples_with_twin": len(twin_samples),
+        "samples_completed": len(samples),
+        "sample_share": len(twin_samples) / len(samples) if samples else None,
+        "disagreeing": [t.get("run_id") for t in twins if not twin_agrees(t)][:N_EXAMPLES],
+        "verdicts_differ": [t.get("run_id") for t in twins if t not in equal][:N_EXAMPLES],
+        "wall_s": sum(num(t.get("wall_s")) or 0.0 for t in twins),
+    }
+
+
 def throughput(rows: Sequence[Mapping], wall_s: float) -> dict:
     wall = num(wall_s) or 0.0
     done = sum(1 for r in rows if is_completed(r))
@@ -479,13 +736,15 @@ def summarize(
     wall_s: float,
     current_limit_mps: float | None,
     spec_digest: str | None = None,
+    twins: Sequence[Mapping] = (),
 ) -> dict:
     """The campaign summary of stored rows (CampaignStore.rows()) and the canonical spec (pure), the
     concerns above composed. current_limit_mps: the physical current limit of the campaign's base scenario
     (stored with the campaign; None: not recorded, within_limit is then null).
 
-    Keys: spec_digest, the counts, labels, varied, pairs, the paired_* keys, within_limit, wall_s,
-    runs_per_hour, worst, rejected_reasons, error_reasons, envelope, notes."""
+    Keys: spec_digest, the counts, labels, varied, pairs, the paired_* keys, within_limit, evidence,
+    twins (null without), wall_s, runs_per_hour, worst, rejected_reasons, error_reasons, envelope, notes.
+    twins: the stored twin rows (CampaignStore.twins())."""
     if hasattr(spec, "canonical"):
         spec = spec.canonical()
     varied = list(varied)
@@ -505,6 +764,8 @@ def summarize(
         "pairs": pairs,
         **paired,
         "within_limit": None if current_limit_mps is None else within_limit(rows, current_limit_mps),
+        "evidence": evidence(rows, labels, reference_label(spec)),
+        "twins": twins_summary(list(twins), rows, spec),
         **throughput(rows, wall_s),
         "worst": worst_runs(rows, varied),
         **reasons(rows),

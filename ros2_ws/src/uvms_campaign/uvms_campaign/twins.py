@@ -1,0 +1,262 @@
+"""Graph twins: chosen runs of a campaign run again through the node graph in lockstep, compared with their
+headless twin (`campaign twins DIR`, after `campaign run`).
+
+Which runs: the spec's `twins:` (uvms_campaign.spec.TwinSpec: sample_id % every == offset, its labels), among
+the stored runs that completed. For each (one at a time, in sample order; a stored twin is skipped, so the
+stage resumes after a kill):
+
+1. the run's exact scenario (what `campaign repro` writes: the base with the run's stored overrides) goes to
+   DIR/twins/RUN_ID/scenario.yaml, its duration set to the twin's (TwinSpec.duration or --duration; default
+   the run's own);
+2. its headless twin: uvms_headless.loop.run_headless on that file, judged (uvms_headless.report,
+   uvms_analysis.verdict.judge); at the run's own duration its verdict must equal the stored row's
+   (row_verdict_equal: the campaign's rows are reproducible);
+3. the graph run: `python -m uvms_bringup.run_graph --scenario FILE --lockstep --duration D --output-dir
+   DIR/twins/RUN_ID --bag-name bag --quiet --no-scene --sim-param lockstep_timeout:=T` as a subprocess (the
+   campaign stays free of rclpy; run_graph takes a free ROS domain itself; --no-scene: the robot
+   description and markers do not enter tau; T = LOCKSTEP_TIMEOUT_S, so that a stall of this shared machine
+   does not make the simulator run a period without its tau);
+4. the bag's /uvms/tau (uvms_analysis.bagio; header stamp -> control period, `tau` field) against the
+   headless tau of the same period, as tests/test_graph_lockstep.py: periods (the headless run's),
+   periods_compared (of them with a recorded tau), max_abs_diff over those; the graph run's own verdict
+   from its bag (uvms_analysis.bag_run.load_run, THE verdict), and the simulator's lockstep_timeouts.
+
+A twin agrees when its graph run finished, every period has a recorded tau and max_abs_diff <= TWIN_TOL;
+its verdicts are equal when safe, bounds_kept, certified and the violated conditions are the same. The
+bag is removed after its analysis (--keep-bags keeps it); DIR/twins/RUN_ID keeps scenario.yaml, the graph's
+report.json and the node logs' directory is removed with the bag.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from uvms_analysis.bag_run import load_run
+from uvms_analysis.bagio import BagError, open_bag
+from uvms_analysis.verdict import judge
+from uvms_headless.loop import run_headless
+from uvms_headless.report import headless_report
+from uvms_ros_common import topics
+from uvms_scenario.scenario import load_scenario
+
+from .repro import repro_text, run_scenario_source
+from .store import CampaignStore, StoreError
+from .summary import TWIN_TOL, is_completed, row_verdict, verdict_of
+
+__all__ = ["TWIN_TOL", "chosen", "compare_tau", "recorded_tau", "run_twin", "run_twins"]
+LOCKSTEP_TIMEOUT_S = 60.0  # the simulator's wait for a period's tau (the ROS parameter's largest value)
+TIMEOUT_FACTOR = 40.0  # a graph run gets TIMEOUT_FACTOR x its sim duration + TIMEOUT_BASE_S wall seconds
+TIMEOUT_BASE_S = 300.0
+
+
+def twin_spec(spec: Mapping) -> Mapping | None:
+    """The canonical spec's twins section (None: the spec chooses no twins)."""
+    return spec.get("twins")
+
+
+def chosen(spec: Mapping, rows: Sequence[Mapping]) -> list[Mapping]:
+    """The completed runs the spec's twins section chooses, by sample id and label order."""
+    tw = twin_spec(spec)
+    if tw is None:
+        return []
+    labels = list(tw.get("labels") or spec.get("pair") or [])
+    every, offset = int(tw["every"]), int(tw.get("offset", 0))
+    out = [
+        r
+        for r in rows
+        if is_completed(r) and r.get("label") in labels and int(r["sample_id"]) % every == offset
+    ]
+    return sorted(out, key=lambda r: (int(r["sample_id"]), labels.index(r["label"])))
+
+
+def graph_command(scenario_file, duration: float, out_dir, bag_name: str = "bag") -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "uvms_bringup.run_graph",
+        "--scenario",
+        str(scenario_file),
+        "--lockstep",
+        "--duration",
+        repr(float(duration)),
+        "--output-dir",
+        str(out_dir),
+        "--bag-name",
+        bag_name,
+        "--quiet",
+        "--no-scene",
+        "--sim-param",
+        f"lockstep_timeout:={LOCKSTEP_TIMEOUT_S}",
+    ]
+
+
+def recorded_tau(bag_path, rate_hz: float) -> tuple[dict, int | None]:
+    """({control period index: tau (10,)} from the bag's tau header stamps, the simulator's last
+    lockstep_timeouts or None)."""
+    with open_bag(bag_path, required=(topics.TAU,)) as bag:
+        names = [topics.TAU] + ([topics.SIM_STATUS] if bag.has(topics.SIM_STATUS) else [])
+        data = bag.read(names)
+    tau = data[topics.TAU]
+    out = {
+        int(round(ns * 1e-9 * rate_hz)): np.asarray(m.tau, dtype=float)
+        for ns, m in zip(tau.stamp_ns, tau.msgs, strict=True)
+    }
+    status = data.get(topics.SIM_STATUS)
+    timeouts = int(status.msgs[-1].lockstep_timeouts) if status is not None and len(status) else None
+    return out, timeouts
+
+
+def compare_tau(recorded: Mapping, t, tau, rate_hz: float) -> tuple[int, int, float | None]:
+    """(periods, periods compared, max |recorded - headless| over them) of a headless run's (t, tau)."""
+    periods, compared, diff = 0, 0, None
+    for ti, row in zip(t, tau, strict=True):
+        periods += 1
+        k = int(round(float(ti) * rate_hz))
+        if k in recorded:
+            compared += 1
+            d = float(np.max(np.abs(recorded[k] - np.asarray(row, dtype=float))))
+            diff = d if diff is None else max(diff, d)
+    return periods, compared, diff
+
+
+def verdict_columns(rep: Mapping, prefix: str) -> dict:
+    v = judge(rep)
+    return {
+        f"{prefix}_safe": v.safe,
+        f"{prefix}_bounds_kept": v.bounds_kept,
+        f"{prefix}_certified": v.certified,
+        f"{prefix}_certified_fraction": rep.get("certified_fraction"),
+        f"{prefix}_violations": json.dumps(sorted(c.value for c in v.violated)),
+    }
+
+
+def run_graph_process(cmd: list[str], timeout_s: float, log_path) -> tuple[int | None, str]:
+    """Run the graph as its own process group; (return code or None on timeout, reason). On a timeout
+    only that group (the run_graph process started here and its nodes) is stopped: SIGINT, then SIGKILL."""
+    with open(log_path, "w", encoding="utf-8") as log:
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        try:
+            return proc.wait(timeout=timeout_s), ""
+        except subprocess.TimeoutExpired:
+            for sig, wait in ((signal.SIGINT, 30.0), (signal.SIGKILL, 30.0)):
+                try:
+                    os.killpg(proc.pid, sig)
+                except ProcessLookupError:
+                    break
+                try:
+                    proc.wait(timeout=wait)
+                    break
+                except subprocess.TimeoutExpired:
+                    continue
+            return None, f"graph run timed out after {timeout_s:.0f} s wall"
+
+
+def run_twin(
+    out_dir, row: Mapping, base_source: Mapping, spec: Mapping, duration: float | None, keep_bag: bool
+) -> dict:
+    """One twin (the module docstring's steps 1-4): its twins-table row."""
+    t0 = time.perf_counter()
+    here = os.path.join(os.fspath(out_dir), "twins", row["run_id"])
+    shutil.rmtree(here, ignore_errors=True)  # a twin run again starts clean (run_graph refuses a bag dir)
+    os.makedirs(here)
+    raw = run_scenario_source(base_source, row)
+    own = float(raw["duration"])
+    d = own if duration is None else float(duration)
+    raw["duration"] = d
+    scenario_file = os.path.join(here, "scenario.yaml")
+    with open(scenario_file, "w", encoding="utf-8") as fh:
+        fh.write(repro_text(raw, row, spec))
+    out = {
+        "run_id": row["run_id"],
+        "sample_id": row["sample_id"],
+        "label": row["label"],
+        "status": "failed",
+        "duration_s": d,
+    }
+    scenario = load_scenario(scenario_file)
+    rate = float(scenario.rates.controller_hz)
+    ts = run_headless(scenario)
+    _, _, rep = headless_report(ts, scenario)
+    out.update(verdict_columns(rep, "headless"))
+    if abs(d - own) < 1e-9:
+        out["row_verdict_equal"] = verdict_of(out, "headless") == row_verdict(row)
+    rc, why = run_graph_process(
+        graph_command(scenario_file, d, here),
+        TIMEOUT_FACTOR * d + TIMEOUT_BASE_S,
+        os.path.join(here, "run_graph.log"),
+    )
+    bag = os.path.join(here, "bag")
+    try:
+        if rc is None or rc != 0:
+            out["reason"] = why or f"run_graph exited with {rc} (see {here}/run_graph.log)"
+            return out
+        try:
+            recorded, timeouts = recorded_tau(bag, rate)
+            _, _, graph_rep = load_run(bag)
+        except BagError as exc:
+            out["reason"] = f"bag: {' '.join(str(exc).split())}"
+            return out
+        periods, compared, diff = compare_tau(recorded, ts.t, ts.tau, rate)
+        out.update(
+            status="ok",
+            periods=periods,
+            periods_compared=compared,
+            max_abs_diff=diff,
+            lockstep_timeouts=timeouts,
+            **verdict_columns(graph_rep, "graph"),
+        )
+        with open(os.path.join(here, "report.json"), "w", encoding="utf-8") as fh:
+            json.dump(graph_rep, fh, indent=1, default=str)
+        return out
+    finally:
+        out["wall_s"] = time.perf_counter() - t0
+        if not keep_bag and os.path.isdir(bag):
+            shutil.rmtree(bag, ignore_errors=True)
+
+
+def run_twins(
+    out_dir, duration: float | None = None, limit: int | None = None, keep_bags: bool = False, progress=True
+) -> dict:
+    """The twins stage over a campaign directory: {'chosen', 'skipped', 'executed', 'failed'}. StoreError
+    if DIR holds no campaign or the spec chooses no twins (and no --duration makes up for it: the choice
+    is the spec's)."""
+    with CampaignStore(out_dir, create=False) as store:
+        spec = store.meta("spec")
+        if spec is None:
+            raise StoreError(f"{out_dir}: no campaign recorded")
+        if twin_spec(spec) is None:
+            raise StoreError(f"{out_dir}: the campaign's spec has no twins section (twins: {{every: N}})")
+        base = store.meta("base_source")
+        rows = chosen(spec, store.rows())
+        done = {t["run_id"] for t in store.twins()}
+        todo = [r for r in rows if r["run_id"] not in done]
+        if limit is not None:
+            todo = todo[: max(0, int(limit))]
+        d = duration if duration is not None else twin_spec(spec).get("duration")
+        res = {"chosen": len(rows), "skipped": len(rows) - len(todo), "executed": 0, "failed": 0}
+        t0 = time.monotonic()
+        for n, row in enumerate(todo, 1):
+            twin = run_twin(out_dir, row, base, spec, d, keep_bags)
+            store.add_twin(twin)
+            res["executed"] += 1
+            res["failed"] += twin["status"] != "ok"
+            if progress:
+                diff = twin.get("max_abs_diff")
+                print(
+                    f"campaign twins: {n}/{len(todo)} {row['run_id']}: {twin['status']}, "
+                    f"{twin.get('periods_compared')}/{twin.get('periods')} periods, max |dtau| "
+                    f"{'-' if diff is None else f'{diff:.3g}'}, graph safe {twin.get('graph_safe')}, "
+                    f"{twin['wall_s']:.0f} s ({time.monotonic() - t0:.0f} s)",
+                    file=sys.stderr,
+                    flush=True,
+                )
+    return res
