@@ -300,7 +300,7 @@ def test_envelope_reads_the_varied_column_when_draws_json_lacks_the_key():
 def test_write_report_writes_summary_pngs_and_table_atomically(campaign):
     out, _, expected = campaign
     summary, files = write_report(out)
-    names = ["summary.json", "envelope.png", "worst_ratio.png", "worst10.md"]
+    names = ["summary.json", "envelope.png", "worst_ratio.png", "worst10.md", "evidence.md"]
     assert files == [str(out / n) for n in names]
     for n in ("envelope.png", "worst_ratio.png"):
         data = (out / n).read_bytes()
@@ -412,6 +412,7 @@ def test_no_reference_pair_gives_paired_worse_none_and_caps_worst_at_ten(tmp_pat
         "envelope.png",
         "worst_ratio.png",
         "worst10.md",
+        "evidence.md",
     ]
 
 
@@ -437,7 +438,7 @@ def test_zero_completed_runs_write_summary_and_table_without_figures(tmp_path):
     rows = [make_row(3, "cbf", "rejected", reason=REJECT_REASON), make_row(4, "cbf", "error", reason="X: y")]
     build_store(out, spec, rows, main_draws)
     summary, files = write_report(out)
-    assert files == [str(out / "summary.json"), str(out / "worst10.md")]
+    assert files == [str(out / "summary.json"), str(out / "worst10.md"), str(out / "evidence.md")]
     assert not (out / "envelope.png").exists() and not (out / "worst_ratio.png").exists()
     assert "no completed runs: envelope.png and worst_ratio.png not written" in summary["notes"]
     assert (summary["runs"], summary["completed"], summary["rejected"], summary["errors"]) == (2, 0, 1, 1)
