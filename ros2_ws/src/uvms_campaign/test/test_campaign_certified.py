@@ -143,3 +143,6 @@ def test_ci_version_of_the_certified_campaign(tmp_path):
     diagonal = limit_amplitude(assembly, np.ones(3) / math.sqrt(3.0), json.loads(r["draws"])["current.omega"])
     assert abs(r["limit_mps"] - diagonal) > 1e-3  # along its own direction, not the diagonal figure
     assert base["name"] == "paper"
+    for name in ("evidence.md", "certificate.png", "envelope.png"):
+        assert (out / name).is_file(), name
+    assert "| robust | inside | 2 |" in (out / "evidence.md").read_text()

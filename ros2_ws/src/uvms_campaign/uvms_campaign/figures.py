@@ -152,3 +152,84 @@ def ratio_figure(summary: Mapping, rows: Sequence[Mapping]):
             ax2.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     return fig
+
+
+def certificate_figure(summary: Mapping, rows: Sequence[Mapping]):
+    """certificate.png (runs with a current along the limit): left, each run's certified fraction of cycles
+    against its current's peak over the physical limit along its own direction (the labels other than the
+    paired reference; inside the design envelope filled, outside hollow, not SAFE marked x); right, per
+    label and 0.1-wide bin of limit_fraction, the SAFE rate with its Clopper-Pearson 95 % interval."""
+    from .summary import ENVELOPE_LIMIT_FRACTION, envelope_class, proportion  # noqa: PLC0415
+
+    done = [r for r in rows if is_completed(r) and num(r.get("limit_fraction")) is not None]
+    ref = summary.get("paired_reference")
+    fig = _figure(13.0, 4.6)
+    ax = fig.add_subplot(1, 2, 1)
+    for lab in summary["labels"]:
+        if lab == ref:
+            continue
+        mine = [r for r in done if r.get("label") == lab and num(r.get("certified_fraction")) is not None]
+        for cls, filled in (("inside", True), ("outside", False)):
+            pts = [r for r in mine if envelope_class(r) == cls]
+            ok = [r for r in pts if r.get("safe")]
+            bad = [r for r in pts if not r.get("safe")]
+            xs, ys = [num(r["limit_fraction"]) for r in ok], [num(r["certified_fraction"]) for r in ok]
+            ax.scatter(
+                xs,
+                ys,
+                s=14,
+                facecolors=None if filled else "none",
+                edgecolors="C0" if filled else "C1",
+                c="C0" if filled else None,
+                label=f"{lab}, {cls} the envelope, SAFE (n={len(ok)})",
+            )
+            if bad:
+                ax.scatter(
+                    [num(r["limit_fraction"]) for r in bad],
+                    [num(r["certified_fraction"]) for r in bad],
+                    s=30,
+                    marker="x",
+                    c="C3",
+                    label=f"{lab}, {cls}, not SAFE (n={len(bad)})",
+                )
+    ax.axvline(ENVELOPE_LIMIT_FRACTION, color="k", linestyle="--", linewidth=0.8)
+    ax.axvline(1.0, color="0.4", linestyle=":", linewidth=0.8)
+    ax.set_xlabel("current peak / physical limit along its own direction (limit_fraction)")
+    ax.set_ylabel("certified fraction of the run's cycles")
+    ax.set_ylim(-0.03, 1.03)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title("the controller's certificate per run", fontsize=10)
+    ax2 = fig.add_subplot(1, 2, 2)
+    width = 0.1
+    top = max([num(r["limit_fraction"]) for r in done] + [1.0])
+    nbins = int(math.ceil(top / width - 1e-9))
+    for j, lab in enumerate(summary["labels"]):
+        mine = [r for r in done if r.get("label") == lab]
+        xs, ys, lo, hi = [], [], [], []
+        for b in range(nbins):
+            inb = [
+                r
+                for r in mine
+                if b * width <= num(r["limit_fraction"]) < (b + 1) * width
+                or (b == nbins - 1 and num(r["limit_fraction"]) == (b + 1) * width)
+            ]
+            if not inb:
+                continue
+            p = proportion(sum(1 for r in inb if r.get("safe")), len(inb))
+            x = (b + 0.5) * width + (j - 0.5) * 0.015
+            xs.append(x)
+            ys.append(p["rate"])
+            lo.append(p["rate"] - p["ci95"][0])
+            hi.append(p["ci95"][1] - p["rate"])
+        ax2.errorbar(xs, ys, yerr=[lo, hi], fmt="o-", capsize=3, markersize=4, label=str(lab))
+    ax2.axvline(ENVELOPE_LIMIT_FRACTION, color="k", linestyle="--", linewidth=0.8)
+    ax2.axvline(1.0, color="0.4", linestyle=":", linewidth=0.8)
+    ax2.set_xlabel("limit_fraction (bins of 0.1)")
+    ax2.set_ylabel("SAFE rate, 95 % Clopper-Pearson interval")
+    ax2.set_ylim(-0.03, 1.03)
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(fontsize=8, loc="lower left")
+    ax2.set_title("SAFE rate against the fraction of the limit (all stiffnesses and noise)", fontsize=10)
+    fig.tight_layout()
+    return fig

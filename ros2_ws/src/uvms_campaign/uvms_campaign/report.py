@@ -6,6 +6,8 @@ the campaign) and writes, each file atomically (tmp + os.replace):
     envelope.png     one panel per varied key: safe fraction per bin and pair label, runs per bin (bars)
     worst_ratio.png  empirical CDF of max_error_ratio per pair label (log x, the bound at 1); with a
                      reference pair also the paired ratios of each sample (label vs reference)
+    certificate.png  (currents along the limit) each run's certified fraction of cycles against its
+                     limit_fraction, and the SAFE rate per limit_fraction bin with its 95 % interval
     worst10.md       the 10 worst completed runs and how to reproduce one (campaign repro DIR RUN_ID)
     evidence.md      per label, inside / outside the design envelope: runs, certified fraction of cycles,
                      SAFE, bounds kept, certified throughout, paired-worse with their 95 % intervals; the
@@ -22,10 +24,10 @@ import sqlite3
 import tempfile
 from collections.abc import Mapping
 
-from .figures import envelope_figure, ratio_figure
+from .figures import certificate_figure, envelope_figure, ratio_figure
 from .store import CampaignStore, StoreError
 from .summary import N_EXAMPLES as N_LISTED
-from .summary import summarize
+from .summary import is_completed, summarize
 
 
 def json_safe(v):
@@ -270,6 +272,10 @@ def write_report(out_dir) -> tuple[dict, list[str]]:
         path = os.path.join(out_dir, "worst_ratio.png")
         _write_png(path, ratio_figure(summary, rows))
         files.append(path)
+        if any(r.get("limit_fraction") is not None and is_completed(r) for r in rows):
+            path = os.path.join(out_dir, "certificate.png")
+            _write_png(path, certificate_figure(summary, rows))
+            files.append(path)
     path = os.path.join(out_dir, "worst10.md")
     _write_text(path, worst_markdown(summary, out_dir))
     files.append(path)
