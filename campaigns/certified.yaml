@@ -10,7 +10,7 @@
 # Spec format: uvms_campaign/spec.py (the along_limit law: there); results: docs/campaigns/certified.
 base: ../ros2_ws/src/uvms_scenario/scenarios/paper.yaml
 # Inside the envelope: within the current box, at most 80 % of the limit along the sample's direction and
-# k in k_range. About 30 % of the samples (campaign plan counts them exactly: 161 of 520): >= 150 inside
+# k in k_range. About 30 % of the samples (campaign plan counts them: 157 of 520): >= 150 inside
 # runs, so that the lower 95 % bound of the inside SAFE rate can reach 97 % (0.025^(1/n) >= 0.97 needs
 # n >= 122).
 runs: 520
