@@ -374,6 +374,19 @@ def cmd_report(args) -> int:
         f"{summary['rejected']} rejected, "
         f"{summary['errors']} errors; {pairs}; paired_worse {summary['paired_worse']}"
     )
+    ev = summary.get("evidence") or {}
+    inside = {
+        lab: e["inside"] for lab, e in (ev.get("labels") or {}).items() if (e.get("inside") or {}).get("runs")
+    }
+    if inside:
+        print(
+            "inside the design envelope: "
+            + "; ".join(
+                f"{lab}: {e['safe']['count']}/{e['runs']} SAFE (95 % CI {100 * e['safe']['ci95'][0]:.1f}-"
+                f"{100 * e['safe']['ci95'][1]:.1f} %), {e['certified']['count']} certified throughout"
+                for lab, e in inside.items()
+            )
+        )
     for f in files:
         print(f"  wrote {f}")
     return 0
