@@ -126,6 +126,20 @@ def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), namespa
         w_log = wl
         tau_log = wl + int(s["latency_ns"][i])
         msgs.append((wl - 1000, "/clock", T["rosgraph_msgs/msg/Clock"](clock=time_msg(ts, st))))
+        if i:  # the plant's report: the previous cycle's command acted from its state's time (delay 0)
+            prev = int(s["stamp"][i - 1])
+            msgs.append(
+                (
+                    wl - 500,
+                    "/uvms/applied_command",
+                    T["uvms_msgs/msg/AppliedCommand"](
+                        header=header_msg(ts, st, "base_link"),
+                        source=0,
+                        command_stamp=time_msg(ts, prev),
+                        acting_since=time_msg(ts, prev),
+                    ),
+                )
+            )
         msgs.append(
             (
                 w_log,
@@ -276,6 +290,9 @@ def write_synthetic_bag(path, s=None, scenario=SCENARIO, skip_topics=(), namespa
                     force_estimate=float(s["f"][i]) + 0.01,
                     force_bound=0.05,
                     disturbance_bound=np.full(10, 0.1),
+                    lead_lo=0.0,
+                    lead_hi=0.0,
+                    hold=0.01,
                 ),
             )
         )

@@ -221,6 +221,9 @@ def record_closed_loop(path, n_cycles=N_CYCLES, perturb_tau=None, perturb_zeta_r
                     force_estimate=float(res.force_estimate),
                     force_bound=float(res.force_bound),
                     disturbance_bound=np.zeros(0) if res.disturbance_bound is None else res.disturbance_bound,
+                    lead_lo=0.0,
+                    lead_hi=0.0,
+                    hold=0.01,
                 ),
             )
         )

@@ -271,6 +271,9 @@ def test_a_row_records_the_verdict_with_the_controllers_conditions():
         "slack_cycles": 0,
         "qp_infeasible": 0,
         "k_outside_range": False,
+        "qp_solves": 100,
+        "delayed_cycles": 0,
+        "late_applications": 0,
     }
     row = metrics_row(rep, 1.0)
     assert row["safe"] is True and row["violations"] == "[]" and row["unsafe_reasons"] == "[]"

@@ -43,6 +43,13 @@ GRAPH_ONLY = {
     "torque_compute_ms_p50",
     "torque_compute_ms_p99",
     "message_counts",
+    # the plant's reports of what acted (uvms_msgs/AppliedCommand): the synchronous loop has none
+    "actuation_delay_ms_p50",
+    "actuation_delay_ms_p99",
+    "actuation_delay_ms_max",
+    "commands_not_applied",
+    "late_applications",
+    "late_unflagged",
 }
 OFF = ["--switch", "kinematic_cbf=false", "--switch", "velocity_cbf=false", "--switch", "energy_cbf=false"]
 
