@@ -35,6 +35,7 @@ from uvms_ros_common.node_runtime import (
     serve_parameters,
 )
 from uvms_ros_common.parameter_schema import Param, ParameterValueError, declare_all, render_help
+from uvms_ros_common.sensor_qos import LOCKSTEP_DEPTH
 from uvms_scenario.assembly import build_plant, build_sensor
 from uvms_sim.plant_guard import divergence, rate_limits
 from uvms_sim.simulator_diagnostics import SimulatorWindow, diagnose_simulator
@@ -209,7 +210,14 @@ class Simulator(GraphNode):
         self.acting_since_ns = 0
         self.rate_limits = rate_limits(mc.N_DOF - 6)  # uvms_sim.plant_guard: beyond them it is diverging
         self.stop_reason = SimStatus.STOP_NONE
-        self.sub_tau = self.create_subscription(GeneralizedForce, topics.TAU, self._on_tau, RELIABLE)
+        # the newest tau only, free-running: with a deep queue the executor takes one sample per callback,
+        # so a simulator that fell behind for a moment applied commands from a growing backlog (measured:
+        # the actuation delay grew from 30 to 280 ms within 2 s beside a second graph, and the run diverged);
+        # lockstep waits for each period's tau and keeps LOCKSTEP_DEPTH, as the controllers' inputs do
+        tau_qos = QoSProfile(
+            depth=LOCKSTEP_DEPTH if self.lockstep else 1, reliability=ReliabilityPolicy.RELIABLE
+        )
+        self.sub_tau = self.create_subscription(GeneralizedForce, topics.TAU, self._on_tau, tau_qos)
         self.ready_nodes = set()  # nodes that announced their subscriptions matched (start-up handshake)
         self.create_subscription(String, topics.READY, lambda m: self.ready_nodes.add(m.data), READY_QOS)
 
