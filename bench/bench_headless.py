@@ -6,6 +6,10 @@ Runs uvms_headless.loop.run_headless on the paper scenario for 20 s of simulated
 1 kHz, both controller layers at 100 Hz, F/T sensor, recording; the scenario assembly included), three
 times in this one single-threaded process, and reports the real-time factor RTF = simulated seconds per
 wall-clock second: headless_rtf (median of the repeats), headless_rtf_min, headless_rtf_max.
+
+cpu(sim_seconds) (run_all.py: the paced graph run's duration): one more run, the CPU seconds it costs
+(time.process_time of this process, the scenario assembly included, ~0.03 s): headless_cpu_s,
+headless_cpu_s_per_sim_s, headless_cpu_sim_s. The reference of run_all's graph_cpu_ratio.
 """
 
 from __future__ import annotations
@@ -51,5 +55,23 @@ def run(sim_seconds: float = 20.0, repeats: int = 3, verbose: bool = True) -> di
     return res
 
 
+def cpu(sim_seconds: float) -> dict:
+    """CPU seconds of one headless closed loop over sim_seconds (this process's time.process_time)."""
+    scenario = load_scenario(SCENARIO_FILE)
+    t0 = time.process_time()
+    run_headless(scenario, duration=sim_seconds)
+    cpu_s = time.process_time() - t0
+    return dict(
+        headless_cpu_s=cpu_s,
+        headless_cpu_s_per_sim_s=cpu_s / sim_seconds,
+        headless_cpu_sim_s=float(sim_seconds),
+    )
+
+
 if __name__ == "__main__":
     run()
+    c = cpu(20.0)
+    print(
+        f"headless CPU: {c['headless_cpu_s']:.2f} s for {c['headless_cpu_sim_s']:g} s simulated "
+        f"({c['headless_cpu_s_per_sim_s']:.3f} CPU s per sim s)"
+    )
