@@ -40,7 +40,7 @@ Keys (flat, into bench/results.json through run_all.py):
                                composed_lockstep_rtf the lockstep run with --composed
   graph_exit_codes             {paced | lockstep | composed | composed_lockstep: {"run_graph": its exit code,
                                node: exit code}} (a dict); graph_runs_failed the runs that exited non-zero
-  graph_paced_sim_s, lockstep_sim_s, graph_cpu_window_s: what was measured
+  graph_paced_sim_s, lockstep_sim_s, graph_cpu_window_s (wall), graph_cpu_sim_window_s: what was measured
 A run that fails (a node exits non-zero, e.g. the simulator stopping a diverging plant: stop_reason
 DIVERGING, exit 1) does not stop the benchmark: it is measured as far as it got (its bag, if written, is
 analysed), the keys it could not give are absent or None, and its exit codes are recorded.
