@@ -19,7 +19,10 @@ plus machine info. Every ratio is computed from numbers of this same run.
 The graph's references, measured in the same run under the same load (the --hogs run beside the headless
 closed loop, the ping-pong and the graph benchmark, not beside the model, controller and campaign ones):
   graph_cpu_ratio          graph_cpu_s_per_sim_s (the paced graph's processes, CPU s per sim s) /
-                           headless_cpu_s_per_sim_s (bench_headless.cpu over the paced run's sim seconds);
+                           headless_cpu_s_per_sim_s (bench_headless.cpu over the paced run's sim seconds,
+                           once before the graph benchmark and once after it: their mean, and
+                           headless_cpu_s_per_sim_s_min / _max: the CPU seconds of the same work vary with
+                           the machine's load too, 0.13-0.31 per sim s within minutes on a busy 2-core one);
                            composed_cpu_ratio the same for run_graph --composed
   e2e_pingpong_ratio       e2e_latency_ms_p99 / pingpong_ms_p99 (bench_pingpong: plain rclpy, one way);
                            composed_e2e_pingpong_ratio with composed_e2e_latency_ms_p99; target <= 4 (both)
@@ -192,6 +195,18 @@ def pingpong_or_nothing() -> dict:
         return {}
 
 
+def bracket(before, after) -> dict:
+    """Two bench_headless.cpu() results as one: the mean CPU s per sim s, its min and max."""
+    v = (before["headless_cpu_s_per_sim_s"], after["headless_cpu_s_per_sim_s"])
+    sim_s = before["headless_cpu_sim_s"]
+    return dict(
+        headless_cpu_s_per_sim_s=sum(v) / 2,
+        headless_cpu_s_per_sim_s_min=min(v),
+        headless_cpu_s_per_sim_s_max=max(v),
+        headless_cpu_sim_s=sim_s,
+    )
+
+
 def graph_ratios(res) -> None:
     """The ratios of RATIOS into res, with their *_target_met flags (1 / 0, nan when not measured)."""
     for _, (gkey, gnum), (ckey, cnum), den, (op, gt, ct) in RATIOS:
@@ -213,7 +228,9 @@ def print_graph_ratios(res, strings) -> None:
         print(f"{label:32s} {v[gkey]:8.2f} {v[ckey]:9.2f}  {target}  ({gkey}, {ckey})")
     print(
         f"  of: CPU s per sim s graph {v['graph_cpu_s_per_sim_s']:.3f}, composed "
-        f"{v['composed_cpu_s_per_sim_s']:.3f}, headless {v['headless_cpu_s_per_sim_s']:.3f}; e2e p99 "
+        f"{v['composed_cpu_s_per_sim_s']:.3f}, headless {v['headless_cpu_s_per_sim_s']:.3f} (before / "
+        f"after the graph {v['headless_cpu_s_per_sim_s_min']:.3f}-{v['headless_cpu_s_per_sim_s_max']:.3f}); "
+        f"e2e p99 "
         f"{v['e2e_latency_ms_p99']:.2f} / {v['composed_e2e_latency_ms_p99']:.2f} ms, ping-pong one way "
         f"p50 {v['pingpong_ms_p50']:.3f} p99 {v['pingpong_ms_p99']:.3f} ms (forward alone p99 "
         f"{v['pingpong_forward_ms_p99']:.3f}); RTF lockstep {v['lockstep_rtf']:.2f} / "
@@ -236,8 +253,10 @@ def main(out_path=os.path.join(HERE, "results.json"), graph_quick=False, graph_o
     with cpu_hogs(hogs):  # the graph and its references, under the same load
         closed_loop = bench_headless.run(verbose=False)
         pingpong = pingpong_or_nothing()
+        paced_s = bench_graph.QUICK_PACED_S if graph_quick else bench_graph.PACED_S
+        cpu_before = bench_headless.cpu(paced_s)
         graph = bench_graph.run(quick=graph_quick, verbose=False)
-        headless_cpu = bench_headless.cpu(graph["graph_paced_sim_s"])
+        headless_cpu = bracket(cpu_before, bench_headless.cpu(paced_s))
     parts += [closed_loop, pingpong, graph, headless_cpu]
     if not graph_only:
         parts.append(bench_campaign.run(verbose=False))  # last: it uses every core
