@@ -6,9 +6,10 @@ graph's e2e latency on this machine, measured in the same run.
 Two processes (this script with --role ping / --role pong) in a ROS_DOMAIN_ID held for the run
 (uvms_bringup.domain, localhost-only discovery). Nothing of the project but the message type: plain
 rclpy nodes, rclpy.spin_once, the default executor. ping publishes a geometry_msgs/WrenchStamped (the
-simulator's wrench type, RELIABLE) at 100 Hz, its header stamp = time.time_ns() just before publish();
-pong publishes the same message back from its subscription callback, after writing into it its own
-receive time minus the stamp. ping discards the first WARMUP replies, then keeps COUNT.
+simulator's wrench type, RELIABLE) at 100 Hz, its header stamp = time.time_ns() just before publish(),
+its sequence number in wrench.torque.x; pong publishes the same message back from its subscription
+callback, after writing into it (torque.z) its own receive time minus the stamp. ping sends WARMUP + COUNT
+messages (once both directions are matched) and keeps the replies to the last COUNT.
 
 Keys (flat, into bench/results.json through run_all.py):
   pingpong_ms_p50 / _p99           one-way latency = round trip / 2 (ping's clock only)
@@ -65,12 +66,13 @@ def role(name, count, limit_s) -> int:
         replies = []
 
         def on_reply(msg):
-            replies.append((time.time_ns() - stamp_ns(msg), msg.wrench.torque.z))
+            if msg.wrench.torque.x >= WARMUP:  # the message's sequence number
+                replies.append((time.time_ns() - stamp_ns(msg), msg.wrench.torque.z))
 
         pub = node.create_publisher(WrenchStamped, PING_TOPIC, qos)
-        node.create_subscription(WrenchStamped, PONG_TOPIC, on_reply, qos)
+        sub = node.create_subscription(WrenchStamped, PONG_TOPIC, on_reply, qos)
         found = time.monotonic() + DISCOVERY_TIMEOUT_S
-        while pub.get_subscription_count() == 0 or node.count_publishers(PONG_TOPIC) == 0:
+        while pub.get_subscription_count() == 0 or sub.get_publisher_count() == 0:
             rclpy.spin_once(node, timeout_sec=0.05)
             if time.monotonic() > found:
                 print(f"bench_pingpong: no pong within {DISCOVERY_TIMEOUT_S:g} s", file=sys.stderr)
@@ -85,15 +87,15 @@ def role(name, count, limit_s) -> int:
             if now >= next_t:
                 t = time.time_ns()
                 msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t, 1_000_000_000)
+                msg.wrench.torque.x = float(sent)
                 pub.publish(msg)
                 sent += 1
                 next_t += 1.0 / RATE_HZ
             rclpy.spin_once(node, timeout_sec=max(0.0, next_t - time.monotonic()))
         end = time.monotonic() + TAIL_S
-        while time.monotonic() < min(end, deadline) and len(replies) < total:
+        while time.monotonic() < min(end, deadline) and len(replies) < count:
             rclpy.spin_once(node, timeout_sec=0.05)
-        kept = replies[WARMUP:]
-        out = {"rtt_ns": [r for r, _ in kept], "fwd_ns": [f for _, f in kept], "sent": sent - WARMUP}
+        out = {"rtt_ns": [r for r, _ in replies], "fwd_ns": [f for _, f in replies], "sent": sent - WARMUP}
         print(json.dumps(out), flush=True)
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
