@@ -87,6 +87,18 @@ def test_the_check_sees_a_late_start_the_controller_did_not_flag():
     assert m["late_applications"] == 1 and m["late_unflagged"] == 1
     flags[:] = 0  # and with no flag at all
     assert deadlines(arrays(start, np.full(N, 0.010), flags))["late_unflagged"] == 1
+    flags[20] = int(Uncertified.DELAY)  # nor by the late cycle's own flag (it said nothing of its start)
+    assert deadlines(arrays(start, np.full(N, 0.010), flags))["late_unflagged"] == 1
+
+
+def test_a_late_start_flagged_by_a_cycle_computed_after_it_counts_though_its_stamp_is_earlier():
+    # a torque node that lags computes its tick 21 after the report of the start (at 225 ms) arrived
+    start = np.full(N, 6.0)
+    start[20] = 25.0
+    flags = np.zeros(N, int)
+    flags[21] = int(Uncertified.DELAY)
+    m = deadlines(arrays(start, np.full(N, 0.010), flags))
+    assert m["late_applications"] == 1 and m["late_unflagged"] == 0
 
 
 def test_delayed_cycles_are_counted_and_claim_no_hold():

@@ -126,8 +126,8 @@ def test_reasons_and_violated_conditions_agree_and_the_kinds_split_bounds_from_t
     [
         (dict(delayed_cycles=10), False),  # 1 % of 1000: within TIMING_TOLERANCE
         (dict(delayed_cycles=11), True),
-        (dict(delayed_cycles=6, late_applications=5), True),  # late starts count with the delayed cycles
-        (dict(delayed_cycles=0, late_applications=10), False),
+        (dict(delayed_cycles=0, late_applications=50, late_unflagged=0), False),  # flagged: the certificate's
+        (dict(delayed_cycles=0, late_applications=50, late_unflagged=1), True),  # one unflagged late start
     ],
 )
 def test_a_graph_that_misses_its_deadlines_is_a_timing_failure_not_unsafe(change, failed):

@@ -32,8 +32,9 @@ Definitions (all computed from the run's arrays; no control math beyond these):
                     acting_since - its header stamp; commands_not_applied: tau messages that never acted
                     (the next arrived within the same plant tick); late_applications: commands that
                     started later than their cycle's lead_hi assumed (lead from the state's time);
-                    late_unflagged: those not followed by a cycle flagged DELAY within LATE_FLAG_CYCLES
-                    cycles of their start (a defect of the certificate; 0 expected). Null without the topic.
+                    late_unflagged: those not followed by a cycle flagged DELAY (after their own cycle,
+                    within LATE_FLAG_CYCLES cycles of their start): a defect of the certificate, 0
+                    expected. Null without the topic.
   slack_max         largest |slack| of any CBF row in any cycle (0 when no slack was used).
   degraded_s        slack_cycles (cycles with a relaxed CBF row) x the median tau period: sim time degraded.
   degraded_s_by_mode  sim seconds in each ControllerStatus.degraded_mode other than none (velocity_margin,
@@ -304,8 +305,8 @@ def deadlines(arrays: RunArrays) -> dict:
     late = unflagged = 0
     stamps = np.asarray(cs.stamp_ns)
     fallback = delayed_mask(arrays).tolist()  # the damping command claims no hold: not counted
-    for stamp, age, lead_hi, damping in zip(
-        stamps.tolist(), cs.state_age.tolist(), cs.lead_hi.tolist(), fallback
+    for i, (stamp, age, lead_hi, damping) in enumerate(
+        zip(stamps.tolist(), cs.state_age.tolist(), cs.lead_hi.tolist(), fallback)
     ):
         a = started.get(stamp)
         if a is None or damping or not np.isfinite(lead_hi):
@@ -313,8 +314,10 @@ def deadlines(arrays: RunArrays) -> dict:
         lead = (a - stamp) * 1e-9 + age  # from the state's time (stamp - age) to the start
         if lead > lead_hi + 1e-6:  # later than assumed (beyond stamp rounding)
             late += 1
+            # a cycle after this one that learnt it: its stamp may precede the start (a cycle computed
+            # late, on sim time, after the report of the start arrived), but not by the window's end
             j = int(np.searchsorted(stamps, a, side="left"))
-            if not flagged[j : j + LATE_FLAG_CYCLES].any():
+            if not flagged[i + 1 : j + LATE_FLAG_CYCLES].any():
                 unflagged += 1
     out["late_applications"], out["late_unflagged"] = late, unflagged
     return out

@@ -12,8 +12,9 @@ One definition for every tool: analyze and headless (report.json's safe / unsafe
   slack            no CBF row relaxed: slack_max <= SLACK_TOL
   qp               every attempted QP solved (qp_infeasible == 0)
   deadlines        the graph kept its deadlines: at most TIMING_TOLERANCE of the torque cycles DELAYED
-                   (beyond the design's max_delay or a missed deadline: the damping fallback) or started
-                   later than they assumed (derivation note D32)
+                   (beyond the design's max_delay or a missed deadline: the damping fallback), and every
+                   command that started later than its cycle assumed was flagged (late_unflagged == 0;
+                   the flagged ones are uncertified, reason DELAY: the certificate's, derivation note D32)
 
 The first ten are the task's bounds (Kind.BOUND: what a campaign's paired comparison compares, "bounds
 kept", Verdict.bounds_kept); barrier, slack and qp are the controller's own guarantee (Kind.CONTROLLER);
@@ -174,15 +175,15 @@ def judge(m: Mapping) -> Verdict:
     )
     need("qp_infeasible", lambda v: v == 0, "qp_infeasible = {v} cycles with qp_ok false", (Condition.QP,))
     cycles = m.get("qp_solves") or 0
-    late = (m.get("delayed_cycles") or 0) + (m.get("late_applications") or 0)
-    if "delayed_cycles" not in m:
+    delayed, unflagged = m.get("delayed_cycles"), m.get("late_unflagged") or 0
+    if delayed is None:
         reasons.append("delayed_cycles unknown")
         violated.add(Condition.DEADLINES)
-    elif late > TIMING_TOLERANCE * cycles:
+    elif delayed > TIMING_TOLERANCE * cycles or unflagged > 0:
         reasons.append(
-            f"deadlines: {m.get('delayed_cycles')} cycle(s) delayed beyond the design's max_delay and "
-            f"{m.get('late_applications') or 0} started later than assumed, of {cycles} "
-            f"(> {100 * TIMING_TOLERANCE:g} %)"
+            f"deadlines: {delayed} of {cycles} cycle(s) delayed beyond the design's max_delay or a missed "
+            f"deadline (> {100 * TIMING_TOLERANCE:g} %: {delayed > TIMING_TOLERANCE * cycles}), "
+            f"{unflagged} late command(s) no cycle flagged"
         )
         violated.add(Condition.DEADLINES)
     fraction = m.get("certified_fraction")
