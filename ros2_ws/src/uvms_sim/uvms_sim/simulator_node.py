@@ -148,6 +148,7 @@ RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 # Pacing: sim time runs at most MAX_CATCHUP x wall time while catching up, and lags the wall clock
 # by at most MAX_LAG_S before it slips.
 MAX_CATCHUP = 1.25
+STALL_S = 0.5  # wall s between two of the simulator's own ticks beyond which it was stalled itself
 # Wall seconds between "every awaited node is discovered" and the start of sim time, for DDS
 # endpoint matching and discovery traffic to finish (controller stalls of ~0.3 s were seen about
 # 2 s after start-up when time started after 0.5 s).
@@ -324,6 +325,8 @@ class Simulator(GraphNode):
                 self._publish_clock()
                 return
         if self.lockstep:
+            if wall_dt > STALL_S:  # the simulator itself did not run (descheduled, SIGSTOP): that time
+                self.tick_wait_since += wall_dt  # is not the controllers' to answer in (lockstep_timeout)
             self._lockstep_tick(now)
             return
         if self.rtf_target > 0.0:
