@@ -506,6 +506,10 @@ def run(args, argv_text=""):
 
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
+    # SIGINT stops the graph (KeyboardInterrupt) however run_graph was started: a process started in the
+    # background of a non-interactive shell inherits SIGINT ignored, and Python then installs no handler
+    # (seen: the suite run as `bash -c '... &'` - run_graph ran on through the Foxglove test's SIGINT)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         args = parse_args(argv)
     except UsageError as exc:
