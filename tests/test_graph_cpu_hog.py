@@ -36,7 +36,7 @@ import time
 
 import numpy as np
 import pytest
-from graph_harness import diagnostics_of, key_values, read_bag, start_graph, wait_for_exit
+from graph_harness import diagnostics_of, key_values, log_text, read_bag, start_graph, wait_for_exit
 
 from uvms_cbf_control.status import ControlStatus, Uncertified
 from uvms_ros_common.diagnostic_levels import Level
@@ -168,7 +168,10 @@ def test_paced_graph_beside_cpu_hogs_keeps_its_bounds_and_flags_every_late_cycle
             ]
         finally:
             codes = graph.stop_all()
-    assert sim_code == 0 and codes["recorder"] == 0, f"{codes}; logs in {tmp_path}"
+    assert sim_code == 0 and codes["recorder"] == 0, (
+        f"{codes}; logs in {tmp_path}; the simulator's last lines:\n"
+        + "\n".join(log_text(tmp_path, "simulator").splitlines()[-25:])
+    )
     assert all(hogs_alive) and all(0.1 < s <= 1.05 for s in hog_share), (hogs_alive, hog_share)
 
     topics = read_bag(bag)
