@@ -37,6 +37,7 @@ from uvms_ros_common.node_runtime import (
 from uvms_ros_common.parameter_schema import Param, ParameterValueError, declare_all, render_help
 from uvms_ros_common.sensor_qos import LOCKSTEP_DEPTH
 from uvms_scenario.assembly import build_plant, build_sensor
+from uvms_sim import pacing
 from uvms_sim.plant_guard import divergence, rate_limits
 from uvms_sim.simulator_diagnostics import SimulatorWindow, diagnose_simulator
 
@@ -145,15 +146,10 @@ HELP = render_help(
 
 # Deep history: a recorder that falls behind for a moment must not lose samples.
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-# Pacing: sim time runs at most MAX_CATCHUP x wall time while catching up, and lags the wall clock
-# by at most MAX_LAG_S before it slips.
-MAX_CATCHUP = 1.25
-STALL_S = 0.5  # wall s between two of the simulator's own ticks beyond which it was stalled itself
 # Wall seconds between "every awaited node is discovered" and the start of sim time, for DDS
 # endpoint matching and discovery traffic to finish (controller stalls of ~0.3 s were seen about
 # 2 s after start-up when time started after 0.5 s).
 START_SETTLE_S = 2.0
-MAX_LAG_S = 0.02
 # End of a run: wall s to wait for every subscriber to acknowledge the last samples (close())
 ACK_TIMEOUT_S = 3.0
 
@@ -325,28 +321,19 @@ class Simulator(GraphNode):
                 self._publish_clock()
                 return
         if self.lockstep:
-            if wall_dt > STALL_S:  # the simulator itself did not run (descheduled, SIGSTOP): that time
-                self.tick_wait_since += wall_dt  # is not the controllers' to answer in (lockstep_timeout)
+            # the simulator's own stall is not the controllers' to answer in (uvms_sim.pacing)
+            self.tick_wait_since += pacing.stalled_s(wall_dt)
             self._lockstep_tick(now)
             return
         if self.rtf_target > 0.0:
-            target_t = (now - self.wall_start) * self.rtf_target
-            lag = target_t - self.plant.t
-            if lag > MAX_LAG_S:
-                # Behind (the machine was busy): let sim time slip instead of racing to catch up.
-                # A burst of sim time would make the controllers, whose timers run on /clock, skip
-                # ticks; a slower sim-time second is harmless to them.
-                self.wall_start += (lag - MAX_LAG_S) / self.rtf_target
-                self.slips += 1
-                target_t = (now - self.wall_start) * self.rtf_target
-            # Catch up at most MAX_CATCHUP x real time: faster bursts would bunch /clock messages
-            # (10 ms of sim time a few ms of wall apart) and a controller busy for those few ms
-            # would see its rcl timer skip the tick it was late for.
-            allowed = int(MAX_CATCHUP * wall_dt * self.rtf_target / self.dt) + 1
-            n_steps = min(int((target_t - self.plant.t) / self.dt), allowed)
+            # slip when behind, catch up at most MAX_CATCHUP x real time (uvms_sim.pacing)
+            pace = pacing.free_run_pace(now, self.wall_start, self.plant.t, wall_dt, self.rtf_target, self.dt)
+            self.wall_start = pace.wall_start
+            self.slips += int(pace.slipped)
+            n_steps = pace.n_steps
         else:
             n_steps = 10
-        for _ in range(max(0, n_steps)):
+        for _ in range(n_steps):
             self._step_once()
             if self.finished:
                 break
@@ -358,18 +345,17 @@ class Simulator(GraphNode):
             return
         if self.rtf_target > 0.0 or self.free_run:
             rtf = self.rtf_target if self.rtf_target > 0.0 else 1.0
-            target_t = (now - self.wall_start) * rtf
-            if self.plant.t > target_t:
+            pace = pacing.lockstep_pace(now, self.wall_start, self.plant.t, rtf)
+            if pace.ahead:
                 return  # ahead of the wall clock
-            if target_t - self.plant.t > MAX_LAG_S:
-                self.wall_start += (target_t - self.plant.t - MAX_LAG_S) / rtf  # behind: slip, never burst
-                self.slips += 1
+            self.wall_start = pace.wall_start  # behind: slip, never burst
+            self.slips += int(pace.slipped)
         if self.tau_stamp_ns == self.steps * self.dt_ns:
             if self.free_run:
                 self.get_logger().info(f"t = {self.plant.t:.3f} s: lockstep resumed")
             self.free_run = False
         elif not self.free_run:
-            if now - self.tick_wait_since <= self.lockstep_timeout:
+            if not pacing.lockstep_timed_out(now, self.tick_wait_since, self.lockstep_timeout):
                 return  # wait for this period's tau
             self.free_run = True
             self.lockstep_timeouts += 1
