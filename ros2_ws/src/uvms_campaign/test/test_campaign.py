@@ -1,5 +1,6 @@
 """Safety campaigns end to end: the `campaign` executable, the local pool against a Dask LocalCluster, a
-SIGKILL mid-campaign and its resume, the CI version of campaigns/envelope.yaml, and repro.
+SIGKILL mid-campaign and its resume, a
+SIGTERM that stops the campaign and its workers, the CI version of campaigns/envelope.yaml, and repro.
 
 Runs are short (1.5-3 s of sim time) so that the whole file takes well under a minute on 2 cores."""
 
@@ -121,6 +122,50 @@ def test_sigkill_mid_campaign_then_the_same_command_completes_only_the_missing_r
     assert {r["run_id"] for r in rows if r["session"] == 2} == set(ids) - set(first)
     assert all(r == first[r["run_id"]] for r in rows if r["session"] == 1)  # stored rows untouched
     assert len(sessions) == 2 and sessions[0]["finished"] is None and sessions[1]["finished"] is not None
+
+
+def _group_alive(pgid):
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_sigterm_mid_campaign_stops_it_and_its_workers_and_keeps_the_finished_runs(tmp_path):
+    spec = _small_spec(tmp_path, runs=10, duration=3.0)
+    out = tmp_path / "c"
+    cmd = [sys.executable, "-m", "uvms_campaign.cli", "run", str(spec), "--out", str(out), "--no-report"]
+    # its own process group: the campaign and the pool's workers, nothing else
+    proc = subprocess.Popen(
+        [*cmd, "--workers", "2"], start_new_session=True, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        db = out / "campaign.sqlite"
+        deadline = time.monotonic() + 300
+        n1 = 0
+        while time.monotonic() < deadline and proc.poll() is None and n1 < 2:
+            if db.exists():
+                with sqlite3.connect(db) as con:
+                    try:
+                        n1 = con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+                    except sqlite3.OperationalError:  # table not created yet
+                        n1 = 0
+            time.sleep(0.05)
+        assert proc.poll() is None, "the campaign finished before it could be stopped"
+        proc.send_signal(signal.SIGTERM)  # the campaign's process only, as `kill PID` does
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 1, err
+        assert "interrupted; every finished run is stored" in err and "Traceback" not in err, err
+        deadline = time.monotonic() + 60
+        while _group_alive(proc.pid) and time.monotonic() < deadline:  # the workers end after their run
+            time.sleep(0.1)
+        assert not _group_alive(proc.pid), "a worker of the stopped campaign is still running"
+    finally:  # a campaign that ignored the signal is not left running
+        if _group_alive(proc.pid):
+            os.killpg(proc.pid, signal.SIGKILL)
+    with CampaignStore(out, create=False) as store:
+        assert 2 <= len(store.rows()) < 20
 
 
 def test_envelope_ci_version_writes_a_complete_summary_and_repro_replays_a_run(tmp_path):

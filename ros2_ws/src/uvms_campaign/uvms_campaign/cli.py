@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 
 from uvms_ros_common.cli import ArgumentParser, UsageError, parse_overrides, usage_error
@@ -413,7 +414,14 @@ def cmd_repro(args) -> int:
     return 0
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def main(argv=None) -> int:
+    # SIGTERM (a scheduler, `kill`, a CI timeout) stops a campaign the way Ctrl-C does: every finished run
+    # stored, the pool shut down (its workers end after their current run), the twin's graph stopped
+    signal.signal(signal.SIGTERM, _interrupt)
     parser = build_parser()
     try:
         args = parser.parse_args(sys.argv[1:] if argv is None else argv)

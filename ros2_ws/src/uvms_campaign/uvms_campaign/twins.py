@@ -141,23 +141,32 @@ def verdict_columns(rep: Mapping, prefix: str) -> dict:
 
 def run_graph_process(cmd: list[str], timeout_s: float, log_path) -> tuple[int | None, str]:
     """Run the graph as its own process group; (return code or None on timeout, reason). On a timeout
-    only that group (the run_graph process started here and its nodes) is stopped: SIGINT, then SIGKILL."""
+    only that group (the run_graph process started here and its nodes) is stopped: SIGINT, then SIGKILL;
+    on an interrupt of the campaign too, and the interrupt goes on."""
     with open(log_path, "w", encoding="utf-8") as log:
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
         try:
             return proc.wait(timeout=timeout_s), ""
         except subprocess.TimeoutExpired:
-            for sig, wait in ((signal.SIGINT, 30.0), (signal.SIGKILL, 30.0)):
-                try:
-                    os.killpg(proc.pid, sig)
-                except ProcessLookupError:
-                    break
-                try:
-                    proc.wait(timeout=wait)
-                    break
-                except subprocess.TimeoutExpired:
-                    continue
+            _stop_group(proc)
             return None, f"graph run timed out after {timeout_s:.0f} s wall"
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM of the campaign: its graph (own session) stops too
+            _stop_group(proc)
+            raise
+
+
+def _stop_group(proc: subprocess.Popen) -> None:
+    """Stop a process group started here: SIGINT (a clean stop, the bag closed), then SIGKILL."""
+    for sig, wait in ((signal.SIGINT, 30.0), (signal.SIGKILL, 30.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(timeout=wait)
+            return
+        except subprocess.TimeoutExpired:
+            continue
 
 
 def run_twin(
