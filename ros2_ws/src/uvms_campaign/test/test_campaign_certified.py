@@ -5,6 +5,7 @@ real `campaign` executable, and the graph twin the spec chooses among them (samp
 - every robust run inside the envelope is certified in >= 99 % of its cycles and keeps every bound;
 - the filter never leaves a bound the unfiltered run keeps (paired_worse 0);
 - the twin's graph tau equals its headless twin's to 1e-6 in every period, and their verdicts are equal;
+  `campaign twins --explain` on it finds no departure beyond 1e-6, and names an unknown run in one line;
 - summary.json carries the Clopper-Pearson 95 % interval of every count; the interval function itself
   against known values;
 - each run's current is fraction x the physical limit along its own direction: the stored limit is
@@ -71,8 +72,16 @@ def test_ci_version_of_the_certified_campaign(tmp_path):
         "run", CERTIFIED, "--out", out, "--samples", SAMPLES, "--set", f"duration={DURATION_S}", "--quiet"
     )
     assert r.returncode == 0, r.stdout + r.stderr
-    t = campaign("twins", out, "--duration", TWIN_S, "--quiet")
+    t = campaign("twins", out, "--duration", TWIN_S, "--quiet", "--keep-bags")
     assert t.returncode == 0, t.stdout + t.stderr
+    # where the twin departs from its headless run (its kept bag): nowhere beyond the tolerance
+    ex = campaign("twins", out, "--explain", "00000-robust")
+    assert ex.returncode == 0, ex.stdout + ex.stderr
+    assert f"> {TWIN_TOL:g} never" in ex.stdout and "> 1 never" in ex.stdout, ex.stdout
+    assert len([ln for ln in ex.stdout.splitlines() if ln.lstrip().startswith("0-5 ")]) == 1, ex.stdout
+    bad = campaign("twins", out, "--explain", "09999-robust")
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
+    assert "no completed run '09999-robust'" in bad.stderr, bad.stderr
     rep = campaign("report", out)
     assert rep.returncode == 0, rep.stdout + rep.stderr
     summary = json.loads((out / "summary.json").read_text())

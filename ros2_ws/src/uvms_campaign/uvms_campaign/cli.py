@@ -6,7 +6,7 @@
                                                          samples, runs, which samples the validator rejects,
                                                          how many fall inside the design envelope
     campaign check SPEC [--runs N] [--set KEY=VALUE]     the spec and its base: 'OK ...' or one line
-    campaign twins DIR [--duration S] [--limit N] [--keep-bags]
+    campaign twins DIR [--duration S] [--limit N] [--keep-bags] [--explain RUN_ID]
                                                          the spec's graph twins of stored runs (lockstep)
     campaign report DIR                                  DIR/summary.json, figures, worst-10 table, evidence
     campaign repro DIR RUN_ID [-o FILE]                  the exact scenario file of one run
@@ -41,6 +41,7 @@ examples:
   campaign plan campaigns/certified.yaml --out bags/campaigns/certified      # limits, inside count
   campaign run campaigns/certified.yaml --out bags/campaigns/certified
   campaign twins bags/campaigns/certified                                    # the graph twins
+  campaign twins bags/campaigns/certified --explain 00360-robust             # where one departs
   campaign repro bags/campaigns/envelope 00042-cbf -o /tmp/run42.yaml
   headless /tmp/run42.yaml                                                     # replay it headless
   run_graph --scenario /tmp/run42.yaml --analyze                               # or through the graph
@@ -134,6 +135,14 @@ def build_parser() -> ArgumentParser:
         "--keep-bags", action="store_true", help="keep each graph run's bag (DIR/twins/RUN_ID/bag)"
     )
     tw.add_argument("--quiet", action="store_true", help="no progress lines")
+    tw.add_argument(
+        "--explain",
+        metavar="RUN_ID",
+        default=None,
+        help="where this run's twin departs from its headless run: the first sim s |dtau| exceeds 1e-12 .. 1 "
+        "and, per 5 s, |dtau|, slack and OSQP iterations (runs the twin again, its bag kept, unless "
+        "DIR/twins/RUN_ID/bag exists)",
+    )
 
     ck = sub.add_parser(
         "check",
@@ -317,6 +326,9 @@ def cmd_plan(args) -> int:
 def cmd_twins(args) -> int:
     from .twins import run_twins  # noqa: PLC0415 - the headless loop and the bag reader only here
 
+    if args.explain is not None:
+        return explain(args)
+
     if args.duration is not None and not args.duration > 0.0:
         raise UsageError("--duration must be > 0")
     try:
@@ -411,6 +423,28 @@ def cmd_repro(args) -> int:
     with open(out, "w", encoding="utf-8") as fh:
         fh.write(repro_text(raw, row, spec))
     print(out)
+    return 0
+
+
+def explain(args) -> int:
+    from .twins import explain_twin  # noqa: PLC0415 - the headless loop and the bag reader only here
+
+    try:
+        res = explain_twin(args.dir, args.explain)
+    except StoreError as exc:
+        raise UsageError(str(exc)) from None
+    except KeyboardInterrupt:
+        print("\ncampaign: interrupted", file=sys.stderr)
+        return 1
+    first = ", ".join(
+        f"> {thr:g} {'never' if t is None else f'at t = {t:.2f} s'}" for thr, t in res["departures"]
+    )
+    slack = res["first_slack_s"]
+    print(f"campaign twins: {res['run_id']}: graph tau - headless tau {first}")
+    print(f"  the headless run's first relaxed row: {'none' if slack is None else f't = {slack:.2f} s'}")
+    print(f"  {'sim s':>9s} {'max |dtau|':>11s} {'max slack':>10s} {'OSQP iterations max':>20s}")
+    for t0, t1, d, sl, it in res["windows"]:
+        print(f"  {t0:4.0f}-{t1:<4.0f} {d:11.3g} {sl:10.3g} {it:20d}")
     return 0
 
 

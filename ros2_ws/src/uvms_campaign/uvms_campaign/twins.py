@@ -42,6 +42,7 @@ import numpy as np
 
 from uvms_analysis.bag_run import load_run
 from uvms_analysis.bagio import BagError, open_bag
+from uvms_analysis.metrics import SLACK_TOL
 from uvms_analysis.verdict import judge
 from uvms_headless.loop import run_headless
 from uvms_headless.report import headless_report
@@ -52,7 +53,16 @@ from .repro import repro_text, run_scenario_source
 from .store import CampaignStore, StoreError
 from .summary import TWIN_TOL, is_completed, row_verdict, verdict_of
 
-__all__ = ["TWIN_TOL", "chosen", "compare_tau", "recorded_tau", "run_twin", "run_twins"]
+__all__ = [
+    "TWIN_TOL",
+    "chosen",
+    "compare_tau",
+    "departures",
+    "explain_twin",
+    "recorded_tau",
+    "run_twin",
+    "run_twins",
+]
 LOCKSTEP_TIMEOUT_S = 60.0  # the simulator's wait for a period's tau (the ROS parameter's largest value)
 TIMEOUT_FACTOR = 40.0  # a graph run gets TIMEOUT_FACTOR x its sim duration + TIMEOUT_BASE_S wall seconds
 TIMEOUT_BASE_S = 300.0
@@ -117,15 +127,33 @@ def recorded_tau(bag_path, rate_hz: float) -> tuple[dict, int | None]:
 
 def compare_tau(recorded: Mapping, t, tau, rate_hz: float) -> tuple[int, int, float | None]:
     """(periods, periods compared, max |recorded - headless| over them) of a headless run's (t, tau)."""
-    periods, compared, diff = 0, 0, None
-    for ti, row in zip(t, tau, strict=True):
-        periods += 1
+    diff = tau_differences(recorded, t, tau, rate_hz)
+    compared = int(np.count_nonzero(~np.isnan(diff)))
+    return len(diff), compared, float(np.nanmax(diff)) if compared else None
+
+
+DEPARTURE_THRESHOLDS = (1e-12, 1e-9, 1e-6, 1e-3, 1.0)  # |dtau| levels (N, N m) of `campaign twins --explain`
+WINDOW_S = 5.0  # sim s of each window of the explanation
+
+
+def tau_differences(recorded: Mapping, t, tau, rate_hz: float) -> np.ndarray:
+    """max |recorded - headless| per headless period (NaN where the graph recorded no tau)."""
+    out = np.full(len(t), np.nan)
+    for j, (ti, row) in enumerate(zip(t, tau, strict=True)):
         k = int(round(float(ti) * rate_hz))
         if k in recorded:
-            compared += 1
-            d = float(np.max(np.abs(recorded[k] - np.asarray(row, dtype=float))))
-            diff = d if diff is None else max(diff, d)
-    return periods, compared, diff
+            out[j] = float(np.max(np.abs(recorded[k] - np.asarray(row, dtype=float))))
+    return out
+
+
+def departures(t, diff, thresholds=DEPARTURE_THRESHOLDS) -> list[tuple[float, float | None]]:
+    """(threshold, the first sim s at which diff exceeds it; None: never) for each threshold."""
+    t, diff = np.asarray(t, dtype=float), np.asarray(diff, dtype=float)
+    out = []
+    for thr in thresholds:
+        idx = np.flatnonzero(diff > thr)
+        out.append((float(thr), float(t[idx[0]]) if len(idx) else None))
+    return out
 
 
 def verdict_columns(rep: Mapping, prefix: str) -> dict:
@@ -230,6 +258,60 @@ def run_twin(
         out["wall_s"] = time.perf_counter() - t0
         if not keep_bag and os.path.isdir(bag):
             shutil.rmtree(bag, ignore_errors=True)
+
+
+def explain_twin(out_dir, run_id: str) -> dict:
+    """Where one twin departs from its headless run: the graph's tau (DIR/twins/RUN_ID/bag; run again with
+    its bag kept when the bag is not there) against the headless run's, period by period, beside the
+    headless run's own events. {'run_id', 'twin' (a new twins-table row, or None), 'departures',
+    'first_slack_s', 'windows': [(t0, t1, max |dtau|, max slack, max OSQP iterations)]}."""
+    with CampaignStore(out_dir, create=False) as store:
+        spec = store.meta("spec")
+        if spec is None:
+            raise StoreError(f"{out_dir}: no campaign recorded")
+        base = store.meta("base_source")
+        row = next((r for r in store.rows() if r["run_id"] == run_id), None)
+        if row is None or not is_completed(row):
+            raise StoreError(f"{out_dir}: no completed run {run_id!r}")
+        here = os.path.join(os.fspath(out_dir), "twins", run_id)
+        bag = os.path.join(here, "bag")
+        twin = None
+        if not os.path.isdir(bag):
+            twin = run_twin(
+                out_dir, row, base, spec, twin_spec(spec).get("duration") if twin_spec(spec) else None, True
+            )
+            store.add_twin(twin)
+            if twin["status"] != "ok":
+                raise StoreError(f"{run_id}: the graph run failed: {twin.get('reason')}")
+    scenario = load_scenario(os.path.join(here, "scenario.yaml"))
+    rate = float(scenario.rates.controller_hz)
+    ts = run_headless(scenario)
+    recorded, _ = recorded_tau(bag, rate)
+    t = np.asarray(ts.t, dtype=float)
+    diff = tau_differences(recorded, t, ts.tau, rate)
+    slack = np.asarray(ts.slack, dtype=float)
+    iterations = np.asarray(ts.iterations, dtype=float)
+    relaxed = np.flatnonzero(slack > SLACK_TOL)
+    windows = []
+    for t0 in np.arange(0.0, float(t[-1]) + 1e-9, WINDOW_S):
+        m = (t >= t0) & (t < t0 + WINDOW_S)
+        if m.any():
+            windows.append(
+                (
+                    float(t0),
+                    float(t0 + WINDOW_S),
+                    float(np.nanmax(diff[m])),
+                    float(slack[m].max()),
+                    int(iterations[m].max()),
+                )
+            )
+    return {
+        "run_id": run_id,
+        "twin": twin,
+        "departures": departures(t, diff),
+        "first_slack_s": float(t[relaxed[0]]) if len(relaxed) else None,
+        "windows": windows,
+    }
 
 
 def run_twins(
