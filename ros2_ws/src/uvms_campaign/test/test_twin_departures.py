@@ -1,12 +1,12 @@
 """Where a graph twin departs from its headless run (uvms_campaign.twins.tau_differences, departures), on
 constructed tau series: the first sim time each |dtau| level is exceeded, periods the graph did not
-record, and a twin that never departs."""
+record, a twin that never departs, and the slack of a cycle (its largest row's)."""
 
 import math
 
 import numpy as np
 
-from uvms_campaign.twins import compare_tau, departures, tau_differences
+from uvms_campaign.twins import compare_tau, cycle_slack, departures, tau_differences
 
 RATE = 100.0
 
@@ -45,3 +45,11 @@ def test_an_equal_twin_never_departs():
     assert np.all(diff == 0.0)
     assert all(first is None for _, first in departures(t, diff))
     assert compare_tau({}, t, tau, RATE) == (50, 0, None)
+
+
+def test_the_slack_of_a_cycle_is_its_largest_row_slack_and_its_time_is_the_cycles():
+    slack = np.array([[0.0, np.nan], [1e-12, 3.0], [np.nan, np.nan], [2.0, 0.5]])
+    per_cycle = cycle_slack(slack)
+    assert per_cycle.tolist() == [0.0, 3.0, 0.0, 2.0]
+    t = np.arange(4) / RATE
+    assert departures(t, per_cycle, thresholds=(1.0,)) == [(1.0, float(t[1]))]  # cycle 1, not entry 3

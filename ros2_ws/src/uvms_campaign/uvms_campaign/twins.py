@@ -146,6 +146,13 @@ def tau_differences(recorded: Mapping, t, tau, rate_hz: float) -> np.ndarray:
     return out
 
 
+def cycle_slack(slack) -> np.ndarray:
+    """The largest slack of each cycle, from a headless run's slack (one column per row; NaN where a cycle
+    has fewer rows or its QP failed, which its iterations show): 0 there."""
+    s = np.nan_to_num(np.asarray(slack, dtype=float), nan=0.0)
+    return s.max(axis=1) if s.ndim == 2 else s
+
+
 def departures(t, diff, thresholds=DEPARTURE_THRESHOLDS) -> list[tuple[float, float | None]]:
     """(threshold, the first sim s at which diff exceeds it; None: never) for each threshold."""
     t, diff = np.asarray(t, dtype=float), np.asarray(diff, dtype=float)
@@ -289,7 +296,7 @@ def explain_twin(out_dir, run_id: str) -> dict:
     recorded, _ = recorded_tau(bag, rate)
     t = np.asarray(ts.t, dtype=float)
     diff = tau_differences(recorded, t, ts.tau, rate)
-    slack = np.asarray(ts.slack, dtype=float)
+    slack = cycle_slack(ts.slack)
     iterations = np.asarray(ts.iterations, dtype=float)
     relaxed = np.flatnonzero(slack > SLACK_TOL)
     windows = []
