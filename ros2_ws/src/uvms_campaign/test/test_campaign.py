@@ -180,6 +180,21 @@ def test_envelope_ci_version_writes_a_complete_summary_and_repro_replays_a_run(t
         assert {"runs", "safe", "safe_rate", "violations"} <= set(p), label
         assert p["safe_rate"] == (p["safe"] / p["runs"] if p["runs"] else None)
     assert isinstance(summary["paired_worse"], int) and summary["wall_s"] > 0 and summary["runs_per_hour"] > 0
+    assert "Traceback" not in r.stderr, r.stderr
+    # paired against a label of choice: off against cbf is the reference comparison seen from the other side
+    ag = campaign("report", out, "--against", "cbf")
+    assert ag.returncode == 0, ag.stderr
+    s2 = json.loads((out / "summary.json").read_text())
+    off = s2["paired_against"]["groups"]["all"]["off"]
+    assert off["worse"]["count"] == s2["paired_better_by_label"]["cbf"]
+    assert off["better"]["count"] == s2["paired_worse_by_label"]["cbf"]
+    assert off["worse"]["of"] == s2["paired_samples_by_label"]["cbf"]
+    assert off["worse"]["count"] + off["better"]["count"] > 0, off  # the check above is not 0 == 0
+    assert "## Paired against cbf" in (out / "evidence.md").read_text()
+    bad = campaign("report", out, "--against", "nope")
+    assert bad.returncode == 2 and bad.stderr.strip().splitlines() == [
+        f"campaign: error: {out}: no pair label 'nope' (labels: cbf, off)"
+    ], bad.stderr
     for fig in ("envelope.png", "worst_ratio.png"):
         assert (out / fig).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", fig
     # repro: the written scenario file alone replays the run (headless) to the stored numbers

@@ -8,7 +8,7 @@
     campaign check SPEC [--runs N] [--set KEY=VALUE]     the spec and its base: 'OK ...' or one line
     campaign twins DIR [--duration S] [--limit N] [--keep-bags] [--explain RUN_ID]
                                                          the spec's graph twins of stored runs (lockstep)
-    campaign report DIR                                  DIR/summary.json, figures, worst-10 table, evidence
+    campaign report DIR [--against LABEL]                DIR/summary.json, figures, worst-10 table, evidence
     campaign repro DIR RUN_ID [-o FILE]                  the exact scenario file of one run
 
 Exit status: 0 done, 1 interrupted or a store problem, 2 usage error or an invalid spec.
@@ -153,6 +153,13 @@ def build_parser() -> ArgumentParser:
 
     rep = sub.add_parser("report", help="write DIR/summary.json, the figures and the worst-10 table")
     rep.add_argument("dir", help="campaign directory")
+    rep.add_argument(
+        "--against",
+        metavar="LABEL",
+        default=None,
+        help="also compare every other pair label with LABEL, sample by sample (e.g. the default "
+        "controller of an ablation campaign): summary.json paired_against, a table in evidence.md",
+    )
 
     rp = sub.add_parser("repro", help="write the exact scenario file of one run")
     rp.add_argument("dir", help="campaign directory")
@@ -210,7 +217,7 @@ def cmd_run(args) -> int:
         f"{res['planned']} planned"
     )
     if not args.no_report and res["executed"] + res["skipped"] == res["planned"]:
-        return cmd_report(argparse.Namespace(dir=args.out))
+        return cmd_report(argparse.Namespace(dir=args.out, against=None))
     return 0
 
 
@@ -375,7 +382,7 @@ def cmd_check(args) -> int:
 
 def cmd_report(args) -> int:
     try:
-        summary, files = write_report(args.dir)
+        summary, files = write_report(args.dir, against=args.against)
     except StoreError as exc:
         raise UsageError(str(exc)) from None
     pairs = ", ".join(

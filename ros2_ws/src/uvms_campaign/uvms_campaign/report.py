@@ -27,7 +27,7 @@ from collections.abc import Mapping
 from .figures import certificate_figure, envelope_figure, ratio_figure
 from .store import CampaignStore, StoreError
 from .summary import N_EXAMPLES as N_LISTED
-from .summary import is_completed, summarize
+from .summary import is_completed, paired_against, summarize
 
 
 def json_safe(v):
@@ -184,6 +184,21 @@ def evidence_markdown(summary: Mapping, out_dir: str) -> str:
                 f"throughout {st.get('not_certified_runs')} (first {N_LISTED} each); reproduce one with "
                 f"`campaign repro {out_dir} RUN_ID`.",
             ]
+    pa = summary.get("paired_against")
+    if pa:
+        lines += [
+            "",
+            f"## Paired against {pa['label']}",
+            "",
+            f"Worse: samples whose run leaves a bound that {pa['label']}'s run of the same sample keeps; "
+            "better: the other way round (samples both completed).",
+            "",
+            "| label | envelope | worse | better |",
+            "|---|---|---|---|",
+        ]
+        for g, by_label in pa["groups"].items():
+            for lab, p in by_label.items():
+                lines.append(f"| {lab} | {g} | {_pct(p['worse'])} | {_pct(p['better'])} |")
     tw = summary.get("twins")
     lines += ["", "## Graph twins", ""]
     if not tw:
@@ -255,13 +270,20 @@ def load(out_dir) -> tuple:
         raise StoreError(f"{out_dir}: not a readable campaign store ({exc})") from None
 
 
-def write_report(out_dir) -> tuple[dict, list[str]]:
+def write_report(out_dir, against=None) -> tuple[dict, list[str]]:
     """Summarise DIR/campaign.sqlite into DIR/summary.json, envelope.png, worst_ratio.png, worst10.md.
-    Returns (summary, written paths). StoreError if DIR holds no campaign."""
+    against: a pair label every other label is also compared with, sample by sample (summary
+    paired_against). Returns (summary, written paths). StoreError if DIR holds no campaign or no such
+    label."""
     out_dir = os.fspath(out_dir)
     rows, spec, varied, wall_s, digest, sessions, limit, twins = load(out_dir)
     summary = summarize(rows, spec, varied, wall_s, limit, spec_digest=digest, twins=twins)
     summary["sessions"] = len(sessions)
+    if against is not None:
+        labels = list(summary["labels"])
+        if against not in labels:
+            raise StoreError(f"{out_dir}: no pair label {against!r} (labels: {', '.join(labels)})")
+        summary["paired_against"] = paired_against(rows, labels, against)
     summary = json_safe(summary)
     files = []
     if summary["completed"]:

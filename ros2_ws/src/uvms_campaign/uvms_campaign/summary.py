@@ -487,6 +487,28 @@ def paired_comparison(rows: Sequence[Mapping], labels: Sequence, reference) -> t
     return paired, [] if others else [f"only the reference pair {reference!r}: nothing to compare it with"]
 
 
+def paired_against(rows: Sequence[Mapping], labels: Sequence, against) -> dict:
+    """Every other label against `against` (any label, e.g. the default controller of an ablation
+    campaign), sample by sample as paired_comparison, for all samples and inside / outside the design
+    envelope: {'label', 'groups': {group: {label: {'worse', 'better'} as proportions of the samples both
+    completed}}}. worse: the label leaves a bound that against's run of the same sample keeps; better:
+    the other way round."""
+    groups = {}
+    for g in ("all", "inside", "outside"):
+        sub = [r for r in rows if g == "all" or envelope_class(r) == g]
+        p, _ = paired_comparison(sub, labels, against)
+        n = p["paired_samples_by_label"] or {}
+        groups[g] = {
+            lab: {
+                "worse": proportion(p["paired_worse_by_label"][lab], n[lab]),
+                "better": proportion(p["paired_better_by_label"][lab], n[lab]),
+            }
+            for lab in labels
+            if lab != against
+        }
+    return {"label": against, "groups": groups}
+
+
 # ---------------------------------------------------------------------------------------------- evidence
 def envelope_class(row: Mapping) -> str | None:
     """'inside' the design envelope, 'outside', or None (unclassified: a column missing); see the module
