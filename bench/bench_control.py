@@ -12,6 +12,9 @@ Measures, on states recorded from a headless paper-scenario run (so the rows are
   torque_step     : whole 100 Hz ControllerCore.torque_step (sensor->lambda_I, model.terms, rows, QP,
                     checks), wall time around the call in the closed loop
   torque_step_prioritized: the same with dynamic.row_set = prioritized (23 rows, derivation note D27)
+  torque_step_default: the same with the scenario's own row set (dynamic.row_set auto: the default
+                  controller profile, robust: its rows, the force estimate, the measured disturbance and the
+                  certificate, derivation notes D28-D31), timed REPEATS times like torque_step
   *_cpu_us_*      : the same steps in CPU time of the process (time.process_time), not counting the time
                     the process waits for a core on a busy machine
   naive_osqp_ratio: median(new osqp.OSQP() + setup + solve every cycle) / median(osqp_update_solve),
@@ -22,7 +25,8 @@ the range of their p99 (*_p99_min, *_p99_max).
                   node sleeps between its ticks (the loop above runs them back to back, caches warm); on a
                   shared VM the first step after a sleep pays for the caches other work evicted meanwhile.
                   after_idle_ratio: torque_step_after_idle_us_p50 / torque_step_us_p50, this run.
-Targets: torque_step p99 < 1 ms (issue 13: 300 us), kinematic_step p99 < 150 us, qp_solve p50 < 100 us.
+Targets: torque_step p99 < 1 ms (issue 13: 300 us), kinematic_step p99 < 150 us, qp_solve p50 < 100 us;
+torque_step_default p99 < 1 ms (the default controller's, issue 22).
 """
 
 from __future__ import annotations
@@ -109,6 +113,10 @@ def run(n_states: int = 1000, seconds: float = 10.0, repeats: int = REPEATS) -> 
     reps = np.array([[*_pct(k), *_pct(t)] for _, _, (k, t), _ in loops])
     # the prioritized row set (dynamic.row_set: prioritized, 23 rows, derivation note D27), same loop
     _, _, (_, t_tq_prio), (_, c_tq_prio) = closed_loop("prioritized", seconds)
+    # the default controller (row set auto: the robust profile's rows, D28-D31), REPEATS times
+    default = [closed_loop("auto", seconds) for _ in range(repeats)]
+    reps_default = np.array([_pct(t) for _, _, (_, t), _ in default])  # per repetition: p50, p99 (us)
+    c_tq_default = np.concatenate([c for _, _, _, (_, c) in default])
     # the same steps after a sleep each, as in the graph (IDLE_S, module docstring)
     _, _, (t_kin_idle, t_tq_idle), _ = closed_loop("paper", IDLE_LOOP_S, idle_s=IDLE_S)
     t_qp, t_naive = [], []
@@ -146,6 +154,8 @@ def run(n_states: int = 1000, seconds: float = 10.0, repeats: int = REPEATS) -> 
     kc50, kc99 = _pct(c_kin)
     sc50, sc99 = _pct(c_tq)
     pc50, pc99 = _pct(c_tq_prio)
+    d50, d99 = np.median(reps_default, axis=0).tolist()
+    dc50, dc99 = _pct(c_tq_default)
     n50, _ = _pct(t_naive)
     ki50, ki99 = _pct(t_kin_idle)
     ti50, ti99 = _pct(t_tq_idle)
@@ -174,6 +184,12 @@ def run(n_states: int = 1000, seconds: float = 10.0, repeats: int = REPEATS) -> 
         idle_s=IDLE_S,
         torque_step_prioritized_us_p50=p50,
         torque_step_prioritized_us_p99=p99,
+        torque_step_default_us_p50=d50,
+        torque_step_default_us_p99=d99,
+        torque_step_default_us_p99_min=float(reps_default[:, 1].min()),
+        torque_step_default_us_p99_max=float(reps_default[:, 1].max()),
+        torque_step_default_cpu_us_p50=dc50,
+        torque_step_default_cpu_us_p99=dc99,
         # the same steps in CPU time of this process (time.process_time): without the time the process
         # waits for a core, so less sensitive to the machine's other load than the wall times above
         kinematic_step_cpu_us_p50=kc50,
@@ -200,6 +216,8 @@ if __name__ == "__main__":
     print(
         "targets: torque_step_us_p99 < 1000 ->",
         "MET" if r["torque_step_us_p99"] < 1000 else "NOT MET",
+        "; torque_step_default_us_p99 < 1000 ->",
+        "MET" if r["torque_step_default_us_p99"] < 1000 else "NOT MET",
         "; qp_solve_us_p50 < 100 ->",
         "MET" if r["qp_solve_us_p50"] < 100 else "NOT MET",
     )

@@ -12,8 +12,9 @@ Runs bench_model.run(), bench_control.run(), bench_headless.run(), bench_graph.r
 CPU, tau gaps, latency, lockstep real-time factor) and bench_campaign.run() (their docstrings say what
 each number measures), prints name / median us / p99 us / notes, and writes bench/results.json with flat
 numeric keys (plant_rtf_headless, kinematic_step_us_p99, qp_solve_us_p50, qp_solve_us_p99,
-torque_step_us_p99, torque_step_prioritized_us_p99, naive_osqp_ratio, headless_rtf, headless_rtf_min,
-headless_rtf_max, graph_cpu_percent_total, graph_tau_max_gap_ms, e2e_latency_ms_p99, lockstep_rtf,
+torque_step_us_p99, torque_step_prioritized_us_p99, torque_step_default_us_p99, naive_osqp_ratio,
+headless_rtf, headless_rtf_min, headless_rtf_max, graph_cpu_percent_total, graph_tau_max_gap_ms,
+e2e_latency_ms_p99, lockstep_rtf,
 composed_cpu_percent_total, ...)
 plus machine info. Every ratio is computed from numbers of this same run.
 The graph's references, measured in the same run under the same load (the --hogs run beside the headless
@@ -32,7 +33,8 @@ closed loop, the ping-pong and the graph benchmark, not beside the model, contro
                            graph_exit_codes (a dict) from bench_graph
 A graph run that fails (non-zero exit, a non-SAFE verdict) is recorded, not fatal: results.json is written
 and the exit code is 0 unless the graph benchmark or the ping-pong measured nothing at all (then 1).
-Targets (issue): qp_solve_us_p50 < 100, torque_step_us_p99 < 1000; issue 13: torque_step_us_p99 <= 300,
+Targets (issue): qp_solve_us_p50 < 100, torque_step_us_p99 < 1000, torque_step_default_us_p99 < 1000
+(the default controller, issue 22); issue 13: torque_step_us_p99 <= 300,
 kinematic_step_us_p99 <= 150.
 """
 
@@ -93,6 +95,12 @@ ROWS = [  # (label, median key, p99 key, notes)
         "the same, dynamic.row_set: prioritized (23 rows)",
     ),
     (
+        "torque step, default",
+        "torque_step_default_us_p50",
+        "torque_step_default_us_p99",
+        "the default controller (robust rows, certificate); target p99 < 1000",
+    ),
+    (
         "kinematic step after idle",
         "kinematic_step_after_idle_us_p50",
         "kinematic_step_after_idle_us_p99",
@@ -110,6 +118,12 @@ ROWS = [  # (label, median key, p99 key, notes)
         "torque step prio., CPU",
         "torque_step_prioritized_cpu_us_p50",
         "torque_step_prioritized_cpu_us_p99",
+        "process CPU time",
+    ),
+    (
+        "torque step default, CPU",
+        "torque_step_default_cpu_us_p50",
+        "torque_step_default_cpu_us_p99",
         "process CPU time",
     ),
     ("naive OSQP (setup/cycle)", "naive_osqp_us_p50", None, "new OSQP object + setup + solve each cycle"),
@@ -273,6 +287,7 @@ def main(out_path=os.path.join(HERE, "results.json"), graph_quick=False, graph_o
     if not graph_only:
         res["qp_target_met"] = float(res["qp_solve_us_p50"] < 100.0)
         res["torque_step_target_met"] = float(res["torque_step_us_p99"] < 1000.0)
+        res["torque_step_default_target_met"] = float(res["torque_step_default_us_p99"] < 1000.0)
     try:
         load1 = os.getloadavg()[0]
     except OSError:
@@ -295,7 +310,9 @@ def main(out_path=os.path.join(HERE, "results.json"), graph_quick=False, graph_o
     if not graph_only:
         print(
             f"targets: qp_solve_us_p50 < 100 {'MET' if res['qp_target_met'] else 'NOT MET'}; "
-            f"torque_step_us_p99 < 1000 {'MET' if res['torque_step_target_met'] else 'NOT MET'}"
+            f"torque_step_us_p99 < 1000 {'MET' if res['torque_step_target_met'] else 'NOT MET'}; "
+            f"torque_step_default_us_p99 < 1000 "
+            f"{'MET' if res['torque_step_default_target_met'] else 'NOT MET'}"
         )
     print(f"(cpu_count {os.cpu_count()}, load {load1:.2f}, python {info['python_version']}, hogs {hogs})")
     with open(out_path, "w") as fh:
@@ -332,7 +349,8 @@ def print_model_rows(res) -> None:
         f"{'step p99 range':26s} {'':>10s} {'':>10s}  kinematic {res['kinematic_step_us_p99_min']:.0f}-"
         f"{res['kinematic_step_us_p99_max']:.0f} us, torque {res['torque_step_us_p99_min']:.0f}-"
         f"{res['torque_step_us_p99_max']:.0f} us over {res['step_timing_repeats']:g} timings of the paper "
-        "loop in this run (the steps above: their median)"
+        f"loop in this run, the default's {res['torque_step_default_us_p99_min']:.0f}-"
+        f"{res['torque_step_default_us_p99_max']:.0f} us over as many (the steps above: their median)"
     )
     print(f"{'plant_rtf_headless':26s} {res['plant_rtf_headless']:10.1f} {'':>10s}  x real time, plant alone")
     print(f"{'naive_osqp_ratio':26s} {res['naive_osqp_ratio']:10.1f} {'':>10s}  naive / persistent, same run")
