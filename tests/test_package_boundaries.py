@@ -77,6 +77,7 @@ THIRD_PARTY_KEYS = {
     "dask": "python3-dask",
     "foxglove": "python3-foxglove-sdk-pip",  # PyPI: foxglove-sdk (the bridge's WebSocket server)
     "pinocchio": "pinocchio",  # a ROS 2 Jazzy package (PyPI: pin)
+    "hypothesis": "python3-hypothesis",  # property tests
     # ROS 2 packages: module name = package name = key
     **{
         name: name
