@@ -87,24 +87,26 @@ def test_dask_localcluster_rows_equal_the_local_pool_rows(tmp_path):
     assert _comparable(rows_a) == _comparable(rows_b)  # row by row, every column but where/when
 
 
+def _wait_for_stored_runs(db, n, proc, timeout_s=300.0):
+    """Poll the campaign's store until it holds n runs, the campaign process ended, or timeout_s."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and proc.poll() is None:
+        if db.exists():
+            with sqlite3.connect(db) as con:
+                try:
+                    if con.execute("SELECT COUNT(*) FROM runs").fetchone()[0] >= n:
+                        return
+                except sqlite3.OperationalError:  # table not created yet
+                    pass
+        time.sleep(0.05)
+
+
 def test_sigkill_mid_campaign_then_the_same_command_completes_only_the_missing_runs(tmp_path):
     spec = _small_spec(tmp_path, runs=5, duration=3.0)
     out = tmp_path / "c"
     cmd = [sys.executable, "-m", "uvms_campaign.cli", "run", str(spec), "--out", str(out)]
     proc = subprocess.Popen([*cmd, "--workers", "1", "--no-report"], start_new_session=True)
-    db = out / "campaign.sqlite"
-    deadline = time.monotonic() + 300
-    n1 = 0
-    while time.monotonic() < deadline and proc.poll() is None:
-        if db.exists():
-            with sqlite3.connect(db) as con:
-                try:
-                    n1 = con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-                except sqlite3.OperationalError:  # table not created yet
-                    n1 = 0
-            if n1 >= 3:
-                break
-        time.sleep(0.05)
+    _wait_for_stored_runs(out / "campaign.sqlite", 3, proc)
     assert proc.poll() is None, "the campaign finished before it could be killed"
     os.killpg(proc.pid, signal.SIGKILL)  # the campaign and its worker, no clean-up of any kind
     proc.wait(timeout=30)
@@ -141,17 +143,7 @@ def test_sigterm_mid_campaign_stops_it_and_its_workers_and_keeps_the_finished_ru
         [*cmd, "--workers", "2"], start_new_session=True, stderr=subprocess.PIPE, text=True
     )
     try:
-        db = out / "campaign.sqlite"
-        deadline = time.monotonic() + 300
-        n1 = 0
-        while time.monotonic() < deadline and proc.poll() is None and n1 < 2:
-            if db.exists():
-                with sqlite3.connect(db) as con:
-                    try:
-                        n1 = con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-                    except sqlite3.OperationalError:  # table not created yet
-                        n1 = 0
-            time.sleep(0.05)
+        _wait_for_stored_runs(out / "campaign.sqlite", 2, proc)
         assert proc.poll() is None, "the campaign finished before it could be stopped"
         proc.send_signal(signal.SIGTERM)  # the campaign's process only, as `kill PID` does
         _, err = proc.communicate(timeout=120)
