@@ -31,7 +31,10 @@ Keys (flat, into bench/results.json through run_all.py):
                                time from the progress lines): run_all's graph_cpu_ratio
   graph_verdict                analyze's verdict label of the paced bag ("SAFE", "TIMING FAILURE",
                                "UNSAFE, TIMING FAILURE", ...; a string), beside it graph_bounds_kept (0/1),
-                               graph_delayed_cycles, graph_late_unflagged, graph_actuation_delay_ms_p99
+                               graph_delayed_cycles, graph_late_unflagged, graph_actuation_delay_ms_p99,
+                               graph_certified_fraction (the share of torque cycles the controller
+                               certified, derivation note D28) and graph_margin_s (sim s uncertified with
+                               reason margin: the delay-compensated velocity margins that do not fit)
   lockstep_rtf                 sim s per wall s of the lockstep run
   composed_cpu_percent_total   the paced run again with `run_graph --composed` (every node in one process,
                                one executor): that process's CPU%; composed_cpu_s_per_sim_s,
@@ -230,8 +233,10 @@ def paced_run(tmp, duration, bag="paced", *extra) -> dict:
         ("graph_delayed_cycles", "delayed_cycles"),
         ("graph_late_unflagged", "late_unflagged"),
         ("graph_actuation_delay_ms_p99", "actuation_delay_ms_p99"),
+        ("graph_certified_fraction", "certified_fraction"),
     ):
         res[key] = rep.get(rep_key)
+    res["graph_margin_s"] = (rep.get("uncertified_s_by_reason") or {}).get("margin")
     if rep.get("bounds_kept") is not None:
         res["graph_bounds_kept"] = float(rep["bounds_kept"])
     res["graph_verdict"] = verdict_label(rep) if rep else "n/a (not analysed)"
@@ -294,6 +299,8 @@ COMPOSED_KEYS = (  # paced_run's key -> the composed run's key
     ("graph_delayed_cycles", "composed_delayed_cycles"),
     ("graph_late_unflagged", "composed_late_unflagged"),
     ("graph_actuation_delay_ms_p99", "composed_actuation_delay_ms_p99"),
+    ("graph_certified_fraction", "composed_certified_fraction"),
+    ("graph_margin_s", "composed_margin_s"),
     ("graph_verdict", "composed_verdict"),
 )
 

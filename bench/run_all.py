@@ -254,7 +254,9 @@ def print_graph_ratios(res, strings) -> None:
         print(
             f"verdict {run}: {strings[key + '_verdict']} (bounds kept {v[key + '_bounds_kept']:g}, delayed "
             f"cycles {v[key + '_delayed_cycles']:g}, late unflagged {v[key + '_late_unflagged']:g}, "
-            f"actuation delay p99 {v[key + '_actuation_delay_ms_p99']:.2f} ms)"
+            f"actuation delay p99 {v[key + '_actuation_delay_ms_p99']:.2f} ms; certified "
+            f"{100.0 * v[key + '_certified_fraction']:.1f} % of the cycles, {v[key + '_margin_s']:.1f} sim s "
+            "uncertified for margin)"
         )
     failed = {k: c for k, c in strings["graph_exit_codes"].items() if c.get("run_graph") != 0}
     print(f"graph runs with a non-zero exit: {failed or 'none'}")
