@@ -53,3 +53,13 @@ def test_the_slack_of_a_cycle_is_its_largest_row_slack_and_its_time_is_the_cycle
     assert per_cycle.tolist() == [0.0, 3.0, 0.0, 2.0]
     t = np.arange(4) / RATE
     assert departures(t, per_cycle, thresholds=(1.0,)) == [(1.0, float(t[1]))]  # cycle 1, not entry 3
+
+
+def test_a_non_finite_tau_is_a_disagreement_not_a_period_left_out():
+    t, tau = _series(5)
+    recorded = {k: tau[k].copy() for k in range(5)}
+    recorded[2][4] = np.nan
+    assert compare_tau(recorded, t, tau, RATE) == (5, 5, math.inf)
+    tau = tau.copy()
+    tau[3][0] = np.inf  # the headless side too
+    assert tau_differences(recorded, t, tau, RATE).tolist() == [0.0, 0.0, math.inf, math.inf, 0.0]

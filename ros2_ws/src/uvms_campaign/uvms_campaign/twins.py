@@ -30,6 +30,7 @@ report.json and the node logs' directory is removed with the bag.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import signal
@@ -137,12 +138,14 @@ WINDOW_S = 5.0  # sim s of each window of the explanation
 
 
 def tau_differences(recorded: Mapping, t, tau, rate_hz: float) -> np.ndarray:
-    """max |recorded - headless| per headless period (NaN where the graph recorded no tau)."""
+    """max |recorded - headless| per headless period (NaN where the graph recorded no tau; inf where either
+    tau is not finite: a disagreement, never a period left out)."""
     out = np.full(len(t), np.nan)
     for j, (ti, row) in enumerate(zip(t, tau, strict=True)):
         k = int(round(float(ti) * rate_hz))
         if k in recorded:
-            out[j] = float(np.max(np.abs(recorded[k] - np.asarray(row, dtype=float))))
+            d = float(np.max(np.abs(recorded[k] - np.asarray(row, dtype=float))))
+            out[j] = d if math.isfinite(d) else math.inf
     return out
 
 
