@@ -41,9 +41,11 @@ def decode_with_schema(channel, payload):
     return store.deserialize_cdr(payload, channel["schemaName"])
 
 
-async def foxglove_session(port, wanted, deadline):
+async def foxglove_session(port, wanted, deadline, expected=()):
     """Connect, collect advertised channels until every wanted topic is there, subscribe to those,
-    return ({topic: channel}, {topic: [(log_time, payload)]}) once each has sent a message."""
+    return ({topic: channel}, {topic: [(log_time, payload)]}) once each has sent a message and every
+    expected topic is advertised (the bridge advertises what its graph polls have found: on a busy
+    machine a publisher can be found seconds after data flows on the wanted topics), or at the deadline."""
     from tornado.websocket import websocket_connect
 
     while True:  # the bridge starts with the graph
@@ -92,7 +94,7 @@ async def foxglove_session(port, wanted, deadline):
             assert sub_id in topic_of, f"messageData for subscription id {sub_id}, never subscribed"
             topic = topic_of[sub_id]
             received.setdefault(topic, []).append((log_time, bytes(msg[13:])))
-            if all(len(received.get(t, ())) >= 3 for t in wanted):
+            if all(len(received.get(t, ())) >= 3 for t in wanted) and all(t in channels for t in expected):
                 break
     ws.close()
     return channels, received
@@ -123,7 +125,9 @@ def test_the_bridge_serves_every_project_topic_with_ros2msg_schemas(tmp_path):
     wanted = [absolute(t) for t in (topics.CONTROLLER_STATUS, topics.CONTACT_TRUE, topics.CLOCK)]
     status_topic, contact_topic, clock_topic = wanted
     try:
-        channels, received = asyncio.run(foxglove_session(port, wanted, time.monotonic() + 25.0))
+        channels, received = asyncio.run(
+            foxglove_session(port, wanted, time.monotonic() + 25.0, expected=project_topics())
+        )
     finally:
         graph.send_signal(signal.SIGINT)
         out, _ = graph.communicate(timeout=60)
