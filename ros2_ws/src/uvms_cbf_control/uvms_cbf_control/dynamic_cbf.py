@@ -83,6 +83,19 @@ def shift_periods(n: float) -> float:
     return max(n, math.sqrt(n))
 
 
+def mean_shift_periods(n0: float, n1: float) -> float:
+    """The mean of shift_periods over shifts n0..n1 (periods, 0 <= n0 <= n1): the multiple the claim takes
+    for an interval whose instants lie n0..n1 periods after the measured one (D32); shift_periods(n0) when
+    the interval is a point."""
+    if n1 - n0 <= 1e-12:
+        return shift_periods(n0)
+
+    def integral(n):  # of max(n, sqrt n) from 0: sqrt below one period, linear beyond
+        return 2.0 / 3.0 * n**1.5 if n <= 1.0 else 2.0 / 3.0 + 0.5 * (n * n - 1.0)
+
+    return (integral(n1) - integral(n0)) / (n1 - n0)
+
+
 class DelayCycle(NamedTuple):
     """The free-running graph's timing of one cycle (DynamicCBF.delay_cycle, derivation note D32)."""
 
@@ -390,6 +403,8 @@ class DynamicCBF:
         )
         if self.delay is not None and self.delay.late_before:  # an earlier command's hold claim (D32)
             res.uncertified |= Uncertified.DELAY
+        if self.delay is not None and self.tracker.accel_within is False:  # the inertia cap's assumption
+            res.uncertified |= Uncertified.DISTURBANCE  # (D32), checked one period late as D30's claim
 
     def terms(self, t, q, zeta):
         vc = self.current(t) if self.current is not None else None  # None: zero current (zeta_rel = zeta)
@@ -547,10 +562,16 @@ class DynamicCBF:
         terms_p = self.terms(t_a, q_p, zeta_p)
         M_inv = solve(terms_p.M, np.eye(N_DOF))
         claim = cycle.claim
-        # the disturbance's change between two intervals: the design's per-period change per period of
-        # shift between their midpoints (at least sqrt of it below one period: the gusts' random walk)
-        n_lead = shift_periods(0.5 + delay.lead_hi / self.dt)
-        n_hold = shift_periods((delay.lead_hi + 0.5 * (delay.hold + self.dt)) / self.dt)
+        # the disturbance's change from the measured interval (its midpoint half a period before the state)
+        # to each instant of the lead and of the hold: the design's per-period change per period of shift
+        # (at least sqrt of it below one period: the gusts' random walk), averaged over the interval, since
+        # the velocity error is its integral (the claim's change parts are linear in the multiple, the
+        # inertia part's cap concave: the mean's claim bounds the integral)
+        n_lead = mean_shift_periods(0.5, 0.5 + delay.lead_hi / self.dt)
+        # the hold lies in [lead_lo, lead_hi + dt] (this command starts at lead_lo at the earliest, the next
+        # at a period + lead_hi at the latest), an interval of the hold's length
+        n0 = 0.5 + delay.lead_lo / self.dt
+        n_hold = mean_shift_periods(n0, n0 + delay.hold / self.dt)
         hJd = terms_p.c + terms_p.d + terms_p.g + lambda_I @ terms_p.J + self.delta_hat
 
         def accel(tau):  # the nominal acceleration under tau at the prediction (0: the plant held)

@@ -38,6 +38,12 @@ class DisturbanceDesign:
     # (n,) model error x one period's acceleration change: M_true = (1 + e) M with |e| <= model error turns
     # an acceleration change dzeta_dot into the disturbance change e M dzeta_dot
     inertia_step: np.ndarray
+    # (n,) the inertia part's bound over any shift: model error x the largest change of acceleration the
+    # design admits (twice its acceleration bound); None: no bound beyond n x inertia_step
+    inertia_cap: np.ndarray | None = None
+    # (n,) the acceleration bound the design assumes (the drag term's and the inertia cap's), checked on
+    # every measured period's mean acceleration (DisturbanceTracker.accel_within); None: not checked
+    acceleration_max: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -53,21 +59,28 @@ class DisturbanceClaim:
     force_scale: float  # N: bound of the force estimate's error (its change, after the first cycle)
     inertia_step: np.ndarray  # (n,) acceleration units
     first: bool  # nothing measured yet: the error set is the design's initial set
+    inertia_cap: np.ndarray | None = None  # (n,) the inertia part over any shift (DisturbanceDesign)
 
     def over(self, n: float) -> DisturbanceClaim:
         """The claim for an interval n periods of shift after the measured one (the free-running graph's
-        lead and hold, derivation note D32; the tracker's unmeasured periods): n x the change parts; the
-        first cycle's claim is the whole initial set already and is returned unchanged, as is n = 1."""
+        lead and hold, derivation note D32; the tracker's unmeasured periods): n x the change parts, the
+        inertia part at most inertia_cap (an acceleration bounded by A changes by at most 2 A over any
+        shift); the first cycle's claim is the whole initial set already and is returned unchanged, as is
+        n = 1."""
         if n == 1 or self.first:
             return self
+        inertia = n * self.inertia_step
+        if self.inertia_cap is not None:
+            inertia = np.minimum(inertia, self.inertia_cap)
         return DisturbanceClaim(
             self.prediction,
             self.vertices,
             n * self.box,
             self.force_direction,
             n * self.force_scale,
-            n * self.inertia_step,
+            inertia,
             False,
+            self.inertia_cap,
         )
 
     def hull(self, M) -> np.ndarray:
@@ -110,7 +123,8 @@ class DisturbanceTracker:
     hJ: h + J^T lambda (nominal model, the contact force the controller uses) now; J_t_n: J^T n_s (10,)
     now; force_error: the bound of that force's error now, force_change: of its change to the next cycle
     (D29). held: whether the last cycle's claim contained the delta measured now (None at the first
-    cycle)."""
+    cycle). accel_within: whether the last measured period's mean acceleration was inside the design's
+    acceleration_max (None: nothing measured or no bound), the assumption of the inertia cap (D32)."""
 
     def __init__(self, design: DisturbanceDesign, measured: bool = True):
         self.design = design
@@ -124,6 +138,7 @@ class DisturbanceTracker:
         self.delta = None  # the last measured delta (n,)
         self.age = 1  # periods since the measured one (> 1 while tau_applied is unknown)
         self.half = None  # (n,) the last measurement's error bound from the command's half-width
+        self.accel_within = None
 
     def update(self, t, M, zeta, tau_applied, hJ, J_t_n, force_error, force_change, input_half=None):
         n = len(zeta)
@@ -137,6 +152,10 @@ class DisturbanceTracker:
                 err = self.delta - self.claim.prediction
                 bound = self.claim.hull(M0) + (0.0 if input_half is None else input_half)
                 held = bool(np.all(np.abs(err) <= bound * (1.0 + 1e-9) + CHECK_ATOL))
+                a_max = self.design.acceleration_max
+                if a_max is not None:
+                    accel = np.abs(zeta - z0) / (t - t0)
+                    self.accel_within = bool(np.all(accel <= a_max * (1.0 + 1e-9)))
                 self.age, self.half = 1, input_half
         self.prev = (t, M, np.array(zeta, float), np.array(hJ, float))
         d = self.design
@@ -150,6 +169,7 @@ class DisturbanceTracker:
                 float(force_error),
                 d.inertia_step,
                 self.delta is None,
+                d.inertia_cap,
             )
         else:  # one period's change: the design's rate, and the change of the contact force's error
             self.claim = DisturbanceClaim(
@@ -160,5 +180,6 @@ class DisturbanceTracker:
                 float(force_change),
                 d.inertia_step,
                 False,
+                d.inertia_cap,
             ).over(self.age)
         return self.claim, held

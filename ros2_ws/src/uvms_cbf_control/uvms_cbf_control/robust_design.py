@@ -90,7 +90,12 @@ def robust_design(assembly: Assembly) -> RobustDesign:
         1.0 / float(sc.rates.controller_hz),
         float(design.noise_sigmas),
     )
-    disturbance = DisturbanceDesign(increment, vertices, box, eps * ACCELERATION_STEP)
+    # the inertia part over a longer shift (the free-running graph, D32): |zeta_dot| <= ACCELERATION_MAX,
+    # the drag term's assumption (checked on every measured period), bounds any change of acceleration by
+    # twice it
+    disturbance = DisturbanceDesign(
+        increment, vertices, box, eps * ACCELERATION_STEP, eps * 2.0 * ACCELERATION_MAX, ACCELERATION_MAX
+    )
     p_e0, _ = model.forward_kinematics(q0)
     chi0 = float(np.asarray(assembly.plane.n_s_I) @ (np.asarray(p_e0) - np.asarray(assembly.plane.p_s_I)))
     first = first_period_bound(assembly, disturbance, first_bound_of_force(force, chi0))

@@ -87,6 +87,7 @@ class RobustRows:
     dt: float
     gamma_v: float
     margin_cap: float
+    alpha_v: float  # 1/s: velocity_cbf.alpha, gamma_v = min(1, alpha_v dt); over a hold H min(1, alpha_v H)
     first_bound: np.ndarray  # (10,) |xi_i| after the first period the rows state (>= 1; > 1: ISS, D30)
     tracking: bool = True  # the energy row on zeta - zeta_r (D31); False, an ablation: on zeta
     stages: tuple = (None,)
@@ -107,6 +108,7 @@ class RobustRows:
             dt=dt,
             gamma_v=min(1.0, float(dy.velocity_cbf.alpha) * dt),
             margin_cap=float(dy.velocity_cbf.margin_cap),
+            alpha_v=float(dy.velocity_cbf.alpha),
             first_bound=np.ones(N_DOF) if first_bound is None else np.asarray(first_bound, float),
             tracking=bool(dy.robust.tracking_energy),
         )
@@ -130,9 +132,10 @@ class RobustRows:
         )
         M_inv = solve(M, self.identity)
         accel = claim.accel_bound(M_inv)
-        hold = self.dt
+        hold, gamma = self.dt, self.gamma_v
         if cycle.hold is not None:  # the free-running graph (derivation note D32)
             hold = cycle.hold
+            gamma = min(1.0, self.alpha_v * hold)  # the discrete CBF's rate over the hold's length
             dz = cycle.state_error
             # h_d at the true start state is at least h_d here less |z~^T M dz| + 1/2 dz^T |M| dz
             l_d += p.a_d * float(np.abs(M @ et) @ dz + 0.5 * dz @ np.abs(M) @ dz)
@@ -146,7 +149,7 @@ class RobustRows:
             p.rho,
             hold,
             accel,
-            1.0 if claim.first else self.gamma_v,
+            1.0 if claim.first else gamma,
             1.0 if claim.first else self.margin_cap,
         )
         # the first period: a margin beyond the interval (r = 1) leaves the prediction at 0 and

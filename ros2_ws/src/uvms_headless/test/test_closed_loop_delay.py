@@ -55,3 +55,22 @@ def test_beyond_the_designed_delay_every_cycle_is_delayed_flagged_and_the_dampin
     assert rep["bounds_kept"], rep["unsafe_reasons"]
     # the verdict names it a timing failure, not a controller's
     assert rep["verdict"] == "TIMING FAILURE" and rep["delayed_cycles"] == int(delayed.sum())
+
+
+def test_inside_the_designed_delay_the_default_controller_is_certified_and_beyond_its_margins_it_says_so():
+    """5 ms + 0-5 ms of jitter (the free-running graph on a busy machine measures leads of 1-10 ms): the
+    margins of D32 fit and the cycles are certified; at 10 ms + 0-20 ms they do not, and the controller
+    says MARGIN instead of claiming a certificate (the check can fail), keeping the bounds."""
+    ts, rep = run(0.005, 0.005)
+    flags = np.asarray(ts.uncertified, dtype=np.int64)
+    assert rep["bounds_kept"], rep["unsafe_reasons"]
+    # after the start-up (before the first report the rows take the design's whole max_delay: MARGIN, and
+    # the first measured periods' disturbance) only a command that started later than the delay bound its
+    # cycle assumed is uncertified (DELAY, said one period late)
+    after = flags[np.asarray(ts.t) >= 0.05]
+    assert np.all(after & ~int(Uncertified.DELAY) == 0), sorted(set(after.tolist()))
+    assert np.mean(after == 0) >= 0.99, np.mean(after == 0)
+    ts, rep = run(0.01, 0.02)
+    flags = np.asarray(ts.uncertified, dtype=np.int64)
+    assert rep["bounds_kept"], rep["unsafe_reasons"]
+    assert np.mean(flags & int(Uncertified.MARGIN) > 0) >= 0.9
