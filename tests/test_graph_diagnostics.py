@@ -45,14 +45,18 @@ def test_qp_failure_and_stopped_inputs_are_reported_on_diagnostics(tmp_path):
     assert sim_code == 0 and codes["recorder"] == 0, codes
     diagnostics = read_bag(bag)["/diagnostics"]
 
-    # the torque node: every QP fails -> ERROR, the failed cycles counted, the fallback reported
+    # the torque node: every QP fails -> ERROR, the failed cycles counted, the fallback reported; the
+    # cycles that run no QP are DELAYED (the start, before the first measured delay, and any late cycle:
+    # derivation note D32)
     dynamic = diagnostics_of(diagnostics, "/uvms/dynamic_cbf")
     running = [s for t, s in dynamic if t < stopped_ns and int(key_values(s)["cycles_in_window"]) > 0]
     assert running, "no diagnostics of the torque node while it computed"
     for status in running:
         values = key_values(status)
         assert status.level == ERROR and status.message.startswith("qp_failed"), status
-        assert values["status_qp_failed"] == values["cycles_in_window"] and values["status_ok"] == "0"
+        failed, delayed = int(values["status_qp_failed"]), int(values["status_delayed"])
+        assert failed > 0 and failed + delayed == int(values["cycles_in_window"]), values
+        assert values["status_ok"] == "0"
 
     # the kinematic node: OK while its inputs flow, ERROR (no cycle) while the simulator is stopped
     kinematic = diagnostics_of(diagnostics, "/uvms/kinematic_cbf")

@@ -482,7 +482,11 @@ class DynamicCBF:
                             q, zeta, t_state, lambda_I, terms, robust_cycle, soft_min, delay
                         )
                     lag = delay.hold if known else delay.lead_hi + delay.hold
-                    if delay.exceeded or not known:  # the damping fallback (D32)
+                    # the damping fallback (D32): beyond the design, the schedule unknown, or no delay of
+                    # this layer's commands measured yet (the start: the first command's lead is only
+                    # known to lie in [0, max_delay], and the start state's error over it can leave no
+                    # certifiable energy row)
+                    if delay.exceeded or not known or not self.timeline.measured:
                         res = self.damping(terms, lambda_I, zeta, zeta_r, lag)
                         res.xi = measured_xi
                         return self.issued(res, t, t0)

@@ -34,7 +34,10 @@ def test_the_default_controller_keeps_every_bound_when_its_torque_acts_late_and_
     assert rep["bounds_kept"], rep["unsafe_reasons"]
     assert len(ts.t) == round(DURATION * 100)  # the plant stayed finite to the end
     status = np.array([int(s) for s in ts.status])
-    assert not np.any(status == ControlStatus.DELAYED)  # inside the design (lead <= 30 ms < 50 ms)
+    # inside the design (lead <= 30 ms < 50 ms): DELAYED only before the first command's start is reported
+    # (it starts at most delay + jitter after its state; until then no delay is measured: the damping)
+    delayed_t = np.asarray(ts.t)[status == ControlStatus.DELAYED]
+    assert len(delayed_t) >= 1 and np.all(delayed_t <= delay + jitter), delayed_t
 
 
 def test_the_ablation_without_the_delay_compensation_diverges_at_ten_milliseconds():
