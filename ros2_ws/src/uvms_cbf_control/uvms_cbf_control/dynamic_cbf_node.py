@@ -183,8 +183,8 @@ class DynamicCBFNode(ControllerNode):
         st.prioritized_rows = self.core.dyn.row_set is RowSet.PRIORITIZED
         if res.margin_capped is not None:
             st.velocity_margin_capped = [bool(v) for v in res.margin_capped]
-        if res.delta_hat is not None:
-            st.delta_hat = [float(v) for v in res.delta_hat]
+        # one per generalised velocity, zeros when no estimate is made (the message's documented default)
+        st.delta_hat = [0.0] * len(out.tau) if res.delta_hat is None else [float(v) for v in res.delta_hat]
         st.disturbance_observer_enabled = self.core.dyn.observer is not None
         st.active = [name in res.active for name in names]
         st.residual = float(res.residual)

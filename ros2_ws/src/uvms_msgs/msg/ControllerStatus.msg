@@ -23,7 +23,7 @@ float64[6] b
 float64 b_k
 float64 b_d
 float64 b_v
-# xi = rho^-1 (zeta - zeta_r), normalized velocity error (dimensionless), n = 10 entries.
+# xi = rho^-1 (zeta - zeta_r), normalized velocity error (dimensionless), n entries (as delta_hat).
 float64[] xi
 
 # Degraded mode of this cycle (uvms_cbf_control.status.DegradedMode; values equal, checked by a test;
@@ -67,9 +67,10 @@ float64 period
 # NaN if the middleware gave no source timestamp.
 float64 e2e_latency
 
-# Disturbance estimate delta_hat (10,) of the momentum observer (N, N m; zeros when it is off) and
-# whether it is on (dynamic.disturbance_observer, derivation note D26).
-float64[10] delta_hat
+# Disturbance estimate delta_hat (n,) of the momentum observer (N, N m; zeros when it is off), one per
+# generalised velocity in the order of /uvms/tau's dof_names (n = 6 + the arm's joints; variable-length
+# so that any vehicle-manipulator fits), and whether it is on (dynamic.disturbance_observer, D26).
+float64[] delta_hat
 bool disturbance_observer_enabled
 
 # Which layers are switched on (ablation switches).
