@@ -63,3 +63,34 @@ def test_the_tracker_checks_the_design_acceleration_bound_on_every_measured_peri
     unchecked.update(0.0, M, zeros, zeros, zeros, zeros, 0.0, 0.0)
     unchecked.update(dt, M, zeta2 * 100, zeros, zeros, zeros, 0.0, 0.0)
     assert unchecked.accel_within is None
+
+
+def test_a_state_newer_than_its_tick_gives_a_lead_from_zero_and_a_checked_command():
+    """On a busy machine the torque tick can fire late, after a newer state arrived: the state's age is
+    negative. The command still acts after the state (it is computed from it): the lead starts at 0, and
+    the cycle computes a checked command (before: lead_lo < 0 made the mean multiple complex and the QP
+    raise, QP_FAILED; found by tests/test_graph_cpu_hog.py)."""
+    from uvms_cbf_control.core import ControllerCore
+    from uvms_cbf_control.status import ControlStatus
+    from uvms_cbf_control.switches import Switches
+    from uvms_scenario.assembly import assemble
+    from uvms_scenario.scenario import load_scenario
+
+    asm = assemble(load_scenario("paper"))
+    core = ControllerCore(asm, Switches.of(None), asynchronous=True)
+    dyn, ms = core.dyn, 1_000_000
+    for k in range(3):  # three commands acting 2, 12 and 7 ms after their stamps
+        dyn.timeline.issue(10 * k * ms, np.zeros(N))
+        dyn.timeline.report(10 * k * ms + 14 * ms, 10 * k * ms, 10 * k * ms + (2, 12, 7)[k] * ms)
+    d = dyn.delay_cycle(0.03, -0.010, False)
+    assert d.lead_lo == 0.0 and math.isclose(d.lead_hi, 0.002) and math.isclose(d.hold, 0.02)
+    assert 0.0 < mean_shift_periods(0.5 + d.lead_lo / 0.01, 0.5 + (d.lead_lo + d.hold) / 0.01) < 3.0
+    assert mean_shift_periods(-0.3, 1.5) == mean_shift_periods(0.0, 1.5)  # never outside its domain
+    q0, zeta0 = np.asarray(asm.q0, float), np.zeros(N)
+    res = None
+    for k in range(4):  # the cycles at 30, 40, 50, 60 ms on states 10 ms newer than their ticks
+        t = 0.03 + 0.01 * k
+        dyn.timeline.report(int(t * 1e9) + 9 * ms, int((t - 0.01) * 1e9), int((t - 0.01) * 1e9) + 7 * ms)
+        res = core.torque_step(t, q0, zeta0, np.zeros(6), np.zeros(N), np.zeros(N), state_age_s=-0.010)
+        assert np.all(np.isfinite(res.tau))
+        assert res.status is not ControlStatus.QP_FAILED, res.qp_status

@@ -87,6 +87,8 @@ def mean_shift_periods(n0: float, n1: float) -> float:
     """The mean of shift_periods over shifts n0..n1 (periods, 0 <= n0 <= n1): the multiple the claim takes
     for an interval whose instants lie n0..n1 periods after the measured one (D32); shift_periods(n0) when
     the interval is a point."""
+    n0 = max(0.0, n0)
+    n1 = max(n0, n1)
     if n1 - n0 <= 1e-12:
         return shift_periods(n0)
 
@@ -545,7 +547,10 @@ class DynamicCBF:
         d_lo, d_hi = self.timeline.delay_bounds()
         if not self.timeline.measured:  # the design's lag from the state, before anything was measured
             d_lo, d_hi = 0.0, max(0.0, self.max_delay - state_age)
-        lead_lo, lead_hi = state_age + d_lo, state_age + d_hi
+        # a command acts after its state was taken (it is computed from it): a state newer than the tick
+        # (negative age: a late tick on a busy machine) cannot make the lead negative
+        lead_lo = max(0.0, state_age + d_lo)
+        lead_hi = max(lead_lo, state_age + d_hi)
         hold = self.dt + (d_hi - d_lo)
         exceeded = bool(late or lead_hi > self.max_delay + 1e-12)
         late_before = self.timeline.take_late() > 0  # a command of an earlier cycle started late
