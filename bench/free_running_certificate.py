@@ -24,16 +24,15 @@ import time
 from multiprocessing import Pool
 
 import numpy as np
-from scipy.stats import beta
+
+from uvms_campaign.summary import clopper_pearson
+from uvms_cbf_control.status import Uncertified
 
 T_START = 0.05  # s: the start-up excluded from the certified fraction (before the first measured delay)
-DELAY_FLAG = 256  # uvms_cbf_control.status.Uncertified.DELAY: a late start, said one period late
-MARGIN_FLAG = 8  # Uncertified.MARGIN
 
 
-def clopper_pearson(k: int, n: int) -> str:
-    lo = 0.0 if k == 0 else float(beta.ppf(0.025, k, n - k + 1))
-    hi = 1.0 if k == n else float(beta.ppf(0.975, k + 1, n - k))
+def count(k: int, n: int) -> str:
+    lo, hi = clopper_pearson(k, n)
     return f"{k}/{n} ({100 * lo:.1f}-{100 * hi:.1f} %)"
 
 
@@ -63,8 +62,8 @@ def run_one(args):
             "safe": rep["verdict"] == "SAFE",
             "bounds_kept": bool(rep["bounds_kept"]),
             "certified": float(np.mean(flags == 0)),
-            "margin": float(np.mean(flags & MARGIN_FLAG > 0)),
-            "throughout": bool(np.all(flags & ~DELAY_FLAG == 0)),
+            "margin": float(np.mean(flags & int(Uncertified.MARGIN) > 0)),
+            "throughout": bool(np.all(flags & ~int(Uncertified.DELAY) == 0)),
         }
     return out
 
@@ -85,15 +84,13 @@ def summary(rows) -> list[str]:
             m = [r[mode] for r in sel]
             left = sum(x["throughout"] and not x["bounds_kept"] for x in m)
             lines.append(
-                f"{name:7s} {mode:5s}: SAFE {clopper_pearson(sum(x['safe'] for x in m), n)}, bounds kept "
-                f"{clopper_pearson(sum(x['bounds_kept'] for x in m), n)}, certified "
+                f"{name:7s} {mode:5s}: SAFE {count(sum(x['safe'] for x in m), n)}, bounds kept "
+                f"{count(sum(x['bounds_kept'] for x in m), n)}, certified "
                 f"{100 * sum(x['certified'] for x in m) / n:.1f} % of the cycles, certified throughout "
                 f"{sum(x['throughout'] for x in m)}/{n} (of those with a bound left: {left})"
             )
         worse = [r["sample"] for r in sel if r["sync"]["safe"] and not r["delay"]["safe"]]
-        lines.append(
-            f"{name:7s} UNSAFE delayed where SAFE synchronous: {clopper_pearson(len(worse), n)} {worse}"
-        )
+        lines.append(f"{name:7s} UNSAFE delayed where SAFE synchronous: {count(len(worse), n)} {worse}")
     return lines
 
 
