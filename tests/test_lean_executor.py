@@ -13,12 +13,14 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.parameter_service import ParameterService
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import String
 
 from uvms_ros_common.graph_node import GraphNode
-from uvms_ros_common.lean_executor import LeanExecutor, takes_message_info
+from uvms_ros_common.lean_executor import LeanExecutor
+from uvms_ros_common.subscription_calls import takes_message_info
 
 
 @pytest.fixture
@@ -136,4 +138,42 @@ def test_a_node_with_a_client_is_handed_to_rclpys_path(context):
     for _ in range(5):
         executor.spin_once(timeout_sec=0.1)
     assert executor.fallbacks == 5 and len(ticks) >= 1
+    node.destroy_node()
+
+
+def test_polled_subscriptions_are_not_waited_on_and_poll_takes_every_message_in_order(context):
+    """A polled subscription's messages wait in its queue through the executor's wake-ups (a timer's here)
+    until GraphNode.poll takes them: each one, oldest first, with its info when the callback takes it; a
+    plain subscription of the same topic beside it gets them on arrival."""
+    node = GraphNode("lean_polled", context=context, start_parameter_services=False)
+    qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+    pub = node.create_publisher(String, "p", qos)
+    polled, infos, plain = [], [], []
+    node.create_polled_subscription(String, "p", lambda m: polled.append(m.data), qos)
+    node.create_polled_subscription(String, "p", lambda m, info: infos.append(info), qos)
+    node.create_subscription(String, "p", lambda m: plain.append(m.data), qos)
+    ticks = []
+    node.create_timer(0.01, lambda: ticks.append(1), clock=Clock(clock_type=ClockType.STEADY_TIME))
+    executor = LeanExecutor(context=context)
+    executor.add_node(node)
+    sent = [str(i) for i in range(20)]
+    for data in sent:
+        pub.publish(String(data=data))
+    deadline = time.monotonic() + 60.0  # a bound for a hang, not a speed check
+    while len(plain) < len(sent) and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.1)
+    for _ in range(5):
+        executor.spin_once(timeout_sec=0.05)
+    assert plain == sent and len(ticks) >= 1  # the executor woke, for the timer and the plain subscription
+    assert polled == [] and infos == []  # ... and never took the polled ones
+    assert node.poll() == 2 * len(sent)
+    assert polled == sent
+    assert len(infos) == len(sent) and all(i["received_timestamp"] > 0 for i in infos)
+    assert node.poll() == 0  # nothing left
+    pub.publish(String(data="late"))
+    deadline = time.monotonic() + 60.0
+    while "late" not in polled and time.monotonic() < deadline:
+        node.poll()
+        time.sleep(0.01)
+    assert polled[-1] == "late"
     node.destroy_node()

@@ -1,13 +1,14 @@
 """The recorder records extra topics (`--topics TOPIC ...`) whose types it discovers from the graph:
 /rosout (rcl_interfaces/Log, transient local), a topic that appears only after the recorder started,
 and a best-effort one, next to the project topics; and a message type the rosbags typestore lacks is
-read from the installed .msg files."""
+read from the installed .msg files. Log times are the messages' reception times."""
 
 import signal
 import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 from graph_harness import read_bag
 
@@ -107,6 +108,19 @@ def test_recorder_records_rosout_and_discovered_topics(tmp_path, ros_env):
     assert len(lossy) >= 10 and all(x.startswith("lossy ") for x in lossy), lossy
     said = [m.msg for _, m in data["/rosout"] if m.name == "extra_talker"]
     assert len(said) >= 10 and all(x.startswith("extra talker says ") for x in said), said
+    # log time = the reception time of each message (the recorder takes its queues every 50 ms): after the
+    # talker's log call (its stamp, the same system clock) by far less than the 50 ms between two takes
+    # (measured: p90 0.3 ms; with the take time as log time, 46 ms)
+    after_ms = np.array(
+        [
+            (t - (m.stamp.sec * 10**9 + m.stamp.nanosec)) * 1e-6
+            for t, m in data["/rosout"]
+            if m.name == "extra_talker"
+        ]
+    )
+    assert after_ms.min() > -1.0 and np.percentile(after_ms, 90) < 25.0, np.percentile(
+        after_ms, [0, 50, 90, 100]
+    )
     assert any(m.name == "uvms.recorder" and RECORDING in m.msg for _, m in data["/rosout"])
 
 

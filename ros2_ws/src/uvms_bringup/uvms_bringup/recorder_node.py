@@ -1,9 +1,13 @@
 """recorder: write every project topic, raw (serialized CDR, never deserialized), to a rosbag2
 directory with MCAP storage, and close it cleanly on Ctrl-C / SIGTERM.
 
-Log times are wall-clock receive times (ns since the epoch); header stamps inside the messages keep
-the sim time. The scenario file of the run is copied into the bag directory as scenario.yaml so a bag
-explains itself.
+Log times are wall-clock receive times (ns since the epoch: the middleware's reception time of each
+message); header stamps inside the messages keep the sim time. The subscriptions are polled
+(GraphNode.poll): every POLL_PERIOD_S of wall time the recorder takes what has arrived on every topic and
+writes it in order of reception, instead of waking for each of the graph's ~1,300 messages a second
+(docs/performance.md "Fewer wake-ups"); the queues (queue_depth per topic) hold what arrives in between,
+and closing the bag takes what is left. The scenario file of the run is copied into the bag directory
+as scenario.yaml so a bag explains itself.
 
 The scene topics (topics.SCENE_TOPICS: /tf, /tf_static, /robot_description, the scene markers of
 uvms_viz scene_publisher) are recorded by default too, so that a bag replays in Foxglove's 3D panel; the
@@ -52,6 +56,7 @@ from uvms_ros_common.parameter_schema import Param, ParameterValueError, declare
 from uvms_ros_common.topics import DIAGNOSTICS, LATCHED_TOPICS, PROJECT_TOPICS, SCENE_TOPICS, message_class
 
 DISCOVERY_PERIOD_S = 0.2
+POLL_PERIOD_S = 0.05  # wall s between two takes of every queue (200 Hz topics: 10 messages of 1000)
 KNOWN_TOPICS = {**PROJECT_TOPICS, **SCENE_TOPICS}  # topic -> type, no discovery needed
 _ZERO = QosTime(0, 0)  # rmw's "unspecified" (default) duration
 # offered QoS written into the bag for the latched topics
@@ -167,6 +172,7 @@ class Recorder(GraphNode):
             durability=DurabilityPolicy.TRANSIENT_LOCAL,
         )
         self._subs = []
+        self._taken = []  # (reception ns, connection, serialized message) of the current poll
         self.diagnostics_topic = self.resolve_topic_name(DIAGNOSTICS)
         publish_diagnostics(self, self._diagnose)  # before the handshake: /diagnostics has a publisher
         self.received_mark = 0
@@ -179,6 +185,7 @@ class Recorder(GraphNode):
         self.pending = [t for t in topics if t not in known]  # types from the graph
         self._closed = False
         announce_ready_when_matched(self, awaited)  # the simulator starts sim time after this
+        self.create_timer(POLL_PERIOD_S, self._write_taken, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._discovery = None
         if self.pending:
             self._discovery = self.create_timer(
@@ -200,7 +207,7 @@ class Recorder(GraphNode):
             rihs01=self.store.hash_rihs01(type_name),
             offered_qos_profiles=offered,
         )
-        sub = self.create_subscription(
+        sub = self.create_polled_subscription(
             message_class(type_name), topic, self._make_callback(topic, connection), qos, raw=True
         )
         self._subs.append(sub)
@@ -250,17 +257,28 @@ class Recorder(GraphNode):
         )
 
     def _make_callback(self, topic, connection):
-        def callback(data):
+        def callback(data, info):
             self.received[topic] += 1
-            self.writer.write(connection, time.time_ns(), data)
-            self.written[topic] += 1
+            self._taken.append((info.get("received_timestamp") or time.time_ns(), connection, topic, data))
 
         return callback
+
+    def _write_taken(self):
+        """Take what arrived on every topic since the last poll and write it, in order of reception."""
+        if self._closed:
+            return
+        self.poll()
+        taken, self._taken = self._taken, []
+        taken.sort(key=lambda t: t[0])
+        for log_ns, connection, topic, data in taken:
+            self.writer.write(connection, log_ns, data)
+            self.written[topic] += 1
 
     def close(self):
         """Flush and close the bag; log per-topic counts (received == written, or say so)."""
         if self._closed:
             return
+        self._write_taken()  # what is still queued (a take works after the context's shutdown too)
         self._closed = True
         for sub in self._subs:
             self.destroy_subscription(sub)

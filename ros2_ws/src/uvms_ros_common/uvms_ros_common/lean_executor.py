@@ -13,8 +13,9 @@ timers (any clock; rcl wakes the wait set on a ROS-time jump), services (paramet
 conditions, and ``spin_until_future_complete`` / ``spin_once`` / ``spin``. Callbacks run plainly (a
 coroutine callback is not awaited) and in one thread (callback groups are not consulted). A node with
 clients or waitables (QoS event handlers, actions) makes a wake-up fall back to SingleThreadedExecutor's
-own path, so nothing is silently dropped. An exception in a callback propagates out of spin, as with
-SingleThreadedExecutor.
+own path, so nothing is silently dropped. A GraphNode's polled subscriptions (``polled_subscriptions``)
+are left out of the wait set: the node takes their messages itself (GraphNode.poll). An exception in a
+callback propagates out of spin, as with SingleThreadedExecutor.
 
 It uses rclpy's implementation module (rclpy.impl.implementation_singleton: WaitSet) and the entities'
 handles as rclpy's own executors do; written against the pinned rclpy (requirements.txt) and checked by
@@ -23,21 +24,11 @@ tests/test_lean_executor.py.
 
 from __future__ import annotations
 
-import inspect
-
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as rclpy_impl
 from rclpy.utilities import timeout_sec_to_nsec
 
-
-def takes_message_info(callback) -> bool:
-    """True if a subscription callback takes (message, message info), as rclpy decides it: it cannot be
-    called with the message alone."""
-    try:
-        inspect.signature(callback).bind(object())
-        return False
-    except TypeError:
-        return True
+from uvms_ros_common.subscription_calls import call_with_taken
 
 
 class LeanExecutor(SingleThreadedExecutor):
@@ -47,7 +38,6 @@ class LeanExecutor(SingleThreadedExecutor):
         super().__init__(context=context)
         self._lean_wait_set = None
         self._lean_counts = None
-        self._with_info = {}  # subscription -> its callback takes message info
         self.fallbacks = 0  # wake-ups handed to SingleThreadedExecutor (clients or waitables present)
 
     # ------------------------------------------------------------------ spinning
@@ -78,7 +68,8 @@ class LeanExecutor(SingleThreadedExecutor):
                 self.fallbacks += 1
                 SingleThreadedExecutor._spin_once_impl(self, timeout_sec)
                 return
-            subs.extend(node.subscriptions)
+            polled = getattr(node, "polled_subscriptions", ())  # GraphNode's: taken by the node (poll)
+            subs.extend(s for s in node.subscriptions if s not in polled)
             timers.extend(node.timers)
             services.extend(node.services)
             guards.extend(node.guards)
@@ -114,13 +105,7 @@ class LeanExecutor(SingleThreadedExecutor):
             if s.handle.pointer in ready_subs:
                 taken = s.handle.take_message(s.msg_type, s.raw)
                 if taken is not None:
-                    with_info = self._with_info.get(s)
-                    if with_info is None:
-                        with_info = self._with_info[s] = takes_message_info(s.callback)
-                    if with_info:
-                        s.callback(*taken)
-                    else:
-                        s.callback(taken[0])
+                    call_with_taken(s, taken)
         for srv in services:
             if srv.handle.pointer in ready_services:
                 request, header = srv.handle.service_take_request(srv.srv_type.Request)
