@@ -78,6 +78,7 @@ THIRD_PARTY_KEYS = {
     "foxglove": "python3-foxglove-sdk-pip",  # PyPI: foxglove-sdk (the bridge's WebSocket server)
     "pinocchio": "pinocchio",  # a ROS 2 Jazzy package (PyPI: pin)
     "hypothesis": "python3-hypothesis",  # property tests
+    "mujoco": "python3-mujoco-pip",  # PyPI: mujoco (the independent engine of uvms_model's URDF test)
     # ROS 2 packages: module name = package name = key
     **{
         name: name

@@ -13,6 +13,9 @@
   <exec_depend>pinocchio</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <!-- an independent rigid-body engine for the URDF check (PyPI only: mujoco; no rosdistro key, named
+       NAME-pip by rosdistro's convention) -->
+  <test_depend>python3-mujoco-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
