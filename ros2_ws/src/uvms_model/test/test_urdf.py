@@ -80,5 +80,11 @@ def test_frames_and_visuals(params):
 def test_limits_are_validated():
     with pytest.raises(ValueError, match="lower"):
         JointLimits(lower=[1.0] * 4, upper=[0.0] * 4, effort=[1.0] * 4, velocity=[1.0] * 4)
-    with pytest.raises(ValueError, match="expected 4"):
-        JointLimits(lower=[0.0] * 3, upper=[1.0] * 3, effort=[1.0] * 3, velocity=[1.0] * 3)
+    with pytest.raises(ValueError, match="JointLimits.upper: expected 3"):  # the four arrays alike
+        JointLimits(lower=[0.0] * 3, upper=[1.0] * 4, effort=[1.0] * 3, velocity=[1.0] * 3)
+    with pytest.raises(ValueError, match="one or more"):
+        JointLimits(lower=[], upper=[], effort=[], velocity=[])
+    # the number of joints is the arm's (generate_urdf checks it: test_arm_of_any_length.py)
+    assert JointLimits(
+        lower=[0.0] * 3, upper=[1.0] * 3, effort=[1.0] * 3, velocity=[1.0] * 3
+    ).lower.shape == (3,)

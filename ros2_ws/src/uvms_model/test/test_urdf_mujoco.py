@@ -38,25 +38,26 @@ def _mujoco_model(urdf):
     return spec.compile()
 
 
-def _largest_differences(urdf, params, n=30):
+def largest_differences(urdf, params, n=30):
     """max |M_mujoco - M_engine| (in zeta coordinates) and max tool position / rotation difference over n
     random configurations."""
     mj = _mujoco_model(urdf)
     data = mujoco.MjData(mj)
     engine = UVMSModel(params, added_mass=False)
     rng = np.random.default_rng(SEED)
-    assert mj.nq == 11 and mj.nv == 10
+    nv = engine.nv
+    assert (mj.nq, mj.nv) == (engine.nq, nv)
     worst_M = worst_p = worst_R = 0.0
     for _ in range(n):
-        q = random_config(rng)
+        q = random_config(rng, n_joints=engine.n_joints)
         R_I_flu = _rotation(q[3:7]) @ R_FLU_FRD.T  # base_link (FLU) in the world frame
         quat_wxyz = np.zeros(4)
         mujoco.mju_mat2Quat(quat_wxyz, R_I_flu.flatten())
         data.qpos[:3], data.qpos[3:7], data.qpos[7:] = q[:3], quat_wxyz, q[7:]
         mujoco.mj_forward(mj, data)
-        M = np.zeros((10, 10))
+        M = np.zeros((nv, nv))
         mujoco.mj_fullM(mj, data, M)
-        T = np.eye(10)  # zeta -> MuJoCo's qvel: v_I = R_I_flu R_FLU_FRD v_B, omega_flu = R_FLU_FRD omega_B
+        T = np.eye(nv)  # zeta -> MuJoCo's qvel: v_I = R_I_flu R_FLU_FRD v_B, omega_flu = R_FLU_FRD omega_B
         T[:3, :3] = R_I_flu @ R_FLU_FRD
         T[3:6, 3:6] = R_FLU_FRD
         worst_M = max(worst_M, np.abs(T.T @ M @ T - engine.mass_matrix(q)).max())
@@ -67,7 +68,7 @@ def _largest_differences(urdf, params, n=30):
 
 
 def test_mujoco_joint_space_inertia_and_tool_pose_equal_the_engines(params):
-    worst_M, worst_p, worst_R = _largest_differences(generate_urdf(params, LIMITS), params)
+    worst_M, worst_p, worst_R = largest_differences(generate_urdf(params, LIMITS), params)
     # M's entries reach 14.8 kg (the vehicle's mass); measured: 7e-13 kg, 2e-12 m, 1e-11
     assert worst_M < 1e-10 and worst_p < 1e-10 and worst_R < 1e-10, (worst_M, worst_p, worst_R)
 
@@ -79,5 +80,5 @@ def test_the_comparison_fails_on_a_link_mass_one_percent_off(params):
     )
     start, end = link.span(1)
     wrong = urdf[:start] + repr(float(link.group(1)) * 1.01) + urdf[end:]
-    worst_M, _, _ = _largest_differences(wrong, params, n=5)
+    worst_M, _, _ = largest_differences(wrong, params, n=5)
     assert worst_M > 1e-4, worst_M

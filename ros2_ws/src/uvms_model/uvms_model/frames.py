@@ -15,7 +15,14 @@ FRAME_BODY = "base_link_frd"  # vehicle body frame {B}: x forward, y right, z do
 FRAME_ARM_BASE = "arm_base"  # the arm's base housing (vendor base frame at the mount)
 FRAME_SENSOR = "ft_sensor"  # force/torque sensor frame {S}
 FRAME_TOOL = "tool"  # end-effector frame {E}
-JOINT_NAMES = ("joint_1", "joint_2", "joint_3", "joint_4")  # arm joints, q_m[0..3]
+
+
+def joint_names(n: int) -> tuple:
+    """The names of n arm joints, q_m[0..n-1]: joint_1 .. joint_n."""
+    return tuple(f"joint_{k + 1}" for k in range(n))
+
+
+JOINT_NAMES = joint_names(4)  # the default robot's arm joints, q_m[0..3]: joint_1 .. joint_4
 
 # Fixed rotations between the conventions (both are their own inverse: a half turn about x, and the
 # ENU <-> NED axis swap)

@@ -1,7 +1,8 @@
 """UVMS kinematics and dynamics (paper eq. (7)) on top of Pinocchio (rigid body) + numpy (hydrodynamics).
 
-Conventions (docs/core-api.md): q = [p_I(3), quat_IB xyzw(4), q_m(4)], zeta = [nu_B(6) = (u,v,w,p,q,r);
-qdot_m(4)], tau dual to zeta. {I} z down, gravity +z_I. J(q) maps zeta to [v_e_I; omega_e_I].
+Conventions (docs/core-api.md): q = [p_I(3), quat_IB xyzw(4), q_m(n)], zeta = [nu_B(6) = (u,v,w,p,q,r);
+qdot_m(n)], tau dual to zeta; n = params.arm.n_joints (nq = 7 + n, nv = 6 + n; the shapes below are for
+the default robot's n = 4: (10,), (10,10)). {I} z down, gravity +z_I. J(q) maps zeta to [v_e_I; omega_e_I].
 
 Model (all on the left-hand side of paper eq. (7)):
   M(q)  = M_RB(q) (rigid bodies, links augmented by an isotropic added mass, see README)
@@ -27,11 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .frames import JOINT_NAMES
+from .frames import joint_names
 from .model_params import ModelParams
-
-NQ = 11
-NV = 10
 
 
 @dataclass
@@ -114,23 +112,25 @@ R_P3_E = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 def arm_geometry(params: ModelParams, link_added_mass: bool = True):
     """Kinematic tree description shared by the Pinocchio engine and the numpy oracle.
 
-    Returns dict with: 'joint_placements' list of 4 (R, p) of joint j's frame (at q_m[j]=0) in its parent
+    Returns dict with: 'joint_placements' list of n (R, p) of joint j's frame (at q_m[j]=0) in its parent
     frame (parent of joint 0 is {B}); 'vehicle_inertia' (m, c, I) in {B} including the fixed base link;
-    'link_inertia' list of 4 (m, c, I) in joint frames (optionally augmented with link added mass);
-    'tool' (R, p) of {E} in joint-3 frame; 'sensor' (R, p) of {S} in joint-3 frame;
-    'cob' list of 4 COB positions, 'volume', 'mass', 'com' lists (true values, not augmented).
+    'link_inertia' list of n (m, c, I) in joint frames (optionally augmented with link added mass);
+    'tool' (R, p) of {E} in the last joint's frame; 'sensor' (R, p) of {S} in it;
+    'cob' list of n COB positions, 'volume', 'mass', 'com' lists (true values, not augmented).
+    n = params.arm.n_joints.
     """
     arm = params.arm
     dh = arm.dh
+    n = arm.n_joints
     R_BA, p_BA = arm.mount_R_BA, arm.mount_p_B
     placements = []
     # joint 0: at {A}, rotated by theta_offset0 about z_A
     placements.append((R_BA @ _rz(dh[0, 1]), p_BA.copy()))
-    for j in range(1, 4):
+    for j in range(1, n):
         R_t, p_t = _dh_tail(dh[j - 1, 0], dh[j - 1, 2], dh[j - 1, 3])
         placements.append((R_t @ _rz(dh[j, 1]), p_t))
-    # tool tip in joint-3 frame: wrist point at Tz(d3), then tool_length further along -z (jaw axis)
-    d3 = dh[3, 0]
+    # tool tip in the last joint's frame: wrist point at Tz(d), then tool_length further along -z (jaw axis)
+    d3 = dh[n - 1, 0]
     L = params.tool.tool_length
     tool = (R_P3_E.copy(), np.array([0.0, 0.0, d3 - L]))
     sensor = (R_P3_E.copy(), np.array([0.0, 0.0, d3 - L + params.tool.sensor_offset]))
@@ -151,7 +151,7 @@ def arm_geometry(params: ModelParams, link_added_mass: bool = True):
 
     I_tot = shift(I_v, m_v, c_v, c_tot) + shift(I_0, m_0, c_0, c_tot)
     links = []
-    for k in range(1, 5):
+    for k in range(1, n + 1):
         b = arm.bodies[k]
         m, c, I = b.mass, b.com.copy(), b.inertia.copy()
         if link_added_mass and arm.link_added_mass_coeff > 0.0:
@@ -170,13 +170,13 @@ def arm_geometry(params: ModelParams, link_added_mass: bool = True):
         # gravity/buoyancy points: body 0 = vehicle + base link, in {B}
         "weights": [(m_v, c_v), (m_0, c_0)],
         "buoyancies": [(rho * v.volume, v.r_b_B), (rho * b0.volume, p_BA + R_B0 @ b0.cob)],
-        "link_mass_com": [(arm.bodies[k].mass, arm.bodies[k].com) for k in range(1, 5)],
-        "link_buoy_cob": [(rho * arm.bodies[k].volume, arm.bodies[k].cob) for k in range(1, 5)],
+        "link_mass_com": [(arm.bodies[k].mass, arm.bodies[k].com) for k in range(1, n + 1)],
+        "link_buoy_cob": [(rho * arm.bodies[k].volume, arm.bodies[k].cob) for k in range(1, n + 1)],
     }
 
 
 def _build_pin(geo, body_mc, gravity_z):
-    """Pinocchio model of the tree; body_mc = [(m, c, I) vehicle, 4 x (m, c, I) links]."""
+    """Pinocchio model of the tree; body_mc = [(m, c, I) vehicle, n x (m, c, I) links]."""
     model = pin.Model()
     jid = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "vehicle")
     m, c, I = body_mc[0]
@@ -184,9 +184,9 @@ def _build_pin(geo, body_mc, gravity_z):
         jid, pin.Inertia(m, np.asarray(c, float), np.asarray(I, float)), pin.SE3.Identity()
     )
     parent = jid
-    for j in range(4):
-        R, p = geo["joint_placements"][j]
-        jid = model.addJoint(parent, pin.JointModelRZ(), pin.SE3(R, p), JOINT_NAMES[j])
+    names = joint_names(len(geo["joint_placements"]))
+    for j, (R, p) in enumerate(geo["joint_placements"]):
+        jid = model.addJoint(parent, pin.JointModelRZ(), pin.SE3(R, p), names[j])
         m, c, I = body_mc[j + 1]
         model.appendBodyToJoint(
             jid, pin.Inertia(m, np.asarray(c, float), np.asarray(I, float)), pin.SE3.Identity()
@@ -213,20 +213,23 @@ class UVMSModel:
         env = params.environment
         geo = arm_geometry(params, link_added_mass=added_mass)
         self.geometry = geo
-        self.nq, self.nv = NQ, NV
+        n = self.n_joints = params.arm.n_joints
+        self.nq, self.nv = 7 + n, 6 + n
+        nv = self.nv
         # inertia model (gravity handled separately): rigid bodies (+ link added mass)
         self.pmodel = _build_pin(geo, [geo["vehicle_inertia"]] + geo["link_inertia"], 0.0)
         R, p = geo["tool"]
+        # Pinocchio joint ids: 0 the universe, 1 the vehicle, 2 .. n + 1 the arm's joints
         self.fid_tool = self.pmodel.addFrame(
-            pin.Frame("tool", 4 + 1, 0, pin.SE3(R, p), pin.FrameType.OP_FRAME)
+            pin.Frame("tool", n + 1, 0, pin.SE3(R, p), pin.FrameType.OP_FRAME)
         )
         R, p = geo["sensor"]
         self.fid_sensor = self.pmodel.addFrame(
-            pin.Frame("ft_sensor", 5, 0, pin.SE3(R, p), pin.FrameType.OP_FRAME)
+            pin.Frame("ft_sensor", n + 1, 0, pin.SE3(R, p), pin.FrameType.OP_FRAME)
         )
         # link COB frames (drag application points), axes of the link frame
         self.fid_cob = []
-        for k in range(4):
+        for k in range(n):
             cob = params.arm.bodies[k + 1].cob
             self.fid_cob.append(
                 self.pmodel.addFrame(
@@ -254,12 +257,12 @@ class UVMSModel:
         # vehicle mass, no gravity). rnea(q, 0, [R_IB^T a_c; 0]) = sum_k J_cob,k^T m_a,k a_c: the generalized
         # force of the water's acceleration on the link added mass (the same points as in pmodel).
         ca = params.arm.link_added_mass_coeff if added_mass else 0.0
-        self.link_added_mass = np.array([ca * env.rho * params.arm.bodies[k].volume for k in range(1, 5)])
+        self.link_added_mass = np.array([ca * env.rho * params.arm.bodies[k].volume for k in range(1, n + 1)])
         self._link_ma = bool(np.any(self.link_added_mass > 0.0))
         self.cmodel = _build_pin(
             geo,
             [(0.0, np.zeros(3), zero_I)]
-            + [(self.link_added_mass[k], params.arm.bodies[k + 1].cob, zero_I) for k in range(4)],
+            + [(self.link_added_mass[k], params.arm.bodies[k + 1].cob, zero_I) for k in range(n)],
             0.0,
         )
         self.cdata = self.cmodel.createData()
@@ -268,37 +271,39 @@ class UVMSModel:
         self.M_A_diag = v.added_mass.copy() if added_mass else np.zeros(6)
         # Vehicle added mass: diagonal in body-twist coordinates = Pinocchio 'armature' of the free-flyer
         # DOFs (crba adds it to diag(M), aba inverts the full M): exact, and keeps aba O(n) on the hot path.
-        arm_v = np.zeros(NV)
+        arm_v = np.zeros(nv)
         arm_v[:6] = self.M_A_diag
         arm_v[6:] = params.arm.joint_armature
         self.pmodel.armature = arm_v
         self.pdata = self.pmodel.createData()
         self.adata = self.pmodel.createData()  # separate data for aba (does not clobber pdata.J)
-        self._il = np.tril_indices(NV, -1)
+        self._il = np.tril_indices(nv, -1)
         # flat positions of the strict lower triangle and of its mirror (M symmetrised by one take/put)
-        self._il_flat = np.ravel_multi_index(self._il, (NV, NV))
-        self._iu_flat = np.ravel_multi_index(self._il[::-1], (NV, NV))
+        self._il_flat = np.ravel_multi_index(self._il, (nv, nv))
+        self._iu_flat = np.ravel_multi_index(self._il[::-1], (nv, nv))
         self._MA_list = self.M_A_diag.tolist()
         self.D_lin = v.linear_damping.copy() if damping else np.zeros(6)
         self.D_quad = v.quadratic_damping.copy() if damping else np.zeros(6)
-        # link drag: per-axis 0.5 rho Cd A, stacked for the 4 moving links (12,)
+        # link drag: per-axis 0.5 rho Cd A, stacked for the n moving links (3n,)
         k = [
-            0.5 * env.rho * params.arm.bodies[i].drag_cd * params.arm.bodies[i].drag_area for i in range(1, 5)
+            0.5 * env.rho * params.arm.bodies[i].drag_cd * params.arm.bodies[i].drag_area
+            for i in range(1, n + 1)
         ]
-        self.link_drag_k = np.concatenate(k) if damping else np.zeros(12)
-        # drag as one map: rows 0..23 the 4 link-COB frame Jacobians (link axes, [linear; angular], filled
-        # per call), rows 24..29 [I 0] (the vehicle's nu); per row force (D_lin + D_quad |v|) v with
+        self.link_drag_k = np.concatenate(k) if damping else np.zeros(3 * n)
+        # drag as one map: rows 0..6n-1 the n link-COB frame Jacobians (link axes, [linear; angular], filled
+        # per call), rows 6n..6n+5 [I 0] (the vehicle's nu); per row force (D_lin + D_quad |v|) v with
         # D_lin = 0 on the link rows and no drag on their angular rows
-        self._Jd = np.zeros((30, NV))
-        self._Jd[24:, :6] = np.eye(6)
-        self._drag_lin = np.concatenate([np.zeros(24), self.D_lin])
-        self._drag_quad = np.zeros(30)
-        for k in range(4):
+        self._Jd = np.zeros((6 * n + 6, nv))
+        self._Jd[6 * n :, :6] = np.eye(6)
+        self._drag_lin = np.concatenate([np.zeros(6 * n), self.D_lin])
+        self._drag_quad = np.zeros(6 * n + 6)
+        for k in range(n):
             self._drag_quad[6 * k : 6 * k + 3] = self.link_drag_k[3 * k : 3 * k + 3]
-        self._drag_quad[24:] = self.D_quad
+        self._drag_quad[6 * n :] = self.D_quad
         self._cob_rows = tuple((slice(6 * k, 6 * k + 6), fid) for k, fid in enumerate(self.fid_cob))
         self._zeros6 = np.zeros(6)
-        self._zeros10 = np.zeros(NV)
+        self._zeros_nv = np.zeros(nv)
+        self._zeros_joints = (0.0,) * n  # the joint entries of a vehicle-only generalized vector
         self._LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         self._LOCAL = pin.ReferenceFrame.LOCAL
 
@@ -317,9 +322,8 @@ class UVMSModel:
         return other
 
     # ------------------------------------------------------------------ kinematics
-    @staticmethod
-    def neutral() -> np.ndarray:
-        q = np.zeros(NQ)
+    def neutral(self) -> np.ndarray:
+        q = np.zeros(self.nq)
         q[6] = 1.0
         return q
 
@@ -355,7 +359,7 @@ class UVMSModel:
         return pin.computeFrameJacobian(self.pmodel, self.pdata, q, self.fid_tool, self._LWA)
 
     def integrate_configuration(self, q, zeta, dt):
-        """q_next = q (+) dt*zeta on SE(3) x R^4 (exponential map of the body twist); quaternion
+        """q_next = q (+) dt*zeta on SE(3) x R^n (exponential map of the body twist); quaternion
         renormalised."""
         qn = pin.integrate(self.pmodel, q, zeta * dt)
         quat = qn[3:7]
@@ -369,7 +373,7 @@ class UVMSModel:
     # ------------------------------------------------------------------ dynamics
     def _current_twist(self, q, v_current_I):
         """zeta_c (10,): generalized velocity that moves every point at v_current_I."""
-        zc = np.zeros(NV)
+        zc = np.zeros(self.nv)
         if v_current_I is not None:
             x, y, z, w = q[3:7].tolist()
             a, b, c = v_current_I[0], v_current_I[1], v_current_I[2]
@@ -404,8 +408,8 @@ class UVMSModel:
         links = None
         if self._link_ma and (a0 != 0.0 or a1 != 0.0 or a2 != 0.0):
             # links: base linear acceleration R_IB^T a_c, no rotation, joints still: every point at a_c
-            acc = np.array([ab0, ab1, ab2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-            links = pin.rnea(self.cmodel, self.cdata, q, self._zeros10, acc)
+            acc = np.array([ab0, ab1, ab2, 0.0, 0.0, 0.0, *self._zeros_joints])
+            links = pin.rnea(self.cmodel, self.cdata, q, self._zeros_nv, acc)
         if vb is not None:
             vb0, vb1, vb2 = vb
             p, qq, r = omega_B
@@ -413,7 +417,7 @@ class UVMSModel:
             ab1 -= r * vb0 - p * vb2
             ab2 -= p * vb1 - qq * vb0
         m = self._MA_list
-        vehicle = np.array([m[0] * ab0, m[1] * ab1, m[2] * ab2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        vehicle = np.array([m[0] * ab0, m[1] * ab1, m[2] * ab2, 0.0, 0.0, 0.0, *self._zeros_joints])
         return vehicle if links is None else links + vehicle
 
     def _added_mass_coriolis(self, nu):
@@ -471,7 +475,7 @@ class UVMSModel:
     def restoring_forces(self, q):
         """g(q) (10,): generalized weight + buoyancy (left-hand side of paper eq. (7))."""
         if not self.use_restoring:
-            return np.zeros(NV)
+            return np.zeros(self.nv)
         return pin.computeGeneralizedGravity(self.wmodel, self.wdata, q) + pin.computeGeneralizedGravity(
             self.bmodel, self.bdata, q
         )
@@ -479,12 +483,12 @@ class UVMSModel:
     def _drag(self, zeta_rel):
         """D(q, zeta_rel) zeta_rel (10,); needs pdata joint Jacobians up to date (computeJointJacobians)."""
         if not self.damping:
-            return np.zeros(NV)
+            return np.zeros(self.nv)
         Jd = self._Jd
         md, dd, LOC = self.pmodel, self.pdata, self._LOCAL
         for rows, fid in self._cob_rows:
             Jd[rows] = pin.getFrameJacobian(md, dd, fid, LOC)
-        v = Jd @ zeta_rel  # [link-COB twists relative to water, link axes (4 x 6); nu_r (6)]
+        v = Jd @ zeta_rel  # [link-COB twists relative to water, link axes (n x 6); nu_r (6)]
         # links: F = -0.5 rho Cd A |v| v  [Kol22]; vehicle: Fossen linear + quadratic, on nu_r
         return Jd.T @ ((self._drag_lin + self._drag_quad * np.abs(v)) * v)
 
@@ -579,7 +583,7 @@ class UVMSModel:
             U -= m * gz * (T.act(np.asarray(c)))[2]
         for mb, c in geo["buoyancies"]:
             U += mb * gz * (T.act(np.asarray(c)))[2]
-        for k in range(4):
+        for k in range(self.n_joints):
             T = self.pdata.oMi[k + 2]
             m, c = geo["link_mass_com"][k]
             U -= m * gz * T.act(c)[2]

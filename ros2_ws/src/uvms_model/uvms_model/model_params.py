@@ -107,21 +107,26 @@ class BodyParams:
 class ArmParams:
     mount_p_B: np.ndarray  # (3,)
     mount_R_BA: np.ndarray  # (3,3)
-    dh: np.ndarray  # (5,4) [d, theta_offset, a, alpha]
-    bodies: tuple  # 5 BodyParams; body 0 fixed to the vehicle
+    dh: np.ndarray  # (n+1,4) [d, theta_offset, a, alpha]; n = n_joints
+    bodies: tuple  # n+1 BodyParams; body 0 fixed to the vehicle, body k moved by joint k
     link_added_mass_coeff: float
-    joint_armature: np.ndarray  # (4,) kg m^2 reflected rotor inertia
-    joint_lower: np.ndarray
-    joint_upper: np.ndarray
-    effort_limit: np.ndarray
-    velocity_limit: np.ndarray
+    joint_armature: np.ndarray  # (n,) kg m^2 reflected rotor inertia
+    joint_lower: np.ndarray  # (n,)
+    joint_upper: np.ndarray  # (n,)
+    effort_limit: np.ndarray  # (n,)
+    velocity_limit: np.ndarray  # (n,)
+
+    @property
+    def n_joints(self) -> int:
+        """The number of arm joints: the moving bodies of the file (every per-joint array has this length)."""
+        return len(self.bodies) - 1
 
 
 @dataclass(frozen=True)
 class ToolParams:
     tool_length: float  # m, tip beyond the wrist point along the jaw axis
     sensor_offset: float  # m, F/T sensor behind the tip along x_E
-    nominal_q_m: np.ndarray  # (4,) rad
+    nominal_q_m: np.ndarray  # (n_joints,) rad
 
 
 @dataclass(frozen=True)
@@ -250,10 +255,11 @@ def params_from_dict(raw: Mapping, source: str = "") -> ModelParams:
                 drag_area=_nonneg(_arr(b["drag_area"], (3,), nm + ".drag_area"), nm + ".drag_area"),
             )
         )
-    if len(bodies) != 5:
-        raise ValueError(f"arm.bodies: expected 5 bodies (base + 4 moving), got {len(bodies)}")
-    lo = _arr(arm["joint_lower"], (4,), "arm.joint_lower")
-    hi = _arr(arm["joint_upper"], (4,), "arm.joint_upper")
+    if len(bodies) < 2:
+        raise ValueError(f"arm.bodies: expected the base and at least one moving body, got {len(bodies)}")
+    n = len(bodies) - 1  # the arm's joints: one per moving body, every per-joint array of this length
+    lo = _arr(arm["joint_lower"], (n,), "arm.joint_lower")
+    hi = _arr(arm["joint_upper"], (n,), "arm.joint_upper")
     if np.any(lo >= hi):
         raise ValueError("arm.joint_lower must be < arm.joint_upper")
     cam = float(arm.get("link_added_mass_coeff", 0.0))
@@ -262,21 +268,21 @@ def params_from_dict(raw: Mapping, source: str = "") -> ModelParams:
     ap = ArmParams(
         mount_p_B=_arr(arm["mount_p_B"], (3,), "arm.mount_p_B"),
         mount_R_BA=_rotation(_arr(arm["mount_R_BA"], (3, 3), "arm.mount_R_BA"), "arm.mount_R_BA"),
-        dh=_arr(arm["dh"], (5, 4), "arm.dh"),
+        dh=_arr(arm["dh"], (n + 1, 4), "arm.dh"),
         bodies=tuple(bodies),
         link_added_mass_coeff=cam,
         joint_armature=_nonneg(
-            _arr(arm.get("joint_armature", [0.0] * 4), (4,), "arm.joint_armature"), "arm.joint_armature"
+            _arr(arm.get("joint_armature", [0.0] * n), (n,), "arm.joint_armature"), "arm.joint_armature"
         ),
         joint_lower=lo,
         joint_upper=hi,
-        effort_limit=_arr(arm["effort_limit"], (4,), "arm.effort_limit"),
-        velocity_limit=_arr(arm["velocity_limit"], (4,), "arm.velocity_limit"),
+        effort_limit=_arr(arm["effort_limit"], (n,), "arm.effort_limit"),
+        velocity_limit=_arr(arm["velocity_limit"], (n,), "arm.velocity_limit"),
     )
     tl = ToolParams(
         tool_length=_pos(tool["tool_length"], "tool.tool_length"),
         sensor_offset=_pos(tool["sensor_offset"], "tool.sensor_offset"),
-        nominal_q_m=_arr(tool["nominal_q_m"], (4,), "tool.nominal_q_m"),
+        nominal_q_m=_arr(tool["nominal_q_m"], (n,), "tool.nominal_q_m"),
     )
     return ModelParams(environment=envp, vehicle=vp, thrusters=tp, arm=ap, tool=tl, source=source)
 

@@ -3,7 +3,7 @@
 Integrators (see README for the measured cost):
   'euler_si' (default): semi-implicit (symplectic) Lie-group Euler, ONE dynamics evaluation per step:
         zeta_{k+1} = zeta_k + dt * FD(q_k, zeta_k, tau, lambda(q_k, zeta_k), v_c(t_k))
-        q_{k+1}    = q_k (+) dt * zeta_{k+1}   (exponential map on SE(3) x R^4)
+        q_{k+1}    = q_k (+) dt * zeta_{k+1}   (exponential map on SE(3) x R^n)
   'rk4': classical RK4 on the Lie group (stage configurations by the exponential map, increments combined in
         the tangent space of q_k), four evaluations per step, for accuracy checks.
 Every evaluation at time t (the step time, or the RK4 stage time) uses v_c = current(t), a_c =
@@ -46,7 +46,7 @@ class Plant:
         self.saturated_steps = 0  # physics steps whose command the actuators could not deliver
         self.q = model.neutral() if q0 is None else np.array(q0, dtype=float)
         self.q[3:7] /= np.linalg.norm(self.q[3:7])
-        self.zeta = np.zeros(10) if zeta0 is None else np.array(zeta0, dtype=float)
+        self.zeta = np.zeros(model.nv) if zeta0 is None else np.array(zeta0, dtype=float)
         self.t = float(t0)
         self.lambda_I = np.zeros(6)
         self.f = 0.0
@@ -95,7 +95,7 @@ class Plant:
             self._update_contact_state()
 
     def step(self, tau):
-        """Advance one dt with tau (10,) held constant. After the call, q, zeta, t, and lambda_I / f
+        """Advance one dt with tau (nv,) held constant. After the call, q, zeta, t, and lambda_I / f
         (contact wrench / true normal force) refer to the new state at time t."""
         tau = np.asarray(tau, dtype=float)
         if self.actuation is not None:

@@ -50,13 +50,14 @@ class RigidBodyOracle:
             spatial_inertia(*x) for x in geo["link_inertia"]
         ]
         self.tool = geo["tool"]
+        self.n = len(self.place)  # arm joints
 
     def poses(self, q):
-        """World poses (R, p) of the vehicle and the 4 joint frames."""
+        """World poses (R, p) of the vehicle and the n joint frames."""
         R = quat_to_R(q[3:7])
         p = q[:3].copy()
         out = [(R, p)]
-        for j in range(4):
+        for j in range(self.n):
             Rp, pp = self.place[j]
             p = p + R @ pp
             R = R @ Rp @ _rz(q[7 + j])
@@ -69,14 +70,15 @@ class RigidBodyOracle:
         return p3 + R3 @ pt, R3 @ Rt
 
     def rnea(self, q, zeta, zeta_dot):
-        """Inverse dynamics without gravity: M zeta_dot + C zeta (10,)."""
-        v = [None] * 5
-        a = [None] * 5
-        f = [None] * 5
+        """Inverse dynamics without gravity: M zeta_dot + C zeta (6 + n,)."""
+        n = self.n
+        v = [None] * (n + 1)
+        a = [None] * (n + 1)
+        f = [None] * (n + 1)
         v[0] = zeta[:6].copy()
         a[0] = zeta_dot[:6].copy()
         Xs = []
-        for j in range(4):
+        for j in range(n):
             Rp, p = self.place[j]
             R = Rp @ _rz(q[7 + j])
             Xs.append((R, p))
@@ -95,14 +97,14 @@ class RigidBodyOracle:
             )
             ac = np.concatenate([al, aw]) + s * qdd + crs
             v[j + 1], a[j + 1] = vc, ac
-        for i in range(5):
+        for i in range(n + 1):
             h = self.I6[i] @ v[i]
             fx = np.concatenate(
                 [np.cross(v[i][3:], h[:3]), np.cross(v[i][3:], h[3:]) + np.cross(v[i][:3], h[:3])]
             )
             f[i] = self.I6[i] @ a[i] + fx
-        tau = np.zeros(10)
-        for j in range(3, -1, -1):
+        tau = np.zeros(6 + n)
+        for j in range(n - 1, -1, -1):
             fc = f[j + 1]
             tau[6 + j] = fc[5]
             R, p = Xs[j]
@@ -113,13 +115,14 @@ class RigidBodyOracle:
         return tau
 
     def mass_matrix(self, q):
-        M = np.zeros((10, 10))
-        z = np.zeros(10)
-        for k in range(10):
-            e = np.zeros(10)
+        nv = 6 + self.n
+        M = np.zeros((nv, nv))
+        z = np.zeros(nv)
+        for k in range(nv):
+            e = np.zeros(nv)
             e[k] = 1.0
             M[:, k] = self.rnea(q, z, e)
         return M
 
     def bias(self, q, zeta):
-        return self.rnea(q, zeta, np.zeros(10))
+        return self.rnea(q, zeta, np.zeros(6 + self.n))

@@ -5,9 +5,9 @@ Frames (uvms_model.frames): the root link is ``base_link`` (REP 103: x forward, 
 with the vehicle body {B} = ``base_link_frd`` (x forward, y right, z down; the model's frame) as its
 fixed child (a half turn about x, the REP 105 marine convention); the arm hangs from ``base_link_frd``;
 ``tool`` = {E} and ``ft_sensor`` = {S} are fixed frames of the last link. The arm joints are named
-``frames.JOINT_NAMES`` (what the simulator's JointState carries). The floating base is not in the URDF:
-a viewer gets world -> base_link from /tf; Pinocchio adds a free-flyer when loading (its configuration
-is then the pose of base_link, not of base_link_frd).
+``frames.joint_names(n)``, joint_1 .. joint_n (what the simulator's JointState carries). The floating
+base is not in the URDF: a viewer gets world -> base_link from /tf; Pinocchio adds a free-flyer when
+loading (its configuration is then the pose of base_link, not of base_link_frd).
 
 Visuals (for viewers only; not used by the model): the hull is a box with the thrusters' footprint and
 the vehicle's displaced volume, centred on the centre of buoyancy; each arm body is a cylinder along its
@@ -33,8 +33,8 @@ from .frames import (
     FRAME_BODY,
     FRAME_SENSOR,
     FRAME_TOOL,
-    JOINT_NAMES,
     R_FLU_FRD,
+    joint_names,
 )
 from .model import R_A_VENDOR0, arm_geometry
 from .model_params import ModelParams
@@ -54,18 +54,19 @@ MATERIALS = {
 
 @dataclass(frozen=True)
 class JointLimits:
-    """Limits of the 4 arm joints (model joint convention): position rad, effort N m, velocity rad/s."""
+    """Limits of the n arm joints (model joint convention): position rad, effort N m, velocity rad/s."""
 
-    lower: np.ndarray  # (4,)
-    upper: np.ndarray  # (4,)
-    effort: np.ndarray  # (4,)
-    velocity: np.ndarray  # (4,)
+    lower: np.ndarray  # (n,)
+    upper: np.ndarray  # (n,)
+    effort: np.ndarray  # (n,)
+    velocity: np.ndarray  # (n,)
 
     def __post_init__(self):
+        n = np.size(self.lower)
         for name in ("lower", "upper", "effort", "velocity"):
             a = np.array(getattr(self, name), dtype=float)
-            if a.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(a)):
-                raise ValueError(f"JointLimits.{name}: expected {len(JOINT_NAMES)} finite values, got {a}")
+            if a.shape != (n,) or n == 0 or not np.all(np.isfinite(a)):
+                raise ValueError(f"JointLimits.{name}: expected {n or 'one or more'} finite values, got {a}")
             a.setflags(write=False)
             object.__setattr__(self, name, a)
         if np.any(self.lower >= self.upper):
@@ -145,15 +146,18 @@ def hull_box(params: ModelParams):
 
 
 def link_names(params: ModelParams) -> tuple:
-    """URDF link names of the 4 moving arm bodies (child links of JOINT_NAMES, in order)."""
-    return tuple(f"link{j + 1}_{params.arm.bodies[j + 1].name}" for j in range(len(JOINT_NAMES)))
+    """URDF link names of the n moving arm bodies (child links of joint_names(n), in order)."""
+    return tuple(f"link{j + 1}_{params.arm.bodies[j + 1].name}" for j in range(params.arm.n_joints))
 
 
 def generate_urdf(params: ModelParams, limits: JointLimits) -> str:
-    """URDF string: base_link -> base_link_frd (vehicle) -> arm_base -> link1..link4 (revolute z,
-    joint_1..joint_4) -> tool, ft_sensor."""
+    """URDF string: base_link -> base_link_frd (vehicle) -> arm_base -> link1..linkn (revolute z,
+    joint_1..joint_n) -> tool, ft_sensor; n = params.arm.n_joints, the length of the limits."""
     geo = arm_geometry(params, link_added_mass=False)
     v, arm = params.vehicle, params.arm
+    n = arm.n_joints
+    if limits.lower.shape != (n,):
+        raise ValueError(f"JointLimits: {limits.lower.size} joints, the arm has {n}")
     size, centre = hull_box(params)
     out = [
         '<?xml version="1.0"?>',
@@ -181,13 +185,13 @@ def generate_urdf(params: ModelParams, limits: JointLimits) -> str:
     out += _fixed("arm_mount", FRAME_BODY, FRAME_ARM_BASE, R_B0, arm.mount_p_B)
     parent = FRAME_ARM_BASE
     names = link_names(params)
-    for j, joint in enumerate(JOINT_NAMES):
+    for j, joint in enumerate(joint_names(n)):
         R, p = geo["joint_placements"][j]
         if j == 0:  # placement given in {B}; express in the arm_base frame
             R, p = R_B0.T @ R, R_B0.T @ (p - arm.mount_p_B)
         m, c, I = geo["link_inertia"][j]
         # segment: this joint to the next one (the last link: to the F/T sensor)
-        end = geo["joint_placements"][j + 1][1] if j + 1 < len(JOINT_NAMES) else geo["sensor"][1]
+        end = geo["joint_placements"][j + 1][1] if j + 1 < n else geo["sensor"][1]
         out += _link(
             names[j], _inertial(m, c, I), _segment_cylinder(np.zeros(3), end, arm.bodies[j + 1].volume, "arm")
         )
@@ -202,7 +206,7 @@ def generate_urdf(params: ModelParams, limits: JointLimits) -> str:
             "  </joint>",
         ]
         parent = names[j]
-    last = arm.bodies[len(JOINT_NAMES)]
+    last = arm.bodies[n]
     last_len = float(np.linalg.norm(geo["sensor"][1]))
     disc_radius = float(np.sqrt(last.volume / (np.pi * last_len)))
     along_x = pin.rpy.rpyToMatrix(0.0, np.pi / 2, 0.0)  # z of the cylinder along x_S / x_E

@@ -8,6 +8,7 @@ import warnings
 import pytest
 import yaml
 
+from uvms_model.model_params import default_params_path
 from uvms_scenario.assembly import assemble
 from uvms_scenario.scenario import load_scenario, resolve_scenario_path, thaw
 from uvms_scenario.schema import ScenarioError
@@ -85,6 +86,25 @@ def test_a_model_parameter_file_or_override_the_model_cannot_be_built_from(tmp_p
     raw["plant"]["true_overrides"] = {"vehicle": 3.0}
     msg, p = problem(tmp_path, raw)
     assert msg.startswith(f"{p}:{line_of(p, 'true_overrides:')}: parameter 'plant.true_overrides': "), msg
+
+
+def test_a_model_file_with_an_arm_of_other_than_four_joints_is_refused_in_one_line(tmp_path):
+    """The model layer builds any n (uvms_model test_arm_of_any_length); a scenario, whose per-DOF
+    vectors, messages and nodes are the 4-joint arm's, says so instead of failing on a shape later."""
+    model = yaml.safe_load(open(default_params_path()))
+    arm = model["arm"]
+    arm["bodies"] = arm["bodies"][:4]  # the base and 3 moving links
+    arm["dh"] = arm["dh"][:2] + arm["dh"][3:]
+    for key in ("joint_armature", "joint_lower", "joint_upper", "effort_limit", "velocity_limit"):
+        arm[key] = arm[key][:3]
+    model["tool"]["nominal_q_m"] = model["tool"]["nominal_q_m"][:3]
+    three = tmp_path / "three_joints.yaml"
+    three.write_text(yaml.safe_dump(model))
+    raw = paper()
+    raw["plant"]["true_params_file"] = str(three)
+    msg, p = problem(tmp_path, raw)
+    assert "parameter 'plant.true_params_file'" in msg and "an arm of 3 joints" in msg, msg
+    assert "\n" not in msg
 
 
 def test_bytes_that_are_not_utf8_name_their_line(tmp_path):

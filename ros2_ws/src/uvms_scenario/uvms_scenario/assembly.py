@@ -38,7 +38,7 @@ from uvms_model.sensor import NoisyFTSensor
 from .design_envelope import design_noise_std, first_force_interval
 from .reference import Reference
 from .scenario import ControllerProfile, RowSet, Scenario, locate_error, thaw
-from .schema import N_DOF, ScenarioError
+from .schema import N_DOF, N_JOINTS, ScenarioError
 from .task import ERROR_NAMES, Plane, task_errors
 
 DOF_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw", "joint_1", "joint_2", "joint_3", "joint_4")
@@ -67,7 +67,7 @@ def model_params(file_key: str, overrides, which: str = "nominal") -> ModelParam
     be built from is a ScenarioError on plant.<which>_params_file or plant.<which>_overrides."""
     path = {"default": default_params_path(), "perturbed": perturbed_params_path()}.get(file_key, file_key)
     try:
-        return load_model_params(path, overrides=thaw(overrides) or None)
+        params = load_model_params(path, overrides=thaw(overrides) or None)
     except ModelParamsError as exc:
         blamed = f"plant.{which}_params_file"
         if overrides:  # the file alone loads: the overrides broke it
@@ -77,6 +77,14 @@ def model_params(file_key: str, overrides, which: str = "nominal") -> ModelParam
             except ModelParamsError:
                 pass
         raise ScenarioError(f"parameter '{blamed}': {exc}", blamed) from None
+    if params.arm.n_joints != N_JOINTS:  # the model layer takes any n; the scenario's vectors do not yet
+        blamed = f"plant.{which}_params_file"
+        raise ScenarioError(
+            f"parameter '{blamed}': {path}: an arm of {params.arm.n_joints} joints; scenarios, messages and "
+            f"nodes support the {N_JOINTS}-joint arm only",
+            blamed,
+        )
+    return params
 
 
 def resolve_plane(scenario: Scenario, model_nominal: UVMSModel) -> Plane:
