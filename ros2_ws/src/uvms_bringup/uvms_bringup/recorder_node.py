@@ -5,7 +5,7 @@ Log times are wall-clock receive times (ns since the epoch: the middleware's rec
 message); header stamps inside the messages keep the sim time. The subscriptions are polled
 (GraphNode.poll): every POLL_PERIOD_S of wall time the recorder takes what has arrived on every topic and
 writes it in order of reception, instead of waking for each of the graph's ~1,300 messages a second
-(docs/performance.md "Fewer wake-ups"); the queues (queue_depth per topic) hold what arrives in between,
+(docs/performance.md, "The recorder polls"); the queues (queue_depth per topic) hold what arrives in between,
 and closing the bag takes what is left. The scenario file of the run is copied into the bag directory
 as scenario.yaml so a bag explains itself.
 
@@ -172,7 +172,7 @@ class Recorder(GraphNode):
             durability=DurabilityPolicy.TRANSIENT_LOCAL,
         )
         self._subs = []
-        self._taken = []  # (reception ns, connection, serialized message) of the current poll
+        self._taken = []  # (reception ns, connection, topic, serialized message) of the current poll
         self.diagnostics_topic = self.resolve_topic_name(DIAGNOSTICS)
         publish_diagnostics(self, self._diagnose)  # before the handshake: /diagnostics has a publisher
         self.received_mark = 0
