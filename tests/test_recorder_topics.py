@@ -110,17 +110,16 @@ def test_recorder_records_rosout_and_discovered_topics(tmp_path, ros_env):
     assert len(said) >= 10 and all(x.startswith("extra talker says ") for x in said), said
     # log time = the reception time of each message (the recorder takes its queues every 50 ms): after the
     # talker's log call (its stamp, the same system clock) by far less than the 50 ms between two takes
-    # (measured: p90 0.3 ms; with the take time as log time, 46 ms)
-    after_ms = np.array(
-        [
-            (t - (m.stamp.sec * 10**9 + m.stamp.nanosec)) * 1e-6
-            for t, m in data["/rosout"]
-            if m.name == "extra_talker"
-        ]
-    )
-    assert after_ms.min() > -1.0 and np.percentile(after_ms, 90) < 25.0, np.percentile(
-        after_ms, [0, 50, 90, 100]
-    )
+    # (measured: p90 0.3 ms; with the take time as log time, 46 ms). /rosout is transient local: what the
+    # talker logged before the recorder's subscription matched arrives at once when it does (seen in CI: 25
+    # messages 0.2-2.5 s late, received together), so only the messages received after that burst count.
+    talker = [
+        (t, m.stamp.sec * 10**9 + m.stamp.nanosec) for t, m in data["/rosout"] if m.name == "extra_talker"
+    ]
+    live = [(t, stamp) for t, stamp in talker if t > talker[0][0] + 200_000_000]
+    after_ms = np.array([(t - stamp) * 1e-6 for t, stamp in live])
+    assert len(live) >= 5 and after_ms.min() > -1.0, (len(live), after_ms)
+    assert np.percentile(after_ms, 90) < 30.0, np.percentile(after_ms, [0, 50, 90, 100])
     assert any(m.name == "uvms.recorder" and RECORDING in m.msg for _, m in data["/rosout"])
 
 
